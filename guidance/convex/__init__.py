@@ -1,0 +1,3 @@
+"""guidance.convex: lossless-convexification SOCPs for powered descent (CVXPY + Clarabel)."""
+
+__all__: list[str] = []

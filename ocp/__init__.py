@@ -1,0 +1,42 @@
+"""ocp: what an optimal control problem *is*.
+
+Problem data types, vehicle models, `Trajectory`, `Status`, the result protocol and the error
+hierarchy. Depends on numpy and casadi only; never on a solver.
+"""
+
+from ocp.errors import LanderGuidanceError, ProblemDefinitionError, SolveFailedError, SolverError
+from ocp.linear import LinearPlant, linearize, lq_problem, reference_interpolant
+from ocp.problem import (
+    FixedTime,
+    FreeTime,
+    MultiPhaseProblem,
+    OptimalControlProblem,
+    ProblemFunctions,
+    TargetState,
+    TerminalManifold,
+)
+from ocp.result import SolveResult, SolverStats
+from ocp.status import Status
+from ocp.trajectory import Trajectory
+
+__all__ = [
+    "FixedTime",
+    "FreeTime",
+    "LanderGuidanceError",
+    "LinearPlant",
+    "MultiPhaseProblem",
+    "OptimalControlProblem",
+    "ProblemDefinitionError",
+    "ProblemFunctions",
+    "SolveFailedError",
+    "SolveResult",
+    "SolverError",
+    "SolverStats",
+    "Status",
+    "TargetState",
+    "TerminalManifold",
+    "Trajectory",
+    "linearize",
+    "lq_problem",
+    "reference_interpolant",
+]

@@ -1,0 +1,78 @@
+"""The result protocol shared by every method.
+
+Every ``solve_<what>`` returns a ``<What>Result`` that derives from `SolveResult`: a `Status`,
+the trajectory (the last iterate when the solve failed, never NaN placeholders), the cost, and
+`SolverStats`. Methods add their own fields (gains, multipliers, mesh) in subclasses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from ocp.errors import SolveFailedError
+from ocp.status import Status
+from ocp.trajectory import Trajectory
+
+__all__ = ["SolverStats", "SolveResult"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SolverStats:
+    """What the backend reported.
+
+    Parameters
+    ----------
+    backend : str
+        ``"ipopt"``, ``"clarabel"``, ``"solve_bvp"``, ``"riccati"``, ...
+    raw_status : Any
+        The backend's own status code or text, unmodified.
+    iterations : int or None
+    wall_time : float
+        Wall time of the solve call [s] (excluding the build).
+    solver_time : float or None
+        The backend's own reported solve time [s], where it reports one.
+    build_time : float or None
+        Time spent building the transcription / canonicalising [s].
+    extra : dict
+        Anything else (fallbacks tried, number of SOCPs solved, residuals, ...).
+    """
+
+    backend: str
+    raw_status: Any = None
+    iterations: int | None = None
+    wall_time: float = 0.0
+    solver_time: float | None = None
+    build_time: float | None = None
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class SolveResult:
+    """Outcome of one solve.
+
+    ``success`` and ``message`` derive from ``status``; ``detail`` adds the specific reason.
+    On failure ``trajectory`` is the last iterate (or None when the method never produced one).
+    """
+
+    problem_name: str
+    method: str
+    status: Status
+    trajectory: Trajectory | None
+    cost: float | None
+    stats: SolverStats
+    detail: str = ""
+
+    @property
+    def success(self) -> bool:
+        return self.status.success
+
+    @property
+    def message(self) -> str:
+        return self.status.value + (f": {self.detail}" if self.detail else "")
+
+    def raise_if_failed(self) -> SolveResult:
+        """Return ``self`` on success, else raise `SolveFailedError` carrying this result."""
+        if not self.success:
+            raise SolveFailedError(self)
+        return self

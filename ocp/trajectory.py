@@ -1,0 +1,138 @@
+"""`Trajectory`: sampled states, controls and (optionally) costates on a time grid.
+
+Array layout follows scipy: time on the last axis, ``x.shape == (n_x, N)``, ``t.shape == (N,)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ocp.errors import ProblemDefinitionError
+
+__all__ = ["Trajectory"]
+
+
+def _as_2d(name: str, value: np.ndarray | None, n_time: int) -> np.ndarray | None:
+    if value is None:
+        return None
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != n_time:
+        raise ProblemDefinitionError(name, f"an array of shape (n, {n_time})", arr.shape)
+    if not np.all(np.isfinite(arr)):
+        raise ProblemDefinitionError(name, "finite values (no NaN or inf)", "non-finite entries")
+    return arr
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Trajectory:
+    """States, controls and costates sampled on a non-decreasing time grid.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Time [s], non-decreasing (a repeated instant marks a phase boundary or a switch).
+    x : ndarray, shape (n_x, N)
+        States, in the units of ``state_units``.
+    u : ndarray, shape (n_u, N)
+        Controls, in the units of ``control_units``.
+    costate : ndarray, shape (n_x, N), optional
+        Costate ``p`` with the library's convention: minimisation, ``H = L + p^T f``, so that
+        ``p(t) = dV/dx`` along the optimum (LQR: ``p = 2 S x``).
+    state_names, control_names, state_units, control_units : tuple of str
+        Labels; empty tuples mean "x0, x1, ..." and no unit.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    u: np.ndarray
+    costate: np.ndarray | None = None
+    state_names: tuple[str, ...] = ()
+    control_names: tuple[str, ...] = ()
+    state_units: tuple[str, ...] = ()
+    control_units: tuple[str, ...] = ()
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t, dtype=float).ravel()
+        if t.size < 2:
+            raise ProblemDefinitionError("t", "at least two time points", t.size)
+        if not np.all(np.isfinite(t)):
+            raise ProblemDefinitionError("t", "finite times", "non-finite entries")
+        if np.any(np.diff(t) < 0):
+            raise ProblemDefinitionError("t", "a non-decreasing time grid", "decreasing times")
+        object.__setattr__(self, "t", t)
+        for name in ("x", "u", "costate"):
+            object.__setattr__(self, name, _as_2d(name, getattr(self, name), t.size))
+        if self.costate is not None and self.costate.shape != self.x.shape:
+            raise ProblemDefinitionError("costate", f"shape {self.x.shape}", self.costate.shape)
+        for names, arr, label in (
+            (self.state_names, self.x, "state_names"),
+            (self.control_names, self.u, "control_names"),
+            (self.state_units, self.x, "state_units"),
+            (self.control_units, self.u, "control_units"),
+        ):
+            if names and len(names) != arr.shape[0]:
+                raise ProblemDefinitionError(label, f"{arr.shape[0]} labels", names)
+
+    # -- shape ---------------------------------------------------------------------------
+    @property
+    def n_x(self) -> int:
+        return self.x.shape[0]
+
+    @property
+    def n_u(self) -> int:
+        return self.u.shape[0]
+
+    @property
+    def t0(self) -> float:
+        return float(self.t[0])
+
+    @property
+    def tf(self) -> float:
+        return float(self.t[-1])
+
+    # -- interpolation -------------------------------------------------------------------
+    @staticmethod
+    def _interp(t_grid: np.ndarray, values: np.ndarray, t: np.ndarray | float) -> np.ndarray:
+        tq = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.vstack([np.interp(tq, t_grid, row) for row in values])
+        return out[:, 0] if np.ndim(t) == 0 else out
+
+    def __call__(self, t: np.ndarray | float) -> np.ndarray:
+        """State at ``t`` by linear interpolation, shape (n_x,) or (n_x, len(t))."""
+        return self._interp(self.t, self.x, t)
+
+    def control_at(self, t: np.ndarray | float) -> np.ndarray:
+        """Control at ``t`` by linear interpolation, shape (n_u,) or (n_u, len(t))."""
+        return self._interp(self.t, self.u, t)
+
+    def costate_at(self, t: np.ndarray | float) -> np.ndarray:
+        """Costate at ``t`` by linear interpolation; raises if the trajectory has none."""
+        if self.costate is None:
+            raise ValueError("this trajectory carries no costate")
+        return self._interp(self.t, self.costate, t)
+
+    def resample(self, t: np.ndarray) -> Trajectory:
+        """The same trajectory linearly interpolated onto the grid ``t``."""
+        return Trajectory(
+            t=t,
+            x=self(t),
+            u=self.control_at(t),
+            costate=None if self.costate is None else self.costate_at(t),
+            state_names=self.state_names,
+            control_names=self.control_names,
+            state_units=self.state_units,
+            control_units=self.control_units,
+            meta=dict(self.meta),
+        )
+
+    def to_dict(self) -> dict[str, np.ndarray]:
+        """Arrays by name, for ``np.savez`` (costate included when present)."""
+        out = {"t": self.t, "x": self.x, "u": self.u}
+        if self.costate is not None:
+            out["costate"] = self.costate
+        return out

@@ -1,0 +1,76 @@
+"""The layering of design.md section 1, kept true by walking every import with ast.
+
+    crosscheck -> guidance, indirect, ocp;   guidance -> ocp;   indirect -> ocp;   ocp -> (none)
+    guidance and indirect never import each other; cvxpy/clarabel only in guidance.convex;
+    examples use public names only (no ``_private`` modules or names).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+OURS = {"ocp", "guidance", "indirect", "crosscheck"}
+ALLOWED = {
+    "ocp": {"ocp"},
+    "guidance": {"guidance", "ocp"},
+    "indirect": {"indirect", "ocp"},
+    "crosscheck": OURS,
+}
+
+
+def _imports(path: Path):
+    tree = ast.parse(path.read_text(), filename=str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name, node.lineno
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            yield node.module, node.lineno
+            for alias in node.names:
+                yield f"{node.module}.{alias.name}", node.lineno
+
+
+def _files(package: str):
+    return sorted((ROOT / package).rglob("*.py"))
+
+
+@pytest.mark.parametrize("package", sorted(ALLOWED))
+def test_layering(package):
+    bad = []
+    for path in _files(package):
+        for name, line in _imports(path):
+            top = name.split(".")[0]
+            if top in OURS and top not in ALLOWED[package]:
+                bad.append(f"{path.relative_to(ROOT)}:{line} imports {name}")
+            if top in {"cvxpy", "clarabel"} and not path.is_relative_to(ROOT / "guidance/convex"):
+                bad.append(f"{path.relative_to(ROOT)}:{line} imports {name}")
+    assert not bad, "layering violated:\n" + "\n".join(bad)
+
+
+def test_ocp_depends_on_numpy_and_casadi_only():
+    third_party = set()
+    for path in _files("ocp"):
+        for name, _ in _imports(path):
+            top = name.split(".")[0]
+            if top not in OURS and top not in _stdlib():
+                third_party.add(top)
+    assert third_party <= {"numpy", "casadi"}, third_party
+
+
+def test_examples_use_public_names_only():
+    bad = []
+    for path in sorted((ROOT / "examples").glob("*.py")):
+        for name, line in _imports(path):
+            if name.split(".")[0] in OURS and any(p.startswith("_") for p in name.split(".")):
+                bad.append(f"{path.name}:{line} imports {name}")
+    assert not bad, bad
+
+
+def _stdlib():
+    import sys
+
+    return set(sys.stdlib_module_names) | {"__future__"}
