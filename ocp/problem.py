@@ -19,7 +19,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Union
 
 import casadi as ca
 import numpy as np
@@ -36,7 +35,7 @@ __all__ = [
     "ProblemFunctions",
 ]
 
-Symbolic = Union[ca.SX, ca.MX]
+Symbolic = ca.SX | ca.MX
 
 
 def _finite_float(name: str, value: float) -> float:
@@ -104,7 +103,9 @@ class FreeTime:
         try:
             lo, hi = self.bounds
         except (TypeError, ValueError):
-            raise ProblemDefinitionError("final_time.bounds", "a pair (lo, hi)", self.bounds) from None
+            raise ProblemDefinitionError(
+                "final_time.bounds", "a pair (lo, hi)", self.bounds
+            ) from None
         lo = _finite_float("final_time.bounds", lo)
         hi = _finite_float("final_time.bounds", hi)
         guess = _finite_float("final_time.guess", self.guess)
@@ -246,7 +247,8 @@ class OptimalControlProblem:
         set_("initial_state", _vector("initial_state", self.initial_state, n_x))
         if not isinstance(self.final_time, (FixedTime, FreeTime)):
             raise ProblemDefinitionError(
-                "final_time", "FixedTime(tf) or FreeTime(guess=..., bounds=(lo, hi))",
+                "final_time",
+                "FixedTime(tf) or FreeTime(guess=..., bounds=(lo, hi))",
                 self.final_time,
             )
         lo = -np.inf * np.ones(n_u) if self.control_lower is None else self.control_lower
@@ -271,7 +273,8 @@ class OptimalControlProblem:
                 raise ProblemDefinitionError("terminal.expression", "a column expression", h)
             if ca.depends_on(h, self.control):
                 raise ProblemDefinitionError(
-                    "terminal.expression", "an expression of (tf, x(tf)) only",
+                    "terminal.expression",
+                    "an expression of (tf, x(tf)) only",
                     "dependence on the control",
                 )
         elif self.terminal is not None:
@@ -288,8 +291,12 @@ class OptimalControlProblem:
             raise ProblemDefinitionError(
                 "path_constraint_names", f"{g.shape[0]} names", self.path_constraint_names
             )
-        for key, n in (("state_names", n_x), ("state_units", n_x),
-                       ("control_names", n_u), ("control_units", n_u)):
+        for key, n in (
+            ("state_names", n_x),
+            ("state_units", n_x),
+            ("control_names", n_u),
+            ("control_units", n_u),
+        ):
             val = tuple(getattr(self, key))
             if val and len(val) != n:
                 raise ProblemDefinitionError(key, f"{n} labels", val)
@@ -364,9 +371,7 @@ class ProblemFunctions:
         self.f = ca.Function("f", [t, x, u, p], [problem.dynamics], ["t", "x", "u", "p"], ["f"])
         self.L = ca.Function("L", [t, x, u, p], [problem.running_cost], ["t", "x", "u", "p"], ["L"])
         self.phi = ca.Function("phi", [t, x, p], [problem.terminal_cost], ["t", "x", "p"], ["phi"])
-        self.h = ca.Function(
-            "h", [t, x, p], [problem.terminal_expression], ["t", "x", "p"], ["h"]
-        )
+        self.h = ca.Function("h", [t, x, p], [problem.terminal_expression], ["t", "x", "p"], ["h"])
         self.g = ca.Function(
             "g", [t, x, u, p], [problem.path_constraints], ["t", "x", "u", "p"], ["g"]
         )

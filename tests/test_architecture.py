@@ -1,8 +1,8 @@
 """The layering of design.md section 1, kept true by walking every import with ast.
 
-    crosscheck -> guidance, indirect, ocp;   guidance -> ocp;   indirect -> ocp;   ocp -> (none)
-    guidance and indirect never import each other; cvxpy/clarabel only in guidance.convex;
-    examples use public names only (no ``_private`` modules or names).
+crosscheck -> guidance, indirect, ocp;   guidance -> ocp;   indirect -> ocp;   ocp -> (none)
+guidance and indirect never import each other; cvxpy/clarabel only in guidance.convex;
+examples use public names only (no ``_private`` modules or names).
 """
 
 from __future__ import annotations

@@ -104,8 +104,15 @@ class PlanarLanderParameters:
 
     def __post_init__(self) -> None:
         for name in (
-            "gravity", "inertia", "wet_mass", "dry_mass", "alpha",
-            "thrust_min", "thrust_max", "torque_min", "torque_max",
+            "gravity",
+            "inertia",
+            "wet_mass",
+            "dry_mass",
+            "alpha",
+            "thrust_min",
+            "thrust_max",
+            "torque_min",
+            "torque_max",
         ):
             value = getattr(self, name)
             try:

@@ -60,7 +60,9 @@ COST_PRESETS: dict[str, CostPreset] = {
     for p in (
         CostPreset("balanced", _Q_BASE, (0.1, 1), _QF_BASE),
         CostPreset("pos_heavy", (20, 20, 2, 2, 5, 2, 0.01), (0.1, 1), (50, 50, 5, 5, 20, 10, 0.1)),
-        CostPreset("att_heavy", (1, 1, 0.5, 0.5, 50, 25, 0.01), (0.1, 2), (10, 10, 1, 1, 100, 50, 0.1)),
+        CostPreset(
+            "att_heavy", (1, 1, 0.5, 0.5, 50, 25, 0.01), (0.1, 2), (10, 10, 1, 1, 100, 50, 0.1)
+        ),
         CostPreset("cheap_th", _Q_BASE, (0.01, 1), _QF_BASE),
         CostPreset("exp_trq", _Q_BASE, (0.1, 10), _QF_BASE),
         CostPreset("scaled_id", _SCALED, (1, 1), _SCALED),
