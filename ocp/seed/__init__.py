@@ -13,8 +13,30 @@ from ocp.seed.lq import (
     seed_plant,
     tracking_problem,
 )
+from ocp.seed.pmp import (
+    ASCENT_ALTITUDE,
+    ASCENT_TIME_BOUNDS,
+    LANDING_TIME_BOUNDS,
+    NONLINEAR_HORIZON,
+    NONLINEAR_X0,
+    PLATFORM_RADIUS,
+    ascent_problem,
+    landing_problem,
+    mission_problem,
+    nonlinear_hover_problem,
+)
 
 __all__ = [
+    "ASCENT_ALTITUDE",
+    "ASCENT_TIME_BOUNDS",
+    "LANDING_TIME_BOUNDS",
+    "NONLINEAR_HORIZON",
+    "NONLINEAR_X0",
+    "PLATFORM_RADIUS",
+    "ascent_problem",
+    "landing_problem",
+    "mission_problem",
+    "nonlinear_hover_problem",
     "COST_PRESETS",
     "REGULATION_X0",
     "SEED_HORIZON",
