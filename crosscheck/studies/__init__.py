@@ -1,0 +1,48 @@
+"""The seed report's studies, one module per part, run by ``lander reproduce``.
+
+A study module defines ``PART`` (``"part1"``, ...), ``TITLE`` and
+``run(out: OutputDir | None, progress: Callable[[str], None]) -> StudyResult``. Every module
+of this package that defines ``PART`` is discovered, so adding a part is adding a file.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from dataclasses import dataclass, field
+from pathlib import Path
+
+__all__ = ["Table", "StudyResult", "discover"]
+
+
+@dataclass
+class Table:
+    """A table for people: ``rows`` of values under ``columns``, with footnotes (errata)."""
+
+    title: str
+    columns: list[str]
+    rows: list[list]
+    notes: list[str] = field(default_factory=list)
+
+
+@dataclass
+class StudyResult:
+    """What one part produced: JSON-able ``data`` (under ``part`` in ``--json``), tables, figures."""
+
+    part: str
+    title: str
+    data: dict
+    tables: list[Table] = field(default_factory=list)
+    figures: list[Path] = field(default_factory=list)
+
+
+def discover() -> dict:
+    """``{part: module}`` for every study module, sorted by part name."""
+    found = {}
+    for info in pkgutil.iter_modules(__path__):
+        if info.name.startswith("_"):
+            continue
+        mod = importlib.import_module(f"{__name__}.{info.name}")
+        if hasattr(mod, "PART"):
+            found[mod.PART] = mod
+    return dict(sorted(found.items()))

@@ -1,0 +1,10 @@
+"""indirect: Pontryagin methods with every condition derived from the problem by CasADi AD.
+
+Riccati sweeps (finite-horizon LQR, tracking with feedforward), controllability tools, the PMP
+system (Hamiltonian, adjoint, minimising control, transversality), shooting and collocation.
+Costate convention everywhere: minimisation, H = L + p^T f, p(t) = dV/dx (LQR: p = 2 S x).
+"""
+
+from indirect.pmp import ControlStructure, PMPSystem, evaluate_on_grid
+
+__all__ = ["ControlStructure", "PMPSystem", "evaluate_on_grid"]

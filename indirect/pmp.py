@@ -1,0 +1,286 @@
+"""Pontryagin's Maximum Principle derived from the problem by CasADi AD.
+
+For an `OptimalControlProblem` this module builds, once, the Hamiltonian and everything an
+indirect method needs, with the library's costate convention (minimisation)::
+
+    H(t, x, u, lam) = L(t, x, u) + lam^T f(t, x, u)          lam(t) = dV/dx along the optimum
+    dlam/dt = -dH/dx                                          (adjoint, by AD)
+    u*(t, x, lam) = argmin_{u in U} H                         (pointwise minimum)
+    lam(tf) = dphi/dx + (dh/dx)^T nu,   h(tf, x(tf)) = 0       (transversality, nu returned)
+    H(tf) + dphi/dt + nu^T dh/dt = 0                           (free final time)
+
+The minimising control is classified channel by channel from the structure of H (by AD):
+
+* ``quadratic``: H is quadratic in u_i with a positive, u-independent curvature and no
+  coupling to other channels (diagonal Hessian): u_i* is the stationary point projected onto
+  [lo_i, hi_i] (exact pointwise minimisation for a diagonal Hessian);
+* ``affine``: dH/du_i does not depend on u: u_i* is bang-bang on the switching function
+  S_i = dH/du_i (u_i* = hi_i if S_i < 0, lo_i if S_i > 0), optionally smoothed as
+  ``mid_i - half_i tanh(S_i / eps)`` for a homotopy; a channel whose S_i vanishes along an
+  extremal is singular and is reported by `singular_channels`.
+
+Any other control set (not a box; a thrust annulus) takes a problem-supplied minimiser
+``minimiser(t, x, lam, p) -> u`` written in CasADi.
+
+References
+----------
+D. Liberzon, *Calculus of Variations and Optimal Control Theory*, Princeton, 2012, ch. 4.
+A. E. Bryson, Y.-C. Ho, *Applied Optimal Control*, 1975, ch. 2-3.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ocp.errors import ProblemDefinitionError
+from ocp.problem import OptimalControlProblem
+
+__all__ = ["PMPSystem", "ControlStructure", "evaluate_on_grid"]
+
+
+@dataclass(frozen=True)
+class ControlStructure:
+    """How each control channel minimises H: ``"quadratic"``, ``"affine"`` or ``"supplied"``."""
+
+    kinds: tuple[str, ...]
+
+    @property
+    def affine_channels(self) -> tuple[int, ...]:
+        return tuple(i for i, k in enumerate(self.kinds) if k == "affine")
+
+
+def evaluate_on_grid(fun: ca.Function, *args) -> list[np.ndarray]:
+    """Evaluate a CasADi Function column-wise over a grid in one vectorised call.
+
+    Each argument is either a (rows, N) array (one column per grid point) or a constant
+    (broadcast). Returns one (rows_out, N) array per output.
+    """
+    n = max(
+        np.shape(a)[-1] if np.ndim(a) == 2 else (np.size(a) if np.ndim(a) == 1 else 1)
+        for a in args[:1]
+    )
+    cols = []
+    for k, a in enumerate(args):
+        arr = np.asarray(a, dtype=float)
+        rows = fun.size1_in(k)
+        if arr.ndim == 2 and arr.shape[1] == n and arr.shape[0] == rows:
+            cols.append(arr)
+        elif arr.ndim == 1 and rows == 1 and arr.size == n:
+            cols.append(arr[None, :])
+        else:
+            cols.append(np.repeat(arr.reshape(rows, 1), n, axis=1))
+    mapped = fun.map(n, "serial")
+    out = mapped(*cols)
+    out = out if isinstance(out, (list, tuple)) else [out]
+    return [np.array(o) for o in out]
+
+
+class PMPSystem:
+    """The Pontryagin system of one problem, built once.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+    smoothing : float, default 0
+        eps > 0 replaces bang-bang channels by ``mid - half tanh(S / eps)`` (homotopy toward
+        eps -> 0); 0 gives the exact bang-bang law.
+    minimiser : callable, optional
+        ``minimiser(t, x, lam, p) -> u`` in CasADi symbols, for control sets that are not
+        boxes. Overrides the automatic classification.
+    singular_controls : dict[int, float], optional
+        Value used for an affine channel known to be singular (e.g. the torque in vertical
+        ascent: ``{1: 0.0}``); such a channel is held at that value.
+
+    Attributes (CasADi Functions)
+    -----------------------------
+    H : (t, x, u, lam, p) -> scalar
+    Hx, Hu : (t, x, u, lam, p) -> (n_x, 1), (n_u, 1)
+    control : (t, x, lam, p) -> u*, shape (n_u, 1)
+    switching : (t, x, lam, p) -> S, shape (n_affine, 1)  (dH/du of the affine channels)
+    canonical : (t, z, p) -> dz/dt, z = [x; lam] (2 n_x, 1), with u* substituted
+    canonical_jacobian : (t, z, p) -> d(dz/dt)/dz, (2 n_x, 2 n_x)
+    hamiltonian : (t, z, p) -> H(t, x, u*, lam)
+    terminal : (tf, x, lam, nu, p) -> transversality residual (see `terminal_residual`)
+    """
+
+    def __init__(
+        self,
+        problem: OptimalControlProblem,
+        *,
+        smoothing: float = 0.0,
+        minimiser: Callable | None = None,
+        singular_controls: dict[int, float] | None = None,
+    ) -> None:
+        if not isinstance(problem, OptimalControlProblem):
+            raise ProblemDefinitionError("problem", "an OptimalControlProblem", problem)
+        if not (np.isfinite(smoothing) and smoothing >= 0):
+            raise ProblemDefinitionError("smoothing", "a finite eps >= 0", smoothing)
+        self.problem = problem
+        self.smoothing = float(smoothing)
+        singular_controls = dict(singular_controls or {})
+        for i in singular_controls:
+            if not 0 <= int(i) < problem.n_u:
+                raise ProblemDefinitionError(
+                    "singular_controls", f"channel indices in [0, {problem.n_u})", i
+                )
+        self.singular_controls = singular_controls
+
+        sym = type(problem.state)
+        t, x, u, p = problem.time, problem.state, problem.control, problem.parameters
+        n_x = problem.n_x
+        lam = sym.sym("lam", n_x)
+        self._lam = lam
+        H = problem.running_cost + ca.dot(lam, problem.dynamics)
+        Hx = ca.gradient(H, x)
+        Hu = ca.gradient(H, u)
+        args, names = [t, x, u, lam, p], ["t", "x", "u", "lam", "p"]
+        self.H = ca.Function("H", args, [H], names, ["H"])
+        self.Hx = ca.Function("Hx", args, [Hx], names, ["Hx"])
+        self.Hu = ca.Function("Hu", args, [Hu], names, ["Hu"])
+
+        if minimiser is not None:
+            u_star = minimiser(t, x, lam, p)
+            u_star = sym(u_star) if not isinstance(u_star, sym) else u_star
+            if u_star.shape != (problem.n_u, 1):
+                raise ProblemDefinitionError(
+                    "minimiser", f"an expression of shape ({problem.n_u}, 1)", u_star.shape
+                )
+            kinds = ("supplied",) * problem.n_u
+            switching = sym(0, 1)
+        else:
+            u_star, kinds, switching = self._box_minimiser(H, Hu, u)
+        self.structure = ControlStructure(kinds)
+        cargs, cnames = [t, x, lam, p], ["t", "x", "lam", "p"]
+        self.control = ca.Function("u_star", cargs, [u_star], cnames, ["u"])
+        self.switching = ca.Function("S", cargs, [switching], cnames, ["S"])
+
+        z = ca.vertcat(x, lam)
+        subs = lambda e: ca.substitute([e], [u], [u_star])[0]  # noqa: E731
+        dz = ca.vertcat(subs(problem.dynamics), -subs(Hx))
+        self.canonical = ca.Function("canonical", [t, z, p], [dz], ["t", "z", "p"], ["dz"])
+        self.canonical_jacobian = ca.Function(
+            "canonical_jac", [t, z, p], [ca.jacobian(dz, z)], ["t", "z", "p"], ["J"]
+        )
+        self.canonical_time_derivative = ca.Function(
+            "canonical_dt", [t, z, p], [ca.jacobian(dz, t)], ["t", "z", "p"], ["dzdt"]
+        )
+        self.hamiltonian = ca.Function("H_star", [t, z, p], [subs(H)], ["t", "z", "p"], ["H"])
+        self._build_terminal(sym)
+
+    # ------------------------------------------------------------------------------------
+    def _box_minimiser(self, H, Hu, u):
+        prob = self.problem
+        lo, hi = prob.control_lower, prob.control_upper
+        kinds, parts, switching = [], [], []
+        hess = ca.jacobian(Hu, u)
+        for i in range(prob.n_u):
+            h_ii = hess[i, i]
+            row_dep_u = ca.depends_on(Hu[i], u)
+            if i in self.singular_controls:
+                kinds.append("affine")
+                switching.append(Hu[i])
+                parts.append(ca.DM(self.singular_controls[i]))
+                continue
+            if not row_dep_u:
+                if not (np.isfinite(lo[i]) and np.isfinite(hi[i])):
+                    raise ProblemDefinitionError(
+                        f"control_lower[{i}]/control_upper[{i}]",
+                        "finite bounds for a channel in which H is affine (bang-bang)",
+                        (lo[i], hi[i]),
+                    )
+                kinds.append("affine")
+                S = Hu[i]
+                switching.append(S)
+                mid, half = 0.5 * (lo[i] + hi[i]), 0.5 * (hi[i] - lo[i])
+                if self.smoothing > 0:
+                    parts.append(mid - half * ca.tanh(S / self.smoothing))
+                else:
+                    parts.append(mid - half * ca.sign(S))
+                continue
+            others = [j for j in range(prob.n_u) if j != i]
+            coupled = any(ca.depends_on(hess[i, j], u) or not _is_zero(hess[i, j]) for j in others)
+            if ca.depends_on(h_ii, u) or coupled:
+                raise ProblemDefinitionError(
+                    "problem",
+                    "H quadratic in each control with a diagonal Hessian, or affine "
+                    "(otherwise pass minimiser=...)",
+                    f"channel {i} is neither",
+                )
+            # H quadratic in u_i: the stationary point is exact from any linearisation point.
+            u0 = ca.DM.zeros(prob.n_u)
+            g0 = ca.substitute([Hu[i]], [u], [u0])[0]
+            c = ca.substitute([h_ii], [u], [u0])[0]
+            kinds.append("quadratic")
+            stationary = -g0 / c
+            parts.append(ca.fmin(ca.fmax(stationary, lo[i]), hi[i]))
+        sym = type(self.problem.state)
+        return ca.vertcat(*[sym(p) for p in parts]), tuple(kinds), ca.vertcat(sym(0, 1), *switching)
+
+    def _build_terminal(self, sym) -> None:
+        prob = self.problem
+        tf, p = prob.time, prob.parameters
+        x, lam = prob.state, self._lam
+        h = prob.terminal_expression
+        n_h = h.shape[0]
+        nu = sym.sym("nu", n_h)
+        phi = prob.terminal_cost
+        lam_res = lam - ca.gradient(phi, x) - ca.mtimes(ca.jacobian(h, x).T, nu)
+        parts = [h, lam_res]
+        if prob.final_time.is_free:
+            u_star = self.control(tf, x, lam, p)
+            H_f = ca.substitute(
+                [prob.running_cost + ca.dot(lam, prob.dynamics)], [prob.control], [u_star]
+            )[0]
+            dphidt = ca.jacobian(phi, tf) + ca.mtimes(nu.T, ca.jacobian(h, tf))
+            parts.append(H_f + dphidt)
+        self.n_nu = n_h
+        self.terminal = ca.Function(
+            "terminal",
+            [tf, x, lam, nu, p],
+            [ca.vertcat(*parts)],
+            ["tf", "x", "lam", "nu", "p"],
+            ["residual"],
+        )
+
+    # ------------------------------------------------------------------------------------
+    def terminal_residual(self, tf: float, x_f, lam_f, nu=None) -> np.ndarray:
+        """Transversality residual at the final time.
+
+        ``[h(tf, x_f); lam_f - dphi/dx - (dh/dx)^T nu; (free tf) H(tf) + dphi/dt + nu^T dh/dt]``,
+        of length ``n_h + n_x (+ 1)``.
+        """
+        nu = np.zeros(self.n_nu) if nu is None else np.asarray(nu, dtype=float)
+        out = self.terminal(tf, x_f, lam_f, nu, self.problem.parameter_values)
+        return np.array(out).ravel()
+
+    def singular_channels(self, t, x, lam, *, tol: float = 1e-8) -> tuple[int, ...]:
+        """Affine channels whose switching function vanishes along the sampled arc.
+
+        ``max |S_i| <= tol * (1 + max |lam|)`` marks channel i singular: H does not determine
+        it (the torque in vertical ascent, where S_tau = lam_omega / I = 0).
+        """
+        affine = self.structure.affine_channels
+        if not affine:
+            return ()
+        S = evaluate_on_grid(self.switching, t, x, lam, self.problem.parameter_values)[0]
+        scale = 1.0 + float(np.max(np.abs(lam)))
+        return tuple(ch for k, ch in enumerate(affine) if np.max(np.abs(S[k])) <= tol * scale)
+
+    def hamiltonian_along(self, t, x, lam, u=None) -> np.ndarray:
+        """H on a grid: at the given controls ``u`` (n_u, N), or at u* when ``u`` is None."""
+        pv = self.problem.parameter_values
+        if u is None:
+            z = np.vstack([np.asarray(x, float), np.asarray(lam, float)])
+            return evaluate_on_grid(self.hamiltonian, t, z, pv)[0].ravel()
+        return evaluate_on_grid(self.H, t, x, u, lam, pv)[0].ravel()
+
+
+def _is_zero(expr) -> bool:
+    try:
+        return bool(ca.DM(ca.evalf(expr)).is_zero()) if not expr.is_symbolic() else False
+    except RuntimeError:
+        return False
