@@ -5,6 +5,36 @@ system (Hamiltonian, adjoint, minimising control, transversality), shooting and 
 Costate convention everywhere: minimisation, H = L + p^T f, p(t) = dV/dx (LQR: p = 2 S x).
 """
 
+from indirect.controllability import (
+    ControllabilityReport,
+    controllability,
+    controllability_matrix,
+    minimum_energy,
+    reachability_gramian,
+)
 from indirect.pmp import ControlStructure, PMPSystem, evaluate_on_grid
+from indirect.riccati import (
+    LQData,
+    RiccatiResult,
+    RiccatiSweep,
+    riccati_sweep,
+    simulate_closed_loop,
+    solve_riccati,
+)
 
-__all__ = ["ControlStructure", "PMPSystem", "evaluate_on_grid"]
+__all__ = [
+    "ControlStructure",
+    "ControllabilityReport",
+    "LQData",
+    "PMPSystem",
+    "RiccatiResult",
+    "RiccatiSweep",
+    "controllability",
+    "controllability_matrix",
+    "evaluate_on_grid",
+    "minimum_energy",
+    "reachability_gramian",
+    "riccati_sweep",
+    "simulate_closed_loop",
+    "solve_riccati",
+]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from crosscheck.catalogue import register
+from indirect import solve_riccati
 from ocp import seed
 
 _SOURCE = "seed report (shared/reference/seed-report.txt) with seed-notes.md"
@@ -26,6 +27,17 @@ def _regulate_hover():
 )
 def _regulate_descent():
     return seed.regulation_problem(trim="descent")
+
+
+@register(
+    "track",
+    summary="Part II: LQ tracking of the Part I optimal trajectory from a displaced start",
+    kind="lq",
+    source=_SOURCE,
+)
+def _track():
+    reference = solve_riccati(seed.regulation_problem(trim="hover")).trajectory
+    return seed.tracking_problem(reference)
 
 
 @register(
