@@ -258,7 +258,7 @@ def simulate_closed_loop(
     Returns
     -------
     trajectory : Trajectory
-        States on ``t_grid``; controls held from each node (the last repeats the previous).
+        States on ``t_grid``; ``u[:, k]`` is the command issued at node k, held to k + 1.
     saturated : bool
         Whether any commanded control was clipped.
     """
@@ -277,20 +277,25 @@ def simulate_closed_loop(
     def rate(tk, xk, uk):
         return np.array(f(tk, xk, uk, pv)).ravel()
 
-    for k in range(t.size - 1):
-        h = t[k + 1] - t[k]
+    def command(k):
+        nonlocal saturated
         u = np.asarray(controller(t[k], X[:, k]), float)
         if saturate:
             clipped = np.clip(u, lo, hi)
             saturated |= bool(np.any(clipped != u))
             u = clipped
         U[:, k] = u
+        return u
+
+    for k in range(t.size - 1):
+        h = t[k + 1] - t[k]
+        u = command(k)
         k1 = rate(t[k], X[:, k], u)
         k2 = rate(t[k] + h / 2, X[:, k] + h / 2 * k1, u)
         k3 = rate(t[k] + h / 2, X[:, k] + h / 2 * k2, u)
         k4 = rate(t[k] + h, X[:, k] + h * k3, u)
         X[:, k + 1] = X[:, k] + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    U[:, -1] = U[:, -2]
+    command(t.size - 1)  # the law's value at the final node (it acts over no step)
     lam = (
         None
         if costate is None

@@ -122,9 +122,15 @@ def linearize(
 
 
 def reference_interpolant(reference, name: str = "x_ref") -> ca.Function:
-    """A CasADi Function ``t -> x_ref(t)`` interpolating a `Trajectory`'s states linearly."""
+    """A CasADi Function ``t -> x_ref(t)`` interpolating a `Trajectory`'s states (cubic B-spline).
+
+    Cubic rather than linear: a piecewise-linear reference has a kink at every sample, which
+    makes an adaptive integrator of the feedforward equation crawl (40x more steps for the
+    Part II reference, for a change in the tracker's energy below 1e-5 relative).
+    """
     values = np.asarray(reference.x, dtype=float)
-    return ca.interpolant(name, "linear", [np.asarray(reference.t, float)], values.ravel(order="F"))
+    grid = [np.asarray(reference.t, float)]
+    return ca.interpolant(name, "bspline", grid, values.ravel(order="F"))
 
 
 def lq_problem(
@@ -150,8 +156,8 @@ def lq_problem(
 
     ``J = (x(tf))^T Qf x(tf) + integral (x - x_ref)^T Q (x - x_ref) + u^T R u dt`` on
     ``dx/dt = A(t) x + B(t) u (+ c(t) when drift)``, with the seed report's convention of no
-    1/2 factors. ``reference`` is a `Trajectory` (linear interpolation, held constant outside
-    its time span); without it x_ref = 0.
+    1/2 factors. ``reference`` is a `Trajectory` (interpolated by `reference_interpolant`);
+    without it x_ref = 0.
 
     Raises
     ------

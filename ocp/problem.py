@@ -63,6 +63,19 @@ def _vector(name: str, value, size: int | None = None, *, allow_inf: bool = Fals
     return arr
 
 
+def _check_symbols(name: str, expr, inputs) -> None:
+    """Raise unless ``expr`` is an expression of ``inputs`` only (no stray symbols)."""
+    try:
+        ca.Function("check", inputs, [expr])
+    except RuntimeError:
+        names = sorted({str(s) for s in ca.symvar(expr)})
+        raise ProblemDefinitionError(
+            name,
+            "an expression in the problem's own symbols (time, state, control, parameters)",
+            f"an expression with free symbols among {names}",
+        ) from None
+
+
 @dataclass(frozen=True)
 class FixedTime:
     """A fixed final time ``tf`` [s] (> 0)."""
@@ -244,6 +257,11 @@ class OptimalControlProblem:
                 "terminal_cost", "an expression of (tf, x(tf)) only", "dependence on the control"
             )
 
+        t, x, u, p = self.time, self.state, self.control, self.parameters
+        _check_symbols("dynamics", self.dynamics, [t, x, u, p])
+        _check_symbols("running_cost", self.running_cost, [t, x, u, p])
+        _check_symbols("terminal_cost", self.terminal_cost, [t, x, p])
+
         set_("initial_state", _vector("initial_state", self.initial_state, n_x))
         if not isinstance(self.final_time, (FixedTime, FreeTime)):
             raise ProblemDefinitionError(
@@ -282,8 +300,11 @@ class OptimalControlProblem:
                 "terminal", "TargetState, TerminalManifold or None", self.terminal
             )
 
+        if isinstance(self.terminal, TerminalManifold):
+            _check_symbols("terminal.expression", self.terminal.expression, [t, x, p])
         g = sym(0, 1) if self.path_constraints is None else self.path_constraints
         g = sym(g) if not isinstance(g, sym) else g
+        _check_symbols("path_constraints", g, [t, x, u, p])
         if g.shape[1] != 1:
             raise ProblemDefinitionError("path_constraints", "a column expression", g.shape)
         set_("path_constraints", g)

@@ -27,7 +27,7 @@ class Table:
 
 @dataclass
 class StudyResult:
-    """What one part produced: JSON-able ``data`` (under ``part`` in ``--json``), tables, figures."""
+    """What one part produced: JSON-able ``data`` (``--json`` key ``part``), tables, figures."""
 
     part: str
     title: str
