@@ -52,9 +52,11 @@ def main(argv=None) -> int:
     else:
         print(f"{'benchmark':32s} {'ratio':>9s} {'target':>8s}  met  subject_s  baseline_s")
         for name, r in results.items():
+            met = "yes" if r["met"] else "NO "
+            subject, baseline = r.get("subject_s", float("nan")), r.get("baseline_s", float("nan"))
             print(
-                f"{name:32s} {r['ratio']:9.3f} {r['target']:>8s}  {'yes' if r['met'] else 'NO ':3s}"
-                f"  {r.get('subject_s', float('nan')):9.4f}  {r.get('baseline_s', float('nan')):10.4f}"
+                f"{name:32s} {r['ratio']:9.3f} {r['target']:>8s}  {met}"
+                f"  {subject:9.4f}  {baseline:10.4f}"
             )
     return 0 if all(r["met"] for r in results.values()) else 1
 

@@ -36,7 +36,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ocp.errors import ProblemDefinitionError
-from ocp.evaluation import integrate, on_grid, path_violation, trajectory_cost
+from ocp.evaluation import integrate, path_violation, trajectory_cost
 from ocp.problem import OptimalControlProblem
 from ocp.result import SolveResult, SolverStats
 from ocp.status import Status
@@ -44,7 +44,6 @@ from ocp.trajectory import Trajectory
 
 __all__ = [
     "LQData",
-    "lq_data",
     "RiccatiSweep",
     "riccati_sweep",
     "simulate_closed_loop",
