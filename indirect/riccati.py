@@ -183,21 +183,30 @@ class RiccatiSweep:
     def w(self, t: float) -> float:
         return float(self._y(float(t))[-1])
 
+    def _law(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """(K(t), u_ff(t)), memoised per instant: closed loops revisit the same grid."""
+        t = float(t)
+        cache = self.__dict__.setdefault("_law_cache", {})
+        if t not in cache:
+            _, B, _ = (np.array(a) for a in self.data.dynamics(t))
+            _, R, N, _, r, _ = (np.array(a) for a in self.data.running(t))
+            K = np.linalg.solve(R, B.T @ self.S(t) + N.T)
+            u_ff = -np.linalg.solve(R, B.T @ self.v(t) + r.ravel())
+            cache[t] = (K, u_ff)
+        return cache[t]
+
     def gain(self, t: float) -> np.ndarray:
         """Feedback gain K(t) = R^-1 (B^T S + N^T), shape (n_u, n_x)."""
-        _, B, _ = (np.array(a) for a in self.data.dynamics(float(t)))
-        _, R, N, *_ = (np.array(a) for a in self.data.running(float(t)))
-        return np.linalg.solve(R, B.T @ self.S(t) + N.T)
+        return self._law(t)[0]
 
     def feedforward(self, t: float) -> np.ndarray:
         """Feedforward control u_ff(t) = -R^-1 (B^T v + r), shape (n_u,)."""
-        _, B, _ = (np.array(a) for a in self.data.dynamics(float(t)))
-        _, R, _, _, r, _ = (np.array(a) for a in self.data.running(float(t)))
-        return -np.linalg.solve(R, B.T @ self.v(t) + r.ravel())
+        return self._law(t)[1]
 
     def control(self, t: float, x) -> np.ndarray:
         """The unconstrained LQ-optimal law u = -K(t) x + u_ff(t)."""
-        return -self.gain(t) @ np.asarray(x, float) + self.feedforward(t)
+        K, u_ff = self._law(t)
+        return -K @ np.asarray(x, float) + u_ff
 
     def costate(self, t: float, x) -> np.ndarray:
         """p(t, x) = 2 (S(t) x + v(t)) = dV/dx."""

@@ -1,0 +1,69 @@
+"""``lander reproduce [PART ...] [--json] [--out DIR]``: the seed report's studies."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+from crosscheck.output import OutputDir, print_table
+from crosscheck.studies import discover
+
+COMMAND = "reproduce"
+ORDER = 20
+HELP = (
+    "Reproduce the seed report's studies (no PART: every part available), printing each table "
+    "with the report's value beside ours and writing the figures into --out."
+)
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument(
+        "parts", nargs="*", metavar="PART",
+        help=f"parts to run, any of: {', '.join(discover())} (default: all)",
+    )  # fmt: skip
+    parser.add_argument("--json", action="store_true", help="print one JSON object and no tables")
+    parser.add_argument("--out", metavar="DIR", help="folder for the PNG figures (created)")
+
+
+def _jsonable(obj):
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, np.integer, np.bool_)):
+        return obj.item()
+    return obj
+
+
+def run(args) -> int:
+    studies = discover()
+    unknown = [p for p in args.parts if p not in studies]
+    if unknown:
+        print(
+            f"lander reproduce: error: unknown part(s) {', '.join(unknown)}; "
+            f"available: {', '.join(studies)}",
+            file=sys.stderr,
+        )
+        return 2
+    out = OutputDir(args.out) if args.out else None
+    results = {}
+    for part in args.parts or list(studies):
+        start = time.perf_counter()
+        print(f"[{part}] {studies[part].TITLE} ...", file=sys.stderr, flush=True)
+        res = studies[part].run(out, lambda msg: print(f"  {msg}", file=sys.stderr, flush=True))
+        print(f"[{part}] done in {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+        results[part] = res
+        if not args.json:
+            print(f"\n=== {res.title} ===")
+            for table in res.tables:
+                print_table(table.title, table.columns, table.rows, table.notes)
+            for path in res.figures:
+                print(f"  figure: {path}")
+    if args.json:
+        print(json.dumps(_jsonable({p: r.data for p, r in results.items()}), indent=1))
+    return 0

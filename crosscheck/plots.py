@@ -1,0 +1,145 @@
+"""Figures shared by the studies and commands (matplotlib, headless-safe).
+
+Every function returns a matplotlib Figure; callers save it with `OutputDir.savefig`.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ocp.trajectory import Trajectory  # noqa: E402
+
+__all__ = ["states_figure", "controls_figure", "mission_plane", "series_figure", "bars_figure"]
+
+
+def _label(names, units, i, prefix):
+    name = names[i] if names else f"{prefix}{i}"
+    unit = units[i] if units else ""
+    return f"{name} [{unit}]" if unit else name
+
+
+def states_figure(trajs: dict[str, Trajectory], title: str, *, reference: Trajectory | None = None):
+    """One panel per state, one line per labelled trajectory (and a dashed reference)."""
+    first = next(iter(trajs.values()))
+    n = first.n_x
+    cols = 4 if n > 4 else n
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
+    for i, ax in enumerate(axes.flat):
+        if i >= n:
+            ax.axis("off")
+            continue
+        for label, tr in trajs.items():
+            ax.plot(tr.t, tr.x[i], label=label)
+        if reference is not None:
+            ax.plot(reference.t, reference.x[i], "k--", lw=1, label="reference")
+        ax.set_title(_label(first.state_names, first.state_units, i, "x"), fontsize=9)
+        ax.set_xlabel("t [s]", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes.flat[0].legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def controls_figure(trajs: dict[str, Trajectory], title: str, *, lower=None, upper=None):
+    """One panel per control, with the control box dotted when given."""
+    first = next(iter(trajs.values()))
+    n = first.n_u
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 2.8), squeeze=False)
+    for i, ax in enumerate(axes.flat):
+        for label, tr in trajs.items():
+            ax.step(tr.t, tr.u[i], where="post", label=label)
+        for bound in (lower, upper):
+            if bound is not None and np.isfinite(bound[i]):
+                ax.axhline(bound[i], color="k", ls=":", lw=1)
+        ax.set_title(_label(first.control_names, first.control_units, i, "u"), fontsize=9)
+        ax.set_xlabel("t [s]", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes.flat[0].legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def mission_plane(
+    trajs: dict[str, Trajectory],
+    title: str,
+    *,
+    ix: int = 0,
+    iz: int = 1,
+    itheta: int | None = 4,
+    altitude_offset: float = 0.0,
+    arrows: int = 12,
+    ground: float | None = 0.0,
+    circle: tuple[float, float, float] | None = None,
+):
+    """Horizontal vs vertical position with body-axis arrows (thrust direction) along the path.
+
+    The thrust of the planar lander points along (-sin theta, cos theta) in the (p_x, p_z) plane.
+    """
+    fig, ax = plt.subplots(figsize=(5.5, 4.5))
+    for label, tr in trajs.items():
+        px, pz = tr.x[ix], tr.x[iz] + altitude_offset
+        (line,) = ax.plot(px, pz, label=label)
+        if itheta is not None and arrows:
+            k = np.linspace(0, tr.t.size - 1, arrows).astype(int)
+            th = tr.x[itheta, k]
+            span = max(np.ptp(px), np.ptp(pz), 1.0)
+            ax.quiver(
+                px[k], pz[k], -np.sin(th), np.cos(th), color=line.get_color(),
+                angles="xy", scale_units="xy", scale=12 / span, width=0.004, alpha=0.7,
+            )  # fmt: skip
+    if ground is not None:
+        ax.axhline(ground, color="saddlebrown", lw=2, label="ground")
+    if circle is not None:
+        cx, cz, r = circle
+        a = np.linspace(0, np.pi, 100)
+        ax.plot(cx + r * np.cos(a), cz + r * np.sin(a), "k:", label="platform")
+    ax.set_xlabel("p_x [m]")
+    ax.set_ylabel("p_z [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def series_figure(x, series: dict[str, np.ndarray], title: str, *, xlabel: str, ylabel: str,
+                  logy: bool = False, marker: str = "o"):  # fmt: skip
+    """Several y-series against one x."""
+    fig, ax = plt.subplots(figsize=(5.5, 3.6))
+    for label, y in series.items():
+        ax.plot(x, y, marker=marker, ms=3, label=label)
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def bars_figure(groups: list[str], metrics: dict[str, list[float]], title: str, *,
+                logy: bool = True):  # fmt: skip
+    """Grouped bars: one group per entry of ``groups``, one bar per metric."""
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    width = 0.8 / max(len(metrics), 1)
+    xs = np.arange(len(groups))
+    for k, (label, values) in enumerate(metrics.items()):
+        ax.bar(xs + k * width, values, width, label=label)
+    ax.set_xticks(xs + width * (len(metrics) - 1) / 2, groups, rotation=20, fontsize=8)
+    if logy:
+        ax.set_yscale("log")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.tight_layout()
+    return fig
