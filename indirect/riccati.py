@@ -28,6 +28,7 @@ A. E. Bryson, Y.-C. Ho, *Applied Optimal Control*, 1975, sec. 5.2.
 from __future__ import annotations
 
 import time as _time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -36,7 +37,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ocp.errors import ProblemDefinitionError
-from ocp.evaluation import integrate, path_violation, trajectory_cost
+from ocp.evaluation import NumericFunction, integrate, path_violation, trajectory_cost
 from ocp.problem import OptimalControlProblem
 from ocp.result import SolveResult, SolverStats
 from ocp.status import Status
@@ -44,6 +45,7 @@ from ocp.trajectory import Trajectory
 
 __all__ = [
     "LQData",
+    "lq_data",
     "RiccatiSweep",
     "riccati_sweep",
     "simulate_closed_loop",
@@ -127,7 +129,39 @@ class LQData:
             ["Qf", "qf", "phi0"],
         )
         self.n_x, self.n_u = problem.n_x, problem.n_u
+        self.time_invariant = not any(
+            ca.depends_on(e, t) for e in at_origin([A, B, f, Q, R, N, q, r, L])
+        )
         self._rhs = self._build_rhs()
+
+    def numeric_rhs(self):
+        """``rhs(t, y) -> dy/dt`` as a plain Python callable for `solve_ivp`.
+
+        Time-invariant data (hover LTI) is evaluated once and the equations run in numpy;
+        otherwise each call evaluates the CasADi Function through its buffer
+        (`NumericFunction`), since a plain call's conversion overhead dominates for small n.
+        """
+        if not self.time_invariant:
+            fun = NumericFunction(self._rhs)
+            return lambda t, y: fun(t, y)[0].ravel()
+        n = self.n_x
+        A, B, c = (np.array(a) for a in self.dynamics(0.0))
+        Q, R, N, q, r, l0 = (np.array(a) for a in self.running(0.0))
+        c, q, r, l0 = c.ravel(), q.ravel(), r.ravel(), float(l0.item())
+        Rinv = np.linalg.inv(R)
+
+        def rhs(t, y):
+            S = y[: n * n].reshape(n, n, order="F")
+            S = 0.5 * (S + S.T)
+            v = y[n * n : n * n + n]
+            K = Rinv @ (B.T @ S + N.T)
+            k = Rinv @ (B.T @ v + r)
+            dS = -(A.T @ S + S @ A + Q - (S @ B + N) @ K)
+            dv = -((A - B @ K).T @ v + S @ c + q - K.T @ r)
+            dw = -(l0 + 2 * v @ c - k @ R @ k)
+            return np.concatenate([dS.ravel(order="F"), dv, [dw]])
+
+        return rhs
 
     def _build_rhs(self) -> ca.Function:
         """Backward RHS of (S, v, w), stacked as y = [vec(S); v; w], as one CasADi Function.
@@ -151,6 +185,19 @@ class LQData:
         dv = -(ca.mtimes((A - ca.mtimes(B, K)).T, v) + ca.mtimes(S, c) + q - ca.mtimes(K.T, r))
         dw = -(l0 + 2 * ca.dot(v, c) - ca.bilin(R, k, k))
         return ca.Function("riccati_rhs", [t, y], [ca.vertcat(ca.vec(dS), dv, dw)])
+
+
+_LQ_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def lq_data(problem: OptimalControlProblem) -> LQData:
+    """`LQData` of a problem, built once per problem object (problems are immutable)."""
+    try:
+        return _LQ_CACHE[problem]
+    except (KeyError, TypeError):
+        data = LQData(problem)
+        _LQ_CACHE[problem] = data
+        return data
 
 
 @dataclass(frozen=True, eq=False)
@@ -230,19 +277,16 @@ def riccati_sweep(
 ) -> RiccatiSweep:
     """Integrate (S, v, w) backward from tf to 0 with `scipy.integrate.solve_ivp` (DOP853).
 
-    The right-hand side is one CasADi Function of (t, y); the dense output interpolates the
-    gains for the forward pass.
+    The right-hand side is one CasADi Function of (t, y) (numpy on constant data, see
+    `LQData.numeric_rhs`); the dense output interpolates the gains for the forward pass.
     """
-    data = LQData(problem)
+    data = lq_data(problem)
     tf = problem.final_time.tf
     Qf, qf, phi0 = (np.array(a) for a in data.terminal(tf))
     y_f = np.concatenate([Qf.ravel(order="F"), qf.ravel(), np.atleast_1d(phi0).ravel()])
-    rhs = data._rhs
-
-    def fun(t, y):
-        return np.array(rhs(t, y)).ravel()
-
-    sol = solve_ivp(fun, (tf, 0.0), y_f, method="DOP853", rtol=rtol, atol=atol, dense_output=True)
+    sol = solve_ivp(
+        data.numeric_rhs(), (tf, 0.0), y_f, method="DOP853", rtol=rtol, atol=atol, dense_output=True
+    )
     if not sol.success:  # pragma: no cover - smooth linear ODE; a failure here is a bug
         raise RuntimeError(f"Riccati integration failed: {sol.message}")
     return RiccatiSweep(data=data, solution=sol.sol, t0=0.0, tf=tf, nfev=sol.nfev)
@@ -274,7 +318,7 @@ def simulate_closed_loop(
     if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
         raise ProblemDefinitionError("t_grid", "an increasing grid of >= 2 times", t_grid)
     x0 = problem.initial_state if initial_state is None else np.asarray(initial_state, float)
-    f = problem.functions.f
+    f = NumericFunction(problem.functions.f)
     pv = problem.parameter_values
     lo, hi = problem.control_lower, problem.control_upper
     X = np.zeros((problem.n_x, t.size))
@@ -283,7 +327,7 @@ def simulate_closed_loop(
     saturated = False
 
     def rate(tk, xk, uk):
-        return np.array(f(tk, xk, uk, pv)).ravel()
+        return f(tk, xk, uk, pv)[0].ravel()
 
     def command(k):
         nonlocal saturated
