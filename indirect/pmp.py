@@ -99,6 +99,7 @@ class PMPSystem:
     -----------------------------
     H : (t, x, u, lam, p) -> scalar
     Hx, Hu : (t, x, u, lam, p) -> (n_x, 1), (n_u, 1)
+    Lu : (t, x, u, p) -> dL/du;  fu_T_lam : (t, x, u, lam, p) -> (df/du)^T lam  (Hu's parts)
     control : (t, x, lam, p) -> u*, shape (n_u, 1)
     switching : (t, x, lam, p) -> S, shape (n_affine, 1)  (dH/du of the affine channels)
     canonical : (t, z, p) -> dz/dt, z = [x; lam] (2 n_x, 1), with u* substituted
@@ -141,6 +142,12 @@ class PMPSystem:
         self.H = ca.Function("H", args, [H], names, ["H"])
         self.Hx = ca.Function("Hx", args, [Hx], names, ["Hx"])
         self.Hu = ca.Function("Hu", args, [Hu], names, ["Hu"])
+        self.Lu = ca.Function(
+            "Lu", [t, x, u, p], [ca.gradient(problem.running_cost, u)], ["t", "x", "u", "p"], ["Lu"]
+        )
+        self.fu_T_lam = ca.Function(
+            "fu_T_lam", args, [ca.mtimes(ca.jacobian(problem.dynamics, u).T, lam)], names, ["v"]
+        )
 
         if minimiser is not None:
             u_star = minimiser(t, x, lam, p)

@@ -300,12 +300,15 @@ def simulate_closed_loop(
     initial_state=None,
     saturate: bool = True,
     costate: Callable[[float, np.ndarray], np.ndarray] | None = None,
+    hold: bool = True,
 ) -> tuple[Trajectory, bool]:
-    """Fixed-step RK4 of the problem's own dynamics under ``u = controller(t, x)``.
+    """Fly ``u = controller(t, x)`` on the problem's own dynamics.
 
-    The control is computed at the start of each step, clipped to the problem's control box
-    when ``saturate``, and held over the step (the seed report's simulation). ``problem`` may
-    be nonlinear: this is how a linear law is flown on the true plant.
+    With ``hold`` (default, the seed report's simulation): fixed-step RK4, the control computed
+    at the start of each step, clipped to the problem's control box when ``saturate``, and held
+    over the step. Without it: the continuous closed loop by `solve_ivp` (DOP853, rtol 1e-11),
+    sampled on ``t_grid``; this is the trajectory an LQ optimum actually is. ``problem`` may be
+    nonlinear: this is how a linear law is flown on the true plant.
 
     Returns
     -------
@@ -339,6 +342,19 @@ def simulate_closed_loop(
         U[:, k] = u
         return u
 
+    if not hold:
+
+        def closed_loop(tk, xk):
+            uk = np.asarray(controller(tk, xk), float)
+            return rate(tk, xk, np.clip(uk, lo, hi) if saturate else uk)
+
+        sol = solve_ivp(closed_loop, (t[0], t[-1]), x0, method="DOP853", t_eval=t,
+                        rtol=1e-11, atol=1e-11)  # fmt: skip
+        X[:, :] = sol.y
+        for k in range(t.size):
+            command(k)
+        return _closed_loop_trajectory(problem, t, X, U, costate), saturated
+
     for k in range(t.size - 1):
         h = t[k + 1] - t[k]
         u = command(k)
@@ -348,22 +364,18 @@ def simulate_closed_loop(
         k4 = rate(t[k] + h, X[:, k] + h * k3, u)
         X[:, k + 1] = X[:, k] + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     command(t.size - 1)  # the law's value at the final node (it acts over no step)
-    lam = (
-        None
-        if costate is None
-        else np.column_stack([costate(tk, X[:, k]) for k, tk in enumerate(t)])
-    )
-    traj = Trajectory(
-        t=t,
-        x=X,
-        u=U,
-        costate=lam,
-        state_names=problem.state_names,
-        control_names=problem.control_names,
-        state_units=problem.state_units,
-        control_units=problem.control_units,
-    )
-    return traj, saturated
+    return _closed_loop_trajectory(problem, t, X, U, costate), saturated
+
+
+def _closed_loop_trajectory(problem, t, X, U, costate) -> Trajectory:
+    lam = None
+    if costate is not None:
+        lam = np.column_stack([costate(tk, X[:, k]) for k, tk in enumerate(t)])
+    return Trajectory(
+        t=t, x=X, u=U, costate=lam,
+        state_names=problem.state_names, control_names=problem.control_names,
+        state_units=problem.state_units, control_units=problem.control_units,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -395,6 +407,7 @@ def solve_riccati(
     *,
     t_grid=None,
     saturate: bool = True,
+    hold: bool = True,
     rtol: float = 1e-10,
 ) -> RiccatiResult:
     """Solve an LQ problem by a backward Riccati sweep and a forward closed-loop RK4 pass.
@@ -407,6 +420,9 @@ def solve_riccati(
         Forward-simulation grid; default 401 uniform points on [0, tf] (seed-notes.md).
     saturate : bool
         Clip the law to the control box in the forward pass.
+    hold : bool
+        True: the seed report's RK4 with the control held over each step; False: the
+        continuous closed loop (the LQ optimum itself, used by the crosscheck).
 
     Returns
     -------
@@ -419,7 +435,7 @@ def solve_riccati(
     tf = problem.final_time.tf
     grid = np.linspace(0.0, tf, 401) if t_grid is None else np.asarray(t_grid, float)
     traj, saturated = simulate_closed_loop(
-        problem, sweep.control, grid, saturate=saturate, costate=sweep.costate
+        problem, sweep.control, grid, saturate=saturate, costate=sweep.costate, hold=hold
     )
     wall = _time.perf_counter() - start
     R = np.array(sweep.data.running(0.0)[1])

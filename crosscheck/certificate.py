@@ -1,0 +1,227 @@
+"""The PMP certificate: Pontryagin's necessary conditions checked on any solution with a costate.
+
+Given a problem and a `Trajectory` carrying a costate (from a Riccati sweep, shooting,
+collocation, or recovered from NLP/SOCP multipliers), every condition is evaluated with the
+Hamiltonian derived by AD (`indirect.PMPSystem`), library convention ``H = L + p^T f``:
+
+``costate_equation``
+    ``p(t) - p(0) + integral_0^t dH/dx ds = 0`` (the adjoint equation in integral form; the
+    integral is composite Simpson on the trajectory's grid, so no derivative of sampled data
+    is taken), max over t, relative to max |p|.
+``control_minimality``
+    ``H(t, x, u, p) - min_{v in U} H(t, x, v, p) = 0`` at every node (pointwise minimum over
+    the control set, the minimiser from `PMPSystem.control`), relative to the scale of H.
+``stationarity``
+    the box-KKT sign conditions of ``dH/du``: zero on interior arcs, ``<= 0`` at an upper bound,
+    ``>= 0`` at a lower bound (for a bang-bang channel: the sign of the switching function on
+    each saturated arc), relative to the scale of |dH/du|.
+``transversality``
+    ``p(tf) = dphi/dx + (dh/dx)^T nu``. When ``nu`` is not given it is the least-squares
+    multiplier, so the check tests the components of p(tf) tangent to the manifold.
+``free_time_hamiltonian``
+    ``H(tf) + dphi/dt + nu^T dh/dt = 0`` for a free final time.
+``hamiltonian_constant``
+    ``max H - min H = 0`` along an autonomous problem's extremal.
+
+Tolerances are derived, not chosen: each is ``safety * (err_method + err_quadrature) +
+solver_tol`` (relative), where ``err_method = (h_max / T)^order`` is the discretisation error
+model of the method that produced the solution (its declared order on its mesh) and
+``err_quadrature`` is a Richardson estimate of this module's own quadrature error (the
+cumulative Simpson integral on the grid against the same on every other node, / 15). ``safety`` (default 10) is the
+one constant, stated here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import cumulative_simpson
+
+from indirect import PMPSystem, evaluate_on_grid
+from ocp.errors import ProblemDefinitionError
+from ocp.problem import OptimalControlProblem
+from ocp.trajectory import Trajectory
+
+__all__ = ["Check", "Certificate", "certify"]
+
+SAFETY = 10.0
+
+
+@dataclass(frozen=True)
+class Check:
+    """One condition: its value, its tolerance and the verdict (both relative, dimensionless)."""
+
+    name: str
+    method: str
+    value: float
+    tolerance: float
+    detail: str = ""
+
+    @property
+    def passed(self) -> bool:
+        return bool(np.isfinite(self.value) and self.value <= self.tolerance)
+
+    def as_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "method": self.method,
+            "value": float(self.value),
+            "tolerance": float(self.tolerance),
+            "passed": self.passed,
+            "detail": self.detail,
+        }
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """All checks of one solution; ``passed`` when every one passes."""
+
+    problem_name: str
+    method: str
+    checks: tuple[Check, ...]
+    nu: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    def check(self, name: str) -> Check:
+        for c in self.checks:
+            if c.name == name:
+                return c
+        raise KeyError(name)
+
+
+def _cumulative(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Cumulative integral of rows of y (rows, N) over t from t[0] (composite Simpson, O(h^4))."""
+    if t.size < 3:
+        inc = 0.5 * np.diff(t) * (y[:, 1:] + y[:, :-1])
+        return np.concatenate([np.zeros((y.shape[0], 1)), np.cumsum(inc, axis=1)], axis=1)
+    return cumulative_simpson(y, x=t, axis=-1, initial=0.0)
+
+
+def certify(
+    problem: OptimalControlProblem,
+    trajectory: Trajectory,
+    *,
+    nu=None,
+    method: str = "",
+    order: float = 2.0,
+    solver_tolerance: float = 1e-8,
+    pmp: PMPSystem | None = None,
+    safety: float = SAFETY,
+) -> Certificate:
+    """Check the PMP conditions on ``trajectory`` (see the module docstring).
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+    trajectory : Trajectory
+        Must carry a costate, shape (n_x, N), with the library's convention p = dV/dx.
+    nu : array_like, optional
+        Terminal-manifold multipliers; least-squares estimate when omitted.
+    method : str
+        Label of the method that produced the solution.
+    order : float
+        The method's order of accuracy on this mesh (Riccati/RK4 grid: 2 for the trapezoid
+        cost; Hermite-Simpson: its costate order, ...).
+    solver_tolerance : float
+        The solver's own relative tolerance.
+    pmp : PMPSystem, optional
+        Reuse a built system (e.g. with ``singular_controls``).
+    """
+    if trajectory.costate is None:
+        raise ProblemDefinitionError("trajectory.costate", "a trajectory with a costate", None)
+    if trajectory.n_x != problem.n_x or trajectory.n_u != problem.n_u:
+        raise ProblemDefinitionError(
+            "trajectory", f"{problem.n_x} states and {problem.n_u} controls",
+            (trajectory.n_x, trajectory.n_u),
+        )  # fmt: skip
+    pmp = pmp or PMPSystem(problem)
+    t, x, u, lam = trajectory.t, trajectory.x, trajectory.u, trajectory.costate
+    pv = problem.parameter_values
+    T = max(t[-1] - t[0], np.finfo(float).tiny)
+    h = float(np.max(np.diff(t)))
+    err_method = (h / T) ** order
+
+    Hx = evaluate_on_grid(pmp.Hx, t, x, u, lam, pv)[0]
+    Hu = evaluate_on_grid(pmp.Hu, t, x, u, lam, pv)[0]
+    H = evaluate_on_grid(pmp.H, t, x, u, lam, pv)[0].ravel()
+    u_star = evaluate_on_grid(pmp.control, t, x, lam, pv)[0]
+    H_star = evaluate_on_grid(pmp.H, t, x, u_star, lam, pv)[0].ravel()
+    L = evaluate_on_grid(problem.functions.L, t, x, u, pv)[0].ravel()
+    f = evaluate_on_grid(problem.functions.f, t, x, u, pv)[0]
+    scale_p = float(np.max(np.abs(lam))) + 1e-300
+    scale_H = float(np.max(np.abs(L) + np.sum(np.abs(lam * f), axis=0))) + 1e-300
+    # |dH/du| is measured against the size of its two parts, |dL/du| + |(df/du)^T p|, which
+    # do not vanish at a stationary point (dH/du itself does).
+    Lu = evaluate_on_grid(pmp.Lu, t, x, u, pv)[0]
+    fu_p = evaluate_on_grid(pmp.fu_T_lam, t, x, u, lam, pv)[0]
+    scale_Hu = float(np.max(np.abs(Lu) + np.abs(fu_p))) + 1e-300
+
+    def tol(err_quadrature: float = 0.0) -> float:
+        return safety * (err_method + err_quadrature) + solver_tolerance
+
+    checks = []
+    # -- costate equation, integral form ------------------------------------------------
+    integral = _cumulative(t, Hx)
+    residual = lam - lam[:, :1] + integral
+    value = float(np.max(np.abs(residual))) / scale_p
+    err_q = 0.0
+    if t.size >= 7:
+        # Richardson: Simpson's error on h is (S_2h - S_h) / 15
+        idx = np.arange(0, t.size, 2)
+        coarse = _cumulative(t[idx], Hx[:, idx])
+        err_q = float(np.max(np.abs(integral[:, idx] - coarse))) / 15.0 / scale_p
+    checks.append(Check("costate_equation", method, value, tol(err_q),
+                        "max_t |p(t) - p(0) + int_0^t dH/dx| / max|p|"))  # fmt: skip
+
+    # -- minimum of H over the control set ------------------------------------------------
+    gap = H - H_star
+    checks.append(Check("control_minimality", method, float(np.max(gap)) / scale_H, tol(),
+                        "max_t (H(u) - min_v H(v)) / scale(H)"))  # fmt: skip
+
+    # -- box-KKT sign conditions of dH/du --------------------------------------------------
+    lo, hi = problem.control_lower[:, None], problem.control_upper[:, None]
+    span = np.where(
+        np.isfinite(hi - lo), hi - lo, np.maximum(np.abs(u).max(axis=1, keepdims=True), 1.0)
+    )
+    at_hi = u >= hi - 1e-6 * span
+    at_lo = u <= lo + 1e-6 * span
+    kkt = np.where(at_hi, np.maximum(Hu, 0.0), np.where(at_lo, np.maximum(-Hu, 0.0), np.abs(Hu)))
+    affine = list(pmp.structure.affine_channels)
+    if affine:
+        # On a bang-bang channel the control sits on a bound except at isolated switches;
+        # a node that straddles a switch is not a violation of the sign condition.
+        interior = ~(at_hi | at_lo)
+        kkt[affine] = np.where(interior[affine], 0.0, kkt[affine])
+    checks.append(Check("stationarity", method, float(np.max(kkt)) / scale_Hu, tol(),
+                        "box-KKT residual of dH/du / max|dH/du|"))  # fmt: skip
+
+    # -- transversality ------------------------------------------------------------------
+    tf, xf, pf = float(t[-1]), x[:, -1], lam[:, -1]
+    n_h = pmp.n_nu
+    if nu is None and n_h:
+        import casadi as ca
+
+        hx = ca.Function("hx", [problem.time, problem.state, problem.parameters],
+                         [ca.jacobian(problem.terminal_expression, problem.state)])  # fmt: skip
+        phix = ca.Function("phix", [problem.time, problem.state, problem.parameters],
+                           [ca.gradient(problem.terminal_cost, problem.state)])  # fmt: skip
+        J = np.array(hx(tf, xf, pv))
+        g = pf - np.array(phix(tf, xf, pv)).ravel()
+        nu_hat = np.linalg.lstsq(J.T, g, rcond=None)[0]
+    else:
+        nu_hat = np.zeros(n_h) if nu is None else np.asarray(nu, float).ravel()
+    res = pmp.terminal_residual(tf, xf, pf, nu_hat)
+    lam_res = res[n_h : n_h + problem.n_x]
+    checks.append(Check("transversality", method, float(np.max(np.abs(lam_res))) / scale_p,
+                        tol(), "|p(tf) - dphi/dx - (dh/dx)^T nu| / max|p|"))  # fmt: skip
+    if problem.final_time.is_free:
+        checks.append(Check("free_time_hamiltonian", method, abs(float(res[-1])) / scale_H,
+                            tol(), "|H(tf) + dphi/dt| / scale(H)"))  # fmt: skip
+    if problem.is_autonomous:
+        checks.append(Check("hamiltonian_constant", method, float(np.ptp(H)) / scale_H, tol(),
+                            "(max H - min H) / scale(H)"))  # fmt: skip
+    return Certificate(problem.name, method, tuple(checks), nu=np.asarray(nu_hat))

@@ -1,0 +1,123 @@
+"""The PMP certificate passes exact extremals and fails corrupted ones, check by check."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from crosscheck.certificate import certify
+from indirect import solve_riccati
+from ocp import FixedTime, OptimalControlProblem, TargetState, Trajectory
+from ocp.seed import regulation_problem
+
+
+@pytest.fixture(scope="module")
+def exact():
+    """The hover LQ optimum flown continuously (the Riccati law, solve_ivp at rtol 1e-11)."""
+    problem = regulation_problem(trim="hover")
+    return problem, solve_riccati(problem, hold=False).trajectory
+
+
+def _with(tr: Trajectory, **changes) -> Trajectory:
+    data = dict(t=tr.t, x=tr.x, u=tr.u, costate=tr.costate)
+    data.update(changes)
+    return Trajectory(**data)
+
+
+def test_exact_lq_extremal_passes_every_check(exact):
+    problem, tr = exact
+    cert = certify(problem, tr, method="riccati", order=2)
+    assert cert.passed, [c.as_dict() for c in cert.checks if not c.passed]
+    names = {c.name for c in cert.checks}
+    assert names == {"costate_equation", "control_minimality", "stationarity",
+                     "transversality", "hamiltonian_constant"}  # fmt: skip
+
+
+def test_rk4_held_control_is_not_an_extremal(exact):
+    """The seed report's ZOH simulation differs from the continuous optimum at O(dt)."""
+    problem, _ = exact
+    held = solve_riccati(problem, hold=True).trajectory
+    assert not certify(problem, held, order=2).check("costate_equation").passed
+
+
+def test_corrupted_costate_fails_the_costate_equation(exact):
+    problem, tr = exact
+    bad = _with(tr, costate=tr.costate * (1 + 0.01 * np.sin(tr.t / 3)))
+    assert not certify(problem, bad, order=2).check("costate_equation").passed
+
+
+def test_corrupted_control_fails_stationarity_and_minimality(exact):
+    problem, tr = exact
+    cert = certify(problem, _with(tr, u=tr.u * 1.01), order=2)
+    assert not cert.check("stationarity").passed
+    cert = certify(problem, _with(tr, u=tr.u + 5.0), order=2)
+    assert not cert.check("control_minimality").passed
+
+
+def test_corrupted_terminal_costate_fails_transversality(exact):
+    problem, tr = exact
+    lam = tr.costate.copy()
+    lam[:, -1] += 0.05 * np.abs(lam).max()
+    assert not certify(problem, _with(tr, costate=lam), order=2).check("transversality").passed
+
+
+def test_hamiltonian_drift_is_detected(exact):
+    problem, tr = exact
+    # a costate scaled by a ramp breaks the constancy of H (and the costate equation)
+    bad = _with(tr, costate=tr.costate * np.linspace(1.0, 1.05, tr.t.size))
+    assert not certify(problem, bad, order=2).check("hamiltonian_constant").passed
+
+
+def _min_time_double_integrator():
+    """min tf, dx1 = x2, dx2 = u, |u| <= 1, from (1, 0) to rest at the origin."""
+    from ocp import FreeTime
+
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u")
+    return OptimalControlProblem(
+        name="min-time-di", state=x, control=u, dynamics=ca.vertcat(x[1], u),
+        running_cost=1.0, initial_state=[1.0, 0.0],
+        final_time=FreeTime(guess=2.0, bounds=(0.5, 5.0)),
+        terminal=TargetState(indices=(0, 1), values=(0.0, 0.0)),
+        control_lower=[-1.0], control_upper=[1.0],
+    )  # fmt: skip
+
+
+def _min_time_extremal(n=401, switch_sign=1.0):
+    """Source: closed form. From (1, 0): u = -1 on [0, 1], +1 on [1, 2]; tf = 2.
+
+    PMP: H = 1 + p1 x2 + p2 u, p1 constant, dp2/dt = -p1, u = -sign(p2). Switching from
+    u = -1 to +1 at t = 1 needs p2 decreasing through 0 there, and H(tf) = 0 at x(tf) = 0,
+    u(tf) = 1 gives p2(2) = -1: so p1 = 1 and p2 = 1 - t.
+    """
+    t = np.linspace(0.0, 2.0, n)
+    u = np.where(t < 1.0, -1.0, 1.0) * switch_sign
+    x1 = np.where(t < 1.0, 1 - t**2 / 2, (t - 2) ** 2 / 2)
+    x2 = np.where(t < 1.0, -t, t - 2)
+    lam = np.vstack([np.ones_like(t), 1.0 - t])
+    return Trajectory(t=t, x=np.vstack([x1, x2]), u=u[None, :], costate=lam)
+
+
+def test_bang_bang_extremal_passes_with_switching_sign_and_free_time():
+    problem = _min_time_double_integrator()
+    cert = certify(problem, _min_time_extremal(), method="closed form", order=4)
+    assert cert.passed, [c.as_dict() for c in cert.checks if not c.passed]
+    assert cert.check("free_time_hamiltonian").value < 1e-12
+    np.testing.assert_allclose(cert.nu, [1.0, -1.0], atol=1e-12)  # nu = p(tf)
+
+
+def test_bang_bang_with_wrong_switch_sign_fails():
+    problem = _min_time_double_integrator()
+    bad = _min_time_extremal(switch_sign=-1.0)  # the control that maximises H
+    cert = certify(problem, bad, order=4)
+    assert not cert.check("control_minimality").passed
+    assert not cert.check("stationarity").passed
+
+
+def test_wrong_final_time_fails_the_free_time_condition():
+    problem = _min_time_double_integrator()
+    tr = _min_time_extremal()
+    # the same costate scaled by 2: still an adjoint solution, but H(tf) = 1 - 2 != 0
+    bad = _with(tr, costate=2 * tr.costate)
+    assert not certify(problem, bad, order=4).check("free_time_hamiltonian").passed
