@@ -27,8 +27,8 @@ Tolerances are derived, not chosen: each is ``safety * (err_method + err_quadrat
 solver_tol`` (relative), where ``err_method = (h_max / T)^order`` is the discretisation error
 model of the method that produced the solution (its declared order on its mesh) and
 ``err_quadrature`` is a Richardson estimate of this module's own quadrature error (the
-cumulative Simpson integral on the grid against the same on every other node, / 15). ``safety`` (default 10) is the
-one constant, stated here.
+cumulative Simpson integral on the grid against the same on every other node, / 15).
+``safety`` (default 10) is the one constant, stated here.
 """
 
 from __future__ import annotations

@@ -121,3 +121,19 @@ def test_wrong_final_time_fails_the_free_time_condition():
     # the same costate scaled by 2: still an adjoint solution, but H(tf) = 1 - 2 != 0
     bad = _with(tr, costate=2 * tr.costate)
     assert not certify(problem, bad, order=4).check("free_time_hamiltonian").passed
+
+
+def test_switching_times_and_comparison_of_two_samplings():
+    from crosscheck.compare import compare_trajectories, switching_times
+
+    problem = _min_time_double_integrator()
+    fine, coarse = _min_time_extremal(401), _min_time_extremal(41)
+    # Source: closed form, the single switch at t = 1 (p2 = 1 - t)
+    sw = switching_times(problem, coarse)
+    np.testing.assert_allclose(sw[0], [1.0], atol=1e-12)
+    cmp = compare_trajectories(problem, fine, coarse, cost_a=2.0, cost_b=2.0)
+    assert cmp.cost_gap == 0.0 and cmp.final_time_gap == 0.0
+    assert cmp.state_error < 1e-3 and cmp.costate_error < 1e-12
+    assert cmp.control_error == 0.0  # the switch neighbourhood is excluded
+    shifted = _with(coarse, costate=coarse.costate + np.array([[0.0], [0.1]]))
+    assert switching_times(problem, shifted)[0][0] == pytest.approx(1.1, abs=1e-12)
