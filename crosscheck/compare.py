@@ -42,10 +42,15 @@ def switching_times(problem: OptimalControlProblem, traj: Trajectory, pmp: PMPSy
             out[ch] = []
             continue
         sign = np.sign(np.where(np.abs(s) < 1e-9 * scale, 0.0, s))
-        idx = np.nonzero(sign[:-1] * sign[1:] < 0)[0]
-        ts = [
-            float(traj.t[i] - s[i] * (traj.t[i + 1] - traj.t[i]) / (s[i + 1] - s[i])) for i in idx
-        ]
+        nz = np.nonzero(sign)[0]
+        ts = []
+        for i, j in zip(nz[:-1], nz[1:]):
+            if sign[i] == sign[j]:
+                continue
+            if j == i + 1:  # a crossing inside one interval: interpolate linearly
+                ts.append(float(traj.t[i] - s[i] * (traj.t[j] - traj.t[i]) / (s[j] - s[i])))
+            else:  # S vanished on nodes i+1 .. j-1: the switch is at their centre
+                ts.append(float(0.5 * (traj.t[i + 1] + traj.t[j - 1])))
         out[ch] = ts
     return out
 
