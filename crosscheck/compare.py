@@ -95,9 +95,9 @@ def compare_trajectories(
 ) -> Comparison:
     """Compare ``b`` against ``a`` on a common normalised grid.
 
-    Near a switch of a bang-bang control the two controls legitimately differ over one mesh
-    interval; points within ``exclude_switches`` (fraction of tf) of a switch of ``a`` are left
-    out of the control error.
+    Near a switch of a bang-bang control the two controls legitimately differ over a mesh
+    interval; points within ``exclude_switches`` (fraction of tf), or two mesh intervals, of a
+    switch of ``a`` are left out of the control error.
     """
     s = np.linspace(0.0, 1.0, points)
     ta, tb = a.t[0] + s * (a.tf - a.t[0]), b.t[0] + s * (b.tf - b.t[0])
@@ -107,9 +107,10 @@ def compare_trajectories(
     switches_a = switching_times(problem, a, pmp)
     switches_b = switching_times(problem, b, pmp)
     keep = np.ones(points, bool)
+    window = max(exclude_switches * (a.tf - a.t[0]), 2 * np.diff(a.t).max(), 2 * np.diff(b.t).max())
     for ts in switches_a.values():
         for tsw in ts:
-            keep &= np.abs(ta - tsw) > exclude_switches * (a.tf - a.t[0])
+            keep &= np.abs(ta - tsw) > window
     costate_error = None
     if a.costate is not None and b.costate is not None:
         costate_error = _relative_error(a.costate_at(ta), b.costate_at(tb))
