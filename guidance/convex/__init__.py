@@ -1,3 +1,23 @@
 """guidance.convex: lossless-convexification SOCPs for powered descent (CVXPY + Clarabel)."""
 
-__all__: list[str] = []
+from guidance.convex.lcvx import (
+    HOLDS,
+    ClarabelOptions,
+    ConvexLandingGuidance,
+    LcvxResult,
+    TfEvaluation,
+    TfSearch,
+    constraint_violation,
+    solve_lcvx,
+)
+
+__all__ = [
+    "HOLDS",
+    "ClarabelOptions",
+    "ConvexLandingGuidance",
+    "LcvxResult",
+    "TfEvaluation",
+    "TfSearch",
+    "constraint_violation",
+    "solve_lcvx",
+]

@@ -1,0 +1,776 @@
+"""Lossless convexification of powered-descent guidance (A&P 2007; Blackmore et al. 2010).
+
+The min-fuel problem is solved as the SOCP P4 in the variables ``z = ln m``, ``u = T/m`` and
+the slack ``sigma >= ||u||`` (A&P 2007, problem 4, Eq. 17-22)::
+
+    minimise   -z(tf)                              (= maximise the final mass)
+    subject to x_{k+1} = Phi x_k + Gm w_k + Gp w_{k+1} + cd     (exact ZOH / FOH)
+               ||u_k|| <= sigma_k
+               mu1_k (1 - d_k + d_k^2/2) <= sigma_k <= mu2_k (1 - d_k),  d_k = z_k - z0(t_k)
+               z0(t_k) <= z_k <= ln(m_wet - alpha rho1 t_k),  z_N >= ln m_dry
+               cot(gs) ||S (r_k - r_N)|| <= e1 . (r_k - r_N)           glide slope
+               e1 . u_k >= cos(theta_p) sigma_k,  ||v_k|| <= V_max       (when enabled)
+               x_0 = [r0, v0, ln m_wet];  r_N = q, v_N = 0
+
+The landing-error problem P3 (Blackmore 2010) replaces ``r_N = q`` by ``e1.r_N = e1.q`` and
+minimises ``||S (r_N - q)||``; the following P4 bounds that distance by the P3 optimum.
+
+Each problem is a CVXPY problem built once per `ConvexLandingGuidance` and DPP-parametrised by
+the initial state, the target, the error bound and every tf-dependent coefficient (``Phi``,
+``Gm``, ``Gp``, ``cd``, the thrust and mass bounds), so neither a new initial state nor a new
+tf re-canonicalises. Clarabel is called with ``warm_start=True`` and presolve off, which lets
+CVXPY update the cached Clarabel solver's data instead of setting it up again.
+
+References
+----------
+B. Acikmese, S. R. Ploen, J. Guid. Control Dyn. 30(5), 2007, pp. 1353-1366 (problems 3-4,
+Eq. 17-22, the tf bracket of Section IV). L. Blackmore, B. Acikmese, D. P. Scharf, J. Guid.
+Control Dyn. 33(4), 2010 (problems 3 and 4). Data as used in public re-implementations.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, fields
+
+import casadi as ca
+import cvxpy as cp
+import numpy as np
+
+from guidance.convex._discretize import (
+    PARAM_NAMES,
+    Scaling,
+    choose_scaling,
+    discretization_function,
+)
+from guidance.convex._status import SOLVER_ERROR, status_from_cvxpy
+from ocp.errors import ProblemDefinitionError
+from ocp.landing import PoweredDescentProblem
+from ocp.models.point_mass import IZ3, PointMassLander
+from ocp.result import SolveResult, SolverStats
+from ocp.status import Status
+from ocp.trajectory import Trajectory
+
+__all__ = [
+    "ClarabelOptions",
+    "ConvexLandingGuidance",
+    "LcvxResult",
+    "TfEvaluation",
+    "TfSearch",
+    "HOLDS",
+    "solve_lcvx",
+]
+
+HOLDS = ("zoh", "foh")
+_MODES = ("fuel", "elastic", "error", "within")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ClarabelOptions:
+    """Clarabel settings passed through CVXPY (unknown names fail at construction).
+
+    ``tol_*`` are Clarabel's own tolerances on the *scaled* problem.
+    """
+
+    tol_gap_abs: float = 1e-9
+    tol_gap_rel: float = 1e-9
+    tol_feas: float = 1e-9
+    max_iter: int = 200
+    time_limit: float = float("inf")
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (isinstance(v, (int, float)) and v > 0):
+                raise ProblemDefinitionError(f"options.{f.name}", "a positive number", v)
+
+    def as_kwargs(self) -> dict:
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out["max_iter"] = int(out["max_iter"])
+        out["presolve_enable"] = False  # keeps Clarabel's in-place data update possible
+        return out
+
+
+@dataclass(frozen=True)
+class TfEvaluation:
+    """One SOCP of the tf search: tf [s], the scaled objective J~ = -z~_N + w miss~, its
+    envelope derivative dJ~/dtf [1/s] from the duals, the terminal miss [m] and the status."""
+
+    tf: float
+    objective: float | None
+    derivative: float | None
+    miss: float | None
+    status: Status
+
+
+@dataclass(frozen=True)
+class TfSearch:
+    """Record of a search over tf: every SOCP solved, the chosen tf and its uncertainty [s]."""
+
+    bracket: tuple[float, float]
+    evaluations: tuple[TfEvaluation, ...]
+    tf: float | None
+    step: float | None
+
+    @property
+    def solves(self) -> int:
+        """Number of SOCPs the search solved."""
+        return len(self.evaluations)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class LcvxResult(SolveResult):
+    """Outcome of a lossless-convexification solve (SI units throughout).
+
+    Attributes
+    ----------
+    trajectory : Trajectory or None
+        ``t`` (N+1,) [s]; ``x = [r, v, m]`` (7, N+1) [m, m/s, kg]; ``u = T`` (3, N+1) [N], the
+        commanded thrust ``m_k u_k`` at the nodes (ZOH repeats the last hold at t_N). ``None``
+        unless the status is a success and every constraint holds to tolerance.
+    final_time : float or None
+        tf [s].
+    fuel : float or None
+        m_wet - m(tf) [kg].
+    landing_error : float or None
+        ``||r(tf) - q||`` [m]; for ``min-error`` problems on an infeasible P3 the field is None.
+    lossless_gap : float or None
+        ``max_k (sigma_k - ||u_k||) / sigma_k`` over the control nodes (the relaxation is tight
+        when this is ~0).
+    stage : str
+        ``"P4"`` (min fuel, pinpoint), ``"P3"`` (min landing error), ``"P4-within"`` (min fuel
+        within the P3 error).
+    p3 : LcvxResult or None
+        The landing-error step that preceded a ``"P4-within"`` solve.
+    tf_search : TfSearch or None
+        The tf search, when tf was searched.
+    solves : int
+        Every SOCP solved for this result (search, P3 and P4).
+    dfuel_dtf : float or None
+        d(fuel)/d(tf) [kg/s] at this tf from the duals (envelope theorem).
+    duals : dict of str -> ndarray
+        SOCP multipliers by constraint name (CVXPY convention: ``L = J~ + y . (lhs - rhs)``),
+        in the *scaled* problem: ``dynamics`` (7, N) for ``x_{k+1} - Phi x_k - ... = 0``,
+        ``initial`` (7,), ``thrust_lower``, ``thrust_upper``, ``mass_lower``, ``mass_upper``,
+        ``terminal_*``. The scaled objective is ``-z~_N = -(ln m_N - ln m_wet)``.
+    dual_scaling : dict
+        ``L`` [m], ``V`` [m/s], ``T`` [s], ``A`` [m/s^2], ``ln_m_wet``: state ``x~ = x / D`` with
+        ``D = [L, L, L, V, V, V, 1]``; a dual ``y~`` of a scaled state equation is ``y = y~ / D``
+        per physical unit of that equation's state.
+    acceleration, sigma : ndarray
+        ``u = T/m`` (3, n_w) and ``sigma`` (n_w,) [m/s^2] at the control nodes.
+    hold : str
+        ``"zoh"`` or ``"foh"``.
+    """
+
+    final_time: float | None = None
+    fuel: float | None = None
+    landing_error: float | None = None
+    lossless_gap: float | None = None
+    stage: str = "P4"
+    p3: LcvxResult | None = None
+    tf_search: TfSearch | None = None
+    solves: int = 1
+    dfuel_dtf: float | None = None
+    duals: dict = field(default_factory=dict)
+    dual_scaling: dict = field(default_factory=dict)
+    acceleration: np.ndarray | None = None
+    sigma: np.ndarray | None = None
+    hold: str = "foh"
+    constraint_violation: dict = field(default_factory=dict)
+
+
+@dataclass
+class _Outcome:
+    status: Status
+    raw: str
+    tf: float
+    mode: str
+    X: np.ndarray | None = None
+    W: np.ndarray | None = None
+    value: float | None = None
+    duals: dict = field(default_factory=dict)
+    derivative: float | None = None
+    iterations: int | None = None
+    solver_time: float = 0.0
+    wall_time: float = 0.0
+
+
+class _Socp:
+    """One CVXPY problem of the family (mode), built once, with its parameters by name."""
+
+    def __init__(self, guidance: ConvexLandingGuidance, mode: str) -> None:
+        t0 = time.perf_counter()
+        pr = guidance.problem
+        N, n_w = pr.intervals, guidance.n_w
+        sc = guidance.scaling
+        self.mode = mode
+        P = {
+            "Phi": cp.Parameter((7, 7), name="Phi"),
+            "Gm": cp.Parameter((7, 4), name="Gm"),
+            "Gp": cp.Parameter((7, 4), name="Gp"),
+            "cd": cp.Parameter(7, name="cd"),
+            "mu1": cp.Parameter(n_w, name="mu1", nonneg=True),
+            "a": cp.Parameter(n_w, name="a", nonneg=True),
+            "b": cp.Parameter(n_w, name="b"),
+            "c1": cp.Parameter(n_w, name="c1"),
+            "mu2": cp.Parameter(n_w, name="mu2", nonneg=True),
+            "c2": cp.Parameter(n_w, name="c2"),
+            "zlo": cp.Parameter(N + 1, name="zlo"),
+            "zhi": cp.Parameter(N + 1, name="zhi"),
+            "x0": cp.Parameter(7, name="x0"),
+            "q": cp.Parameter(3, name="q"),
+        }
+        if mode == "within":
+            P["dmax"] = cp.Parameter(nonneg=True, name="dmax")
+        self.params = P
+        X = cp.Variable((7, N + 1), name="x")
+        W = cp.Variable((4, n_w), name="w")
+        self.X, self.W = X, W
+        r, v, z = X[0:3, :], X[3:6, :], X[IZ3.z, :]
+        u, sig = W[0:3, :], W[3, :]
+        zc = z[:n_w]
+        ones = np.ones((1, N))
+        if guidance.hold == "zoh":
+            rhs = P["Phi"] @ X[:, :N] + P["Gm"] @ W + cp.reshape(P["cd"], (7, 1), order="F") @ ones
+        else:
+            rhs = (
+                P["Phi"] @ X[:, :N]
+                + P["Gm"] @ W[:, :N]
+                + P["Gp"] @ W[:, 1:]
+                + cp.reshape(P["cd"], (7, 1), order="F") @ ones
+            )
+        C: dict[str, cp.Constraint] = {}
+        C["dynamics"] = X[:, 1:] == rhs
+        C["initial"] = X[:, 0] == P["x0"]
+        C["slack"] = cp.SOC(sig, u)
+        C["thrust_lower"] = (
+            P["c1"] - cp.multiply(P["mu1"], zc) + cp.square(cp.multiply(P["a"], zc) - P["b"]) <= sig
+        )
+        C["thrust_upper"] = sig <= P["c2"] - cp.multiply(P["mu2"], zc)
+        C["mass_lower"] = P["zlo"] <= z
+        C["mass_upper"] = z <= P["zhi"]
+        C["dry_mass"] = z[N] >= np.log(pr.vehicle.dry_mass) - sc.ln_m_wet
+        if pr.glide_slope_deg is not None:
+            cot = 1.0 / np.tan(np.deg2rad(pr.glide_slope_deg))
+            rel = r[:, :N] - cp.reshape(r[:, N], (3, 1), order="F") @ ones
+            C["glide_slope"] = cp.SOC(rel[0, :] / cot, rel[1:3, :], axis=0)
+        if pr.pointing_deg is not None:
+            C["pointing"] = u[0, :] >= np.cos(np.deg2rad(pr.pointing_deg)) * sig
+        if pr.max_speed is not None:
+            C["speed"] = cp.SOC(pr.max_speed / sc.V * np.ones(N + 1), v, axis=0)
+        fuel_obj = -z[N]
+        miss_h = cp.norm(r[1:3, N] - P["q"][1:3])
+        if mode == "fuel":
+            C["terminal_position"] = r[:, N] == P["q"]
+            C["terminal_velocity"] = v[:, N] == 0
+            obj = fuel_obj
+        elif mode == "elastic":
+            w = guidance.elastic_weight
+            obj = fuel_obj + w * (cp.norm(r[:, N] - P["q"]) + cp.norm(v[:, N]))
+        elif mode == "error":
+            C["terminal_altitude"] = r[0, N] == P["q"][0]
+            C["terminal_velocity"] = v[:, N] == 0
+            obj = miss_h
+        else:  # within
+            C["terminal_altitude"] = r[0, N] == P["q"][0]
+            C["terminal_velocity"] = v[:, N] == 0
+            C["terminal_error"] = miss_h <= P["dmax"]
+            obj = fuel_obj
+        self.constraints = C
+        self.problem = cp.Problem(cp.Minimize(obj), list(C.values()))
+        if not self.problem.is_dpp():  # pragma: no cover - a modelling error of ours
+            raise RuntimeError(f"the {mode} SOCP is not DPP")
+        # Canonicalise now (with placeholder values) so that the first solve is a re-solve.
+        for p in P.values():
+            p.value = np.zeros(p.shape) if p.shape else 0.0
+        self.problem.get_problem_data(cp.CLARABEL)
+        self.build_time = time.perf_counter() - t0
+
+
+class ConvexLandingGuidance:
+    """Lossless-convexification guidance for one `PoweredDescentProblem`, built once.
+
+    Parameters
+    ----------
+    problem : PoweredDescentProblem
+        The landing problem (its ``initial_position``, ``initial_velocity`` and ``target`` are
+        the defaults of `solve`; vehicle, cones and mesh are fixed at construction).
+    hold : {"foh", "zoh"}
+        First-order hold (controls linear between nodes, N+1 control nodes) or zero-order hold
+        (piecewise constant, N control nodes).
+    options : ClarabelOptions, optional
+    elastic_weight : float
+        Weight of the terminal miss (scaled units) in the elastic SOCP used by the tf search;
+        large enough to act as an exact penalty (the miss is 0 where the landing is feasible).
+
+    Notes
+    -----
+    ``solve(initial_position=..., initial_velocity=..., target=...)`` re-solves with new values
+    of CVXPY Parameters (DPP): no re-canonicalisation, and Clarabel's data is updated in place.
+    """
+
+    def __init__(
+        self,
+        problem: PoweredDescentProblem,
+        *,
+        hold: str = "foh",
+        options: ClarabelOptions | None = None,
+        elastic_weight: float = 10.0,
+    ) -> None:
+        if not isinstance(problem, PoweredDescentProblem):
+            raise ProblemDefinitionError("problem", "a PoweredDescentProblem", problem)
+        if hold not in HOLDS:
+            raise ProblemDefinitionError("hold", f"one of {HOLDS}", hold)
+        if options is None:
+            options = ClarabelOptions()
+        if not isinstance(options, ClarabelOptions):
+            raise ProblemDefinitionError("options", "ClarabelOptions", options)
+        if not (np.isfinite(elastic_weight) and elastic_weight > 0):
+            raise ProblemDefinitionError("elastic_weight", "a positive number", elastic_weight)
+        t0 = time.perf_counter()
+        self.problem = problem
+        self.hold = hold
+        self.options = options
+        self.elastic_weight = float(elastic_weight)
+        self.scaling: Scaling = choose_scaling(problem)
+        N = problem.intervals
+        self.n_w = N if hold == "zoh" else N + 1
+        lo, hi = problem.bracket
+        if problem.final_time is not None:
+            hi = max(hi, problem.final_time)
+        self._tf_max = 4.0 * hi
+        self._disc, tf_sym = discretization_function(problem, self.scaling, hold, self._tf_max)
+        self._dLdtf = self._lagrangian_derivative(tf_sym)
+        self._socps: dict[str, _Socp] = {}
+        self.build_time = time.perf_counter() - t0
+
+    # -- construction helpers -------------------------------------------------------------
+    def _lagrangian_derivative(self, tf: ca.SX) -> ca.Function:
+        """``dL/dtf`` of the tf-dependent constraint terms, by AD (the envelope theorem:
+        ``dJ*/dtf = dL/dtf`` at a primal-dual optimum, with ``L = J + sum y (lhs - rhs)``)."""
+        N, n_w = self.problem.intervals, self.n_w
+        th = dict(zip(PARAM_NAMES, self._disc(tf)))
+        X, W = ca.SX.sym("X", 7, N + 1), ca.SX.sym("W", 4, n_w)
+        Yd = ca.SX.sym("Yd", 7, N)
+        Ylo, Yhi = ca.SX.sym("Ylo", n_w), ca.SX.sym("Yhi", n_w)
+        Yzl, Yzh = ca.SX.sym("Yzl", N + 1), ca.SX.sym("Yzh", N + 1)
+        ones = ca.DM.ones(1, N)
+        rhs = ca.mtimes(th["Phi"], X[:, :N]) + ca.mtimes(th["cd"], ones)
+        if self.hold == "zoh":
+            rhs += ca.mtimes(th["Gm"], W)
+        else:
+            rhs += ca.mtimes(th["Gm"], W[:, :N]) + ca.mtimes(th["Gp"], W[:, 1:])
+        z = X[IZ3.z, :].T
+        zc, sig = z[:n_w], W[3, :].T
+        lower = th["c1"] - th["mu1"] * zc + (th["a"] * zc - th["b"]) ** 2 - sig
+        upper = sig - (th["c2"] - th["mu2"] * zc)
+        L = (
+            ca.sum1(ca.sum2(Yd * (X[:, 1:] - rhs)))
+            + ca.dot(Ylo, lower)
+            + ca.dot(Yhi, upper)
+            + ca.dot(Yzl, th["zlo"] - z)
+            + ca.dot(Yzh, z - th["zhi"])
+        )
+        return ca.Function(
+            "dLdtf", [tf, X, W, Yd, Ylo, Yhi, Yzl, Yzh], [ca.jacobian(L, tf)], {"cse": True}
+        )
+
+    def _socp(self, mode: str) -> _Socp:
+        if mode not in self._socps:
+            self._socps[mode] = _Socp(self, mode)
+        return self._socps[mode]
+
+    def prepare(self, *modes: str) -> ConvexLandingGuidance:
+        """Build (canonicalise) the SOCPs of the given modes now rather than on first use."""
+        for mode in modes or ("fuel",):
+            if mode not in _MODES:
+                raise ProblemDefinitionError("modes", f"any of {_MODES}", mode)
+            self._socp(mode)
+        return self
+
+    # -- one SOCP -------------------------------------------------------------------------
+    def _solve_socp(self, mode, tf, x0, q, dmax=None) -> _Outcome:
+        t_wall = time.perf_counter()
+        sc = self.scaling
+        if not 0 < tf <= self._tf_max:
+            raise ProblemDefinitionError("tf", f"a final time in (0, {self._tf_max:.6g}] s", tf)
+        socp = self._socp(mode)
+        vals = dict(zip(PARAM_NAMES, (np.array(v) for v in self._disc(tf))))
+        P = socp.params
+        for name in PARAM_NAMES:
+            P[name].value = vals[name].reshape(P[name].shape)
+        P["x0"].value = np.concatenate([x0[:3] / sc.L, x0[3:6] / sc.V, [0.0]])
+        P["q"].value = q / sc.L
+        if dmax is not None:
+            P["dmax"].value = dmax / sc.L
+        try:
+            socp.problem.solve(solver=cp.CLARABEL, warm_start=True, **self.options.as_kwargs())
+            raw = socp.problem.status
+        except cp.error.SolverError:
+            raw = SOLVER_ERROR
+        st = socp.problem.solver_stats
+        iters = getattr(st, "num_iters", None) if st is not None else None
+        status = status_from_cvxpy(raw, iters, self.options.max_iter)
+        out = _Outcome(status=status, raw=raw, tf=tf, mode=mode, iterations=iters)
+        out.solver_time = float(getattr(st, "solve_time", 0.0) or 0.0) if st else 0.0
+        if status.success and socp.X.value is not None:
+            out.X, out.W = np.array(socp.X.value), np.array(socp.W.value)
+            out.value = float(socp.problem.value)
+            out.duals = {
+                k: np.array(c.dual_value)
+                for k, c in socp.constraints.items()
+                if c.dual_value is not None and not isinstance(c.dual_value, list)
+            }
+            C = socp.constraints
+            try:
+                d = self._dLdtf(
+                    tf,
+                    out.X,
+                    out.W,
+                    C["dynamics"].dual_value,
+                    C["thrust_lower"].dual_value,
+                    C["thrust_upper"].dual_value,
+                    C["mass_lower"].dual_value,
+                    C["mass_upper"].dual_value,
+                )
+                out.derivative = float(d)
+            except (TypeError, RuntimeError):  # pragma: no cover - duals missing
+                out.derivative = None
+        out.wall_time = time.perf_counter() - t_wall
+        return out
+
+    # -- tf search ------------------------------------------------------------------------
+    def search_tf(self, x0=None, q=None, *, tol: float = 0.01, max_solves: int = 30) -> TfSearch:
+        """Minimise the elastic objective over tf in the problem's bracket.
+
+        The derivative ``dJ~/dtf`` of every solve comes from its duals (envelope theorem,
+        `_lagrangian_derivative`), so the search is a safeguarded secant iteration on
+        ``dJ~/dtf = 0``: a bracket ``[a, b]`` with ``J' (a) < 0 < J' (b)`` is kept, each step is
+        the secant root of the last two derivatives when it falls inside the bracket and the
+        bisection otherwise, and the search stops when the next step is shorter than ``tol``
+        [s]; that step is the reported uncertainty. An infeasible elastic SOCP can only come
+        from the mass bounds (too long a burn) or the path cones; it shrinks the bracket from
+        above.
+        """
+        x0, q = self._state_and_target(x0, q)
+        lo, hi = self.problem.bracket
+        evals: list[TfEvaluation] = []
+        a, b = lo, hi
+        pts: list[tuple[float, float]] = []  # (tf, derivative) of feasible solves
+
+        def evaluate(t: float) -> _Outcome:
+            o = self._solve_socp("elastic", t, x0, q)
+            miss = None
+            if o.X is not None:
+                rN, vN = o.X[0:3, -1] * self.scaling.L, o.X[3:6, -1] * self.scaling.V
+                miss = float(np.linalg.norm(rN - q) + np.linalg.norm(vN))
+            evals.append(TfEvaluation(t, o.value, o.derivative, miss, o.status))
+            return o
+
+        # A step inside the landing window (no terminal miss) has a smooth derivative; one
+        # outside it mostly carries the penalty's, good for its sign only.
+        inside: list[tuple[float, float]] = []
+        da = db = None
+        t_next = lo + 0.4 * (hi - lo)
+        step = None
+        while len(evals) < max_solves:
+            o = evaluate(t_next)
+            miss = evals[-1].miss
+            if o.derivative is None:
+                b, db = t_next, None
+            else:
+                pts.append((t_next, o.derivative))
+                if miss is not None and miss <= 1e-6 * self.scaling.L:
+                    inside.append((t_next, o.derivative))
+                if o.derivative < 0:
+                    a, da = t_next, o.derivative
+                else:
+                    b, db = t_next, o.derivative
+            margin = 1e-3 * (b - a)
+            cand = None
+            if len(inside) >= 2:
+                (t1, d1), (t2, d2) = inside[-2], inside[-1]
+                if d2 != d1:
+                    cand = t2 - d2 * (t2 - t1) / (d2 - d1)
+            elif len(inside) == 1:
+                t1, d1 = inside[0]
+                cand = t1 - np.sign(d1) * min(1.0, 0.05 * (hi - lo))
+            elif da is not None and db is not None:
+                cand = a - da * (b - a) / (db - da)
+            elif pts:
+                t1, d1 = pts[-1]
+                cand = t1 - np.sign(d1) * 0.1 * (hi - lo)
+            if cand is None or not (a + margin < cand < b - margin):
+                cand = 0.5 * (a + b)
+            step = abs(cand - t_next)
+            t_next = float(cand)
+            if step < tol or b - a < tol:
+                break
+        tf = t_next if pts else None
+        return TfSearch((lo, hi), tuple(evals), tf, step)
+
+    # -- public solve ---------------------------------------------------------------------
+    def _state_and_target(self, x0, q):
+        pr = self.problem
+        if x0 is None:
+            x0 = np.concatenate([pr.initial_position, pr.initial_velocity])
+        x0 = np.asarray(x0, dtype=float).ravel()
+        if x0.size != 6 or not np.all(np.isfinite(x0)):
+            raise ProblemDefinitionError("initial_state", "six finite numbers [r (m), v (m/s)]", x0)
+        q = pr.target if q is None else np.asarray(q, dtype=float).ravel()
+        if q.size != 3 or not np.all(np.isfinite(q)):
+            raise ProblemDefinitionError("target", "three finite numbers [m]", q)
+        return x0, q
+
+    def solve(
+        self,
+        tf: float | None = None,
+        *,
+        initial_position=None,
+        initial_velocity=None,
+        target=None,
+    ) -> LcvxResult:
+        """Solve the problem (P4, or P3 then P4 for ``objective="min-error"``).
+
+        Parameters
+        ----------
+        tf : float, optional
+            Final time [s]; default the problem's ``final_time``, else a tf search
+            (`search_tf`) inside ``problem.bracket``.
+        initial_position, initial_velocity : (3,) [m], [m/s], optional
+            A new initial state (default: the problem's).
+        target : (3,) [m], optional
+            A new landing target (default: the problem's).
+
+        Returns
+        -------
+        LcvxResult
+            Never raises on infeasibility: an infeasible tf gives ``Status.INFEASIBLE`` and no
+            trajectory.
+        """
+        t_start = time.perf_counter()
+        pr = self.problem
+        r0 = pr.initial_position if initial_position is None else initial_position
+        v0 = pr.initial_velocity if initial_velocity is None else initial_velocity
+        try:
+            x0 = np.concatenate([np.asarray(r0, float).ravel(), np.asarray(v0, float).ravel()])
+        except (TypeError, ValueError):
+            raise ProblemDefinitionError(
+                "initial_position", "three finite numbers [m]", r0
+            ) from None
+        x0, q = self._state_and_target(x0, target)
+        if tf is None:
+            tf = pr.final_time
+        search = None
+        if tf is None:
+            search = self.search_tf(x0, q)
+            if search.tf is None:
+                return self._failed_result(search, t_start)
+            tf = search.tf
+        else:
+            tf = float(tf)
+            if not (np.isfinite(tf) and tf > 0):
+                raise ProblemDefinitionError("tf", "a final time > 0 [s]", tf)
+        n_search = search.solves if search else 0
+        if pr.objective == "min-fuel":
+            o = self._solve_socp("fuel", tf, x0, q)
+            res = self._result(o, x0, q, "P4", search, n_search + 1, t_start)
+            return res
+        o3 = self._solve_socp("error", tf, x0, q)
+        p3 = self._result(o3, x0, q, "P3", None, 1, t_start)
+        if not o3.status.success:
+            return _replace(p3, tf_search=search, solves=n_search + 1)
+        d_star = float(o3.value) * self.scaling.L
+        # Source of the margin: Clarabel's feasibility tolerance on the scaled problem; the
+        # bound is relaxed by a nanometre-scale amount so that P4 is not infeasible by round-off.
+        o4 = self._solve_socp("within", tf, x0, q, dmax=d_star * (1 + 1e-7) + 1e-7)
+        return self._result(o4, x0, q, "P4-within", search, n_search + 2, t_start, p3=p3)
+
+    # -- results --------------------------------------------------------------------------
+    def _failed_result(self, search: TfSearch, t_start: float) -> LcvxResult:
+        last = search.evaluations[-1].status if search.evaluations else Status.INFEASIBLE
+        status = last if not last.success else Status.INFEASIBLE
+        return LcvxResult(
+            problem_name=self.problem.name,
+            method="lcvx",
+            status=status,
+            trajectory=None,
+            cost=None,
+            stats=SolverStats(backend="clarabel", raw_status=None, wall_time=0.0),
+            detail=f"no feasible tf found in the bracket {search.bracket} s",
+            tf_search=search,
+            solves=search.solves,
+            hold=self.hold,
+        )
+
+    def _result(self, o: _Outcome, x0, q, stage, search, solves, t_start, p3=None) -> LcvxResult:
+        sc = self.scaling
+        pr = self.problem
+        veh = pr.vehicle
+        N = pr.intervals
+        stats = SolverStats(
+            backend="clarabel",
+            raw_status=o.raw,
+            iterations=o.iterations,
+            wall_time=o.wall_time,
+            solver_time=o.solver_time,
+            build_time=self.build_time + sum(s.build_time for s in self._socps.values()),
+            extra={
+                "socp_solves": solves,
+                "total_time": time.perf_counter() - t_start,
+                "scaling": {"L": sc.L, "V": sc.V, "T": sc.T, "A": sc.A},
+            },
+        )
+        common = dict(
+            problem_name=pr.name,
+            method="lcvx",
+            stats=stats,
+            stage=stage,
+            p3=p3,
+            tf_search=search,
+            solves=solves,
+            hold=self.hold,
+            final_time=o.tf,
+            dual_scaling={"L": sc.L, "V": sc.V, "T": sc.T, "A": sc.A, "ln_m_wet": sc.ln_m_wet},
+        )
+        if not o.status.success or o.X is None:
+            detail = {
+                "P3": f"no landing with zero final velocity exists at tf = {o.tf:.6g} s",
+            }.get(stage, f"no landing satisfies every constraint at tf = {o.tf:.6g} s")
+            if o.status is not Status.INFEASIBLE:
+                detail = f"CVXPY/Clarabel status {o.raw!r} at tf = {o.tf:.6g} s"
+            return LcvxResult(status=o.status, trajectory=None, cost=None, detail=detail, **common)
+        X, W = o.X, o.W
+        t = np.linspace(0.0, o.tf, N + 1)
+        r, v = X[0:3] * sc.L, X[3:6] * sc.V
+        m = np.exp(X[IZ3.z] + sc.ln_m_wet)
+        acc, sig = W[0:3] * sc.A, W[3] * sc.A
+        n_w = self.n_w
+        thrust = acc * m[:n_w]
+        if self.hold == "zoh":
+            thrust = np.hstack([thrust, thrust[:, -1:]])
+        traj = Trajectory(
+            t=t,
+            x=np.vstack([r, v, m]),
+            u=thrust,
+            state_names=PointMassLander.state_names,
+            control_names=PointMassLander.control_names,
+            state_units=PointMassLander.state_units,
+            control_units=PointMassLander.control_units,
+            meta={"hold": self.hold, "stage": stage},
+        )
+        gap = float(np.max((sig - np.linalg.norm(acc, axis=0)) / sig))
+        fuel = float(veh.wet_mass - m[-1])
+        err = float(np.linalg.norm(r[:, -1] - q))
+        dfuel = None
+        if o.derivative is not None and o.mode in ("fuel", "within"):
+            # J~ = -z~_N so fuel = m_wet (1 - exp(-J~)); d fuel / d tf = m_N dJ~/dtf.
+            dfuel = float(m[-1] * o.derivative)
+        viol = constraint_violation(pr, traj, x0=x0, target=q, stage=stage, hold=self.hold)
+        status, detail = o.status, ""
+        worst = max(viol.values())
+        if worst > _VIOLATION_TOL or (stage != "P3" and gap > _GAP_TOL):
+            status = Status.CONSTRAINT_VIOLATED
+            detail = (
+                f"largest relative constraint violation {worst:.3g}, lossless gap {gap:.3g}; "
+                "the trajectory is withheld"
+            )
+            traj = None
+        cost = float(o.value) * (sc.L if stage == "P3" else 1.0)
+        if stage != "P3":
+            cost = fuel
+        return LcvxResult(
+            status=status,
+            trajectory=traj,
+            cost=cost,
+            detail=detail,
+            fuel=fuel,
+            landing_error=err,
+            lossless_gap=gap,
+            dfuel_dtf=dfuel,
+            duals=o.duals,
+            acceleration=acc,
+            sigma=sig,
+            constraint_violation=viol,
+            **common,
+        )
+
+
+#: Relative violation above which a trajectory is withheld (Clarabel solves the scaled problem
+#: to ~1e-9; the conservative thrust bounds add no violation).
+_VIOLATION_TOL = 1e-6
+#: Lossless gap above which the relaxation is not tight and the trajectory is withheld.
+_GAP_TOL = 1e-5
+
+
+def _replace(res: LcvxResult, **kw) -> LcvxResult:
+    from dataclasses import replace
+
+    return replace(res, **kw)
+
+
+def constraint_violation(
+    problem: PoweredDescentProblem,
+    trajectory: Trajectory,
+    *,
+    x0=None,
+    target=None,
+    stage: str = "P4",
+    hold: str = "foh",
+) -> dict[str, float]:
+    """Largest relative violation of each constraint at the nodes of a physical trajectory.
+
+    Thrust bounds relative to rho2, glide slope and terminal position relative to the initial
+    distance, velocities relative to the initial speed (each floored at 1 unit), mass relative
+    to m_wet. Returns ``{name: violation >= 0}``.
+    """
+    pr, veh = problem, problem.vehicle
+    x0 = np.concatenate([pr.initial_position, pr.initial_velocity]) if x0 is None else x0
+    q = pr.target if target is None else np.asarray(target, float)
+    x, T = trajectory.x, trajectory.u
+    r, v, m = x[0:3], x[3:6], x[6]
+    tn = np.linalg.norm(T, axis=0)
+    dist = max(np.linalg.norm(x0[:3] - q), 1.0)
+    speed = max(np.linalg.norm(x0[3:6]), 1.0)
+    out = {
+        "thrust_min": max(0.0, np.max(veh.thrust_min - tn)) / veh.thrust_max,
+        "thrust_max": max(0.0, np.max(tn - veh.thrust_max)) / veh.thrust_max,
+        "dry_mass": max(0.0, veh.dry_mass - float(np.min(m))) / veh.wet_mass,
+        "initial": float(
+            max(np.max(np.abs(r[:, 0] - x0[:3])) / dist, np.max(np.abs(v[:, 0] - x0[3:6])) / speed)
+        ),
+        "terminal_velocity": float(np.max(np.abs(v[:, -1]))) / speed,
+    }
+    if stage == "P4":
+        out["terminal_position"] = float(np.max(np.abs(r[:, -1] - q))) / dist
+    else:
+        out["terminal_altitude"] = abs(float(r[0, -1] - q[0])) / dist
+    if pr.glide_slope_deg is not None:
+        cot = 1.0 / np.tan(np.deg2rad(pr.glide_slope_deg))
+        rel = r - r[:, -1:]
+        g = cot * np.linalg.norm(rel[1:3], axis=0) - rel[0]
+        out["glide_slope"] = max(0.0, float(np.max(g))) / dist
+    if pr.pointing_deg is not None:
+        g = tn * np.cos(np.deg2rad(pr.pointing_deg)) - T[0]
+        out["pointing"] = max(0.0, float(np.max(g))) / veh.thrust_max
+    if pr.max_speed is not None:
+        g = np.linalg.norm(v, axis=0) - pr.max_speed
+        out["speed"] = max(0.0, float(np.max(g))) / pr.max_speed
+    return {k: float(val) for k, val in out.items()}
+
+
+def solve_lcvx(
+    problem: PoweredDescentProblem,
+    *,
+    tf: float | None = None,
+    hold: str = "foh",
+    options: ClarabelOptions | None = None,
+) -> LcvxResult:
+    """Solve a `PoweredDescentProblem` by lossless convexification (the common case).
+
+    ``min-fuel``: P4 at ``tf`` (or at the tf found by the search in the problem's bracket).
+    ``min-error``: P3 (minimum landing error) then P4 within that error. See
+    `ConvexLandingGuidance` for repeated solves.
+    """
+    return ConvexLandingGuidance(problem, hold=hold, options=options).solve(tf)
