@@ -10,7 +10,7 @@ Problem (A&P 2007, problem 1; Blackmore et al. 2010, problems 3 and 4), frame e1
     minimise   -m(tf)                           (min-fuel; min-error: ||E (r(tf) - q)|| first)
     subject to dr/dt = v,  dv/dt = g + T/m - 2 w x v - w x (w x r),  dm/dt = -alpha ||T||
                rho1 <= ||T|| <= rho2,  m(tf) >= m_dry
-               ||S (r - r(tf))|| cot(gs) <= e1 . (r - r(tf))        glide slope (apex: landing point)
+               ||S (r - r(tf))|| cot(gs) <= e1 . (r - r(tf))      glide slope, apex r(tf)
                e1 . T >= ||T|| cos(theta_p)                           thrust pointing (optional)
                ||v|| <= V_max                                         speed bound (optional)
                r(0) = r0, v(0) = v0, m(0) = m_wet;  r(tf) = q, v(tf) = 0 (min-fuel)

@@ -53,5 +53,5 @@ def mars_min_error(intervals: int = 50) -> PoweredDescentProblem:
         glide_slope_deg=86.0,
         intervals=intervals,
         objective="min-error",
-        description="Blackmore, Acikmese & Scharf 2010 Mars landing, minimum landing error (P3, P4)",
+        description="Blackmore, Acikmese & Scharf 2010 Mars landing, min landing error (P3, P4)",
     )
