@@ -10,14 +10,17 @@ from guidance.convex.lcvx import (
     constraint_violation,
     solve_lcvx,
 )
+from guidance.convex.resimulate import Resimulation, resimulate
 
 __all__ = [
     "HOLDS",
     "ClarabelOptions",
     "ConvexLandingGuidance",
     "LcvxResult",
+    "Resimulation",
     "TfEvaluation",
     "TfSearch",
     "constraint_violation",
+    "resimulate",
     "solve_lcvx",
 ]

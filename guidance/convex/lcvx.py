@@ -31,6 +31,7 @@ Control Dyn. 33(4), 2010 (problems 3 and 4). Data as used in public re-implement
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field, fields
 
 import casadi as ca
@@ -101,6 +102,7 @@ class TfEvaluation:
     derivative: float | None
     miss: float | None
     status: Status
+    solver_time: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -116,6 +118,11 @@ class TfSearch:
     def solves(self) -> int:
         """Number of SOCPs the search solved."""
         return len(self.evaluations)
+
+    @property
+    def solver_time(self) -> float:
+        """Sum of Clarabel's own solve times over the search [s]."""
+        return float(sum(e.solver_time for e in self.evaluations))
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -405,7 +412,10 @@ class ConvexLandingGuidance:
         if dmax is not None:
             P["dmax"].value = dmax / sc.L
         try:
-            socp.problem.solve(solver=cp.CLARABEL, warm_start=True, **self.options.as_kwargs())
+            with warnings.catch_warnings():
+                # "Solution may be inaccurate": the status (SOLVED_INACCURATE) says so.
+                warnings.simplefilter("ignore", UserWarning)
+                socp.problem.solve(solver=cp.CLARABEL, warm_start=True, **self.options.as_kwargs())
             raw = socp.problem.status
         except cp.error.SolverError:
             raw = SOLVER_ERROR
@@ -465,7 +475,7 @@ class ConvexLandingGuidance:
             if o.X is not None:
                 rN, vN = o.X[0:3, -1] * self.scaling.L, o.X[3:6, -1] * self.scaling.V
                 miss = float(np.linalg.norm(rN - q) + np.linalg.norm(vN))
-            evals.append(TfEvaluation(t, o.value, o.derivative, miss, o.status))
+            evals.append(TfEvaluation(t, o.value, o.derivative, miss, o.status, o.solver_time))
             return o
 
         # A step inside the landing window (no terminal miss) has a smooth derivative; one
@@ -573,19 +583,36 @@ class ConvexLandingGuidance:
             if not (np.isfinite(tf) and tf > 0):
                 raise ProblemDefinitionError("tf", "a final time > 0 [s]", tf)
         n_search = search.solves if search else 0
+        t_prior = search.solver_time if search else 0.0
         if pr.objective == "min-fuel":
             o = self._solve_socp("fuel", tf, x0, q)
-            res = self._result(o, x0, q, "P4", search, n_search + 1, t_start)
+            res = self._result(o, x0, q, "P4", search, n_search + 1, t_start, t_prior=t_prior)
+            if search is not None and not res.success:
+                best = min(
+                    (e for e in search.evaluations if e.miss is not None),
+                    key=lambda e: e.miss,
+                    default=None,
+                )
+                if best is not None and best.miss > 1e-6 * self.scaling.L:
+                    res = _replace(
+                        res,
+                        detail=res.detail + f"; the target is out of reach (the elastic search "
+                        f"misses it by {best.miss:.4g} m or more); objective 'min-error' "
+                        "lands as close as possible",
+                    )
             return res
         o3 = self._solve_socp("error", tf, x0, q)
-        p3 = self._result(o3, x0, q, "P3", None, 1, t_start)
+        p3 = self._result(o3, x0, q, "P3", search, n_search + 1, t_start, t_prior=t_prior)
         if not o3.status.success:
-            return _replace(p3, tf_search=search, solves=n_search + 1)
+            return p3
         d_star = float(o3.value) * self.scaling.L
         # Source of the margin: Clarabel's feasibility tolerance on the scaled problem; the
         # bound is relaxed by a nanometre-scale amount so that P4 is not infeasible by round-off.
         o4 = self._solve_socp("within", tf, x0, q, dmax=d_star * (1 + 1e-7) + 1e-7)
-        return self._result(o4, x0, q, "P4-within", search, n_search + 2, t_start, p3=p3)
+        t_prior += o3.solver_time
+        return self._result(
+            o4, x0, q, "P4-within", search, n_search + 2, t_start, p3=p3, t_prior=t_prior
+        )
 
     # -- results --------------------------------------------------------------------------
     def _failed_result(self, search: TfSearch, t_start: float) -> LcvxResult:
@@ -604,7 +631,9 @@ class ConvexLandingGuidance:
             hold=self.hold,
         )
 
-    def _result(self, o: _Outcome, x0, q, stage, search, solves, t_start, p3=None) -> LcvxResult:
+    def _result(
+        self, o: _Outcome, x0, q, stage, search, solves, t_start, p3=None, t_prior=0.0
+    ) -> LcvxResult:
         sc = self.scaling
         pr = self.problem
         veh = pr.vehicle
@@ -618,6 +647,7 @@ class ConvexLandingGuidance:
             build_time=self.build_time + sum(s.build_time for s in self._socps.values()),
             extra={
                 "socp_solves": solves,
+                "solver_time_total": t_prior + o.solver_time,
                 "total_time": time.perf_counter() - t_start,
                 "scaling": {"L": sc.L, "V": sc.V, "T": sc.T, "A": sc.A},
             },
