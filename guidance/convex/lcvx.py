@@ -64,6 +64,8 @@ __all__ = [
 
 HOLDS = ("zoh", "foh")
 _MODES = ("fuel", "elastic", "error", "within")
+#: Relative slack on the P3 landing error given to the following P4 (1.7 cm on 1.7 km).
+P4_ERROR_MARGIN = 1e-5
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -606,9 +608,10 @@ class ConvexLandingGuidance:
         if not o3.status.success:
             return p3
         d_star = float(o3.value) * self.scaling.L
-        # Source of the margin: Clarabel's feasibility tolerance on the scaled problem; the
-        # bound is relaxed by a nanometre-scale amount so that P4 is not infeasible by round-off.
-        o4 = self._solve_socp("within", tf, x0, q, dmax=d_star * (1 + 1e-7) + 1e-7)
+        # At the P3 optimum the P4 feasible set has (nearly) empty interior (typically the
+        # propellant is exhausted exactly), which an interior-point method solves only
+        # inaccurately; P4 is therefore given the bound d* (1 + P4_ERROR_MARGIN).
+        o4 = self._solve_socp("within", tf, x0, q, dmax=d_star * (1 + P4_ERROR_MARGIN) + 1e-9)
         t_prior += o3.solver_time
         return self._result(
             o4, x0, q, "P4-within", search, n_search + 2, t_start, p3=p3, t_prior=t_prior

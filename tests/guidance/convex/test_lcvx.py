@@ -1,0 +1,221 @@
+"""Lossless convexification on the Mars examples: tightness, feasibility, tf, mesh, P3/P4."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from guidance.convex import (
+    ClarabelOptions,
+    ConvexLandingGuidance,
+    LcvxResult,
+    resimulate,
+    solve_lcvx,
+)
+from guidance.convex.lcvx import P4_ERROR_MARGIN
+from ocp.errors import ProblemDefinitionError
+from ocp.result import SolveResult
+from ocp.seed.mars import mars_min_error, mars_min_fuel
+from ocp.status import Status
+
+# Source: issue 5, "the relaxation is tight (gap <= 1e-6 relative) at every minimum-fuel optimum".
+GAP_TOL = 1e-6
+
+
+@pytest.fixture(scope="module")
+def mars50():
+    return ConvexLandingGuidance(mars_min_fuel(50))
+
+
+@pytest.fixture(scope="module")
+def optimum(mars50):
+    return mars50.solve()
+
+
+def test_mars_min_fuel_solves_tight_and_feasible(optimum, mars50, feasible):
+    res = optimum
+    assert isinstance(res, LcvxResult) and isinstance(res, SolveResult)
+    assert res.status is Status.SOLVED, res.message
+    assert res.lossless_gap <= GAP_TOL
+    feasible(mars50.problem, res.trajectory)
+    lo, hi = mars50.problem.paper_bracket
+    assert lo < res.final_time < hi
+    # Source: data file: 400 kg of propellant; a landing needs some of it.
+    assert 0 < res.fuel <= 400.0 + 1e-6
+    np.testing.assert_allclose(res.cost, res.fuel)
+    assert res.trajectory.x.shape == (7, 51) and res.trajectory.u.shape == (3, 51)
+    assert res.trajectory.costate is None
+    assert res.duals["dynamics"].shape == (7, 50)
+    assert res.stats.backend == "clarabel" and res.stats.raw_status == "optimal"
+    assert res.tf_search.solves <= 12 and res.solves == res.tf_search.solves + 1
+
+
+def test_tf_is_located_to_a_hundredth_of_a_second(optimum, mars50):
+    tf = optimum.final_time
+    left, right = mars50.solve(tf - 0.01), mars50.solve(tf + 0.01)
+    # The fuel's derivative changes sign across tf* +- 0.01 s: the minimiser lies in between.
+    assert left.dfuel_dtf < 0 < right.dfuel_dtf
+    # Fuel at the neighbours is no lower (to Clarabel's accuracy, ~1e-9 of m_wet).
+    assert min(left.fuel, right.fuel) >= optimum.fuel - 2e-6
+
+
+@pytest.mark.parametrize("tf", [76.0, 80.0])
+def test_envelope_derivative_matches_neighbouring_solves(mars50, tf):
+    d = 0.02
+    central = (mars50.solve(tf + d).fuel - mars50.solve(tf - d).fuel) / (2 * d)
+    # Central-difference error ~ f''' d^2 / 6, far below 1e-3 kg/s here.
+    np.testing.assert_allclose(mars50.solve(tf).dfuel_dtf, central, rtol=1e-3, atol=1e-4)
+
+
+@pytest.mark.parametrize("tf", [10.0, 20.0, 60.0, 120.0])
+def test_tf_outside_the_window_is_infeasible_not_an_exception(mars50, tf):
+    # 10 s is below the paper's t_min = 14.2 s; 20 and 60 s are too short to stop on target,
+    # 120 s too long for the propellant at rho1 (the window is ~75-81 s).
+    res = mars50.solve(tf)
+    assert res.status is Status.INFEASIBLE
+    assert res.trajectory is None and res.fuel is None and not res.success
+    assert f"{tf:.6g}" in res.message
+
+
+def test_fuel_converges_with_the_mesh_and_zoh_meets_foh(optimum):
+    tf = optimum.final_time
+    Ns = (40, 80, 160)  # ZOH at 20 intervals cannot land at tf* (its window is narrower)
+    fuel = {h: [] for h in ("foh", "zoh")}
+    miss = []
+    for N in Ns:
+        p = mars_min_fuel(N)
+        for hold in fuel:
+            r = ConvexLandingGuidance(p, hold=hold).solve(tf)
+            assert r.status is Status.SOLVED and r.lossless_gap <= GAP_TOL
+            fuel[hold].append(r.fuel)
+            if hold == "foh":
+                miss.append(resimulate(p, r.trajectory, hold="foh").position_miss)
+    foh, zoh = np.array(fuel["foh"]), np.array(fuel["zoh"])
+    d = np.abs(np.diff(foh))
+    assert d[1] < 0.5 * d[0], foh  # differences shrink (second order: ~1/4)
+    gap = np.abs(zoh - foh)
+    assert gap[1] < 0.7 * gap[0] and gap[2] < 0.7 * gap[1], (zoh, foh)
+    # Re-simulated miss shrinks with refinement (FOH thrust: ~1/4 per doubling) and is small.
+    assert miss[1] < 0.5 * miss[0] and miss[2] < 0.5 * miss[1], miss
+    assert miss[0] < 1.0
+
+
+def test_reachable_target_has_zero_landing_error(feasible):
+    p = mars_min_error(40)
+    res = solve_lcvx(p)
+    assert res.status is Status.SOLVED and res.stage == "P4-within"
+    assert res.p3.status is Status.SOLVED and res.p3.stage == "P3"
+    assert res.p3.landing_error < 1e-3  # m: the target is reachable
+    assert res.landing_error < 1e-3 and res.lossless_gap <= GAP_TOL
+    feasible(p, res.trajectory)
+    # With zero landing error, P4-within is the pinpoint P4 at the same tf.
+    pin = solve_lcvx(replace(p, objective="min-fuel"), tf=res.final_time)
+    np.testing.assert_allclose(res.fuel, pin.fuel, rtol=0, atol=1e-3)
+
+
+@pytest.fixture(scope="module")
+def far():
+    # r0 moved 5 km downrange: out of reach for the 400 kg of propellant.
+    return replace(mars_min_error(40), initial_position=[1500.0, 0.0, 5000.0])
+
+
+@pytest.fixture(scope="module")
+def far_result(far):
+    return solve_lcvx(far)
+
+
+def test_unreachable_target_gives_min_error_then_lands_that_far(far, far_result, feasible):
+    res = far_result
+    assert res.p3.status is Status.SOLVED
+    d_star = res.p3.landing_error
+    assert d_star > 100.0  # m: clearly out of reach
+    assert res.success and res.stage == "P4-within", res.message
+    # P4 is bounded by d* (1 + P4_ERROR_MARGIN); it cannot land closer than the P3 minimum.
+    # Tolerance 1e-4 m: Clarabel's feasibility tolerance 1e-9 on the scaled length (10 km here).
+    assert d_star - 1e-4 <= res.landing_error <= d_star * (1 + P4_ERROR_MARGIN) + 1e-4
+    assert res.lossless_gap <= GAP_TOL
+    feasible(far, res.trajectory, pinpoint=False)
+    # The pinpoint problem is infeasible and says the target is out of reach.
+    pin = solve_lcvx(replace(far, objective="min-fuel"))
+    assert pin.status is Status.INFEASIBLE and "out of reach" in pin.message
+
+
+def test_p3_error_is_minimal_at_its_tf(far, far_result):
+    tf = far_result.final_time
+    g = ConvexLandingGuidance(replace(far, objective="min-fuel"))
+    landing = far_result.trajectory.x[0:3, -1]
+    # Landing exactly where P4 landed is feasible ...
+    assert g.solve(tf, target=landing).success
+    # ... but 1 % closer to the target along the same line is not (P3 was the minimum).
+    closer = 0.99 * landing + 0.01 * far.target
+    assert g.solve(tf, target=closer).status is Status.INFEASIBLE
+
+
+def test_p3_at_an_infeasible_tf_is_reported(far):
+    res = ConvexLandingGuidance(far).solve(15.0)
+    assert res.status is Status.INFEASIBLE and res.stage == "P3" and res.trajectory is None
+
+
+def test_resolve_with_new_state_equals_a_fresh_build(mars50):
+    r0, v0, tf = [1600.0, 150.0, 1900.0], [-70.0, 5.0, 95.0], 78.0
+    again = mars50.solve(tf, initial_position=r0, initial_velocity=v0)
+    fresh = solve_lcvx(replace(mars50.problem, initial_position=r0, initial_velocity=v0), tf=tf)
+    assert again.status is fresh.status is Status.SOLVED
+    np.testing.assert_allclose(again.fuel, fresh.fuel, rtol=1e-8)
+    for mode in ("fuel", "elastic"):
+        assert mars50._socp(mode).problem.is_dpp()
+
+
+def test_planet_rotation_is_in_the_discretization(feasible):
+    # An exaggerated rate (1e-3 rad/s about e3) makes the Coriolis term matter.
+    rot = replace(mars_min_fuel(50).vehicle, planet_rate=(0.0, 0.0, 1e-3))
+    p = replace(mars_min_fuel(50), vehicle=rot)
+    res = solve_lcvx(p, tf=78.0)
+    assert res.status is Status.SOLVED and res.lossless_gap <= GAP_TOL
+    feasible(p, res.trajectory)
+    own = resimulate(p, res.trajectory).position_miss
+    plain = solve_lcvx(mars_min_fuel(50), tf=78.0)
+    ignored = resimulate(p, plain.trajectory).position_miss
+    assert own < 1.0 and ignored > 20 * own, (own, ignored)
+
+
+def test_pointing_cone_and_speed_bound_hold(feasible):
+    p = replace(mars_min_fuel(40), pointing_deg=80.0, max_speed=130.0)
+    res = solve_lcvx(p, tf=78.0)
+    assert res.status is Status.SOLVED and res.lossless_gap <= GAP_TOL
+    feasible(p, res.trajectory)
+    tight = solve_lcvx(replace(p, max_speed=100.0), tf=78.0)  # below ||v0|| = 125 m/s
+    assert tight.status is Status.INFEASIBLE
+
+
+def test_zoh_repeats_the_last_hold(feasible):
+    p = mars_min_fuel(30)
+    res = solve_lcvx(p, tf=78.0, hold="zoh")
+    assert res.status is Status.SOLVED and res.lossless_gap <= GAP_TOL
+    assert res.acceleration.shape == (3, 30)
+    np.testing.assert_array_equal(res.trajectory.u[:, -1], res.trajectory.u[:, -2])
+    feasible(p, res.trajectory)
+
+
+@pytest.mark.parametrize(
+    ("call", "field"),
+    [
+        (lambda: ConvexLandingGuidance(mars_min_fuel(10), hold="rk4"), "hold"),
+        (lambda: ConvexLandingGuidance("mars"), "problem"),
+        (lambda: ConvexLandingGuidance(mars_min_fuel(10), options={"max_iter": 3}), "options"),
+        (lambda: ClarabelOptions(max_iter=0), "options.max_iter"),
+        (lambda: ConvexLandingGuidance(mars_min_fuel(10)).solve(-1.0), "tf"),
+        (lambda: ConvexLandingGuidance(mars_min_fuel(10)).solve(1e5), "tf"),
+        (
+            lambda: ConvexLandingGuidance(mars_min_fuel(10)).solve(70.0, initial_position=[1, 2]),
+            "initial_state",
+        ),
+        (lambda: ConvexLandingGuidance(mars_min_fuel(10)).solve(70.0, target=[0, 0]), "target"),
+    ],
+)
+def test_bad_input_names_the_field(call, field):
+    with pytest.raises(ProblemDefinitionError) as err:
+        call()
+    assert err.value.field == field
