@@ -219,11 +219,11 @@ class _Socp:
             "Gm": cp.Parameter((7, 4), name="Gm"),
             "Gp": cp.Parameter((7, 4), name="Gp"),
             "cd": cp.Parameter(7, name="cd"),
-            "mu1": cp.Parameter(n_w, name="mu1", nonneg=True),
-            "a": cp.Parameter(n_w, name="a", nonneg=True),
+            "mu1": cp.Parameter(n_w, name="mu1"),
+            "a": cp.Parameter(n_w, name="a"),
             "b": cp.Parameter(n_w, name="b"),
             "c1": cp.Parameter(n_w, name="c1"),
-            "mu2": cp.Parameter(n_w, name="mu2", nonneg=True),
+            "mu2": cp.Parameter(n_w, name="mu2"),
             "c2": cp.Parameter(n_w, name="c2"),
             "zlo": cp.Parameter(N + 1, name="zlo"),
             "zhi": cp.Parameter(N + 1, name="zhi"),
@@ -231,7 +231,7 @@ class _Socp:
             "q": cp.Parameter(3, name="q"),
         }
         if mode == "within":
-            P["dmax"] = cp.Parameter(nonneg=True, name="dmax")
+            P["dmax"] = cp.Parameter(name="dmax")
         self.params = P
         X = cp.Variable((7, N + 1), name="x")
         W = cp.Variable((4, n_w), name="w")
@@ -294,6 +294,7 @@ class _Socp:
         for p in P.values():
             p.value = np.zeros(p.shape) if p.shape else 0.0
         self.problem.get_problem_data(cp.CLARABEL)
+        self.tf: float | None = None  # the tf whose coefficients the Parameters hold
         self.build_time = time.perf_counter() - t0
 
 
@@ -405,10 +406,12 @@ class ConvexLandingGuidance:
         if not 0 < tf <= self._tf_max:
             raise ProblemDefinitionError("tf", f"a final time in (0, {self._tf_max:.6g}] s", tf)
         socp = self._socp(mode)
-        vals = dict(zip(PARAM_NAMES, (np.array(v) for v in self._disc(tf))))
         P = socp.params
-        for name in PARAM_NAMES:
-            P[name].value = vals[name].reshape(P[name].shape)
+        if socp.tf != tf:  # tf-dependent coefficients are only re-set when tf changes
+            vals = dict(zip(PARAM_NAMES, (np.array(v) for v in self._disc(tf))))
+            for name in PARAM_NAMES:
+                P[name].value = vals[name].reshape(P[name].shape)
+            socp.tf = tf
         P["x0"].value = np.concatenate([x0[:3] / sc.L, x0[3:6] / sc.V, [0.0]])
         P["q"].value = q / sc.L
         if dmax is not None:
