@@ -219,3 +219,62 @@ def test_bad_input_names_the_field(call, field):
     with pytest.raises(ProblemDefinitionError) as err:
         call()
     assert err.value.field == field
+
+
+def test_gap_measure_flags_a_loose_relaxation():
+    # Source: convex-landing-data.md: "In the landing-error step (P3) the optimum is not unique
+    # when the target is reachable, so the check belongs on the P4 step." P3 need not be tight;
+    # the measure must see it (a gap check that cannot fail is worthless).
+    res = ConvexLandingGuidance(mars_min_error(40)).solve(80.0)
+    assert res.p3.lossless_gap > 1e-3
+    assert res.lossless_gap <= GAP_TOL
+
+
+def test_initial_state_duals_are_the_fuel_gradient(mars50):
+    # Envelope theorem with CVXPY's convention L = J~ + y . (x~_0 - x0~): dJ~/dx0~ = -y_initial.
+    # fuel = m_wet (1 - exp(-J~)) so d fuel / d r0_i = -m_N y_i / L (dual_scaling documents L).
+    tf, d = 78.0, 0.5
+    base = mars50.solve(tf)
+    y, L = base.duals["initial"], base.dual_scaling["L"]
+    m_n = base.trajectory.x[6, -1]
+    r0 = mars50.problem.initial_position
+    for i in (0, 2):
+        e = np.eye(3)[i] * d
+        plus = mars50.solve(tf, initial_position=r0 + e).fuel
+        minus = mars50.solve(tf, initial_position=r0 - e).fuel
+        np.testing.assert_allclose(-m_n * y[i] / L, (plus - minus) / (2 * d), rtol=1e-3, atol=1e-5)
+
+
+@pytest.mark.parametrize("hold", ["zoh", "foh"])
+def test_envelope_derivative_for_each_hold(hold):
+    g = ConvexLandingGuidance(mars_min_fuel(30), hold=hold)
+    tf, d = 79.0, 0.02
+    central = (g.solve(tf + d).fuel - g.solve(tf - d).fuel) / (2 * d)
+    np.testing.assert_allclose(g.solve(tf).dfuel_dtf, central, rtol=1e-3, atol=1e-4)
+
+
+def test_convex_solution_satisfies_the_general_ocp(optimum, mars50):
+    # The same problem through to_ocp: its path constraints g <= 0 hold at every node of the
+    # convex solution and its terminal target is met (the dynamics agree via resimulate).
+    ocp = mars50.problem.to_ocp(optimum.final_time)
+    traj = optimum.trajectory
+    fn = ocp.functions
+    g = np.hstack([np.array(fn.g(0, traj.x[:, k], traj.u[:, k], [])) for k in range(traj.t.size)])
+    scale = np.array([13258.2, 13258.2, 1905.0, 2500.0])[:, None]  # N, N, kg, m
+    assert np.max(g / scale) <= 1e-7, dict(zip(ocp.path_constraint_names, g.max(axis=1)))
+    np.testing.assert_allclose(np.array(fn.h(0, traj.x[:, -1], [])).ravel(), 0, atol=1e-6)
+
+
+def test_constraint_check_fails_on_a_corrupted_trajectory(optimum, mars50):
+    from dataclasses import replace as dreplace
+
+    from guidance.convex import constraint_violation
+
+    traj = optimum.trajectory
+    ok = constraint_violation(mars50.problem, traj)
+    assert max(ok.values()) < 1e-9
+    hot = dreplace(traj, u=traj.u * 1.2)  # above rho2 somewhere
+    assert constraint_violation(mars50.problem, hot)["thrust_max"] > 1e-3
+    x = traj.x.copy()
+    x[0, 20] = -5.0  # underground, below the glide slope
+    assert constraint_violation(mars50.problem, dreplace(traj, x=x))["glide_slope"] > 1e-4
