@@ -96,8 +96,9 @@ class ClarabelOptions:
 
 @dataclass(frozen=True)
 class TfEvaluation:
-    """One SOCP of the tf search: tf [s], the scaled objective J~ = -z~_N + w miss~, its
-    envelope derivative dJ~/dtf [1/s] from the duals, the terminal miss [m] and the status."""
+    """One SOCP of the tf search: tf [s], the scaled objective (``stage`` "elastic":
+    J~ = -z~_N + w miss~; "P3": the landing error / L), its envelope derivative dJ~/dtf [1/s]
+    from the duals, the terminal miss [m], the status and Clarabel's solve time [s]."""
 
     tf: float
     objective: float | None
@@ -105,6 +106,7 @@ class TfEvaluation:
     miss: float | None
     status: Status
     solver_time: float = 0.0
+    stage: str = "elastic"
 
 
 @dataclass(frozen=True)
@@ -487,6 +489,7 @@ class ConvexLandingGuidance:
         # outside it mostly carries the penalty's, good for its sign only.
         inside: list[tuple[float, float]] = []
         da = db = None
+        last_side = None
         t_next = lo + 0.4 * (hi - lo)
         step = None
         while len(evals) < max_solves:
@@ -498,10 +501,16 @@ class ConvexLandingGuidance:
                 pts.append((t_next, o.derivative))
                 if miss is not None and miss <= 1e-6 * self.scaling.L:
                     inside.append((t_next, o.derivative))
-                if o.derivative < 0:
+                side = "a" if o.derivative < 0 else "b"
+                if side == "a":
                     a, da = t_next, o.derivative
+                    if last_side == "a" and db is not None:
+                        db *= 0.5  # Illinois: the retained end's weight halves
                 else:
                     b, db = t_next, o.derivative
+                    if last_side == "b" and da is not None:
+                        da *= 0.5
+                last_side = side
             margin = 1e-3 * (b - a)
             cand = None
             if len(inside) >= 2:
@@ -524,6 +533,54 @@ class ConvexLandingGuidance:
                 break
         tf = t_next if pts else None
         return TfSearch((lo, hi), tuple(evals), tf, step)
+
+    def _refine_p3(self, o3: _Outcome, x0, q, tol: float = 0.01, max_solves: int = 20):
+        """Secant iteration on d(error)/dtf = 0 from a feasible P3 solve ``o3``.
+
+        Infeasible P3 solves (no stop possible, or too long a burn) shrink the bracket on their
+        side of the best point. Returns the best P3 outcome and the extra evaluations.
+        """
+        lo, hi = self.problem.bracket
+        a, b = lo, hi
+        best = o3
+        pts = [(o3.tf, o3.derivative)]
+        evals: list[TfEvaluation] = []
+        t_next = None
+        for _ in range(max_solves):
+            (t1, d1) = pts[-1]
+            if d1 is None:
+                break
+            if d1 < 0:
+                a = max(a, t1)
+            else:
+                b = min(b, t1)
+            if len(pts) >= 2 and pts[-2][1] is not None and pts[-2][1] != d1:
+                t0, d0 = pts[-2]
+                cand = t1 - d1 * (t1 - t0) / (d1 - d0)
+            else:
+                cand = t1 - np.sign(d1) * min(1.0, 0.05 * (hi - lo))
+            margin = 1e-3 * (b - a)
+            if not (a + margin < cand < b - margin):
+                cand = 0.5 * (a + b) if t_next is None else 0.5 * (best.tf + (a if d1 < 0 else b))
+            if abs(cand - best.tf) < tol or b - a < tol:
+                break
+            t_next = float(cand)
+            o = self._solve_socp("error", t_next, x0, q)
+            miss = None if o.value is None else o.value * self.scaling.L
+            evals.append(
+                TfEvaluation(t_next, o.value, o.derivative, miss, o.status, o.solver_time, "P3")
+            )
+            if not o.status.success or o.derivative is None:
+                if t_next > best.tf:
+                    b = t_next
+                else:
+                    a = t_next
+                pts.append((best.tf, best.derivative))
+                continue
+            if o.value < best.value:
+                best = o
+            pts.append((t_next, o.derivative))
+        return best, tuple(evals)
 
     # -- public solve ---------------------------------------------------------------------
     def _state_and_target(self, x0, q):
@@ -607,7 +664,17 @@ class ConvexLandingGuidance:
                     )
             return res
         o3 = self._solve_socp("error", tf, x0, q)
-        p3 = self._result(o3, x0, q, "P3", search, n_search + 1, t_start, t_prior=t_prior)
+        n_p3 = 1
+        if search is not None and o3.status.success and o3.value > 1e-6:
+            # Out of reach: the elastic optimum trades miss for fuel, so refine tf on the P3
+            # landing error itself (its tf-derivative comes from the same envelope theorem).
+            o3, extra = self._refine_p3(o3, x0, q)
+            n_p3 = len(extra) + 1
+            search = TfSearch(search.bracket, search.evaluations + extra, o3.tf, search.step)
+            tf = o3.tf
+            t_prior += sum(e.solver_time for e in extra)
+        n_search = (search.solves if search else 0) - n_p3 + 1
+        p3 = self._result(o3, x0, q, "P3", search, n_search + n_p3, t_start, t_prior=t_prior)
         if not o3.status.success:
             return p3
         d_star = float(o3.value) * self.scaling.L
@@ -617,7 +684,7 @@ class ConvexLandingGuidance:
         o4 = self._solve_socp("within", tf, x0, q, dmax=d_star * (1 + P4_ERROR_MARGIN) + 1e-9)
         t_prior += o3.solver_time
         return self._result(
-            o4, x0, q, "P4-within", search, n_search + 2, t_start, p3=p3, t_prior=t_prior
+            o4, x0, q, "P4-within", search, n_search + n_p3 + 1, t_start, p3=p3, t_prior=t_prior
         )
 
     # -- results --------------------------------------------------------------------------

@@ -278,3 +278,14 @@ def test_constraint_check_fails_on_a_corrupted_trajectory(optimum, mars50):
     x = traj.x.copy()
     x[0, 20] = -5.0  # underground, below the glide slope
     assert constraint_violation(mars50.problem, dreplace(traj, x=x))["glide_slope"] > 1e-4
+
+
+def test_out_of_reach_tf_minimises_the_landing_error(far, far_result):
+    # The tf search refines tf on P3's own error: neighbouring tf land no closer.
+    g = ConvexLandingGuidance(far)
+    tf, d_star = far_result.final_time, far_result.p3.landing_error
+    for t in (tf - 0.05, tf + 0.05):
+        assert g.solve(t).p3.landing_error >= d_star - 1e-4  # m (Clarabel's tolerance on 10 km)
+    stages = {e.stage for e in far_result.tf_search.evaluations}
+    assert stages == {"elastic", "P3"}
+    assert far_result.solves == far_result.tf_search.solves + 2
