@@ -1,19 +1,18 @@
-"""guidance.convex: lossless-convexification SOCPs for powered descent (CVXPY + Clarabel)."""
+"""guidance.convex: lossless-convexification SOCPs for powered descent (CVXPY + Clarabel).
 
-from guidance.convex.lcvx import (
-    HOLDS,
-    ClarabelOptions,
-    ConvexLandingGuidance,
-    LcvxResult,
-    TfEvaluation,
-    TfSearch,
-    constraint_violation,
-    solve_lcvx,
-)
+`solve_lcvx` handles the common case; `ConvexLandingGuidance` is built once and re-solved with a
+new initial state, target or tf (DPP). `resimulate` integrates the commanded thrust through the
+nonlinear point-mass dynamics.
+"""
+
+from guidance.convex._socp import HOLDS, ClarabelOptions
+from guidance.convex.lcvx import P4_ERROR_MARGIN, ConvexLandingGuidance, solve_lcvx
 from guidance.convex.resimulate import Resimulation, resimulate
+from guidance.convex.results import LcvxResult, TfEvaluation, TfSearch, constraint_violation
 
 __all__ = [
     "HOLDS",
+    "P4_ERROR_MARGIN",
     "ClarabelOptions",
     "ConvexLandingGuidance",
     "LcvxResult",

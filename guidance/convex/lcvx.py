@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass, field, fields
 
 import casadi as ca
 import cvxpy as cp
@@ -44,260 +43,20 @@ from guidance.convex._discretize import (
     choose_scaling,
     discretization_function,
 )
+from guidance.convex._socp import HOLDS, MODES, ClarabelOptions, _Outcome, _Socp
 from guidance.convex._status import SOLVER_ERROR, status_from_cvxpy
+from guidance.convex.results import LcvxResult, TfEvaluation, TfSearch, constraint_violation
 from ocp.errors import ProblemDefinitionError
 from ocp.landing import PoweredDescentProblem
 from ocp.models.point_mass import IZ3, PointMassLander
-from ocp.result import SolveResult, SolverStats
+from ocp.result import SolverStats
 from ocp.status import Status
 from ocp.trajectory import Trajectory
 
-__all__ = [
-    "ClarabelOptions",
-    "ConvexLandingGuidance",
-    "LcvxResult",
-    "TfEvaluation",
-    "TfSearch",
-    "HOLDS",
-    "solve_lcvx",
-]
+__all__ = ["ConvexLandingGuidance", "P4_ERROR_MARGIN", "solve_lcvx"]
 
-HOLDS = ("zoh", "foh")
-_MODES = ("fuel", "elastic", "error", "within")
 #: Relative slack on the P3 landing error given to the following P4 (1.7 cm on 1.7 km).
 P4_ERROR_MARGIN = 1e-5
-
-
-@dataclass(frozen=True, kw_only=True)
-class ClarabelOptions:
-    """Clarabel settings passed through CVXPY (unknown names fail at construction).
-
-    ``tol_*`` are Clarabel's own tolerances on the *scaled* problem.
-    """
-
-    tol_gap_abs: float = 1e-9
-    tol_gap_rel: float = 1e-9
-    tol_feas: float = 1e-9
-    max_iter: int = 200
-    time_limit: float = float("inf")
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if not (isinstance(v, (int, float)) and v > 0):
-                raise ProblemDefinitionError(f"options.{f.name}", "a positive number", v)
-
-    def as_kwargs(self) -> dict:
-        out = {f.name: getattr(self, f.name) for f in fields(self)}
-        out["max_iter"] = int(out["max_iter"])
-        out["presolve_enable"] = False  # keeps Clarabel's in-place data update possible
-        return out
-
-
-@dataclass(frozen=True)
-class TfEvaluation:
-    """One SOCP of the tf search: tf [s], the scaled objective (``stage`` "elastic":
-    J~ = -z~_N + w miss~; "P3": the landing error / L), its envelope derivative dJ~/dtf [1/s]
-    from the duals, the terminal miss [m], the status and Clarabel's solve time [s]."""
-
-    tf: float
-    objective: float | None
-    derivative: float | None
-    miss: float | None
-    status: Status
-    solver_time: float = 0.0
-    stage: str = "elastic"
-
-
-@dataclass(frozen=True)
-class TfSearch:
-    """Record of a search over tf: every SOCP solved, the chosen tf and its uncertainty [s]."""
-
-    bracket: tuple[float, float]
-    evaluations: tuple[TfEvaluation, ...]
-    tf: float | None
-    step: float | None
-
-    @property
-    def solves(self) -> int:
-        """Number of SOCPs the search solved."""
-        return len(self.evaluations)
-
-    @property
-    def solver_time(self) -> float:
-        """Sum of Clarabel's own solve times over the search [s]."""
-        return float(sum(e.solver_time for e in self.evaluations))
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class LcvxResult(SolveResult):
-    """Outcome of a lossless-convexification solve (SI units throughout).
-
-    Attributes
-    ----------
-    trajectory : Trajectory or None
-        ``t`` (N+1,) [s]; ``x = [r, v, m]`` (7, N+1) [m, m/s, kg]; ``u = T`` (3, N+1) [N], the
-        commanded thrust ``m_k u_k`` at the nodes (ZOH repeats the last hold at t_N). ``None``
-        unless the status is a success and every constraint holds to tolerance.
-    final_time : float or None
-        tf [s].
-    fuel : float or None
-        m_wet - m(tf) [kg].
-    landing_error : float or None
-        ``||r(tf) - q||`` [m]; for ``min-error`` problems on an infeasible P3 the field is None.
-    lossless_gap : float or None
-        ``max_k (sigma_k - ||u_k||) / sigma_k`` over the control nodes (the relaxation is tight
-        when this is ~0).
-    stage : str
-        ``"P4"`` (min fuel, pinpoint), ``"P3"`` (min landing error), ``"P4-within"`` (min fuel
-        within the P3 error).
-    p3 : LcvxResult or None
-        The landing-error step that preceded a ``"P4-within"`` solve.
-    tf_search : TfSearch or None
-        The tf search, when tf was searched.
-    solves : int
-        Every SOCP solved for this result (search, P3 and P4).
-    dfuel_dtf : float or None
-        d(fuel)/d(tf) [kg/s] at this tf from the duals (envelope theorem).
-    duals : dict of str -> ndarray
-        SOCP multipliers by constraint name (CVXPY convention: ``L = J~ + y . (lhs - rhs)``),
-        in the *scaled* problem: ``dynamics`` (7, N) for ``x_{k+1} - Phi x_k - ... = 0``,
-        ``initial`` (7,), ``thrust_lower``, ``thrust_upper``, ``mass_lower``, ``mass_upper``,
-        ``terminal_*``. The scaled objective is ``-z~_N = -(ln m_N - ln m_wet)``.
-    dual_scaling : dict
-        ``L`` [m], ``V`` [m/s], ``T`` [s], ``A`` [m/s^2], ``ln_m_wet``: state ``x~ = x / D`` with
-        ``D = [L, L, L, V, V, V, 1]``; a dual ``y~`` of a scaled state equation is ``y = y~ / D``
-        per physical unit of that equation's state.
-    acceleration, sigma : ndarray
-        ``u = T/m`` (3, n_w) and ``sigma`` (n_w,) [m/s^2] at the control nodes.
-    hold : str
-        ``"zoh"`` or ``"foh"``.
-    """
-
-    final_time: float | None = None
-    fuel: float | None = None
-    landing_error: float | None = None
-    lossless_gap: float | None = None
-    stage: str = "P4"
-    p3: LcvxResult | None = None
-    tf_search: TfSearch | None = None
-    solves: int = 1
-    dfuel_dtf: float | None = None
-    duals: dict = field(default_factory=dict)
-    dual_scaling: dict = field(default_factory=dict)
-    acceleration: np.ndarray | None = None
-    sigma: np.ndarray | None = None
-    hold: str = "foh"
-    constraint_violation: dict = field(default_factory=dict)
-
-
-@dataclass
-class _Outcome:
-    status: Status
-    raw: str
-    tf: float
-    mode: str
-    X: np.ndarray | None = None
-    W: np.ndarray | None = None
-    value: float | None = None
-    duals: dict = field(default_factory=dict)
-    derivative: float | None = None
-    iterations: int | None = None
-    solver_time: float = 0.0
-    wall_time: float = 0.0
-
-
-class _Socp:
-    """One CVXPY problem of the family (mode), built once, with its parameters by name."""
-
-    def __init__(self, guidance: ConvexLandingGuidance, mode: str) -> None:
-        t0 = time.perf_counter()
-        pr = guidance.problem
-        N, n_w = pr.intervals, guidance.n_w
-        sc = guidance.scaling
-        self.mode = mode
-        P = {
-            "Phi": cp.Parameter((7, 7), name="Phi"),
-            "Gm": cp.Parameter((7, 4), name="Gm"),
-            "Gp": cp.Parameter((7, 4), name="Gp"),
-            "cd": cp.Parameter(7, name="cd"),
-            "mu1": cp.Parameter(n_w, name="mu1"),
-            "a": cp.Parameter(n_w, name="a"),
-            "b": cp.Parameter(n_w, name="b"),
-            "c1": cp.Parameter(n_w, name="c1"),
-            "mu2": cp.Parameter(n_w, name="mu2"),
-            "c2": cp.Parameter(n_w, name="c2"),
-            "zlo": cp.Parameter(N + 1, name="zlo"),
-            "zhi": cp.Parameter(N + 1, name="zhi"),
-            "x0": cp.Parameter(7, name="x0"),
-            "q": cp.Parameter(3, name="q"),
-        }
-        if mode == "within":
-            P["dmax"] = cp.Parameter(name="dmax")
-        self.params = P
-        X = cp.Variable((7, N + 1), name="x")
-        W = cp.Variable((4, n_w), name="w")
-        self.X, self.W = X, W
-        r, v, z = X[0:3, :], X[3:6, :], X[IZ3.z, :]
-        u, sig = W[0:3, :], W[3, :]
-        zc = z[:n_w]
-        ones = np.ones((1, N))
-        if guidance.hold == "zoh":
-            rhs = P["Phi"] @ X[:, :N] + P["Gm"] @ W + cp.reshape(P["cd"], (7, 1), order="F") @ ones
-        else:
-            rhs = (
-                P["Phi"] @ X[:, :N]
-                + P["Gm"] @ W[:, :N]
-                + P["Gp"] @ W[:, 1:]
-                + cp.reshape(P["cd"], (7, 1), order="F") @ ones
-            )
-        C: dict[str, cp.Constraint] = {}
-        C["dynamics"] = X[:, 1:] == rhs
-        C["initial"] = X[:, 0] == P["x0"]
-        C["slack"] = cp.SOC(sig, u)
-        C["thrust_lower"] = (
-            P["c1"] - cp.multiply(P["mu1"], zc) + cp.square(cp.multiply(P["a"], zc) - P["b"]) <= sig
-        )
-        C["thrust_upper"] = sig <= P["c2"] - cp.multiply(P["mu2"], zc)
-        C["mass_lower"] = P["zlo"] <= z
-        C["mass_upper"] = z <= P["zhi"]
-        C["dry_mass"] = z[N] >= np.log(pr.vehicle.dry_mass) - sc.ln_m_wet
-        if pr.glide_slope_deg is not None:
-            cot = 1.0 / np.tan(np.deg2rad(pr.glide_slope_deg))
-            rel = r[:, :N] - cp.reshape(r[:, N], (3, 1), order="F") @ ones
-            C["glide_slope"] = cp.SOC(rel[0, :] / cot, rel[1:3, :], axis=0)
-        if pr.pointing_deg is not None:
-            C["pointing"] = u[0, :] >= np.cos(np.deg2rad(pr.pointing_deg)) * sig
-        if pr.max_speed is not None:
-            C["speed"] = cp.SOC(pr.max_speed / sc.V * np.ones(N + 1), v, axis=0)
-        fuel_obj = -z[N]
-        miss_h = cp.norm(r[1:3, N] - P["q"][1:3])
-        if mode == "fuel":
-            C["terminal_position"] = r[:, N] == P["q"]
-            C["terminal_velocity"] = v[:, N] == 0
-            obj = fuel_obj
-        elif mode == "elastic":
-            w = guidance.elastic_weight
-            obj = fuel_obj + w * (cp.norm(r[:, N] - P["q"]) + cp.norm(v[:, N]))
-        elif mode == "error":
-            C["terminal_altitude"] = r[0, N] == P["q"][0]
-            C["terminal_velocity"] = v[:, N] == 0
-            obj = miss_h
-        else:  # within
-            C["terminal_altitude"] = r[0, N] == P["q"][0]
-            C["terminal_velocity"] = v[:, N] == 0
-            C["terminal_error"] = miss_h <= P["dmax"]
-            obj = fuel_obj
-        self.constraints = C
-        self.problem = cp.Problem(cp.Minimize(obj), list(C.values()))
-        if not self.problem.is_dpp():  # pragma: no cover - a modelling error of ours
-            raise RuntimeError(f"the {mode} SOCP is not DPP")
-        # Canonicalise now (with placeholder values) so that the first solve is a re-solve.
-        for p in P.values():
-            p.value = np.zeros(p.shape) if p.shape else 0.0
-        self.problem.get_problem_data(cp.CLARABEL)
-        self.tf: float | None = None  # the tf whose coefficients the Parameters hold
-        self.build_time = time.perf_counter() - t0
 
 
 class ConvexLandingGuidance:
@@ -396,8 +155,8 @@ class ConvexLandingGuidance:
     def prepare(self, *modes: str) -> ConvexLandingGuidance:
         """Build (canonicalise) the SOCPs of the given modes now rather than on first use."""
         for mode in modes or ("fuel",):
-            if mode not in _MODES:
-                raise ProblemDefinitionError("modes", f"any of {_MODES}", mode)
+            if mode not in MODES:
+                raise ProblemDefinitionError("modes", f"any of {MODES}", mode)
             self._socp(mode)
         return self
 
@@ -811,56 +570,6 @@ def _replace(res: LcvxResult, **kw) -> LcvxResult:
     from dataclasses import replace
 
     return replace(res, **kw)
-
-
-def constraint_violation(
-    problem: PoweredDescentProblem,
-    trajectory: Trajectory,
-    *,
-    x0=None,
-    target=None,
-    stage: str = "P4",
-    hold: str = "foh",
-) -> dict[str, float]:
-    """Largest relative violation of each constraint at the nodes of a physical trajectory.
-
-    Thrust bounds relative to rho2, glide slope and terminal position relative to the initial
-    distance, velocities relative to the initial speed (each floored at 1 unit), mass relative
-    to m_wet. Returns ``{name: violation >= 0}``.
-    """
-    pr, veh = problem, problem.vehicle
-    x0 = np.concatenate([pr.initial_position, pr.initial_velocity]) if x0 is None else x0
-    q = pr.target if target is None else np.asarray(target, float)
-    x, T = trajectory.x, trajectory.u
-    r, v, m = x[0:3], x[3:6], x[6]
-    tn = np.linalg.norm(T, axis=0)
-    dist = max(np.linalg.norm(x0[:3] - q), 1.0)
-    speed = max(np.linalg.norm(x0[3:6]), 1.0)
-    out = {
-        "thrust_min": max(0.0, np.max(veh.thrust_min - tn)) / veh.thrust_max,
-        "thrust_max": max(0.0, np.max(tn - veh.thrust_max)) / veh.thrust_max,
-        "dry_mass": max(0.0, veh.dry_mass - float(np.min(m))) / veh.wet_mass,
-        "initial": float(
-            max(np.max(np.abs(r[:, 0] - x0[:3])) / dist, np.max(np.abs(v[:, 0] - x0[3:6])) / speed)
-        ),
-        "terminal_velocity": float(np.max(np.abs(v[:, -1]))) / speed,
-    }
-    if stage == "P4":
-        out["terminal_position"] = float(np.max(np.abs(r[:, -1] - q))) / dist
-    else:
-        out["terminal_altitude"] = abs(float(r[0, -1] - q[0])) / dist
-    if pr.glide_slope_deg is not None:
-        cot = 1.0 / np.tan(np.deg2rad(pr.glide_slope_deg))
-        rel = r - r[:, -1:]
-        g = cot * np.linalg.norm(rel[1:3], axis=0) - rel[0]
-        out["glide_slope"] = max(0.0, float(np.max(g))) / dist
-    if pr.pointing_deg is not None:
-        g = tn * np.cos(np.deg2rad(pr.pointing_deg)) - T[0]
-        out["pointing"] = max(0.0, float(np.max(g))) / veh.thrust_max
-    if pr.max_speed is not None:
-        g = np.linalg.norm(v, axis=0) - pr.max_speed
-        out["speed"] = max(0.0, float(np.max(g))) / pr.max_speed
-    return {k: float(val) for k, val in out.items()}
 
 
 def solve_lcvx(

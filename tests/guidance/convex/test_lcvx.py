@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from guidance.convex import (
+    P4_ERROR_MARGIN,
     ClarabelOptions,
     ConvexLandingGuidance,
     LcvxResult,
     resimulate,
     solve_lcvx,
 )
-from guidance.convex.lcvx import P4_ERROR_MARGIN
 from ocp.errors import ProblemDefinitionError
 from ocp.result import SolveResult
 from ocp.seed.mars import mars_min_error, mars_min_fuel

@@ -1,0 +1,167 @@
+"""The CVXPY model family of the lossless convexification, built once per guidance object.
+
+Four SOCPs share the variables ``x = [r~, v~, z~]`` (7, N+1), ``w = [u~, sigma~]`` (4, n_w), the
+exact ZOH/FOH dynamics, the slack cone ``||u|| <= sigma``, the conservative thrust bounds, the
+mass bounds and the cones; they differ in the terminal conditions and the objective (``mode``):
+
+- ``fuel``: ``r_N = q, v_N = 0``; minimise ``-z_N`` (A&P 2007, problem 4).
+- ``elastic``: no terminal equality; minimise ``-z_N + w (||r_N - q|| + ||v_N||)`` (the tf
+  search's exact penalty: feasible for every tf in the bracket the mass bounds allow).
+- ``error``: ``e1.r_N = e1.q, v_N = 0``; minimise ``||S (r_N - q)||`` (Blackmore 2010, P3).
+- ``within``: as ``error`` with ``||S (r_N - q)|| <= dmax``; minimise ``-z_N`` (Blackmore P4).
+
+Every tf-dependent coefficient, the initial state, the target and ``dmax`` are CVXPY Parameters
+and the problems are DPP, so a re-solve only maps new parameter values into Clarabel's data.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, fields
+
+import cvxpy as cp
+import numpy as np
+
+from ocp.errors import ProblemDefinitionError
+from ocp.models.point_mass import IZ3
+from ocp.status import Status
+
+__all__ = ["ClarabelOptions", "HOLDS", "MODES"]
+
+HOLDS = ("zoh", "foh")
+MODES = ("fuel", "elastic", "error", "within")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ClarabelOptions:
+    """Clarabel settings passed through CVXPY (unknown names fail at construction).
+
+    ``tol_*`` are Clarabel's own tolerances on the *scaled* problem.
+    """
+
+    tol_gap_abs: float = 1e-9
+    tol_gap_rel: float = 1e-9
+    tol_feas: float = 1e-9
+    max_iter: int = 200
+    time_limit: float = float("inf")
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not (isinstance(v, (int, float)) and v > 0):
+                raise ProblemDefinitionError(f"options.{f.name}", "a positive number", v)
+
+    def as_kwargs(self) -> dict:
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        out["max_iter"] = int(out["max_iter"])
+        out["presolve_enable"] = False  # keeps Clarabel's in-place data update possible
+        return out
+
+
+@dataclass
+class _Outcome:
+    status: Status
+    raw: str
+    tf: float
+    mode: str
+    X: np.ndarray | None = None
+    W: np.ndarray | None = None
+    value: float | None = None
+    duals: dict = field(default_factory=dict)
+    derivative: float | None = None
+    iterations: int | None = None
+    solver_time: float = 0.0
+    wall_time: float = 0.0
+
+
+class _Socp:
+    """One CVXPY problem of the family (mode), built once, with its parameters by name."""
+
+    def __init__(self, guidance, mode: str) -> None:
+        t0 = time.perf_counter()
+        pr = guidance.problem
+        N, n_w = pr.intervals, guidance.n_w
+        sc = guidance.scaling
+        self.mode = mode
+        P = {
+            "Phi": cp.Parameter((7, 7), name="Phi"),
+            "Gm": cp.Parameter((7, 4), name="Gm"),
+            "Gp": cp.Parameter((7, 4), name="Gp"),
+            "cd": cp.Parameter(7, name="cd"),
+            "mu1": cp.Parameter(n_w, name="mu1"),
+            "a": cp.Parameter(n_w, name="a"),
+            "b": cp.Parameter(n_w, name="b"),
+            "c1": cp.Parameter(n_w, name="c1"),
+            "mu2": cp.Parameter(n_w, name="mu2"),
+            "c2": cp.Parameter(n_w, name="c2"),
+            "zlo": cp.Parameter(N + 1, name="zlo"),
+            "zhi": cp.Parameter(N + 1, name="zhi"),
+            "x0": cp.Parameter(7, name="x0"),
+            "q": cp.Parameter(3, name="q"),
+        }
+        if mode == "within":
+            P["dmax"] = cp.Parameter(name="dmax")
+        self.params = P
+        X = cp.Variable((7, N + 1), name="x")
+        W = cp.Variable((4, n_w), name="w")
+        self.X, self.W = X, W
+        r, v, z = X[0:3, :], X[3:6, :], X[IZ3.z, :]
+        u, sig = W[0:3, :], W[3, :]
+        zc = z[:n_w]
+        ones = np.ones((1, N))
+        if guidance.hold == "zoh":
+            rhs = P["Phi"] @ X[:, :N] + P["Gm"] @ W + cp.reshape(P["cd"], (7, 1), order="F") @ ones
+        else:
+            rhs = (
+                P["Phi"] @ X[:, :N]
+                + P["Gm"] @ W[:, :N]
+                + P["Gp"] @ W[:, 1:]
+                + cp.reshape(P["cd"], (7, 1), order="F") @ ones
+            )
+        C: dict[str, cp.Constraint] = {}
+        C["dynamics"] = X[:, 1:] == rhs
+        C["initial"] = X[:, 0] == P["x0"]
+        C["slack"] = cp.SOC(sig, u)
+        C["thrust_lower"] = (
+            P["c1"] - cp.multiply(P["mu1"], zc) + cp.square(cp.multiply(P["a"], zc) - P["b"]) <= sig
+        )
+        C["thrust_upper"] = sig <= P["c2"] - cp.multiply(P["mu2"], zc)
+        C["mass_lower"] = P["zlo"] <= z
+        C["mass_upper"] = z <= P["zhi"]
+        C["dry_mass"] = z[N] >= np.log(pr.vehicle.dry_mass) - sc.ln_m_wet
+        if pr.glide_slope_deg is not None:
+            cot = 1.0 / np.tan(np.deg2rad(pr.glide_slope_deg))
+            rel = r[:, :N] - cp.reshape(r[:, N], (3, 1), order="F") @ ones
+            C["glide_slope"] = cp.SOC(rel[0, :] / cot, rel[1:3, :], axis=0)
+        if pr.pointing_deg is not None:
+            C["pointing"] = u[0, :] >= np.cos(np.deg2rad(pr.pointing_deg)) * sig
+        if pr.max_speed is not None:
+            C["speed"] = cp.SOC(pr.max_speed / sc.V * np.ones(N + 1), v, axis=0)
+        fuel_obj = -z[N]
+        miss_h = cp.norm(r[1:3, N] - P["q"][1:3])
+        if mode == "fuel":
+            C["terminal_position"] = r[:, N] == P["q"]
+            C["terminal_velocity"] = v[:, N] == 0
+            obj = fuel_obj
+        elif mode == "elastic":
+            w = guidance.elastic_weight
+            obj = fuel_obj + w * (cp.norm(r[:, N] - P["q"]) + cp.norm(v[:, N]))
+        elif mode == "error":
+            C["terminal_altitude"] = r[0, N] == P["q"][0]
+            C["terminal_velocity"] = v[:, N] == 0
+            obj = miss_h
+        else:  # within
+            C["terminal_altitude"] = r[0, N] == P["q"][0]
+            C["terminal_velocity"] = v[:, N] == 0
+            C["terminal_error"] = miss_h <= P["dmax"]
+            obj = fuel_obj
+        self.constraints = C
+        self.problem = cp.Problem(cp.Minimize(obj), list(C.values()))
+        if not self.problem.is_dpp():  # pragma: no cover - a modelling error of ours
+            raise RuntimeError(f"the {mode} SOCP is not DPP")
+        # Canonicalise now (with placeholder values) so that the first solve is a re-solve.
+        for p in P.values():
+            p.value = np.zeros(p.shape) if p.shape else 0.0
+        self.problem.get_problem_data(cp.CLARABEL)
+        self.tf: float | None = None  # the tf whose coefficients the Parameters hold
+        self.build_time = time.perf_counter() - t0
