@@ -53,7 +53,11 @@ def _resolve_overhead() -> Benchmark:
             "status": res.status.name,
         }
 
-    info = {"tf": tf, "scratch_ratio": float(np.median(scratch))}
+    info = {
+        "tf": tf,
+        "scratch_ratio": float(np.median(scratch)),
+        "note": "Clarabel's solve_time includes its in-place data update (~1-2 ms here)",
+    }
     return Benchmark(target="<= 1.1", measure=measure, repeats=9, warmup=2, info=info)
 
 

@@ -584,5 +584,32 @@ def solve_lcvx(
     ``min-fuel``: P4 at ``tf`` (or at the tf found by the search in the problem's bracket).
     ``min-error``: P3 (minimum landing error) then P4 within that error. See
     `ConvexLandingGuidance` for repeated solves.
+
+    Parameters
+    ----------
+    problem : PoweredDescentProblem
+        SI units, e1 up; ``problem.intervals`` sets the mesh (N intervals, N+1 nodes).
+    tf : float, optional
+        Final time [s]; default ``problem.final_time``, else searched in ``problem.bracket``.
+    hold : {"foh", "zoh"}
+        Control parametrisation between nodes.
+    options : ClarabelOptions, optional
+
+    Returns
+    -------
+    LcvxResult
+        ``trajectory.x`` (7, N+1) ``[r (m), v (m/s), m (kg)]``, ``trajectory.u`` (3, N+1) thrust
+        [N]; ``fuel`` [kg], ``landing_error`` [m], ``lossless_gap``, ``tf_search``, ``duals``.
+        Infeasibility is a status (``Status.INFEASIBLE``), not an exception.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        Bad input (hold, options, a non-positive tf), before any solve.
+
+    References
+    ----------
+    A&P 2007 (problem 4); Blackmore et al. 2010 (problems 3, 4). Data as used in public
+    re-implementations.
     """
     return ConvexLandingGuidance(problem, hold=hold, options=options).solve(tf)

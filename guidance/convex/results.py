@@ -92,6 +92,10 @@ class LcvxResult(SolveResult):
         ``u = T/m`` (3, n_w) and ``sigma`` (n_w,) [m/s^2] at the control nodes.
     hold : str
         ``"zoh"`` or ``"foh"``.
+    constraint_violation : dict of str -> float
+        Largest relative violation of each constraint at the nodes (`constraint_violation`);
+        above 1e-6 (or a lossless gap above 1e-5 outside P3) the status becomes
+        ``CONSTRAINT_VIOLATED`` and the trajectory is withheld.
     """
 
     final_time: float | None = None
