@@ -56,7 +56,8 @@ def _resolve_overhead() -> Benchmark:
     info = {
         "tf": tf,
         "scratch_ratio": float(np.median(scratch)),
-        "note": "Clarabel's solve_time includes its in-place data update (~1-2 ms here)",
+        "note": "Clarabel's solve_time measured ~2 ms above the wall time of its solve() call "
+        "(it appears to include the in-place data update)",
     }
     return Benchmark(target="<= 1.1", measure=measure, repeats=9, warmup=2, info=info)
 
