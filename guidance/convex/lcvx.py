@@ -417,8 +417,9 @@ class ConvexLandingGuidance:
                 if best is not None and best.miss > 1e-6 * self.scaling.L:
                     res = _replace(
                         res,
-                        detail=res.detail + f"; the target is out of reach (the elastic search "
-                        f"misses it by {best.miss:.4g} m or more); objective 'min-error' "
+                        detail=res.detail
+                        + f"; the target looks out of reach (the closest elastic solve "
+                        f"missed it by {best.miss:.4g} m); objective 'min-error' "
                         "lands as close as possible",
                     )
             return res

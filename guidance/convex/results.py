@@ -83,7 +83,10 @@ class LcvxResult(SolveResult):
         SOCP multipliers by constraint name (CVXPY convention: ``L = J~ + y . (lhs - rhs)``),
         in the *scaled* problem: ``dynamics`` (7, N) for ``x_{k+1} - Phi x_k - ... = 0``,
         ``initial`` (7,), ``thrust_lower``, ``thrust_upper``, ``mass_lower``, ``mass_upper``,
-        ``terminal_*``. The scaled objective is ``-z~_N = -(ln m_N - ln m_wet)``.
+        ``terminal_*``. The scaled objective is ``-z~_N = -(ln m_N - ln m_wet)``. By the
+        envelope theorem ``-duals["initial"] = dJ~*/dx~_0`` (tested against neighbouring
+        solves) and, by the same argument, ``-duals["dynamics"][:, k] = dJ~*/dx~_{k+1}``: the
+        scaled discrete costate at node k+1 of the log-mass problem.
     dual_scaling : dict
         ``L`` [m], ``V`` [m/s], ``T`` [s], ``A`` [m/s^2], ``ln_m_wet``: state ``x~ = x / D`` with
         ``D = [L, L, L, V, V, V, 1]``; a dual ``y~`` of a scaled state equation is ``y = y~ / D``
