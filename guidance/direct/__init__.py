@@ -1,3 +1,75 @@
-"""guidance.direct: transcriptions of an OptimalControlProblem to an NLP solved by IPOPT."""
+"""guidance.direct: transcriptions of an OptimalControlProblem to an NLP solved by IPOPT.
 
-__all__: list[str] = []
+The common case is `solve_direct`; `DirectTranscription` builds once and re-solves with a new
+initial state, new parameters, or a warm start from any `Trajectory` or previous result.
+
+Costate convention of everything here: minimisation, ``H = L + p^T f``, ``p(t) = dV/dx``
+(LQR: ``p = 2 S x``). How the raw NLP multipliers relate to p is documented in
+`guidance.direct.result`.
+"""
+
+from __future__ import annotations
+
+from guidance.direct.methods import HermiteSimpson, MultipleShooting, Radau, Trapezoidal
+from guidance.direct.multiphase import MultiPhaseResult, solve_phases
+from guidance.direct.options import IpoptOptions, ipopt_status
+from guidance.direct.result import DirectResult, MultiplierBlock, Multipliers
+from guidance.direct.transcription import DirectTranscription, clear_cache
+from ocp.errors import ProblemDefinitionError
+from ocp.problem import MultiPhaseProblem, OptimalControlProblem
+
+__all__ = [
+    "DirectResult",
+    "DirectTranscription",
+    "HermiteSimpson",
+    "IpoptOptions",
+    "MultiPhaseResult",
+    "MultipleShooting",
+    "MultiplierBlock",
+    "Multipliers",
+    "Radau",
+    "Trapezoidal",
+    "clear_cache",
+    "ipopt_status",
+    "solve_direct",
+]
+
+
+def solve_direct(problem, method=None, *, initial_guess=None, options=None):
+    """Solve an optimal control problem by direct transcription and IPOPT.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem or MultiPhaseProblem
+        A multi-phase problem is solved phase by phase with the state handoff
+        ``x_{k+1}(0) = x_k(tf_k)`` (`guidance.direct.multiphase`).
+    method : Trapezoidal, HermiteSimpson, Radau or MultipleShooting, optional
+        Default ``HermiteSimpson(intervals=100)``.
+    initial_guess : Trajectory or DirectResult (or a sequence of them, one per phase), optional
+    options : IpoptOptions, optional
+
+    Returns
+    -------
+    DirectResult or MultiPhaseResult
+        Status, trajectory (t: (N,), x: (n_x, N), u: (n_u, N)), cost, stats, multipliers by
+        block. A failed solve returns its status and last iterate; it does not raise.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        Bad input, before any solve.
+    """
+    if isinstance(problem, MultiPhaseProblem):
+        guesses = initial_guess
+        if guesses is not None and len(guesses) != len(problem.phases):
+            raise ProblemDefinitionError(
+                "initial_guess", f"{len(problem.phases)} guesses (one per phase)", len(guesses)
+            )
+        return solve_phases(
+            problem, lambda ph: DirectTranscription(ph, method, options=options), guesses
+        )
+    if not isinstance(problem, OptimalControlProblem):
+        raise ProblemDefinitionError(
+            "problem", "an OptimalControlProblem or MultiPhaseProblem", type(problem).__name__
+        )
+    return DirectTranscription(problem, method, options=options).solve(initial_guess=initial_guess)

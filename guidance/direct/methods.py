@@ -1,0 +1,292 @@
+"""Transcription methods: small immutable objects that declare what they are and discretize.
+
+Every method maps the horizon ``[0, tf]`` onto the normalized time ``s = t / tf in [0, 1]`` cut
+into ``intervals`` equal intervals of normalized length ``1 / N`` (physical length
+``h = tf / N``) and provides
+
+* ``state_grid`` -- normalized times of the state points (first 0, last 1),
+* ``control_grid`` -- normalized times of the control points,
+* ``path_points`` -- which (state, control) columns the path constraints are imposed at,
+* ``_discretize`` -- the defect blocks and the quadrature of the running cost.
+
+Declared order ``order``: the rate at which the optimal cost of the transcribed problem converges
+to the continuous optimum on smooth problems, ``|J_N - J*| = O(N^-order)``. It is measured in
+``tests/guidance/direct/test_convergence.py``.
+
+References
+----------
+J. T. Betts, *Practical Methods for Optimal Control and Estimation Using Nonlinear
+Programming*, 2nd ed., SIAM 2010, Sec. 4.5 (trapezoidal and Hermite-Simpson, separated form).
+D. Garg et al., "A unified framework for the numerical solution of optimal control problems
+using pseudospectral methods", Automatica 46 (2010) 1843-1851 (Legendre-Gauss-Radau).
+H. G. Bock, K. J. Plitt, "A multiple shooting algorithm for direct solution of optimal control
+problems", IFAC 1984 (multiple shooting).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ocp.errors import ProblemDefinitionError
+
+__all__ = ["Trapezoidal", "HermiteSimpson", "Radau", "MultipleShooting", "TranscriptionMethod"]
+
+
+def _check_int(name: str, value, lo: int, hi: int | None = None) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise ProblemDefinitionError(name, "an integer", value)
+    if value < lo or (hi is not None and value > hi):
+        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise ProblemDefinitionError(name, f"an integer {rng}", value)
+    return int(value)
+
+
+def _on(fun: ca.Function, t, X, U, P):
+    """``fun(t, x, u, p)`` evaluated column by column (CasADi ``map``; P is broadcast)."""
+    return fun.map(X.shape[1])(t, X, U, P)
+
+
+class _Method:
+    """Common interface (private): see the module docstring."""
+
+    intervals: int
+    name: str = ""
+    order: int = 0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "intervals", _check_int("intervals", self.intervals, 1))
+
+    # grids --------------------------------------------------------------------------------
+    @property
+    def state_grid(self) -> np.ndarray:
+        return np.linspace(0.0, 1.0, self.intervals + 1)
+
+    @property
+    def control_grid(self) -> np.ndarray:
+        return self.state_grid
+
+    @property
+    def path_points(self) -> tuple[np.ndarray, np.ndarray]:
+        """(state column indices, control column indices) where g(t, x, u) <= 0 is imposed."""
+        n = self.state_grid.size
+        return np.arange(n), np.arange(n)
+
+    def output_controls(self, U: np.ndarray) -> np.ndarray:
+        """Controls at the state points (identity when both grids coincide)."""
+        return U
+
+    def key(self) -> tuple:
+        return (type(self).__name__, *(getattr(self, f) for f in self.__dataclass_fields__))
+
+
+@dataclass(frozen=True)
+class Trapezoidal(_Method):
+    """Trapezoidal collocation: states and controls at the N + 1 mesh nodes.
+
+    Defect per interval k (n_x values)::
+
+        x_{k+1} - x_k - h/2 (f_k + f_{k+1}) = 0
+
+    cost ``h/2 sum (L_k + L_{k+1})``. Second order.
+    """
+
+    intervals: int = 100
+    name: str = "trapezoidal"
+    order: int = 2
+
+    def _discretize(self, f, L, tf, X, U, P, tgrid):
+        N = self.intervals
+        h = tf / N
+        F = _on(f, tgrid, X, U, P)
+        Lv = _on(L, tgrid, X, U, P)
+        d = X[:, 1:] - X[:, :-1] - h / 2 * (F[:, :-1] + F[:, 1:])
+        quad = h / 2 * ca.sum2(Lv[:, :-1] + Lv[:, 1:])
+        mid = (self.state_grid[:-1] + self.state_grid[1:]) / 2
+        return [("defects", d, mid)], quad
+
+
+@dataclass(frozen=True)
+class HermiteSimpson(_Method):
+    """Hermite-Simpson collocation in separated form (Betts 2010, Sec. 4.5).
+
+    States and controls at the nodes and at the interval midpoints (2N + 1 points; the
+    midpoint control is a free variable). Two defect blocks per interval::
+
+        Simpson:  x_{k+1} - x_k - h/6 (f_k + 4 f_m + f_{k+1}) = 0
+        Hermite:  x_m - (x_k + x_{k+1})/2 - h/8 (f_k - f_{k+1}) = 0
+
+    cost by Simpson's rule ``h/6 sum (L_k + 4 L_m + L_{k+1})``. Fourth order.
+    """
+
+    intervals: int = 100
+    name: str = "hermite-simpson"
+    order: int = 4
+
+    @property
+    def state_grid(self) -> np.ndarray:
+        return np.linspace(0.0, 1.0, 2 * self.intervals + 1)
+
+    def _discretize(self, f, L, tf, X, U, P, tgrid):
+        N = self.intervals
+        h = tf / N
+        F = _on(f, tgrid, X, U, P)
+        Lv = _on(L, tgrid, X, U, P)
+        n = 2 * N + 1
+        k0, km, k1 = slice(0, n - 1, 2), slice(1, n, 2), slice(2, n, 2)
+        simpson = X[:, k1] - X[:, k0] - h / 6 * (F[:, k0] + 4 * F[:, km] + F[:, k1])
+        hermite = X[:, km] - (X[:, k0] + X[:, k1]) / 2 - h / 8 * (F[:, k0] - F[:, k1])
+        quad = h / 6 * ca.sum2(Lv[:, k0] + 4 * Lv[:, km] + Lv[:, k1])
+        mid = self.state_grid[1::2]
+        return [("defects", simpson, mid), ("defects_hermite", hermite, mid)], quad
+
+
+def _radau_tables(degree: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """LGR points c (d,), differentiation matrix D (d, d+1), weights w (d,), extrapolation e (d,).
+
+    ``c`` are the Legendre-Gauss-Radau points on (0, 1] (the segment end included). With
+    ``tau = [0, c]`` and ``l_r`` the Lagrange basis on tau, ``D[j, r] = l_r'(c_j)``;
+    ``w_j = int_0^1 lhat_j`` with ``lhat`` the basis on c alone (Radau quadrature, exact to
+    degree 2d - 2); ``e_j = lhat_j(0)`` extrapolates the control polynomial to the segment start.
+    """
+    c = np.array(ca.collocation_points(degree, "radau"))
+    tau = np.concatenate([[0.0], c])
+    D = np.zeros((degree, degree + 1))
+    for r in range(degree + 1):
+        others = np.delete(tau, r)
+        poly = np.poly1d(others, r=True) / np.prod(tau[r] - others)
+        D[:, r] = poly.deriv()(c)
+    w = np.zeros(degree)
+    e = np.zeros(degree)
+    for j in range(degree):
+        others = np.delete(c, j)
+        poly = np.poly1d(others, r=True) / np.prod(c[j] - others)
+        integ = poly.integ()
+        w[j] = integ(1.0) - integ(0.0)
+        e[j] = poly(0.0)
+    return c, D, w, e
+
+
+@dataclass(frozen=True)
+class Radau(_Method):
+    """Legendre-Gauss-Radau collocation on N segments of ``degree`` d points each.
+
+    On segment k (normalized length 1/N) the state is the degree-d polynomial through the
+    segment start and the d LGR points c_j in (0, 1]; the control lives at the c_j only.
+    Defects at every collocation point (n_x values each)::
+
+        sum_r D[j, r] x_{k, r} - h f(t_{k,j}, x_{k,j}, u_{k,j}) = 0,   j = 1..d
+
+    cost ``h sum_k sum_j w_j L_{k,j}``. The cost converges at order 2d - 1 (Radau IIA
+    superconvergence at the mesh points).
+    """
+
+    intervals: int = 20
+    degree: int = 3
+    name: str = "radau"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        object.__setattr__(self, "degree", _check_int("degree", self.degree, 1, 12))
+
+    @property
+    def order(self) -> int:  # type: ignore[override]
+        return 2 * self.degree - 1
+
+    def _tables(self):
+        return _radau_tables(self.degree)
+
+    @property
+    def state_grid(self) -> np.ndarray:
+        c = self._tables()[0]
+        k = np.arange(self.intervals)[:, None]
+        return np.concatenate([[0.0], ((k + c[None, :]) / self.intervals).ravel()])
+
+    @property
+    def control_grid(self) -> np.ndarray:
+        return self.state_grid[1:]
+
+    @property
+    def path_points(self) -> tuple[np.ndarray, np.ndarray]:
+        m = self.intervals * self.degree
+        return np.arange(1, m + 1), np.arange(m)
+
+    def output_controls(self, U: np.ndarray) -> np.ndarray:
+        """Controls at the state points; at t = 0 the first segment's polynomial is extrapolated."""
+        e = self._tables()[3]
+        u0 = U[:, : self.degree] @ e
+        return np.column_stack([u0, U])
+
+    def _discretize(self, f, L, tf, X, U, P, tgrid):
+        N, d = self.intervals, self.degree
+        _, D, w, _ = self._tables()
+        h = tf / N
+        Xc = X[:, 1:]
+        F = _on(f, tgrid[:, 1:], Xc, U, P)
+        Lv = _on(L, tgrid[:, 1:], Xc, U, P)
+        blocks = []
+        for k in range(N):
+            seg = X[:, k * d : k * d + d + 1]
+            blocks.append(ca.mtimes(seg, ca.DM(D.T)) - h * F[:, k * d : (k + 1) * d])
+        defects = ca.horzcat(*blocks)
+        quad = h * ca.mtimes(Lv, ca.DM(np.tile(w, N)))
+        return [("defects", defects, self.state_grid[1:])], quad
+
+
+@dataclass(frozen=True)
+class MultipleShooting(_Method):
+    """Direct multiple shooting with RK4 and ``substeps`` steps per interval.
+
+    States at the N + 1 nodes; the control is piecewise linear between its node values (so
+    the control parametrization does not cap the order at 1 or 2). The running cost is
+    integrated with the state as ``dq/dt = L``. Continuity defect per interval::
+
+        x_{k+1} - Phi_h(t_k, x_k; u_k, u_{k+1}) = 0
+
+    with ``Phi_h`` the RK4 flow over h = tf/N. Fourth order.
+    """
+
+    intervals: int = 50
+    substeps: int = 2
+    name: str = "multiple-shooting"
+    order: int = 4
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        object.__setattr__(self, "substeps", _check_int("substeps", self.substeps, 1))
+
+    def _step_function(self, f, L):
+        n_x, n_u, n_p = f.size1_in(1), f.size1_in(2), f.size1_in(3)
+        t0, h = ca.SX.sym("t0"), ca.SX.sym("h")
+        x0 = ca.SX.sym("x0", n_x)
+        ua, ub = ca.SX.sym("ua", n_u), ca.SX.sym("ub", n_u)
+        p = ca.SX.sym("p", n_p)
+        M = self.substeps
+        dt = h / M
+
+        def rhs(s, x):  # s: time since t0
+            u = ua + (ub - ua) * (s / h)
+            return f(t0 + s, x, u, p), L(t0 + s, x, u, p)
+
+        x, q = x0, 0
+        for i in range(M):
+            s = i * dt
+            k1, l1 = rhs(s, x)
+            k2, l2 = rhs(s + dt / 2, x + dt / 2 * k1)
+            k3, l3 = rhs(s + dt / 2, x + dt / 2 * k2)
+            k4, l4 = rhs(s + dt, x + dt * k3)
+            x = x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+            q = q + dt / 6 * (l1 + 2 * l2 + 2 * l3 + l4)
+        return ca.Function("rk4", [t0, h, x0, ua, ub, p], [x, q])
+
+    def _discretize(self, f, L, tf, X, U, P, tgrid):
+        N = self.intervals
+        h = tf / N
+        step = self._step_function(f, L).map(N)
+        Xn, Q = step(tgrid[:, :-1], h, X[:, :-1], U[:, :-1], U[:, 1:], P)
+        return [("defects", X[:, 1:] - Xn, self.state_grid[1:])], ca.sum2(Q)
+
+
+TranscriptionMethod = Trapezoidal | HermiteSimpson | Radau | MultipleShooting

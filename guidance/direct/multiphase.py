@@ -1,0 +1,115 @@
+"""Multi-phase problems solved directly: phases in sequence with a state handoff.
+
+Semantics (those of `ocp.MultiPhaseProblem` and of the seed report's mission): phase k + 1
+starts from the final state of phase k (the linkage ``x_{k+1}(0) = x_k(tf_k)``) and is optimal
+for its own cost given that state; each phase's clock starts at zero. The mission cost is the
+sum of the phase costs and the mission time the sum of the phase durations.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from guidance.direct.result import DirectResult
+from ocp.problem import MultiPhaseProblem
+from ocp.result import SolveResult, SolverStats
+from ocp.trajectory import Trajectory
+
+__all__ = ["MultiPhaseResult", "solve_phases"]
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class MultiPhaseResult(SolveResult):
+    """Outcome of a sequential multi-phase solve.
+
+    Attributes (beyond `SolveResult`)
+    ---------------------------------
+    phases : tuple of DirectResult
+        One result per phase that was attempted (a failed phase stops the sequence).
+    final_time : float
+        Mission time [s]: the sum of the phase durations.
+
+    ``trajectory`` concatenates the phases on the mission clock (the handoff instant appears
+    twice); ``cost`` is the sum of the phase costs.
+    """
+
+    phases: tuple[DirectResult, ...] = ()
+    final_time: float = 0.0
+    phase_times: tuple[float, ...] = field(default=())
+
+
+def _concatenate(results) -> Trajectory | None:
+    if any(r.trajectory is None for r in results):
+        return None
+    t, x, u, offset = [], [], [], 0.0
+    for r in results:
+        tr = r.trajectory
+        t.append(tr.t + offset)
+        x.append(tr.x)
+        u.append(tr.u)
+        offset += tr.tf
+    first = results[0].trajectory
+    return Trajectory(
+        t=np.concatenate(t),
+        x=np.hstack(x),
+        u=np.hstack(u),
+        state_names=first.state_names,
+        control_names=first.control_names,
+        state_units=first.state_units,
+        control_units=first.control_units,
+        meta={"phase_ends": np.cumsum([r.final_time for r in results]).tolist()},
+    )
+
+
+def solve_phases(problem: MultiPhaseProblem, transcribe, guesses=None) -> MultiPhaseResult:
+    """Solve the phases of ``problem`` in sequence.
+
+    Parameters
+    ----------
+    problem : MultiPhaseProblem
+    transcribe : callable
+        ``transcribe(phase_problem) -> DirectTranscription`` (cached builds make this cheap).
+    guesses : sequence of (Trajectory or DirectResult or None), optional
+        One initial guess per phase.
+    """
+    t0 = time.perf_counter()
+    results: list[DirectResult] = []
+    x_start = problem.phases[0].initial_state
+    guesses = list(guesses) if guesses is not None else [None] * len(problem.phases)
+    for k, phase in enumerate(problem.phases):
+        tr = transcribe(phase)
+        res = tr.solve(initial_state=x_start, initial_guess=guesses[k])
+        results.append(res)
+        if not res.success or res.trajectory is None:
+            break
+        x_start = res.trajectory.x[:, -1]
+    failed = next((r for r in results if not r.success), None)
+    status = failed.status if failed is not None else results[-1].status
+    if failed is None and any(r.status.name == "SOLVED_INACCURATE" for r in results):
+        status = next(r.status for r in results if r.status.name == "SOLVED_INACCURATE")
+    costs = [r.cost for r in results]
+    detail = "; ".join(f"phase {k}: {r.message}" for k, r in enumerate(results))
+    stats = SolverStats(
+        backend="ipopt",
+        raw_status=[r.stats.raw_status for r in results],
+        iterations=sum(r.stats.iterations or 0 for r in results),
+        wall_time=time.perf_counter() - t0,
+        solver_time=sum(r.stats.solver_time or 0.0 for r in results),
+        build_time=sum(r.stats.build_time or 0.0 for r in results),
+        extra={"phases_solved": len(results), "phase_costs": costs},
+    )
+    return MultiPhaseResult(
+        problem_name=problem.name,
+        method=results[0].method,
+        status=status,
+        trajectory=_concatenate(results),
+        cost=None if any(c is None for c in costs) else float(sum(costs)),
+        stats=stats,
+        detail=detail,
+        phases=tuple(results),
+        final_time=float(sum(r.final_time for r in results)),
+        phase_times=tuple(r.final_time for r in results),
+    )
