@@ -1,0 +1,195 @@
+"""Every seed problem of the catalogue, solved with every transcription, against a reference.
+
+References (none is the code under test):
+* LQ problems (regulate-hover, regulate-descent, track): the Riccati sweep of
+  `tests/lq_reference.py` (scipy solve_ivp on the Riccati ODE), or ``indirect.solve_riccati``
+  where that exists -- both are independent of the NLP.
+* ascent: the one-switch bang-bang solution of PMP computed with exact matrix exponentials
+  (`tests/ascent_reference.py`), checked itself against the seed report's t1 values.
+* nonlinear-hover: ``indirect.solve_collocation`` when it is importable, otherwise the most
+  accurate transcription available (Radau, degree 4, 200 segments, order 7), plus the report's
+  PMP control effort and Hamiltonian.
+* missions: `test_multiphase.py`.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+
+import numpy as np
+import pytest
+
+from crosscheck import catalogue
+from guidance.direct import (
+    HermiteSimpson,
+    IpoptOptions,
+    MultipleShooting,
+    Radau,
+    Trapezoidal,
+    solve_direct,
+)
+from ocp import Trajectory, seed
+from tests.ascent_reference import ascent_reference
+from tests.lq_reference import riccati_reference, riccati_rollout
+
+# Issue 4, "Must show": relative cost gap on smooth problems with hermite-simpson or radau at
+# 100 intervals, and on the bang-bang ascent.
+SMOOTH_GAP = 1e-6
+BANG_BANG_GAP = 1e-4
+# The other two transcriptions at 100 intervals, from their declared orders: RK4 multiple
+# shooting is fourth order (like Hermite-Simpson, with a larger constant: measured ~4e-6 on
+# regulate-hover); trapezoidal is second order (measured ~1e-2, its order is tested below).
+MS_GAP = 1e-5
+TRAPEZOIDAL_GAP = 2e-2
+
+
+def _indirect(name):
+    try:
+        return getattr(importlib.import_module("indirect"), name)
+    except (ImportError, AttributeError):
+        return None
+
+
+@functools.cache
+def _problem(name):
+    if name == "track" and "track" not in catalogue.names():
+        # The catalogue entry lands from another branch; until then build it as specified:
+        # Part II tracks the Part I optimal regulation trajectory sampled at the seed grid.
+        reg = catalogue.get("regulate-hover")
+        t = np.linspace(0.0, seed.SEED_HORIZON, seed.SEED_POINTS)
+        x, u = riccati_rollout(reg, t)
+        return seed.tracking_problem(Trajectory(t=t, x=x, u=u))
+    return catalogue.get(name)
+
+
+@functools.cache
+def _lq_cost(name):
+    problem = _problem(name)
+    solve_riccati = _indirect("solve_riccati")
+    if solve_riccati is not None:
+        return float(solve_riccati(problem).cost)
+    # rtol 1e-9: the reference cost is then good to ~1e-8 relative (measured against 1e-10)
+    return riccati_reference(problem, rtol=1e-9, atol=1e-9)[0]
+
+
+@functools.cache
+def _nonlinear_hover_cost():
+    problem = _problem("nonlinear-hover")
+    solve_collocation = _indirect("solve_collocation")
+    if solve_collocation is not None:
+        result = solve_collocation(problem)
+        if result.success:
+            return float(result.cost)
+    return solve_direct(problem, Radau(200, degree=4), options=IpoptOptions(tol=1e-12)).cost
+
+
+def _gap(cost, ref):
+    return abs(cost - ref) / abs(ref)
+
+
+METHODS = {
+    "hermite-simpson": (HermiteSimpson(100), SMOOTH_GAP),
+    "radau": (Radau(100), SMOOTH_GAP),
+    "multiple-shooting": (MultipleShooting(100), MS_GAP),
+    "trapezoidal": (Trapezoidal(100), TRAPEZOIDAL_GAP),
+}
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+@pytest.mark.parametrize("name", ["regulate-hover", "regulate-descent", "nonlinear-hover"])
+def test_smooth_problems_agree_with_the_reference(name, method):
+    transcription, tol = METHODS[method]
+    ref = _nonlinear_hover_cost() if name == "nonlinear-hover" else _lq_cost(name)
+    result = solve_direct(_problem(name), transcription)
+    assert result.success, result.message
+    np.testing.assert_allclose(_gap(result.cost, ref), 0.0, rtol=0, atol=tol)
+
+
+# The track data (the reference trajectory) is only piecewise linear between its 401 samples,
+# so the integrand has kinks every 0.05 s: at 100 intervals the quadratures lose their order
+# (measured gaps 2.4e-5 HS, 6.7e-6 Radau, 2.6e-5 MS). On a mesh through every kink (400
+# intervals) Hermite-Simpson is back to its smooth accuracy (measured 4e-9).
+TRACK_GAP_100 = 5e-5
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_track_agrees_with_the_riccati_reference(method):
+    transcription, tol = METHODS[method]
+    result = solve_direct(_problem("track"), transcription)
+    assert result.success, result.message
+    np.testing.assert_allclose(
+        _gap(result.cost, _lq_cost("track")), 0.0, rtol=0, atol=max(tol, TRACK_GAP_100)
+    )
+
+
+def test_track_on_a_mesh_through_the_reference_samples_meets_the_smooth_gap():
+    result = solve_direct(_problem("track"), HermiteSimpson(400))
+    assert result.success, result.message
+    np.testing.assert_allclose(_gap(result.cost, _lq_cost("track")), 0.0, rtol=0, atol=SMOOTH_GAP)
+
+
+def test_trapezoidal_converges_at_second_order_on_regulate_hover():
+    ref = _lq_cost("regulate-hover")
+    errors = [
+        abs(solve_direct(_problem("regulate-hover"), Trapezoidal(n)).cost - ref)
+        for n in (100, 200, 400)
+    ]
+    slopes = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    np.testing.assert_allclose(slopes, 2.0, rtol=0, atol=0.5)
+
+
+def test_nonlinear_hover_matches_the_reported_pmp_solution():
+    problem = _problem("nonlinear-hover")
+    result = solve_direct(problem, Radau(100))
+    tr = result.trajectory
+    R = problem.meta["R"]
+    # Control effort int u^T R u dt by Simpson-like accuracy on the dense Radau grid.
+    effort = np.trapezoid(np.einsum("in,ij,jn->n", tr.u, R, tr.u), tr.t)
+    # Source: seed-notes.md, "What reproduces", Part IV: control effort 39.4 (PMP).
+    np.testing.assert_allclose(effort, 39.4, rtol=0, atol=0.05)
+    # H = L + p^T f with p from the NLP multipliers; the report: H constant at ~34.7.
+    t, p = result.costate_estimate()
+    x, u = tr(t), tr.control_at(t)
+    fn = problem.functions
+    H = [
+        float(fn.L(tk, x[:, k], u[:, k], []))
+        + p[:, k] @ fn.f(tk, x[:, k], u[:, k], []).full().ravel()
+        for k, tk in enumerate(t)
+    ]
+    # Source: seed-notes.md, Part IV: "H constant at ~34.7".
+    np.testing.assert_allclose(H, 34.7, rtol=0, atol=0.05)
+    assert np.ptp(H) < 1e-3  # constant along the extremal (autonomous, fixed tf)
+
+
+ASCENT_METHODS = {
+    "hermite-simpson": HermiteSimpson(100),
+    "radau": Radau(100),
+    "multiple-shooting": MultipleShooting(100),
+    # second order: needs twice the intervals for the same gap (measured 1.0e-4 at 100, 2e-5 at 200)
+    "trapezoidal": Trapezoidal(200),
+}
+
+
+@pytest.mark.parametrize("method", list(ASCENT_METHODS))
+def test_bang_bang_ascent_agrees_with_the_pmp_switch_solution(method):
+    problem = _problem("ascent")
+    t1, _ = ascent_reference(problem)
+    result = solve_direct(problem, ASCENT_METHODS[method])
+    assert result.success, result.message
+    np.testing.assert_allclose(_gap(result.cost, t1), 0.0, rtol=0, atol=BANG_BANG_GAP)
+    np.testing.assert_allclose(result.final_time, result.cost, rtol=1e-12)  # J = t1
+    assert result.trajectory.x[1].min() >= -1e-6  # p_z >= 0 held
+
+
+@pytest.mark.parametrize(
+    ("vz_sky", "t1_report", "switch_range"),
+    # Source: seed report Sec. VI / seed-notes.md: t1 = 2.39 / 2.16 / 1.98 s, switch at 59-71 %.
+    [(-2.0, 2.39, (0.55, 0.75)), (0.0, 2.16, (0.55, 0.75)), (2.0, 1.98, (0.55, 0.75))],
+)
+def test_ascent_reference_reproduces_the_report(vz_sky, t1_report, switch_range):
+    t1, ts = ascent_reference(seed.ascent_problem(vz_sky))
+    np.testing.assert_allclose(t1, t1_report, rtol=0, atol=0.005)
+    assert switch_range[0] <= ts / t1 <= switch_range[1]
+    result = solve_direct(seed.ascent_problem(vz_sky), Radau(100))
+    np.testing.assert_allclose(_gap(result.cost, t1), 0.0, rtol=0, atol=BANG_BANG_GAP)

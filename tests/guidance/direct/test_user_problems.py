@@ -1,0 +1,114 @@
+"""User-defined (non-lander) problems: the same path as the lander, against closed forms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from guidance.direct import (
+    HermiteSimpson,
+    IpoptOptions,
+    MultipleShooting,
+    Radau,
+    Trapezoidal,
+    solve_direct,
+)
+from tests.problems import MinimumTimeDoubleIntegrator, ScalarLQ
+
+TIGHT = IpoptOptions(tol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("method", "gap"),
+    # Gaps at these meshes from the declared orders (measured: 7e-4 trap at 80, ~2e-7 HS and MS
+    # at 32, ~2e-6 Radau-3 at 8 on this problem); 1e-6 is issue 4's smooth-problem gap.
+    [
+        (Trapezoidal(100), 1e-3),
+        (HermiteSimpson(100), 1e-6),
+        (Radau(100), 1e-6),
+        (MultipleShooting(100), 1e-6),
+    ],
+    ids=lambda v: getattr(v, "name", str(v)),
+)
+def test_scalar_lq_agrees_with_the_closed_form(method, gap):
+    lq = ScalarLQ()
+    result = solve_direct(lq.problem(), method, options=TIGHT)
+    assert result.success, result.message
+    # Source: closed-form scalar Riccati solution, tests/problems.py
+    np.testing.assert_allclose(result.cost, lq.cost(), rtol=gap, atol=0)
+    # and the state trajectory is the closed-loop optimum
+    tr = result.trajectory
+    np.testing.assert_allclose(tr.x[0], lq.state(tr.t), rtol=0, atol=50 * gap)
+
+
+@pytest.mark.parametrize(
+    ("method", "atol"),
+    # Costate from the defect multipliers (maps in guidance.direct.result) against the analytic
+    # LQR costate p = 2 S x (|p| <= 2.8 here). Measured at 50 intervals: 1.8e-3 trapezoidal,
+    # 3.9e-4 Hermite-Simpson, 9e-6 Radau, 3e-8 multiple shooting; bounds 3x those.
+    [
+        (Trapezoidal(50), 6e-3),
+        (HermiteSimpson(50), 1.2e-3),
+        (Radau(50), 3e-5),
+        (MultipleShooting(50), 1e-7),
+    ],
+    ids=lambda v: getattr(v, "name", str(v)),
+)
+def test_costate_estimate_matches_the_lqr_costate(method, atol):
+    lq = ScalarLQ()
+    result = solve_direct(lq.problem(), method, options=TIGHT)
+    t, p = result.costate_estimate()
+    # Source: p = dV/dx = 2 S(t) x(t), closed form in tests/problems.py
+    np.testing.assert_allclose(p[0], lq.costate(t), rtol=0, atol=atol)
+    # initial-condition multiplier: lam_initial = -dJ*/dx0 = -p(0) (sign convention check)
+    np.testing.assert_allclose(
+        -result.multipliers["initial"].values[0, 0], lq.costate([0.0])[0], rtol=2e-3
+    )
+
+
+def test_costate_estimate_refines_with_the_mesh():
+    lq = ScalarLQ()
+    errs = []
+    for n in (20, 40):
+        t, p = solve_direct(lq.problem(), HermiteSimpson(n), options=TIGHT).costate_estimate()
+        errs.append(np.max(np.abs(p[0] - lq.costate(t))))
+    assert errs[1] < errs[0] / 3  # at least first-order refinement (measured ~4x)
+
+
+def test_corrupted_costate_is_detected():
+    # A checker that cannot fail is worthless: a sign-flipped estimate must be far off.
+    lq = ScalarLQ()
+    t, p = solve_direct(lq.problem(), Radau(50), options=TIGHT).costate_estimate()
+    assert np.max(np.abs(-p[0] - lq.costate(t))) > 1.0
+
+
+def test_new_initial_state_rescales_the_lq_cost_quadratically():
+    lq = ScalarLQ()
+    from guidance.direct import DirectTranscription
+
+    tr = DirectTranscription(lq.problem(), Radau(50), options=TIGHT)
+    for x0 in (-2.0, 0.5, 3.0):
+        res = tr.solve(initial_state=[x0])
+        # Source: J* = S(0) x0^2 (closed form)
+        np.testing.assert_allclose(res.cost, lq.cost(x0), rtol=1e-8)
+
+
+@pytest.mark.parametrize(
+    # trapezoidal is second order: twice the intervals (measured 1.0e-4 at 100)
+    "method",
+    [Trapezoidal(200), HermiteSimpson(100), Radau(50), MultipleShooting(100)],
+    ids=lambda m: m.name,
+)
+def test_minimum_time_double_integrator(method):
+    di = MinimumTimeDoubleIntegrator(d=1.0)
+    result = solve_direct(di.problem(), method)
+    assert result.success, result.message
+    # Source: Kirk 2004 Sec. 5.4: T* = 2 sqrt(d / u_max) = 2 s. Bang-bang with one switch: a
+    # direct transcription resolves the switch to about one interval; 1e-4 relative is what
+    # issue 4 asks of bang-bang problems.
+    np.testing.assert_allclose(result.cost, di.T, rtol=1e-4)
+    np.testing.assert_allclose(result.final_time, di.T, rtol=1e-4)
+    u = result.trajectory.u[0]
+    t = result.trajectory.t
+    # bang-bang: full thrust back and forth, switching at T/2
+    assert np.all(u[t < 0.45 * di.T] < -0.99) and np.all(u[t > 0.55 * di.T] > 0.99)

@@ -1,0 +1,120 @@
+"""User-defined (non-lander) problems with closed-form answers, shared by the direct tests.
+
+These go through exactly the same path as the built-in lander: an `OptimalControlProblem` built
+from CasADi expressions by the user.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ocp import FixedTime, FreeTime, OptimalControlProblem, TargetState
+
+
+@dataclass(frozen=True)
+class ScalarLQ:
+    """``min int_0^T (q x^2 + r u^2) dt + s_f x(T)^2``, ``dx/dt = a x + b u``, ``x(0) = x0``.
+
+    Closed form (derivation). With V(t, x) = S(t) x^2 the HJB equation gives
+    ``u* = -(b S / r) x`` and the scalar Riccati ODE, in time-to-go ``s = T - t``,
+    ``dS/ds = q + 2 a S - beta S^2`` with ``beta = b^2 / r`` and ``S(s=0) = s_f``.
+    Its equilibria are ``S_pm = (a +- gamma) / beta``, ``gamma = sqrt(a^2 + beta q)``.
+    With ``y = S - S_+`` the ODE is ``dy/ds = -beta y^2 - 2 gamma y`` (Bernoulli); ``w = 1/y``
+    solves ``dw/ds = 2 gamma w + beta``, so
+
+        w(s) = (1/(s_f - S_+) + beta/(2 gamma)) exp(2 gamma s) - beta/(2 gamma),
+        S = S_+ + 1/w(s).
+
+    The optimal cost is ``J* = S(0) x0^2`` and the costate (library convention
+    ``H = L + p f``) is ``p(t) = dV/dx = 2 S(t) x(t)``, ``dx/dt = (a - beta S) x``.
+
+    Source: B. D. O. Anderson, J. B. Moore, *Optimal Control: Linear Quadratic Methods*,
+    Prentice Hall 1990, Sec. 2.3 (scalar Riccati equation); derivation above.
+    """
+
+    a: float = 0.4
+    b: float = 1.0
+    q: float = 1.0
+    r: float = 0.5
+    s_f: float = 2.0
+    x0: float = 1.5
+    T: float = 2.0
+
+    def problem(self) -> OptimalControlProblem:
+        x, u = ca.SX.sym("x"), ca.SX.sym("u")
+        return OptimalControlProblem(
+            name="scalar-lq",
+            state=x,
+            control=u,
+            dynamics=self.a * x + self.b * u,
+            running_cost=self.q * x**2 + self.r * u**2,
+            terminal_cost=self.s_f * x**2,
+            initial_state=[self.x0],
+            final_time=FixedTime(self.T),
+        )
+
+    def S(self, t):
+        beta = self.b**2 / self.r
+        gamma = np.sqrt(self.a**2 + beta * self.q)
+        s_plus = (self.a + gamma) / beta
+        s = self.T - np.asarray(t, dtype=float)
+        w = (1 / (self.s_f - s_plus) + beta / (2 * gamma)) * np.exp(2 * gamma * s) - beta / (
+            2 * gamma
+        )
+        return s_plus + 1 / w
+
+    def cost(self, x0: float | None = None) -> float:
+        x0 = self.x0 if x0 is None else x0
+        return float(self.S(0.0) * x0**2)
+
+    def state(self, t) -> np.ndarray:
+        """x*(t) from dx/dt = (a - beta S(t)) x (solve_ivp at tight tolerance)."""
+        beta = self.b**2 / self.r
+        sol = solve_ivp(
+            lambda s, x: (self.a - beta * self.S(s)) * x,
+            (0.0, self.T),
+            [self.x0],
+            t_eval=np.asarray(t, dtype=float),
+            rtol=1e-12,
+            atol=1e-14,
+        )
+        return sol.y[0]
+
+    def costate(self, t) -> np.ndarray:
+        return 2 * self.S(t) * self.state(t)
+
+
+@dataclass(frozen=True)
+class MinimumTimeDoubleIntegrator:
+    """Rest-to-rest minimum time of ``d2y/dt2 = u``, ``|u| <= u_max``, from y = d to y = 0.
+
+    Closed form: bang-bang with one switch at T/2, ``T* = 2 sqrt(d / u_max)``.
+    Source: D. E. Kirk, *Optimal Control Theory: An Introduction*, Dover 2004, Sec. 5.4
+    (minimum-time control of the double integrator).
+    """
+
+    d: float = 1.0
+    u_max: float = 1.0
+
+    def problem(self, bounds=(0.5, 5.0), target_velocity: float = 0.0) -> OptimalControlProblem:
+        x, u = ca.SX.sym("x", 2), ca.SX.sym("u")
+        return OptimalControlProblem(
+            name="min-time-double-integrator",
+            state=x,
+            control=u,
+            dynamics=ca.vertcat(x[1], u),
+            running_cost=1.0,
+            initial_state=[self.d, 0.0],
+            final_time=FreeTime(guess=1.5, bounds=bounds),
+            terminal=TargetState(indices=(0, 1), values=(0.0, target_velocity)),
+            control_lower=[-self.u_max],
+            control_upper=[self.u_max],
+        )
+
+    @property
+    def T(self) -> float:
+        return 2 * np.sqrt(self.d / self.u_max)
