@@ -109,7 +109,7 @@ class MinimumTimeDoubleIntegrator:
             dynamics=ca.vertcat(x[1], u),
             running_cost=1.0,
             initial_state=[self.d, 0.0],
-            final_time=FreeTime(guess=1.5, bounds=bounds),
+            final_time=FreeTime(guess=min(max(1.5, bounds[0]), bounds[1]), bounds=bounds),
             terminal=TargetState(indices=(0, 1), values=(0.0, target_velocity)),
             control_lower=[-self.u_max],
             control_upper=[self.u_max],

@@ -1,0 +1,69 @@
+"""IPOPT return codes map to `Status` in one place: one test per code."""
+
+from __future__ import annotations
+
+import pytest
+
+from guidance.direct import IpoptOptions, ipopt_status
+from guidance.direct.options import _IPOPT_STATUS
+from ocp import SolverError, Status
+
+# Source: IPOPT's ApplicationReturnStatus / SolverReturn as reported by CasADi's
+# stats()["return_status"] (IPOPT documentation, "Output"); the meaning of each code decides
+# the Status: written out here independently of the implementation's table.
+EXPECTED = {
+    "Solve_Succeeded": Status.SOLVED,
+    "Solved_To_Acceptable_Level": Status.SOLVED_INACCURATE,
+    "Infeasible_Problem_Detected": Status.INFEASIBLE,
+    "Search_Direction_Becomes_Too_Small": Status.NOT_CONVERGED,
+    "Diverging_Iterates": Status.UNBOUNDED,
+    "User_Requested_Stop": Status.USER_LIMIT,
+    "Feasible_Point_Found": Status.NOT_CONVERGED,
+    "Maximum_Iterations_Exceeded": Status.MAX_ITERATIONS,
+    "Restoration_Failed": Status.NUMERICAL_ERROR,
+    "Error_In_Step_Computation": Status.NUMERICAL_ERROR,
+    "Maximum_CpuTime_Exceeded": Status.USER_LIMIT,
+    "Maximum_WallTime_Exceeded": Status.USER_LIMIT,
+    "Not_Enough_Degrees_Of_Freedom": Status.NUMERICAL_ERROR,
+    "Invalid_Problem_Definition": Status.NUMERICAL_ERROR,
+    "Invalid_Number_Detected": Status.NUMERICAL_ERROR,
+    "Unrecoverable_Exception": Status.NUMERICAL_ERROR,
+    "NonIpopt_Exception_Thrown": Status.NUMERICAL_ERROR,
+    "Insufficient_Memory": Status.NUMERICAL_ERROR,
+    "Internal_Error": Status.NUMERICAL_ERROR,
+}
+
+
+@pytest.mark.parametrize("code", sorted(EXPECTED))
+def test_each_ipopt_code_maps_to_its_status(code):
+    assert ipopt_status(code) is EXPECTED[code]
+
+
+def test_the_table_covers_exactly_the_tested_codes():
+    assert set(_IPOPT_STATUS) == set(EXPECTED)
+
+
+@pytest.mark.parametrize("code", ["Invalid_Option", "Something_New", ""])
+def test_unknown_codes_raise_solver_error(code):
+    with pytest.raises(SolverError) as err:
+        ipopt_status(code)
+    assert err.value.raw_status == code
+
+
+def test_only_successes_are_successful():
+    assert {c for c, s in EXPECTED.items() if s.success} == {
+        "Solve_Succeeded",
+        "Solved_To_Acceptable_Level",
+    }
+
+
+def test_casadi_options_carry_the_settings():
+    opts = IpoptOptions(
+        tol=1e-9, max_iter=7, mu_strategy="adaptive", extra={"linear_solver": "mumps"}
+    )
+    d = opts.casadi()
+    assert d["ipopt"]["tol"] == 1e-9 and d["ipopt"]["max_iter"] == 7
+    assert d["ipopt"]["mu_strategy"] == "adaptive" and d["ipopt"]["linear_solver"] == "mumps"
+    assert d["ipopt"]["hessian_approximation"] == "exact"
+    assert "warm_start_init_point" not in d["ipopt"]
+    assert opts.casadi(warm=True)["ipopt"]["warm_start_init_point"] == "yes"
