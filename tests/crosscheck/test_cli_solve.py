@@ -1,0 +1,108 @@
+"""``lander solve`` end to end: exit codes, the JSON summary, files written to --out."""
+
+from __future__ import annotations
+
+import importlib
+import json
+
+import numpy as np
+import pytest
+
+from crosscheck.cli import main
+from crosscheck.cli.solve import JSON_KEYS, SOLVERS
+
+# Source: issue 4, item 5: the --json keys.
+ISSUE_KEYS = {
+    "problem",
+    "method",
+    "status",
+    "success",
+    "cost",
+    "final_time",
+    "iterations",
+    "solve_time",
+    "build_time",
+}
+
+
+def _json(capsys):
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("method", ["trapezoidal", "hermite-simpson", "radau", "multiple-shooting"])
+def test_solve_json_with_every_direct_method(method, capsys):
+    rc = main(["solve", "nonlinear-hover", "--method", method, "--intervals", "30", "--json"])
+    info = _json(capsys)
+    assert rc == 0
+    assert set(info) == ISSUE_KEYS == set(JSON_KEYS)
+    assert info["problem"] == "nonlinear-hover" and info["method"] == method
+    assert info["status"] == "SOLVED" and info["success"] is True
+    assert info["final_time"] == 4.0  # Source: seed report Sec. VII, t_f = 4 s
+    # the cost is the transcription's, near the converged 54.372 (30 intervals: within 1 %)
+    assert 53.5 < info["cost"] < 55.0
+    assert info["iterations"] >= 1 and info["solve_time"] > 0 and info["build_time"] >= 0
+
+
+def test_solve_writes_trajectory_files(tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = main(["solve", "ascent", "--method", "radau", "--intervals", "40", "--out", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "SOLVED" in text and "wrote" in text
+    names = {p.name for p in out.iterdir()}
+    assert {"trajectory.csv", "trajectory.npz", "trajectory.png", "summary.json"} <= names
+    data = np.load(out / "trajectory.npz")
+    assert data["x"].shape[0] == 7 and data["u"].shape[0] == 2
+    assert data["t"].shape == (data["x"].shape[1],)
+    csv = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    assert csv.shape == (data["t"].size, 1 + 7 + 2)
+    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header[:3] == ["t", "p_x", "p_z"]
+    # the ascent reaches 8 m (target state of the problem)
+    np.testing.assert_allclose(data["x"][1, -1], 8.0, atol=1e-6)
+
+
+def test_solve_never_overwrites_a_foreign_file(tmp_path, capsys):
+    (tmp_path / "trajectory.csv").write_text("mine")
+    assert main(["solve", "nonlinear-hover", "--intervals", "20", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "trajectory.csv").read_text() == "mine"
+    assert (tmp_path / "trajectory-2.csv").exists()
+
+
+def test_failed_solve_exits_1(capsys):
+    rc = main(["solve", "ascent", "--method", "hermite-simpson", "--max-iter", "2", "--json"])
+    info = _json(capsys)
+    assert rc == 1
+    assert info["success"] is False and info["status"] == "MAX_ITERATIONS"
+
+
+def test_bad_arguments_exit_2(capsys):
+    assert main(["solve", "no-such-problem"]) == 2
+    assert "no-such-problem" in capsys.readouterr().err
+    assert main(["solve", "ascent", "--intervals", "0"]) == 2
+    with pytest.raises(SystemExit) as err:
+        main(["solve", "ascent", "--method", "no-such-method"])
+    assert err.value.code == 2
+
+
+def test_indirect_methods_dispatch_when_available(capsys):
+    try:
+        available = hasattr(importlib.import_module("indirect"), "solve_riccati")
+    except ImportError:
+        available = False
+    rc = main(["solve", "regulate-hover", "--method", "riccati", "--json"])
+    assert rc == (0 if available else 2)
+
+
+def test_method_table_names():
+    # Source: issue 4, item 5: the method names.
+    assert set(SOLVERS) == {
+        "riccati",
+        "shooting",
+        "collocation",
+        "trapezoidal",
+        "hermite-simpson",
+        "radau",
+        "multiple-shooting",
+        "lcvx",
+    }
