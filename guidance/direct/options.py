@@ -104,10 +104,16 @@ class IpoptOptions:
         return {"ipopt": ipopt, "print_time": False, "record_time": True, "error_on_fail": False}
 
     def key(self, warm: bool = False) -> tuple:
-        d = asdict(self)
-        d["extra"] = tuple(sorted(self.extra.items()))
-        d.pop("fallback")
-        return (*sorted(d.items()), warm)
+        """Hashable identity of the IPOPT settings (computed once; the options are frozen)."""
+        try:
+            base = self.__dict__["_key"]
+        except KeyError:
+            d = asdict(self)
+            d["extra"] = tuple(sorted(self.extra.items()))
+            d.pop("fallback")
+            base = tuple(sorted(d.items()))
+            object.__setattr__(self, "_key", base)
+        return (base, warm)
 
 
 # The one place IPOPT's return codes (CasADi ``stats()["return_status"]``) become a `Status`.

@@ -88,6 +88,7 @@ class _Structure:
         self.free = problem.final_time.is_free
         self.n_x, self.n_u, self.n_p = n_x, n_u, n_p
         tau_x, tau_u = method.state_grid, method.control_grid
+        self.tau_x, self.tau_u = tau_x, tau_u
         self.n_xp, self.n_up = tau_x.size, tau_u.size
         self.nz = n_x * self.n_xp + n_u * self.n_up + int(self.free)
         self.npar = 2 * n_x + n_p + n_u + 3
@@ -135,11 +136,11 @@ class _Structure:
         Js, Gs = nlp(zs, ps)
         self.nlp_dict = {"x": zs, "p": ps, "f": Js, "g": Gs}
         self.nlp_function = nlp
-        self.lbg = np.zeros(self.ng)
-        self.ubg = np.zeros(self.ng)
+        lbg = np.zeros(self.ng)
         if n_g:
-            b = self.blocks[-1]
-            self.lbg[b.offset :] = -np.inf
+            lbg[self.blocks[-1].offset :] = -np.inf
+        # Constant across solves: kept as DM so a re-solve does not convert them again.
+        self.lbg, self.ubg = ca.DM(lbg), ca.DM.zeros(self.ng)
         self._solvers: dict[tuple, ca.Function] = {}
 
     def solver(self, options: IpoptOptions, warm: bool) -> ca.Function:
@@ -201,6 +202,7 @@ class DirectTranscription:
         self._s.solver(self.options, False)  # IPOPT and its exact Hessian are part of the build
         self.build_time = time.perf_counter() - t0
         self._set_scaling()
+        self._bounds = tuple(ca.DM(b) for b in self._variable_bounds())
 
     # -- scaling --------------------------------------------------------------------------
     def _set_scaling(self) -> None:
@@ -356,7 +358,7 @@ class DirectTranscription:
                 "None, a Trajectory or a DirectResult",
                 type(initial_guess).__name__,
             )
-        lbx, ubx = self._variable_bounds()
+        lbx, ubx = self._bounds
 
         attempts = []
         run = self._attempt(opts, lam_g0 is not None, z0, lam_g0, lam_x0, par, lbx, ubx, "default")
@@ -428,10 +430,10 @@ class DirectTranscription:
             "iterations": int(st.get("iter_count", 0)),
             "solver_time": float(st.get("t_wall_total", wall)),
             "wall_time": wall,
-            "z": np.asarray(sol["x"]).ravel(),
+            "z": sol["x"].full().ravel(),
             "f": float(sol["f"]),
-            "lam_g": np.asarray(sol["lam_g"]).ravel(),
-            "lam_x": np.asarray(sol["lam_x"]).ravel(),
+            "lam_g": sol["lam_g"].full().ravel(),
+            "lam_x": sol["lam_x"].full().ravel(),
         }
 
     def _result(self, run, attempts, x0, par, t_start) -> DirectResult:
@@ -445,14 +447,14 @@ class DirectTranscription:
         X = z[:iu].reshape((s.n_x, s.n_xp), order="F")
         Ucols = z[iu:iz].reshape((s.n_u, s.n_up), order="F")
         tf = float(z[-1]) if s.free else float(par[s.n_x + s.n_p])
-        t = method.state_grid * tf
+        t = s.tau_x * tf
         blocks = {}
         for b in s.blocks:
             vals = lam_g[b.offset : b.offset + b.rows * b.cols].reshape((b.rows, b.cols), order="F")
             blocks[b.name] = MultiplierBlock(values=vals, t=b.tau * tf, description=b.description)
         blocks["control_bounds"] = MultiplierBlock(
             values=lam_x[iu:iz].reshape((s.n_u, s.n_up), order="F"),
-            t=method.control_grid * tf,
+            t=s.tau_u * tf,
             description="u_lo <= u <= u_hi (> 0 at an active upper bound, < 0 at a lower one)",
         )
         if s.free:
@@ -462,7 +464,7 @@ class DirectTranscription:
                 description="tf_lo <= tf <= tf_hi",
             )
         U = method.output_controls(Ucols)
-        if method.control_grid.size != method.state_grid.size:
+        if s.n_up != s.n_xp:
             U = np.clip(U, pb.control_lower[:, None], pb.control_upper[:, None])
         finite = np.all(np.isfinite(X)) and np.all(np.isfinite(U)) and np.isfinite(tf)
         traj = (

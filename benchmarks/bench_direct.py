@@ -1,0 +1,54 @@
+"""Direct-transcription benchmarks (ratios measured in one run; see `_harness`).
+
+``direct-resolve-overhead``: a warm re-solve of ``nonlinear-hover`` with Hermite-Simpson at 100
+intervals (new initial state, 2 % off, warm-started from the previous solution's primal and
+dual values), our wall time divided by IPOPT's own reported time (CasADi ``t_wall_total``,
+which includes the NLP function evaluations). Target <= 1.2. Reported beside it: the first
+build time and the time of a second build of the same structure (a cache hit, ~0).
+"""
+
+from __future__ import annotations
+
+import time
+
+from _harness import Benchmark
+
+from crosscheck import catalogue
+from guidance.direct import DirectTranscription, HermiteSimpson, clear_cache
+
+
+def _resolve_overhead() -> Benchmark:
+    clear_cache()
+    method = HermiteSimpson(intervals=100)
+    t0 = time.perf_counter()
+    tr = DirectTranscription(catalogue.get("nonlinear-hover"), method)
+    build = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    DirectTranscription(catalogue.get("nonlinear-hover"), method)  # a fresh, identical problem
+    rebuild = time.perf_counter() - t0
+    base = tr.solve()
+    x0 = tr.problem.initial_state
+    state = {"k": 0}
+
+    def measure() -> dict:
+        state["k"] += 1
+        scale = 1.02 if state["k"] % 2 else 0.98
+        res = tr.solve(initial_state=x0 * scale, initial_guess=base)
+        assert res.success, res.message
+        return {
+            "ratio": res.stats.wall_time / res.stats.solver_time,
+            "subject_s": res.stats.wall_time,
+            "baseline_s": res.stats.solver_time,
+            "iterations": res.stats.iterations,
+        }
+
+    return Benchmark(
+        target="<= 1.2",
+        measure=measure,
+        repeats=15,
+        warmup=2,
+        info={"build_s": build, "rebuild_s": rebuild},
+    )
+
+
+BENCHMARKS = {"direct-resolve-overhead": _resolve_overhead}
