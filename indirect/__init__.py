@@ -5,6 +5,22 @@ system (Hamiltonian, adjoint, minimising control, transversality), shooting and 
 Costate convention everywhere: minimisation, H = L + p^T f, p(t) = dV/dx (LQR: p = 2 S x).
 """
 
+from indirect.collocation import (
+    Collocation,
+    CollocationResult,
+    CollocationSolver,
+    bvp_status,
+    solve_collocation,
+)
 from indirect.pmp import ControlStructure, PMPSystem, evaluate_on_grid
 
-__all__ = ["ControlStructure", "PMPSystem", "evaluate_on_grid"]
+__all__ = [
+    "ControlStructure",
+    "PMPSystem",
+    "evaluate_on_grid",
+    "Collocation",
+    "CollocationResult",
+    "CollocationSolver",
+    "bvp_status",
+    "solve_collocation",
+]
