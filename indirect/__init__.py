@@ -12,15 +12,41 @@ from indirect.collocation import (
     bvp_status,
     solve_collocation,
 )
+from indirect.controllability import (
+    ControllabilityReport,
+    controllability,
+    controllability_matrix,
+    minimum_energy,
+    reachability_gramian,
+)
 from indirect.pmp import ControlStructure, PMPSystem, evaluate_on_grid
+from indirect.riccati import (
+    LQData,
+    RiccatiResult,
+    RiccatiSweep,
+    riccati_sweep,
+    simulate_closed_loop,
+    solve_riccati,
+)
 
 __all__ = [
-    "ControlStructure",
-    "PMPSystem",
-    "evaluate_on_grid",
     "Collocation",
     "CollocationResult",
     "CollocationSolver",
+    "ControlStructure",
+    "ControllabilityReport",
+    "LQData",
+    "PMPSystem",
+    "RiccatiResult",
+    "RiccatiSweep",
     "bvp_status",
+    "controllability",
+    "controllability_matrix",
+    "evaluate_on_grid",
+    "minimum_energy",
+    "reachability_gramian",
+    "riccati_sweep",
+    "simulate_closed_loop",
     "solve_collocation",
+    "solve_riccati",
 ]
