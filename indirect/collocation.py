@@ -419,16 +419,22 @@ class CollocationSolver:
         detail = sol.message
         stats = dict(backend="solve_bvp", raw_status=int(sol.status), iterations=int(sol.niter))
         finite = np.all(np.isfinite(sol.y)) and np.all(np.isfinite(p_out)) and np.isfinite(T)
-        if not finite:
+        if not finite or T <= 0:
+            # No trajectory can carry this iterate: a non-finite one, or a free final time
+            # that went non-positive (the other root of H(tf) = 0, typically).
+            if not finite:
+                bad, why = Status.NUMERICAL_ERROR, "the last iterate is not finite"
+            else:
+                bad, why = Status.CONSTRAINT_VIOLATED, f"tf = {T:.6g} s <= 0"
             return CollocationResult(
                 problem_name=prob.name,
                 method="collocation",
-                status=Status.NUMERICAL_ERROR if status.success else status,
+                status=bad if status.success else status,
                 trajectory=None,
                 cost=None,
                 stats=SolverStats(wall_time=wall, **stats),
-                detail=_join(detail, "the last iterate is not finite"),
-                nu=np.zeros(self.n_nu),
+                detail=_join(detail, why),
+                nu=nu if finite else np.zeros(self.n_nu),
                 final_time=T if np.isfinite(T) else 0.0,
                 mesh_nodes=int(sol.x.size),
             )
