@@ -257,7 +257,13 @@ class CollocationSolver:
             t, scale = s, 1.0
         F = scale * pmp.canonical(t, z, pv)
         rhs = ca.Function("bvp_rhs", [s, z, P], [F])
-        rhs_jac = ca.Function("bvp_rhs_jac", [s, z, P], [ca.jacobian(F, z), ca.jacobian(F, P)])
+        # The Jacobians are returned as their structural nonzeros only (a dense column), and
+        # scattered into solve_bvp's (n, n, m) array with the triplets kept here: converting
+        # CasADi matrices to numpy costs per entry, and most entries are structural zeros.
+        jac_z, jac_p = ca.jacobian(F, z), ca.jacobian(F, P)
+        triplets = [jac.sparsity().get_triplet() for jac in (jac_z, jac_p)]
+        nonzeros = [ca.vertcat(sym(0, 1), *jac.nonzeros()) for jac in (jac_z, jac_p)]
+        rhs_jac = ca.Function("bvp_rhs_jac", [s, z, P], nonzeros)
         ya, yb = sym.sym("ya", 2 * n_x), sym.sym("yb", 2 * n_x)
         res = ca.vertcat(
             ya[:n_x] - ca.DM(prob.initial_state),
@@ -269,7 +275,16 @@ class CollocationSolver:
             [ya, yb, P],
             [ca.jacobian(res, ya), ca.jacobian(res, yb), ca.jacobian(res, P)],
         )
-        return {"pmp": pmp, "rhs": rhs, "rhs_jac": rhs_jac, "bc": bc, "bc_jac": bc_jac, "k": k}
+        return {
+            "pmp": pmp,
+            "rhs": rhs,
+            "rhs_jac": rhs_jac,
+            "jac_triplets": triplets,
+            "bc": bc,
+            "bc_jac": bc_jac,
+            "k": k,
+            "cache": {},  # mapped Functions by mesh size, kept across solves
+        }
 
     @staticmethod
     def _mapped(cache: dict, fun: ca.Function, n: int) -> ca.Function:
@@ -281,10 +296,11 @@ class CollocationSolver:
 
     def _callbacks(self, system: dict):
         """solve_bvp's fun, fun_jac, bc, bc_jac, all vectorised CasADi evaluations."""
-        cache: dict = {}
+        cache = system["cache"]
         n = 2 * self.problem.n_x
         k = system["k"]
         rhs, rhs_jac, bcf, bcj = (system[key] for key in ("rhs", "rhs_jac", "bc", "bc_jac"))
+        (rz, cz), (rp, cp) = system["jac_triplets"]
         mapped = self._mapped
 
         def params(p):
@@ -292,16 +308,20 @@ class CollocationSolver:
 
         def fun(s, y, p=None):
             m = y.shape[1]
-            return np.array(mapped(cache, rhs, m)(s[None, :], y, params(p)))
+            # Fortran order is CasADi's own (column-major): the conversion is a plain copy.
+            out = mapped(cache, rhs, m)(s[None, :], np.asfortranarray(y), params(p))
+            return out.full()
 
         def fun_jac(s, y, p=None):
             m = y.shape[1]
-            dy, dp = mapped(cache, rhs_jac, m)(s[None, :], y, params(p))
-            # map concatenates the per-node (n, n) blocks horizontally: (n, m n) -> (n, n, m)
-            dy = np.array(dy).reshape(n, m, n).transpose(0, 2, 1)
+            nz_z, nz_p = mapped(cache, rhs_jac, m)(s[None, :], np.asfortranarray(y), params(p))
+            dy = np.zeros((n, n, m))
+            dy[rz, cz, :] = nz_z.full()
             if p is None:
                 return dy
-            return dy, np.array(dp).reshape(n, m, k).transpose(0, 2, 1)
+            dp = np.zeros((n, k, m))
+            dp[rp, cp, :] = nz_p.full()
+            return dy, dp
 
         def bc(ya, yb, p=None):
             return np.array(bcf(ya, yb, params(p))).ravel()
