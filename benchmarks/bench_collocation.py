@@ -19,8 +19,6 @@ timings compare equal work. The hand-written Jacobian is also checked against th
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from _harness import Benchmark
 from scipy.integrate import solve_bvp
@@ -182,28 +180,63 @@ def handwritten(L: _Lander):
 
 
 def seed_rhs(L: _Lander):
-    """The report's approach: one Python evaluation per mesh node (no vectorisation)."""
-    Q, R, g, I, al, m0 = L.Q, L.R, L.g, L.I, L.alpha, L.m0
-    lo, hi = L.lo, L.hi
+    """The report's approach, as structured in its public code (nzge/optimal-control-lander,
+    ``nonlinear.py``; re-written here, not copied): at every mesh node, in a Python loop, a
+    control-law function, a dynamics function and an adjoint function are called, each of
+    which looks up the hover trim (mass, pitch, thrust) and the control law also rebuilds the
+    actuator bounds; the adjoint is the hand-derived one of Section VII. solve_bvp then
+    estimates both Jacobians by finite differences (no fun_jac, no bc_jac)."""
+    Q, R = np.diag(L.Q), np.diag(L.R)
+    g, I, al, m0 = L.g, L.I, L.alpha, L.m0
+    prm = seed.seed_lander().params
 
-    def node(y):
-        px, pz, vx, vz, th, om, dm, l1, l2, l3, l4, l5, l6, l7 = y
-        m = m0 + dm
-        s, c = math.sin(th), math.cos(th)
-        dT = min(max(((l3 * s - l4 * c) / m + l7 * al) / (2 * R[0]), lo[0]), hi[0])
-        tau = min(max(-l6 / (2 * I * R[1]), lo[1]), hi[1])
-        T = m0 * g + dT
-        return [
-            vx, vz, -T / m * s, T / m * c - g, om, tau / I, -al * T,
-            -2 * Q[0] * px, -2 * Q[1] * pz, -2 * Q[2] * vx - l1, -2 * Q[3] * vz - l2,
-            -2 * Q[4] * th + T / m * (l3 * c + l4 * s), -2 * Q[5] * om - l5,
-            -2 * Q[6] * dm + T / m**2 * (l4 * c - l3 * s),
-        ]  # fmt: skip
+    def trim(t):
+        return {"m": m0, "theta": 0.0, "T": m0 * g}
+
+    def bounds(t):
+        T_trim = trim(t)["T"]
+        lo = np.array([prm.thrust_min - T_trim, prm.torque_min])
+        hi = np.array([prm.thrust_max - T_trim, prm.torque_max])
+        return lo, hi
+
+    def control(t, x, p):
+        tr = trim(t)
+        m, th = tr["m"] + x[6], tr["theta"] + x[4]
+        dT = (p[2] * np.sin(th) / m - p[3] * np.cos(th) / m + p[6] * al) / (2 * R[0, 0])
+        tau = -p[5] / (2 * I * R[1, 1])
+        lo, hi = bounds(t)
+        return np.clip(np.array([dT, tau]), lo, hi)
+
+    def dynamics(t, x, u):
+        tr = trim(t)
+        m, th, T = tr["m"] + x[6], tr["theta"] + x[4], tr["T"] + u[0]
+        dx = np.zeros(7)
+        dx[0], dx[1] = x[2], x[3]
+        dx[2] = -(T / m) * np.sin(th)
+        dx[3] = (T / m) * np.cos(th) - g
+        dx[4], dx[5], dx[6] = x[5], u[1] / I, -al * T
+        return dx
+
+    def adjoint(t, x, p, u):
+        tr = trim(t)
+        m, th, T = tr["m"] + x[6], tr["theta"] + x[4], tr["T"] + u[0]
+        dp = np.zeros(7)
+        dp[0] = -2 * Q[0, 0] * x[0]
+        dp[1] = -2 * Q[1, 1] * x[1]
+        dp[2] = -2 * Q[2, 2] * x[2] - p[0]
+        dp[3] = -2 * Q[3, 3] * x[3] - p[1]
+        dp[4] = -2 * Q[4, 4] * x[4] + (T / m) * (p[2] * np.cos(th) + p[3] * np.sin(th))
+        dp[5] = -2 * Q[5, 5] * x[5] - p[4]
+        dp[6] = -2 * Q[6, 6] * x[6] + (T / m**2) * (p[3] * np.cos(th) - p[2] * np.sin(th))
+        return dp
 
     def fun(t, y):
-        out = np.empty_like(y)
+        out = np.zeros_like(y)
         for k in range(y.shape[1]):
-            out[:, k] = node(y[:, k])
+            x, p = y[:7, k], y[7:, k]
+            u = control(t[k], x, p)
+            out[:7, k] = dynamics(t[k], x, u)
+            out[7:, k] = adjoint(t[k], x, p, u)
         return out
 
     return fun

@@ -42,6 +42,7 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import solve_bvp
 
+from indirect._compiled import compile_mapped
 from indirect.pmp import PMPSystem, evaluate_on_grid
 from ocp.errors import ProblemDefinitionError, SolverError
 from ocp.problem import OptimalControlProblem
@@ -117,6 +118,12 @@ class Collocation:
         Irrelevant (but harmless) when no channel is affine in H.
     constraint_tol : float, default 1e-6
         A path constraint above this on the solution gives `Status.CONSTRAINT_VIOLATED`.
+    evaluator : {"auto", "compiled", "map"}
+        How the AD-derived right-hand side and Jacobians are evaluated over the mesh:
+        ``"map"``, one `casadi.Function.map` call per evaluation; ``"compiled"``, the same
+        Functions emitted as C by CasADi's code generator and looped over the nodes natively
+        (needs a C compiler; built once per problem and cached on disk), which avoids the
+        per-entry numpy/CasADi conversion; ``"auto"``, compiled when a compiler is found.
     verbose : {0, 1, 2}
         solve_bvp's verbosity.
 
@@ -130,6 +137,7 @@ class Collocation:
     nodes: int = 101
     smoothing: tuple[float, ...] = ()
     constraint_tol: float = 1e-6
+    evaluator: str = "auto"
     verbose: int = 0
 
     def __post_init__(self) -> None:
@@ -158,6 +166,10 @@ class Collocation:
             "constraint_tol",
             _positive("Collocation.constraint_tol", self.constraint_tol, allow_zero=True),
         )
+        if self.evaluator not in ("auto", "compiled", "map"):
+            raise ProblemDefinitionError(
+                "Collocation.evaluator", "'auto', 'compiled' or 'map'", self.evaluator
+            )
         if self.verbose not in (0, 1, 2):
             raise ProblemDefinitionError("Collocation.verbose", "0, 1 or 2", self.verbose)
 
@@ -256,7 +268,7 @@ class CollocationSolver:
             T = ca.DM(prob.final_time.tf)
             t, scale = s, 1.0
         F = scale * pmp.canonical(t, z, pv)
-        rhs = ca.Function("bvp_rhs", [s, z, P], [F])
+        rhs = ca.Function("bvp_rhs", [s, z, P], [ca.densify(F)])
         # The Jacobians are returned as their structural nonzeros only (a dense column), and
         # scattered into solve_bvp's (n, n, m) array with the triplets kept here: converting
         # CasADi matrices to numpy costs per entry, and most entries are structural zeros.
@@ -275,8 +287,32 @@ class CollocationSolver:
             [ya, yb, P],
             [ca.jacobian(res, ya), ca.jacobian(res, yb), ca.jacobian(res, P)],
         )
+        # Along the solution: u*, H and L at physical time tt (one evaluation for all three).
+        tt = sym.sym("tt")
+        x_, lam_ = z[:n_x], z[n_x:]
+        u_star = pmp.control(tt, x_, lam_, pv)
+        post = ca.Function(
+            "bvp_post",
+            [tt, z],
+            [
+                ca.densify(u_star),
+                ca.densify(pmp.H(tt, x_, u_star, lam_, pv)),
+                ca.densify(prob.functions.L(tt, x_, u_star, pv)),
+            ],
+        )
+        compiled = None
+        if self.method.evaluator != "map":
+            compiled = compile_mapped([rhs, rhs_jac, post])
+            if compiled is None and self.method.evaluator == "compiled":
+                raise ProblemDefinitionError(
+                    "Collocation.evaluator",
+                    "'compiled' only with a working C compiler (set CC), else 'auto' or 'map'",
+                    self.method.evaluator,
+                )
         return {
             "pmp": pmp,
+            "compiled": compiled,
+            "post": post,
             "rhs": rhs,
             "rhs_jac": rhs_jac,
             "jac_triplets": triplets,
@@ -301,26 +337,42 @@ class CollocationSolver:
         k = system["k"]
         rhs, rhs_jac, bcf, bcj = (system[key] for key in ("rhs", "rhs_jac", "bc", "bc_jac"))
         (rz, cz), (rp, cp) = system["jac_triplets"]
+        compiled = system["compiled"]
         mapped = self._mapped
+        if compiled is not None:
+            c_rhs, c_jac = compiled["bvp_rhs"], compiled["bvp_rhs_jac"]
+
+            def rhs_eval(s, y, p):
+                return c_rhs(s[None, :], y, params(p))[0]
+
+            def jac_eval(s, y, p):
+                return c_jac(s[None, :], y, params(p))
+        else:
+
+            def rhs_eval(s, y, p):
+                # Fortran order is CasADi's own (column-major): the conversion is a copy.
+                out = mapped(cache, rhs, y.shape[1])(s[None, :], np.asfortranarray(y), params(p))
+                return out.full()
+
+            def jac_eval(s, y, p):
+                f = mapped(cache, rhs_jac, y.shape[1])
+                return [v.full() for v in f(s[None, :], np.asfortranarray(y), params(p))]
 
         def params(p):
             return np.zeros((0, 1)) if p is None else np.asarray(p, float).reshape(k, 1)
 
         def fun(s, y, p=None):
-            m = y.shape[1]
-            # Fortran order is CasADi's own (column-major): the conversion is a plain copy.
-            out = mapped(cache, rhs, m)(s[None, :], np.asfortranarray(y), params(p))
-            return out.full()
+            return rhs_eval(s, y, p)
 
         def fun_jac(s, y, p=None):
             m = y.shape[1]
-            nz_z, nz_p = mapped(cache, rhs_jac, m)(s[None, :], np.asfortranarray(y), params(p))
+            nz_z, nz_p = jac_eval(s, y, p)
             dy = np.zeros((n, n, m))
-            dy[rz, cz, :] = nz_z.full()
+            dy[rz, cz, :] = nz_z
             if p is None:
                 return dy
             dp = np.zeros((n, k, m))
-            dp[rp, cp, :] = nz_p.full()
+            dp[rp, cp, :] = nz_p
             return dy, dp
 
         def bc(ya, yb, p=None):
@@ -459,12 +511,11 @@ class CollocationSolver:
                 mesh_nodes=int(sol.x.size),
             )
         pmp: PMPSystem = system["pmp"]
-        pv = prob.parameter_values
         t = sol.x * T if self.free_time else sol.x
         x, lam = sol.y[: prob.n_x], sol.y[prob.n_x :]
-        u = evaluate_on_grid(pmp.control, t, x, lam, pv)[0]
-        H = pmp.hamiltonian_along(t, x, lam)
-        cost = self._cost(pmp, sol, t, T)
+        u, H, L_nodes = self._post(system, t, sol.y)
+        H = H.ravel()
+        cost = self._cost(system, sol, t, T, L_nodes.ravel())
         bc_res = float(np.max(np.abs(bc(sol.y[:, 0], sol.y[:, -1], sol.p if k else None))))
         max_res = float(np.max(sol.rms_residuals)) if sol.rms_residuals.size else 0.0
         if status is Status.SOLVED:
@@ -499,27 +550,25 @@ class CollocationSolver:
             hamiltonian=H,
         )
 
-    def _cost(self, pmp: PMPSystem, sol, t, T) -> float:
+    def _post(self, system, t, z):
+        """(u*, H, L) on the columns of z at times t, with the system's evaluator."""
+        if system["compiled"] is not None:
+            return system["compiled"]["bvp_post"](t[None, :], z)
+        return evaluate_on_grid(system["post"], t, z)
+
+    def _cost(self, system, sol, t, T, L_nodes) -> float:
         """J = phi(tf, x(tf)) + integral L dt by Simpson's rule on each mesh interval.
 
         The interval midpoints come from solve_bvp's C1 cubic interpolant, so the quadrature
         error is of the order of the collocation error (O(h^4)), not the trapezoid's O(h^2).
         """
         prob = self.problem
-        n_x = prob.n_x
-        pv = prob.parameter_values
         s_mid = 0.5 * (sol.x[1:] + sol.x[:-1])
-        z_mid = sol.sol(s_mid)
         t_mid = s_mid * T if self.free_time else s_mid
-
-        def running(tt, z):
-            u = evaluate_on_grid(pmp.control, tt, z[:n_x], z[n_x:], pv)[0]
-            return evaluate_on_grid(prob.functions.L, tt, z[:n_x], u, pv)[0].ravel()
-
-        L_nodes, L_mid = running(t, sol.y), running(t_mid, z_mid)
+        L_mid = self._post(system, t_mid, sol.sol(s_mid))[2].ravel()
         h = np.diff(t)
         integral = float(np.sum(h / 6.0 * (L_nodes[:-1] + 4.0 * L_mid + L_nodes[1:])))
-        phi = float(prob.functions.phi(T, sol.y[:n_x, -1], pv))
+        phi = float(prob.functions.phi(T, sol.y[: prob.n_x, -1], prob.parameter_values))
         return phi + integral
 
     def _violation(self, t, x, u, T) -> str:
