@@ -36,7 +36,8 @@ def compiler() -> str | None:
 
 
 def _cache_dir() -> Path:
-    path = Path(tempfile.gettempdir()) / f"lander-guidance-jit-{os.getuid()}"
+    user = os.getuid() if hasattr(os, "getuid") else "user"
+    path = Path(tempfile.gettempdir()) / f"lander-guidance-jit-{user}"
     path.mkdir(mode=0o700, exist_ok=True)
     return path
 

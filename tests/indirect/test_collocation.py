@@ -334,6 +334,7 @@ def test_violated_path_constraint_is_reported():
         ({"smoothing": (0.1, -0.1)}, "Collocation.smoothing"),
         ({"verbose": 5}, "Collocation.verbose"),
         ({"bc_tol": 0.0}, "Collocation.bc_tol"),
+        ({"evaluator": "jit"}, "Collocation.evaluator"),
     ],
 )
 def test_bad_options_name_the_field(kwargs, field):
@@ -380,3 +381,48 @@ def test_bad_warm_starts_name_the_field():
     with pytest.raises(ProblemDefinitionError) as err:
         solve_collocation(prob, method="bvp")
     assert err.value.field == "method"
+
+
+# -- evaluators: Function.map and the compiled C loop give the same numbers ------------------
+def test_map_and_compiled_evaluators_agree_on_part4():
+    from indirect._compiled import compiler
+
+    if compiler() is None:
+        pytest.skip("no C compiler: only the map evaluator is available")
+    prob = seed.nonlinear_hover_problem()
+    a = solve_collocation(prob, Collocation(nodes=201, evaluator="map"))
+    b = solve_collocation(prob, Collocation(nodes=201, evaluator="compiled"))
+    assert a.status is b.status is Status.SOLVED
+    assert a.mesh_nodes == b.mesh_nodes
+    # Same CasADi expressions, evaluated by CasADi's VM or by the C it generates: the only
+    # difference is floating-point evaluation order, amplified by Newton over the solve.
+    np.testing.assert_allclose(a.cost, b.cost, rtol=1e-10)
+    np.testing.assert_allclose(a.trajectory.costate, b.trajectory.costate, rtol=1e-8, atol=1e-8)
+
+
+def test_map_evaluator_on_free_final_time():
+    D = 6.0
+    prob = double_integrator_free_time(D)
+    guess = linear_guess(prob, 4.0, (lambda t: -1.0, lambda t: -1.0))
+    guess = Trajectory(
+        t=guess.t,
+        x=np.vstack([guess.x[0], np.full(guess.t.size, D / 4)]),
+        u=guess.u,
+        costate=guess.costate,
+    )
+    res = solve_collocation(prob, Collocation(evaluator="map"), initial_guess=guess)
+    assert res.status is Status.SOLVED
+    np.testing.assert_allclose(res.final_time, np.sqrt(6 * D), rtol=SOLUTION_TOL)
+
+
+def test_without_a_compiler_auto_falls_back_and_compiled_is_refused(monkeypatch):
+    import indirect._compiled as compiled
+
+    monkeypatch.setattr(compiled, "compiler", lambda: None)
+    prob = scalar_lq(T=1.5)  # a problem not compiled before in this session
+    with pytest.raises(ProblemDefinitionError) as err:
+        CollocationSolver(prob, Collocation(evaluator="compiled"))
+    assert err.value.field == "Collocation.evaluator"
+    res = solve_collocation(prob, Collocation(evaluator="auto"))
+    assert res.status is Status.SOLVED
+    np.testing.assert_allclose(res.cost, scalar_lq_closed_form(0.0, T=1.5)[2], rtol=SOLUTION_TOL)
