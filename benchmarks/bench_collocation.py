@@ -7,6 +7,10 @@
     vectorised numpy right-hand side and analytic Jacobian of the nonlinear lander, written in
     this file only. Ratio = ours / hand-written; target <= 1.2.
 
+``collocation-seed-ceiling``
+    Seed approach / hand-written numpy: the most any evaluator can gain while solve_bvp's
+    own work stays (informative; it bounds what ``collocation-vs-seed`` can reach).
+
 ``collocation-vs-seed``
     The seed report's approach (implemented here only, as the thing compared against): a
     per-node Python loop for the right-hand side and solve_bvp's default finite-difference
@@ -315,7 +319,31 @@ def setup_seed() -> Benchmark:
     )
 
 
+def setup_seed_ceiling() -> Benchmark:
+    """The ceiling of any speed-up over the seed approach while solve_bvp is the solver.
+
+    Seed approach versus the hand-written vectorised numpy callbacks (whose cost is a few
+    per cent of solve_bvp's own work: sparse LU of the collocation system, residual
+    estimation, mesh refinement). No evaluator of the same equations can beat this ratio by
+    much, so it says whether ``collocation-vs-seed``'s target is reachable at all.
+    """
+    prob, ric, t, y0 = _part4()
+    L = _Lander(prob)
+    fun_seed = seed_rhs(L)
+    fun, jac, bc_jac = handwritten(L)
+    return Benchmark(
+        target=">= 20",
+        subject=lambda: solve_bvp(fun_seed, L.bc, t, y0, tol=TOL, max_nodes=5000),
+        baseline=lambda: solve_bvp(
+            fun, L.bc, t, y0, fun_jac=jac, bc_jac=bc_jac, tol=TOL, max_nodes=5000
+        ),
+        repeats=3,
+        info={"ratio_is": "seed approach time / hand-written numpy time (INVERTED; ceiling)"},
+    )
+
+
 BENCHMARKS = {
     "collocation-vs-handwritten": setup_handwritten,
     "collocation-vs-seed": setup_seed,
+    "collocation-seed-ceiling": setup_seed_ceiling,
 }
