@@ -35,10 +35,17 @@ def compiler() -> str | None:
     return None
 
 
-def _cache_dir() -> Path:
-    user = os.getuid() if hasattr(os, "getuid") else "user"
-    path = Path(tempfile.gettempdir()) / f"lander-guidance-jit-{user}"
-    path.mkdir(mode=0o700, exist_ok=True)
+def _cache_dir() -> Path | None:
+    """A private cache folder, or None if the one found is not ours (never load foreign code)."""
+    uid = os.getuid() if hasattr(os, "getuid") else None
+    path = Path(tempfile.gettempdir()) / f"lander-guidance-jit-{uid if uid is not None else 'user'}"
+    try:
+        path.mkdir(mode=0o700, exist_ok=True)
+        st = path.stat()
+    except OSError:
+        return None
+    if uid is not None and (st.st_uid != uid or st.st_mode & 0o022):
+        return None
     return path
 
 
@@ -126,6 +133,8 @@ def compile_mapped(funs: list[ca.Function], *, cc: str | None = None):
     source = gen.dump() + "\n" + "".join(_driver(f) for f in funs)
     digest = hashlib.sha256((source + cc).encode()).hexdigest()[:24]
     folder = _cache_dir()
+    if folder is None:
+        return None
     lib_path = folder / f"bvp_{digest}.so"
     if not lib_path.exists():
         c_path = folder / f"bvp_{digest}_{os.getpid()}.c"

@@ -16,8 +16,12 @@ solve_bvp's parameters ``p = [nu; tf]``. A free final time is handled on the nor
 ``s = t / tf in [0, 1]``, where ``dz/ds = tf * F(s tf, z)``; a fixed final time keeps the
 physical time on ``[0, tf]``. The right-hand side, its Jacobians with respect to ``z`` and
 ``p``, the boundary residual and its Jacobians are CasADi Functions derived by AD from the
-problem, evaluated over the whole mesh in one call (`casadi.Function.map`, cached by mesh
-size): no finite differences and no per-node Python loop.
+problem, evaluated over the whole mesh in one call: no finite differences and no per-node
+Python loop. Two evaluators run the same Functions (`Collocation.evaluator`):
+`casadi.Function.map` (cached by mesh size), or the C that CasADi generates from them,
+looped over the nodes natively and called on numpy buffers (no per-entry conversion; the
+default when a C compiler is present). The Jacobians travel as their structural nonzeros and
+are scattered into solve_bvp's ``(n, n, m)`` array.
 
 Path constraints ``g <= 0`` are not imposed by the canonical system (PMP with state
 constraints is not implemented here); they are checked on the solution, and a violated one
@@ -29,8 +33,8 @@ References
 ----------
 J. Kierzenka, L. F. Shampine, "A BVP solver based on residual control and the MATLAB PSE",
 ACM Trans. Math. Softw. 27(3), 2001 (the algorithm of `scipy.integrate.solve_bvp`).
-A. E. Bryson, Y.-C. Ho, *Applied Optimal Control*, 1975, sec. 2.7 (free final time,
-transversality with multipliers), sec. 7.2 (Hamiltonian constant on autonomous extremals).
+A. E. Bryson, Y.-C. Ho, *Applied Optimal Control*, 1975, ch. 2-3 (terminal constraints and
+their multipliers, free final time, H constant along autonomous extremals).
 """
 
 from __future__ import annotations

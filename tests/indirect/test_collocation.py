@@ -141,7 +141,7 @@ def test_free_final_time_matches_closed_form():
     with integral u^2 dt = 12 D^2 / T^3. Minimising J(T) = T + 12 D^2/T^3 gives
     T^4 = 36 D^2, T = sqrt(6 D), J = 4T/3, and H = 0 (free tf, autonomous). The multipliers
     are nu = lam(T) = (-24 D/T^3, 12 D/T^2).
-    Source: A. E. Bryson, Y.-C. Ho, Applied Optimal Control, 1975, sec. 2.7 and 3.3.
+    Source: A. E. Bryson, Y.-C. Ho, Applied Optimal Control, 1975, ch. 2-3 (free final time).
     """
     D = 6.0
     T, J = np.sqrt(6 * D), 4 * np.sqrt(6 * D) / 3
