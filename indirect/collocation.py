@@ -464,7 +464,7 @@ class CollocationSolver:
             mesh, y, p = result.stats.extra.pop("_warm")
         result.stats.extra.pop("_warm", None)
         result.stats.extra["continuation"] = history
-        if len(history) > 1 and result.status is not Status.SOLVED:
+        if len(self._systems) > 1 and result.status is not Status.SOLVED:
             detail = f"continuation stopped at smoothing eps = {history[-1]['smoothing']:g}"
             result = _replace(result, detail=_join(result.detail, detail))
         return _replace(result, stats=_replace(result.stats, wall_time=wall))

@@ -426,3 +426,72 @@ def test_without_a_compiler_auto_falls_back_and_compiled_is_refused(monkeypatch)
     res = solve_collocation(prob, Collocation(evaluator="auto"))
     assert res.status is Status.SOLVED
     np.testing.assert_allclose(res.cost, scalar_lq_closed_form(0.0, T=1.5)[2], rtol=SOLUTION_TOL)
+
+
+def test_time_varying_lq_agrees_with_the_riccati_sweep():
+    """Non-autonomous dynamics (t enters the canonical system): dx/dt = -x + u + sin(t),
+    J = x(T)^2 + integral x^2 + u^2 dt. The Riccati sweep's V(0, x0) = x0' S x0 + 2 v' x0 + w
+    is the exact optimum of this affine-quadratic problem (B. D. O. Anderson, J. B. Moore,
+    Optimal Control: Linear Quadratic Methods, 1990, ch. 2-4), computed independently."""
+    t, x, u = ca.SX.sym("t"), ca.SX.sym("x"), ca.SX.sym("u")
+    prob = OptimalControlProblem(
+        name="time-varying-lq",
+        state=x,
+        control=u,
+        time=t,
+        dynamics=-x + u + ca.sin(t),
+        running_cost=x**2 + u**2,
+        terminal_cost=x**2,
+        initial_state=[1.0],
+        final_time=FixedTime(3.0),
+    )
+    ric = solve_riccati(prob, t_grid=np.linspace(0, 3, 61), saturate=False)
+    res = solve_collocation(prob, initial_guess=ric)
+    assert res.status is Status.SOLVED
+    np.testing.assert_allclose(res.cost, ric.predicted_cost, rtol=SOLUTION_TOL)
+    # p = 2 (S x + v) at t = 0 from the sweep, against the collocated costate.
+    np.testing.assert_allclose(
+        res.trajectory.costate[:, 0], ric.sweep.costate(0.0, [1.0]), rtol=SOLUTION_TOL
+    )
+    assert np.ptp(res.hamiltonian) > 1e-2  # non-autonomous: H is not constant
+
+
+def test_free_final_time_with_a_time_dependent_terminal_cost():
+    """min tf + integral u^2 dt, dx/dt = u, x(0) = 0, x(tf) = D, free tf.
+
+    Derivation: for fixed T the optimum is u = D/T with cost D^2/T, so J(T) = T + D^2/T is
+    least at T = D with J = 2D. In PMP terms u = -lam/2, lam constant, and the free-tf
+    condition H(tf) + dphi/dt = -lam^2/4 + 1 = 0 gives lam = -2 (the root reaching D > 0), so
+    nu = lam(tf) = -2. This exercises dphi/dt in the transversality condition.
+    Source: A. E. Bryson, Y.-C. Ho, Applied Optimal Control, 1975, ch. 2-3 (free final time).
+    """
+    D = 3.0
+    t, x, u = ca.SX.sym("t"), ca.SX.sym("x"), ca.SX.sym("u")
+    prob = OptimalControlProblem(
+        name="time-penalised-transfer",
+        state=x,
+        control=u,
+        time=t,
+        dynamics=u,
+        running_cost=u**2,
+        terminal_cost=t,
+        initial_state=[0.0],
+        final_time=FreeTime(guess=2.0, bounds=(0.5, 10.0)),
+        terminal=TargetState(indices=(0,), values=(D,)),
+    )
+    guess = linear_guess(prob, 2.0, (lambda t: -1.0,))
+    res = solve_collocation(prob, initial_guess=guess, nu=[-1.0])
+    assert res.status is Status.SOLVED, res.message
+    np.testing.assert_allclose(res.final_time, D, rtol=SOLUTION_TOL)
+    np.testing.assert_allclose(res.cost, 2 * D, rtol=SOLUTION_TOL)
+    np.testing.assert_allclose(res.nu, [-2.0], rtol=SOLUTION_TOL)
+
+
+def test_continuation_failure_reports_where_it_stopped():
+    """A failing step ends the homotopy with that step's status and last iterate."""
+    prob = min_time_double_integrator()
+    method = Collocation(smoothing=(1.0, 0.1), max_nodes=60, nodes=21)
+    res = solve_collocation(prob, method)  # zero costate guess: no switching structure
+    assert not res.success
+    assert "continuation stopped at smoothing eps = 1" in res.detail
+    assert len(res.stats.extra["continuation"]) == 1
