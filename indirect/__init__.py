@@ -5,6 +5,13 @@ system (Hamiltonian, adjoint, minimising control, transversality), shooting and 
 Costate convention everywhere: minimisation, H = L + p^T f, p(t) = dV/dx (LQR: p = 2 S x).
 """
 
+from indirect.collocation import (
+    Collocation,
+    CollocationResult,
+    CollocationSolver,
+    bvp_status,
+    solve_collocation,
+)
 from indirect.controllability import (
     ControllabilityReport,
     controllability,
@@ -24,12 +31,16 @@ from indirect.riccati import (
 )
 
 __all__ = [
+    "Collocation",
+    "CollocationResult",
+    "CollocationSolver",
     "ControlStructure",
     "ControllabilityReport",
     "LQData",
     "PMPSystem",
     "RiccatiResult",
     "RiccatiSweep",
+    "bvp_status",
     "controllability",
     "controllability_matrix",
     "evaluate_on_grid",
@@ -38,5 +49,6 @@ __all__ = [
     "reachability_gramian",
     "riccati_sweep",
     "simulate_closed_loop",
+    "solve_collocation",
     "solve_riccati",
 ]
