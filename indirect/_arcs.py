@@ -1,0 +1,323 @@
+"""Integration of the canonical system arc by arc, with switching times as integration events.
+
+Shared machinery of single and multiple shooting (private). On each arc the switched
+(bang-bang) channels are held at a constant bound ``v``; every other channel follows its
+closed-form minimiser ``u*(t, x, lam)`` of `PMPSystem`. An arc ends when a switching function
+``S_i = dH/du_i`` crosses zero (a terminal `solve_ivp` event with a direction, never a sign
+test inside the right-hand side), and the next arc starts from the event state with channel
+``i`` moved to the other bound.
+
+Sensitivities ``Phi = dz(t)/dw`` (w the shooting unknowns) follow the variational equations
+``dPhi/dt = (dF/dz) Phi`` of the canonical field ``F`` (Jacobian by CasADi AD). At a switching
+time ``t_s`` defined by ``S(t_s, z(t_s)) = 0`` the field jumps from ``F-`` to ``F+`` and the
+sensitivity jumps by
+
+    Phi+ = Phi- + (F+ - F-) (S_z Phi-) / S_dot,      S_dot = S_z F- + S_t,
+
+which follows from ``delta z(t_s+) = delta z(t_s-) + (F- - F+) delta t_s`` and
+``delta t_s = -S_z delta z / S_dot`` (implicit function theorem on the event condition).
+
+References
+----------
+J. Stoer, R. Bulirsch, *Introduction to Numerical Analysis*, 3rd ed., Springer 2002, 7.3
+(shooting, sensitivities). H. J. Oberle, W. Grimm, "BNDSCO", DLR report 515-89/22, 1989
+(switching functions and jump conditions in multiple shooting).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from indirect.pmp import PMPSystem
+
+
+class FastFunction:
+    """A CasADi Function evaluated through preallocated buffers (no DM conversion).
+
+    Calling a CasADi Function from Python converts every argument to a DM (~50 us a call);
+    the integrator calls the canonical field thousands of times per solve, so the hot
+    functions are evaluated through `Function.buffer` on dense float64 arrays (~2 us).
+    """
+
+    def __init__(self, fun: ca.Function) -> None:
+        ins = fun.sx_in()
+        self.fun = ca.Function(fun.name() + "_dense", ins, [ca.densify(o) for o in fun.call(ins)])
+        self._buf, self._eval = self.fun.buffer()
+        self._args = [np.zeros(self.fun.nnz_in(i)) for i in range(self.fun.n_in())]
+        self._outs = [np.zeros(self.fun.nnz_out(i)) for i in range(self.fun.n_out())]
+        self._shapes = [self.fun.size_out(i) for i in range(self.fun.n_out())]
+        for i, a in enumerate(self._args):
+            self._buf.set_arg(i, memoryview(a))
+        for i, o in enumerate(self._outs):
+            self._buf.set_res(i, memoryview(o))
+
+    def __call__(self, *args):
+        """Outputs as fresh arrays: vectors (n,) for column outputs, else (rows, cols)."""
+        for buf, a in zip(self._args, args):
+            buf[:] = np.ravel(a) if np.ndim(a) else a
+        self._eval()
+        res = []
+        for o, shape in zip(self._outs, self._shapes):
+            res.append(o.copy() if shape[1] == 1 else o.reshape(shape, order="F").copy())
+        return res[0] if len(res) == 1 else res
+
+
+class PropagationError(RuntimeError):
+    """The canonical system could not be integrated (blow-up, chattering, integrator failure)."""
+
+
+@dataclass
+class Arc:
+    """One arc: times, states z = [x; lam] (2n, N) and the held bang-bang values ``v``."""
+
+    t: np.ndarray
+    z: np.ndarray
+    v: np.ndarray
+
+
+@dataclass
+class Propagation:
+    """Result of propagating ``z`` from ``t0`` to ``t1``."""
+
+    z_end: np.ndarray
+    phi_end: np.ndarray | None
+    v_end: np.ndarray
+    switch_times: list[tuple[float, int]] = field(default_factory=list)
+    arcs: list[Arc] = field(default_factory=list)
+    cost: float = 0.0
+
+
+class CanonicalArcs:
+    """The canonical field with the switched channels held, its Jacobian and the events.
+
+    Parameters
+    ----------
+    pmp : PMPSystem
+    """
+
+    def __init__(self, pmp: PMPSystem) -> None:
+        self.pmp = pmp
+        prob = pmp.problem
+        n = prob.n_x
+        self.n = n
+        affine = pmp.structure.affine_channels
+        held = set(pmp.singular_controls)
+        if pmp.smoothing > 0 or "supplied" in pmp.structure.kinds:
+            switched = ()
+        else:
+            switched = tuple(ch for ch in affine if ch not in held)
+        self.switched = switched
+        self.rows = [affine.index(ch) for ch in switched]
+        self.lo = prob.control_lower[list(switched)] if switched else np.zeros(0)
+        self.hi = prob.control_upper[list(switched)] if switched else np.zeros(0)
+        self.p = prob.parameter_values
+
+        sym = ca.SX
+        t = sym.sym("t")
+        z = sym.sym("z", 2 * n)
+        p = sym.sym("p", prob.n_p)
+        v = sym.sym("v", len(switched))
+        x, lam = z[:n], z[n:]
+        u_star = pmp.control(t, x, lam, p)
+        parts = []
+        for i in range(prob.n_u):
+            parts.append(v[switched.index(i)] if i in switched else u_star[i])
+        u_arc = ca.vertcat(*parts) if parts else sym(0, 1)
+        f = prob.functions.f(t, x, u_arc, p)
+        Hx = pmp.Hx(t, x, u_arc, lam, p)
+        F = ca.vertcat(f, -Hx)
+        self._sym = (t, z, p, v, F)
+        self._L = prob.functions.L(t, x, u_arc, p)
+        self.field = FastFunction(ca.Function("F_arc", [t, z, p, v], [F]))
+        self.control = FastFunction(ca.Function("u_arc", [t, z, p, v], [u_arc]))
+        self.hamiltonian = FastFunction(
+            ca.Function("H_arc", [t, z, p, v], [pmp.H(t, x, u_arc, lam, p)])
+        )
+        S_all = pmp.switching(t, x, lam, p)
+        S = ca.vertcat(*[S_all[r] for r in self.rows]) if self.rows else sym(0, 1)
+        self.switching = FastFunction(ca.Function("S_sw", [t, z, p], [S]))
+        self.switching_jac = FastFunction(
+            ca.Function("S_sw_jac", [t, z, p], [ca.jacobian(S, z), ca.jacobian(S, t)])
+        )
+        self._rhs = {}
+
+    # ------------------------------------------------------------------------------------
+    def rhs(self, m: int, with_cost: bool) -> FastFunction:
+        """``y = [z; vec(Phi) (2n*m); q]`` -> dy/dt, built once per (m, with_cost)."""
+        key = (m, with_cost)
+        if key not in self._rhs:
+            t, z, p, v, F = self._sym
+            n2 = 2 * self.n
+            parts = [F]
+            ins = [z]
+            if m:
+                Phi = ca.SX.sym("Phi", n2, m)
+                parts.append(ca.vec(ca.mtimes(ca.jacobian(F, z), Phi)))
+                ins.append(ca.vec(Phi))
+            if with_cost:
+                parts.append(self._L)
+                ins.append(ca.SX.sym("q"))
+            y = ca.vertcat(*ins)
+            self._rhs[key] = FastFunction(ca.Function("rhs", [t, y, p, v], [ca.vertcat(*parts)]))
+        return self._rhs[key]
+
+    def initial_values(self, t0: float, z0: np.ndarray) -> np.ndarray:
+        """Bang-bang values at the start of an arc: hi where S < 0, lo where S > 0."""
+        if not self.switched:
+            return np.zeros(0)
+        S = np.atleast_1d(self.switching(t0, z0, self.p))
+        v = np.where(S < 0, self.hi, self.lo)
+        band = self._band(z0)
+        v = np.where(np.abs(S) <= band, 0.5 * (self.lo + self.hi), v)
+        return v
+
+    def _band(self, z) -> float:
+        # |S| below this at the start of an arc counts as zero (a singular start): the channel
+        # is held at mid-range until S leaves the band. Relative to the costate size.
+        return 1e-12 * (1.0 + float(np.max(np.abs(z[self.n :]))))
+
+    # ------------------------------------------------------------------------------------
+    def propagate(
+        self,
+        t0: float,
+        z0: np.ndarray,
+        t1: float,
+        *,
+        seed: np.ndarray | None = None,
+        dense: np.ndarray | None = None,
+        with_cost: bool = False,
+        method: str = "DOP853",
+        rtol: float = 1e-10,
+        atol: float = 1e-10,
+        max_switches: int = 50,
+    ) -> Propagation:
+        """Integrate from ``(t0, z0)`` to ``t1``.
+
+        Parameters
+        ----------
+        seed : ndarray (2n, m), optional
+            ``Phi(t0)``: the sensitivities are propagated for these m columns.
+        dense : ndarray, optional
+            Times at which to sample the arcs (their ends are always included).
+        with_cost : bool
+            Integrate the running cost as a quadrature.
+        """
+        n2 = 2 * self.n
+        m = 0 if seed is None else seed.shape[1]
+        rhs = self.rhs(m, with_cost)
+        v = self.initial_values(t0, z0)
+        y = np.concatenate(
+            [z0, np.zeros(0) if seed is None else seed.ravel(order="F"), [0.0] * with_cost]
+        )
+        out = Propagation(z_end=z0, phi_end=seed, v_end=v)
+        t = t0
+        band_mode = np.abs(np.atleast_1d(self.switching(t0, z0, self.p))) <= self._band(z0)
+        n_switch = 0
+        while True:
+            events = self._events(v, band_mode, z0)
+            fun = _wrap(rhs, self.p, v)
+            if t1 - t > 0:
+                sol = solve_ivp(
+                    fun,
+                    (t, t1),
+                    y,
+                    method=method,
+                    rtol=rtol,
+                    atol=atol,
+                    events=events or None,
+                    dense_output=dense is not None,
+                )
+                if sol.status == -1 or not np.all(np.isfinite(sol.y[:, -1])):
+                    raise PropagationError(
+                        f"integration failed at t = {sol.t[-1]:.6g}: {sol.message}"
+                    )
+                t_end, y_end = float(sol.t[-1]), sol.y[:, -1]
+            else:
+                sol, t_end, y_end = None, t, y
+            hit = None
+            if sol is not None and sol.status == 1:
+                for k, te in enumerate(sol.t_events):
+                    if len(te):
+                        hit = k
+                        t_end, y_end = float(te[0]), sol.y_events[k][0]
+                        break
+            if dense is not None:
+                inside = dense[(dense > t) & (dense < t_end)]
+                ts = np.concatenate([[t], inside, [t_end]])
+                zs = sol.sol(ts)[:n2] if sol is not None else np.repeat(y[:n2, None], 2, axis=1)
+                zs[:, 0], zs[:, -1] = y[:n2], y_end[:n2]
+                out.arcs.append(Arc(t=ts, z=zs, v=v.copy()))
+            t, y = t_end, np.array(y_end, dtype=float)
+            if hit is None:
+                break
+            n_switch += 1
+            if n_switch > max_switches:
+                raise PropagationError(f"more than {max_switches} switches (chattering?)")
+            k = hit
+            z = y[:n2]
+            S = float(np.atleast_1d(self.switching(t, z, self.p))[k])
+            v_new = v.copy()
+            if band_mode[k]:
+                # Leaving a singular band: the sign of S now decides.
+                v_new[k] = self.hi[k] if S < 0 else self.lo[k]
+                band_mode = band_mode.copy()
+                band_mode[k] = False
+            else:
+                v_new[k] = self.lo[k] if v[k] == self.hi[k] else self.hi[k]
+            if m:
+                y[n2 : n2 + n2 * m] = self._jump(t, z, v, v_new, k, y[n2 : n2 + n2 * m], m)
+            out.switch_times.append((t, self.switched[k]))
+            v = v_new
+        out.z_end = y[:n2]
+        out.v_end = v
+        if m:
+            out.phi_end = y[n2 : n2 + n2 * m].reshape((n2, m), order="F")
+        if with_cost:
+            out.cost = float(y[-1])
+        return out
+
+    def _jump(self, t, z, v_old, v_new, k, phi_flat, m) -> np.ndarray:
+        n2 = 2 * self.n
+        Phi = phi_flat.reshape((n2, m), order="F")
+        F_minus = self.field(t, z, self.p, v_old)
+        F_plus = self.field(t, z, self.p, v_new)
+        Sz, St = self.switching_jac(t, z, self.p)
+        Sz = np.atleast_2d(Sz)[k]
+        S_dot = float(Sz @ F_minus + float(np.ravel(St)[k]))
+        if abs(S_dot) < 1e-14 * (1.0 + np.abs(Sz).max() * np.abs(F_minus).max()):
+            raise PropagationError("tangential switching (dS/dt = 0): sensitivity undefined")
+        Phi = Phi + np.outer(F_plus - F_minus, Sz @ Phi) / S_dot
+        return Phi.ravel(order="F")
+
+    def _events(self, v, band_mode, z0):
+        events = []
+        band = self._band(z0)
+        for k in range(len(self.switched)):
+
+            def ev(t, y, k=k):
+                return float(np.atleast_1d(self.switching(t, y[: 2 * self.n], self.p))[k])
+
+            if band_mode[k]:
+
+                def ev_band(t, y, k=k):
+                    return ev(t, y, k) ** 2 - band**2
+
+                ev_band.terminal, ev_band.direction = True, 1.0
+                events.append(ev_band)
+                continue
+            ev.terminal = True
+            # Holding hi means S < 0: the arc ends when S crosses zero upward, and vice versa.
+            ev.direction = 1.0 if v[k] == self.hi[k] else -1.0
+            events.append(ev)
+        return events
+
+
+def _wrap(rhs: ca.Function, p, v):
+    def fun(t, y):
+        return rhs(t, y, p, v)
+
+    return fun

@@ -1,0 +1,941 @@
+"""Indirect single and multiple shooting on the canonical system of Pontryagin's principle.
+
+The two-point boundary-value problem of `PMPSystem` (costate convention: minimisation,
+``H = L + lam^T f``, ``lam(t) = dV/dx`` along the optimum)::
+
+    dx/dt = f(t, x, u*),   dlam/dt = -dH/dx(t, x, u*, lam),   x(0) = x0
+    h(tf, x(tf)) = 0,      lam(tf) = dphi/dx + (dh/dx)^T nu
+    H(tf) + dphi/dt + nu^T dh/dt = 0                     (free final time only)
+
+is solved for the unknowns ``w = [lam(0); nu; tf]`` (single shooting) or
+``w = [lam(0); z_1; ...; z_{K-1}; nu; tf]`` with node states ``z_k = [x; lam](t_k)`` and
+continuity residuals (multiple shooting), by `scipy.optimize.least_squares` with the exact
+Jacobian: variational equations of the canonical system (AD Jacobian) with the jump condition
+at switching events (see `indirect._arcs`), and AD Jacobians of the transversality residual.
+No finite differences are used.
+
+Bang-bang channels switch at integration events on their switching functions; a smoothed law
+(``smoothing=eps``) is available as a homotopy. Seeded multi-start reports how many starts
+converged; among converged starts the cheapest one that satisfies the problem's path
+constraints ``g <= 0`` is returned. A converged extremal that violates a path constraint comes
+back with `Status.CONSTRAINT_VIOLATED`; no converged start gives `Status.NOT_CONVERGED` (or
+`Status.MAX_ITERATIONS`) with the best iterate and its residual -- never an exception.
+
+References
+----------
+J. Stoer, R. Bulirsch, *Introduction to Numerical Analysis*, 3rd ed., Springer 2002, 7.3.
+A. E. Bryson, Y.-C. Ho, *Applied Optimal Control*, 1975, ch. 2-3 (transversality, free tf).
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from indirect._arcs import CanonicalArcs, PropagationError
+from indirect.pmp import PMPSystem
+from ocp.errors import ProblemDefinitionError
+from ocp.problem import MultiPhaseProblem, OptimalControlProblem
+from ocp.result import SolveResult, SolverStats
+from ocp.status import Status
+from ocp.trajectory import Trajectory
+
+__all__ = [
+    "ShootingOptions",
+    "SingleShooting",
+    "MultipleShooting",
+    "StartReport",
+    "ShootingResult",
+    "MissionResult",
+    "solve_shooting",
+    "solve_mission",
+]
+
+_INTEGRATORS = ("DOP853", "RK45", "Radau", "LSODA", "BDF")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ShootingOptions:
+    """Options shared by the shooting methods (typos fail at construction).
+
+    Parameters
+    ----------
+    tolerance : float
+        Convergence test on the shooting residual, ``||r||_inf <= tolerance``.
+    max_iterations : int
+        Limit on residual evaluations of `least_squares` (``max_nfev``) per start.
+    integrator : str
+        `scipy.integrate.solve_ivp` method.
+    rtol, atol : float
+        Integration tolerances (on states, costates and sensitivities).
+    max_switches : int
+        Switching events allowed per propagation before it is declared chattering.
+    smoothing : float
+        eps > 0 replaces bang-bang channels by ``mid - half tanh(S / eps)`` (homotopy).
+    costate_scale : float
+        Standard deviation of the normal draws of lam(0) in random starts.
+    path_tolerance : float
+        A path constraint counts as violated when ``max g > path_tolerance``.
+    samples : int
+        Uniform samples of the returned trajectory (switching times are added).
+    homotopy : tuple of float
+        Decreasing smoothing parameters eps_1 > eps_2 > ... > 0 [units of the switching
+        function]: each start is first solved with the smoothed law ``tanh(S / eps_k)`` for
+        every k in turn, each stage warm-starting the next, and finally with the exact law
+        (or with ``smoothing`` if that is > 0). The smoothed residual has non-zero
+        sensitivities where the exact one has none (no switch inside [0, tf]), which is
+        what lets a random start find the switching structure.
+    """
+
+    tolerance: float = 1e-8
+    max_iterations: int = 200
+    integrator: str = "DOP853"
+    rtol: float = 1e-10
+    atol: float = 1e-10
+    max_switches: int = 50
+    smoothing: float = 0.0
+    costate_scale: float = 1.0
+    path_tolerance: float = 1e-6
+    samples: int = 401
+    homotopy: tuple = ()
+
+    def __post_init__(self) -> None:
+        for name in ("tolerance", "rtol", "atol", "costate_scale", "path_tolerance"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+                raise ProblemDefinitionError(f"options.{name}", "a finite number > 0", value)
+        if not (np.isfinite(self.smoothing) and self.smoothing >= 0):
+            raise ProblemDefinitionError("options.smoothing", "a finite eps >= 0", self.smoothing)
+        for name, low in (("max_iterations", 1), ("max_switches", 0), ("samples", 2)):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < low:
+                raise ProblemDefinitionError(f"options.{name}", f"an integer >= {low}", value)
+        try:
+            hom = tuple(float(e) for e in self.homotopy)
+        except (TypeError, ValueError):
+            raise ProblemDefinitionError(
+                "options.homotopy", "a tuple of decreasing eps > 0", self.homotopy
+            ) from None
+        if any(not (np.isfinite(e) and e > 0) for e in hom) or any(
+            b >= a for a, b in zip(hom, hom[1:])
+        ):
+            raise ProblemDefinitionError(
+                "options.homotopy", "a tuple of decreasing eps > 0", self.homotopy
+            )
+        if hom and self.smoothing > 0 and hom[-1] <= self.smoothing:
+            raise ProblemDefinitionError(
+                "options.homotopy", f"values above smoothing = {self.smoothing}", self.homotopy
+            )
+        object.__setattr__(self, "homotopy", hom)
+        if self.integrator not in _INTEGRATORS:
+            raise ProblemDefinitionError(
+                "options.integrator", f"one of {', '.join(_INTEGRATORS)}", self.integrator
+            )
+
+
+@dataclass(frozen=True, kw_only=True)
+class SingleShooting:
+    """Indirect single shooting: unknowns ``[lam(0); nu; tf]``."""
+
+    options: ShootingOptions = field(default_factory=ShootingOptions)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.options, ShootingOptions):
+            raise ProblemDefinitionError("options", "a ShootingOptions", self.options)
+
+    @property
+    def name(self) -> str:
+        return "single-shooting"
+
+    @property
+    def segments(self) -> int:
+        return 1
+
+
+@dataclass(frozen=True, kw_only=True)
+class MultipleShooting:
+    """Indirect multiple shooting on ``segments`` equal intervals of ``[0, tf]``.
+
+    Unknowns ``[lam(0); z_1..z_{K-1}; nu; tf]``; residuals are the continuity defects
+    ``z(t_k^-) - z_k`` and the transversality residual. Better conditioned than single
+    shooting on long or unstable horizons (the canonical system of an LQ problem is
+    exponentially dichotomous).
+    """
+
+    segments: int = 4
+    options: ShootingOptions = field(default_factory=ShootingOptions)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.segments, int) or isinstance(self.segments, bool):
+            raise ProblemDefinitionError("segments", "an integer >= 2", self.segments)
+        if self.segments < 2:
+            raise ProblemDefinitionError("segments", "an integer >= 2", self.segments)
+        if not isinstance(self.options, ShootingOptions):
+            raise ProblemDefinitionError("options", "a ShootingOptions", self.options)
+
+    @property
+    def name(self) -> str:
+        return f"multiple-shooting({self.segments})"
+
+
+@dataclass(frozen=True, kw_only=True)
+class StartReport:
+    """Outcome of one start of a multi-start: status, residual norm (inf), cost, final time."""
+
+    index: int
+    status: Status
+    residual_norm: float
+    cost: float | None
+    final_time: float
+    feasible: bool
+    detail: str = ""
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class ShootingResult(SolveResult):
+    """Result of `solve_shooting`.
+
+    Attributes
+    ----------
+    trajectory : Trajectory
+        States, controls and costates (``costate`` with ``H = L + lam^T f``,
+        ``lam = dV/dx``); a switching time appears twice in ``t`` (control before/after).
+        On failure: the best iterate's propagation (possibly partial).
+    nu : ndarray, shape (n_h,)
+        Multipliers of the terminal manifold in ``lam(tf) = dphi/dx + (dh/dx)^T nu``.
+    final_time : float
+        tf [s].
+    initial_costate : ndarray, shape (n_x,)
+    switch_times : tuple of (float, int)
+        ``(t_s, channel)`` of every bang-bang switch, in time order.
+    residual : ndarray
+        The shooting residual at the returned iterate (terminal block last).
+    residual_norm : float
+        ``||residual||_inf``.
+    starts_tried, starts_converged : int
+    starts : tuple of StartReport
+    singular_channels : tuple of int
+        Affine channels whose switching function vanishes along the extremal.
+    max_path_violation : float
+        ``max g`` over the samples (<= 0 when every path constraint holds).
+    """
+
+    nu: np.ndarray
+    final_time: float
+    initial_costate: np.ndarray
+    switch_times: tuple = ()
+    residual: np.ndarray
+    residual_norm: float
+    starts_tried: int = 1
+    starts_converged: int = 0
+    starts: tuple = ()
+    singular_channels: tuple = ()
+    max_path_violation: float = 0.0
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class MissionResult(SolveResult):
+    """Result of `solve_mission`: phases solved in sequence with the state handoff.
+
+    Attributes
+    ----------
+    phases : tuple of ShootingResult
+        One per phase, each on its own clock starting at 0.
+    phase_start_times : tuple of float
+        Mission time [s] at which each phase starts.
+    mission_time : float
+        Sum of the phase durations [s].
+    trajectory : Trajectory
+        The phases concatenated on the mission clock (the handoff instant appears twice;
+        the costate jumps there because each phase has its own cost).
+    """
+
+    phases: tuple
+    phase_start_times: tuple
+    mission_time: float
+
+
+# ----------------------------------------------------------------------------------------
+class _Shooter:
+    """Shooting residual and exact Jacobian of one problem for one method."""
+
+    def __init__(self, problem, method, pmp: PMPSystem):
+        self.problem, self.method, self.pmp = problem, method, pmp
+        self.opts: ShootingOptions = method.options
+        self.arcs = CanonicalArcs(pmp)
+        self.n = problem.n_x
+        self.n_nu = pmp.n_nu
+        self.free = problem.final_time.is_free
+        self.K = method.segments
+        self.x0 = problem.initial_state
+        self.p = problem.parameter_values
+        sym = ca.SX
+        tf, x, lam = sym.sym("tf"), sym.sym("x", self.n), sym.sym("lam", self.n)
+        nu, p = sym.sym("nu", self.n_nu), sym.sym("p", problem.n_p)
+        R = pmp.terminal(tf, x, lam, nu, p)
+        z = ca.vertcat(x, lam)
+        self.terminal_jac = ca.Function(
+            "terminal_jac",
+            [tf, z, nu, p],
+            [R, ca.jacobian(R, tf), ca.jacobian(R, z), ca.jacobian(R, nu)],
+        )
+        self.g = problem.functions.g
+        self._cache = None
+        self.best = None  # (norm, w) of the best residual seen in the current start
+
+    # -- unknowns ------------------------------------------------------------------------
+    @property
+    def n_w(self) -> int:
+        return self.n + (self.K - 1) * 2 * self.n + self.n_nu + int(self.free)
+
+    def unpack(self, w):
+        n, K = self.n, self.K
+        lam0 = w[:n]
+        nodes = w[n : n + (K - 1) * 2 * n].reshape((K - 1, 2 * n))
+        nu = w[n + (K - 1) * 2 * n : n + (K - 1) * 2 * n + self.n_nu]
+        tf = float(w[-1]) if self.free else self.problem.final_time.tf
+        return lam0, nodes, nu, tf
+
+    def pack(self, lam0, nodes, nu, tf):
+        parts = [lam0, np.ravel(nodes), nu] + ([[tf]] if self.free else [])
+        return np.concatenate([np.ravel(p) for p in parts]).astype(float)
+
+    def grid(self, tf):
+        return np.linspace(0.0, tf, self.K + 1)
+
+    def prop_kwargs(self):
+        o = self.opts
+        return dict(method=o.integrator, rtol=o.rtol, atol=o.atol, max_switches=o.max_switches)
+
+    # -- residual and Jacobian -----------------------------------------------------------
+    def evaluate(self, w):
+        if self._cache is not None and np.array_equal(self._cache[0], w):
+            return self._cache[1], self._cache[2]
+        n, K, n2 = self.n, self.K, 2 * self.n
+        lam0, nodes, nu, tf = self.unpack(w)
+        tk = self.grid(tf)
+        s = tk / tf
+        res, rows = [], []
+        J = np.zeros((0, w.size))
+        col_tf = w.size - 1
+        for k in range(K):
+            if k == 0:
+                z_start = np.concatenate([self.x0, lam0])
+                seed = np.vstack([np.zeros((n, n)), np.eye(n)])
+            else:
+                z_start = nodes[k - 1]
+                seed = np.eye(n2)
+            pr = self.arcs.propagate(tk[k], z_start, tk[k + 1], seed=seed, **self.prop_kwargs())
+            Phi = pr.phi_end
+            F_end = self.arcs.field(tk[k + 1], pr.z_end, self.p, pr.v_end)
+            # d z_end / d w for this segment
+            D = np.zeros((n2, w.size))
+            if k == 0:
+                D[:, :n] = Phi
+            else:
+                c0 = n + (k - 1) * n2
+                D[:, c0 : c0 + n2] = Phi
+            if self.free:
+                dz_dtf = F_end * s[k + 1]
+                if k > 0:
+                    v0 = self.arcs.initial_values(tk[k], z_start)
+                    F_start = self.arcs.field(tk[k], z_start, self.p, v0)
+                    dz_dtf = dz_dtf - Phi @ F_start * s[k]
+                D[:, col_tf] = dz_dtf
+            if k < K - 1:
+                c1 = n + k * n2
+                block = D.copy()
+                block[:, c1 : c1 + n2] -= np.eye(n2)
+                res.append(pr.z_end - nodes[k])
+                rows.append(block)
+            else:
+                R, R_tf, R_z, R_nu = (
+                    np.array(a) for a in self.terminal_jac(tf, pr.z_end, nu, self.p)
+                )
+                block = R_z @ D
+                c_nu = n + (K - 1) * n2
+                block[:, c_nu : c_nu + self.n_nu] += R_nu
+                if self.free:
+                    block[:, col_tf] += R_tf.ravel()
+                res.append(R.ravel())
+                rows.append(block)
+        r = np.concatenate(res)
+        J = np.vstack(rows)
+        self._cache = (w.copy(), r, J)
+        norm = float(np.max(np.abs(r))) if r.size else 0.0
+        if self.best is None or norm < self.best[0]:
+            self.best = (norm, w.copy())
+        return r, J
+
+    # -- initial guesses -----------------------------------------------------------------
+    def initial_w(self, lam0, tf, nu=None):
+        """Complete a guess (lam0, tf[, nu]): nodes from one propagation, nu by least squares."""
+        n, K = self.n, self.K
+        tk = self.grid(tf)
+        z = np.concatenate([self.x0, lam0])
+        nodes = np.tile(z, (K - 1, 1))
+        z_end = None
+        try:
+            for k in range(K):
+                pr = self.arcs.propagate(tk[k], z, tk[k + 1], **self.prop_kwargs())
+                z = pr.z_end
+                if k < K - 1:
+                    nodes[k] = z
+            z_end = z
+        except PropagationError:
+            pass
+        if nu is None:
+            nu = np.zeros(self.n_nu)
+            if z_end is not None and self.n_nu:
+                # lam(tf) = dphi/dx + Jh^T nu is linear in nu: fit it to the propagated lam(tf).
+                R, _, _, R_nu = (np.array(a) for a in self.terminal_jac(tf, z_end, nu, self.p))
+                lam_rows = slice(self.n_nu, self.n_nu + n)
+                nu = np.linalg.lstsq(R_nu[lam_rows], -R[lam_rows].ravel(), rcond=None)[0]
+        return self.pack(lam0, nodes, np.asarray(nu, float), tf)
+
+    def bounds(self):
+        lo = -np.inf * np.ones(self.n_w)
+        hi = np.inf * np.ones(self.n_w)
+        if self.free:
+            lo[-1], hi[-1] = self.problem.final_time.bounds
+        return lo, hi
+
+    # -- one start -----------------------------------------------------------------------
+    def solve_start(self, w0):
+        """Damped Newton from w0; returns (w, r, status, detail, iterations, raw).
+
+        The step is the minimum-norm least-squares solution of ``J dw = -r`` (a rank-deficient
+        Jacobian, e.g. costates that only drive a held singular channel, leaves those
+        unknowns alone), halved until ``||r||_2`` decreases (Armijo); tf is clipped to its
+        bounds. Quadratic convergence near a regular extremal, unlike a trust-region method
+        that keeps rejecting full steps.
+        """
+        self._cache, self.best = None, None
+        lo, hi = self.bounds()
+        w = np.clip(w0, lo, hi)
+        detail, raw = "", "max-iterations"
+        it = 0
+        try:
+            r, J = self.evaluate(w)
+            norm2 = float(np.linalg.norm(r))
+            while it < self.opts.max_iterations:
+                if (float(np.max(np.abs(r))) if r.size else 0.0) <= self.opts.tolerance:
+                    raw = "converged"
+                    break
+                it += 1
+                dw = np.linalg.lstsq(J, -r, rcond=1e-13)[0]
+                alpha, accepted = 1.0, False
+                while alpha >= 1.0 / 1024:
+                    w_try = np.clip(w + alpha * dw, lo, hi)
+                    try:
+                        r_try, J_try = self.evaluate(w_try)
+                    except PropagationError:
+                        alpha *= 0.5
+                        continue
+                    n_try = float(np.linalg.norm(r_try))
+                    if n_try <= (1.0 - 1e-4 * alpha) * norm2:
+                        accepted = True
+                        break
+                    alpha *= 0.5
+                if not accepted:
+                    raw = "stagnated"
+                    detail = "the Newton step no longer decreases the residual"
+                    break
+                w, r, J, norm2 = w_try, r_try, J_try, n_try
+        except PropagationError as err:
+            detail, raw = f"propagation failed: {err}", "propagation-error"
+        except (ValueError, np.linalg.LinAlgError) as err:
+            detail, raw = f"linear algebra failed: {err}", "numerical-error"
+        if self.best is not None and self._norm_at(w) > self.best[0]:
+            w = self.best[1]
+        r = self._residual_at(w)
+        if r is None:
+            return w, None, Status.NUMERICAL_ERROR, detail or "propagation failed", it, raw
+        norm = float(np.max(np.abs(r))) if r.size else 0.0
+        if norm <= self.opts.tolerance:
+            w, r = self._minimum_norm(w, r)
+            return w, r, Status.SOLVED, "", it, "converged"
+        if raw == "max-iterations":
+            status = Status.MAX_ITERATIONS
+        elif raw in ("propagation-error", "numerical-error"):
+            status = Status.NUMERICAL_ERROR
+        else:
+            status = Status.NOT_CONVERGED
+        detail = detail or f"||residual||_inf = {norm:.3g} > tolerance {self.opts.tolerance:g}"
+        detail += f" (||residual||_inf = {norm:.3g})" if "residual" not in detail else ""
+        return w, r, status, detail, it, raw
+
+    def _residual_at(self, w):
+        try:
+            return self.evaluate(w)[0]
+        except PropagationError:
+            return None
+
+    def _norm_at(self, w):
+        r = self._residual_at(w)
+        return np.inf if r is None else (float(np.max(np.abs(r))) if r.size else 0.0)
+
+    def _minimum_norm(self, w, r):
+        """Among a continuum of extremals (rank-deficient Jacobian), the minimum-norm one.
+
+        A channel held at a fixed singular value leaves the costates that only drive it
+        undetermined; projecting w onto the orthogonal complement of null(J) removes that
+        arbitrary part (exactly, when the residual is affine along the null space) and the
+        projected point is kept only if it still satisfies the tolerance.
+        """
+        _, J = self.evaluate(w)
+        if J.size == 0:
+            return w, r
+        _, sv, Vt = np.linalg.svd(J)
+        rank = int(np.sum(sv > 1e-9 * sv[0])) if sv.size else 0
+        N = Vt[rank:].T
+        if N.shape[1] == 0:
+            return w, r
+        if self.free:
+            N = N[:, np.abs(N[-1]) < 1e-12]  # never move tf along a null direction
+            if N.shape[1] == 0:
+                return w, r
+        w_new = w - N @ (N.T @ w)
+        r_new = self._residual_at(w_new)
+        if r_new is not None and float(np.max(np.abs(r_new))) <= self.opts.tolerance:
+            return w_new, r_new
+        self.evaluate(w)
+        return w, r
+
+    # -- the returned trajectory ---------------------------------------------------------
+    def trajectory(self, w):
+        """Dense propagation of the iterate (segment by segment from its nodes)."""
+        lam0, nodes, nu, tf = self.unpack(w)
+        tk = self.grid(tf)
+        dense = np.linspace(0.0, tf, self.opts.samples)
+        arcs, switches, cost = [], [], 0.0
+        complete = True
+        z = np.concatenate([self.x0, lam0])
+        for k in range(self.K):
+            z_start = z if k == 0 else nodes[k - 1]
+            try:
+                pr = self.arcs.propagate(
+                    tk[k], z_start, tk[k + 1], dense=dense, with_cost=True, **self.prop_kwargs()
+                )
+            except PropagationError:
+                complete = False
+                break
+            arcs += pr.arcs
+            switches += pr.switch_times
+            cost += pr.cost
+        if not arcs:
+            return None, switches, None, complete
+        ts, zs, us = [], [], []
+        for a in arcs:
+            ts.append(a.t)
+            zs.append(a.z)
+            u = [
+                np.atleast_1d(self.arcs.control(t, a.z[:, j], self.p, a.v))
+                for j, t in enumerate(a.t)
+            ]
+            us.append(np.array(u).T)
+        t = np.concatenate(ts)
+        Z = np.hstack(zs)
+        U = np.hstack(us)
+        prob = self.problem
+        if complete:
+            x_f = Z[: self.n, -1]
+            cost += float(prob.functions.phi(tf, x_f, self.p))
+        traj = Trajectory(
+            t=t,
+            x=Z[: self.n],
+            u=U,
+            costate=Z[self.n :],
+            state_names=prob.state_names,
+            control_names=prob.control_names,
+            state_units=prob.state_units,
+            control_units=prob.control_units,
+        )
+        return traj, switches, (cost if complete else None), complete
+
+    def path_violation(self, traj) -> float:
+        if traj is None or self.problem.path_constraints.shape[0] == 0:
+            return 0.0
+        from indirect.pmp import evaluate_on_grid
+
+        G = evaluate_on_grid(self.g, traj.t, traj.x, traj.u, self.p)[0]
+        return float(np.max(G)) if G.size else 0.0
+
+
+# ----------------------------------------------------------------------------------------
+def _validate(problem, method, initial_costate, nu, tf, starts, seed):
+    if not isinstance(problem, OptimalControlProblem):
+        raise ProblemDefinitionError("problem", "an OptimalControlProblem", problem)
+    if not isinstance(method, (SingleShooting, MultipleShooting)):
+        raise ProblemDefinitionError(
+            "method", "SingleShooting(...) or MultipleShooting(...)", method
+        )
+    n = problem.n_x
+    if initial_costate is None:
+        lam = np.zeros((1, n))
+    else:
+        try:
+            lam = np.atleast_2d(np.asarray(initial_costate, dtype=float))
+        except (TypeError, ValueError):
+            raise ProblemDefinitionError(
+                "initial_costate", f"an array of shape ({n},) or (k, {n})", initial_costate
+            ) from None
+        if lam.ndim != 2 or lam.shape[1] != n or not np.all(np.isfinite(lam)):
+            raise ProblemDefinitionError(
+                "initial_costate", f"finite values of shape ({n},) or (k, {n})", np.shape(lam)
+            )
+    k = lam.shape[0]
+    ft = problem.final_time
+    if tf is None:
+        tfs = np.full(k, ft.guess)
+    else:
+        if not ft.is_free:
+            raise ProblemDefinitionError(
+                "tf", "None for a fixed-final-time problem (tf is the problem's)", tf
+            )
+        try:
+            tfs = np.broadcast_to(np.asarray(tf, dtype=float).ravel(), (k,)).copy()
+        except (TypeError, ValueError):
+            raise ProblemDefinitionError("tf", f"a number or {k} numbers", tf) from None
+        lo, hi = ft.bounds
+        if not np.all(np.isfinite(tfs)) or np.any(tfs < lo) or np.any(tfs > hi):
+            raise ProblemDefinitionError("tf", f"guesses in the bounds [{lo}, {hi}]", tf)
+    n_h = problem.terminal_expression.shape[0]
+    if nu is not None:
+        nu = np.asarray(nu, dtype=float).ravel()
+        if nu.size != n_h or not np.all(np.isfinite(nu)):
+            raise ProblemDefinitionError("nu", f"{n_h} finite values", nu)
+    if not isinstance(starts, int) or isinstance(starts, bool) or starts < 1:
+        raise ProblemDefinitionError("starts", "an integer >= 1", starts)
+    if initial_costate is not None and k > 1 and starts not in (1, k):
+        raise ProblemDefinitionError(
+            "starts", f"1 or {k} (the number of rows of initial_costate)", starts
+        )
+    if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)):
+        raise ProblemDefinitionError("seed", "an integer or None", seed)
+    return lam, tfs, nu
+
+
+def solve_shooting(
+    problem: OptimalControlProblem,
+    method: SingleShooting | MultipleShooting | None = None,
+    *,
+    initial_costate=None,
+    nu=None,
+    tf=None,
+    starts: int = 1,
+    seed: int | None = 0,
+    singular_controls: dict[int, float] | None = None,
+    minimiser=None,
+) -> ShootingResult:
+    """Solve the PMP boundary-value problem of ``problem`` by indirect shooting.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+    method : SingleShooting or MultipleShooting, default SingleShooting()
+    initial_costate : array_like, shape (n_x,) or (k, n_x), optional
+        Guess of lam(0) (default zeros). k rows are k explicit starts.
+    nu : array_like, shape (n_h,), optional
+        Guess of the manifold multipliers; by default fitted by linear least squares to the
+        propagated lam(tf) (``lam(tf) = dphi/dx + (dh/dx)^T nu`` is linear in nu).
+    tf : float or array_like (k,), optional
+        Guess of a free final time [s] (default the problem's ``FreeTime.guess``).
+    starts : int
+        Total number of starts: the given guess first, then random ones drawn from
+        ``numpy.random.default_rng(seed)``: lam(0) ~ N(0, costate_scale^2), tf uniform in
+        its bounds.
+    seed : int or None
+    singular_controls : dict[int, float], optional
+        Affine channels held at a value (a singular channel), passed to `PMPSystem`.
+    minimiser : callable, optional
+        Problem-supplied minimiser of H for non-box control sets, passed to `PMPSystem`.
+
+    Returns
+    -------
+    ShootingResult
+        Costate convention: minimisation, ``H = L + lam^T f``, ``lam = dV/dx``.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        Bad input, before any solve.
+    """
+    method = SingleShooting() if method is None else method
+    lam, tfs, nu = _validate(problem, method, initial_costate, nu, tf, starts, seed)
+    t_build = _time.perf_counter()
+    pmp = PMPSystem(
+        problem,
+        smoothing=method.options.smoothing,
+        minimiser=minimiser,
+        singular_controls=singular_controls,
+    )
+    shooter = _Shooter(problem, method, pmp)
+    stages = [
+        _Shooter(
+            problem,
+            method,
+            PMPSystem(
+                problem, smoothing=eps, minimiser=minimiser, singular_controls=singular_controls
+            ),
+        )
+        for eps in method.options.homotopy
+    ]
+    build_time = _time.perf_counter() - t_build
+    t_start = _time.perf_counter()
+    opts = method.options
+    guesses = [(lam[i], tfs[i]) for i in range(lam.shape[0])]
+    rng = np.random.default_rng(seed)
+    ft = problem.final_time
+    while len(guesses) < starts:
+        lam0 = rng.normal(0.0, opts.costate_scale, problem.n_x)
+        tfr = rng.uniform(*ft.bounds) if ft.is_free else ft.tf
+        guesses.append((_normalise_start(pmp, lam0), tfr))
+
+    outcomes = []
+    total_nfev = 0
+    for i, (lam0, tf0) in enumerate(guesses):
+        first = stages[0] if stages else shooter
+        w = first.initial_w(lam0, float(tf0), nu)
+        for stage in stages:
+            w, *_, nfev, _ = stage.solve_start(w)
+            total_nfev += nfev
+        w, r, status, detail, nfev, raw = shooter.solve_start(w)
+        total_nfev += nfev
+        traj, switches, cost, complete = shooter.trajectory(w)
+        viol = shooter.path_violation(traj)
+        feasible = viol <= opts.path_tolerance
+        norm = (
+            float(np.max(np.abs(r)))
+            if r is not None and r.size
+            else (0.0 if r is not None else np.inf)
+        )
+        outcomes.append(
+            dict(
+                index=i,
+                w=w,
+                r=r,
+                status=status,
+                detail=detail,
+                raw=raw,
+                traj=traj,
+                switches=switches,
+                cost=cost,
+                viol=viol,
+                feasible=feasible,
+                norm=norm,
+            )
+        )
+    converged = [o for o in outcomes if o["status"] is Status.SOLVED]
+    feasible = [o for o in converged if o["feasible"]]
+    if feasible:
+        best = min(feasible, key=lambda o: o["cost"])
+        status, detail = Status.SOLVED, ""
+    elif converged:
+        best = min(converged, key=lambda o: o["cost"])
+        name = _worst_constraint(problem, shooter, best["traj"])
+        status = Status.CONSTRAINT_VIOLATED
+        detail = (
+            f"every converged extremal violates a path constraint; the cheapest one "
+            f"reaches {name} = {best['viol']:.3g} > 0"
+        )
+    else:
+        best = min(outcomes, key=lambda o: o["norm"])
+        status = best["status"] if best["status"] is not Status.SOLVED else Status.NOT_CONVERGED
+        detail = (
+            f"no start of {len(outcomes)} converged; best ||residual||_inf = {best['norm']:.3g}"
+            + (f" ({best['detail']})" if best["detail"] else "")
+        )
+    lam0, _, nu_b, tf_b = shooter.unpack(best["w"])
+    r = best["r"] if best["r"] is not None else np.zeros(0)
+    traj = best["traj"]
+    singular = ()
+    if traj is not None and status.success:
+        singular = pmp.singular_channels(traj.t, traj.x, traj.costate, tol=1e-7)
+    reports = tuple(
+        StartReport(
+            index=o["index"],
+            status=o["status"],
+            residual_norm=o["norm"],
+            cost=o["cost"],
+            final_time=shooter.unpack(o["w"])[3],
+            feasible=o["feasible"],
+            detail=o["detail"],
+        )
+        for o in outcomes
+    )
+    wall = _time.perf_counter() - t_start
+    return ShootingResult(
+        problem_name=problem.name,
+        method=method.name,
+        status=status,
+        trajectory=traj,
+        cost=best["cost"],
+        stats=SolverStats(
+            backend="scipy.least_squares+solve_ivp",
+            raw_status=best["raw"],
+            iterations=total_nfev,
+            wall_time=wall,
+            build_time=build_time,
+            extra={"integrator": opts.integrator, "unknowns": shooter.n_w},
+        ),
+        detail=detail,
+        nu=np.asarray(nu_b, float),
+        final_time=float(tf_b),
+        initial_costate=np.asarray(lam0, float),
+        switch_times=tuple(best["switches"]),
+        residual=r,
+        residual_norm=best["norm"],
+        starts_tried=len(outcomes),
+        starts_converged=len(converged),
+        starts=reports,
+        singular_channels=tuple(singular),
+        max_path_violation=best["viol"],
+    )
+
+
+def _normalise_start(pmp: PMPSystem, lam0: np.ndarray) -> np.ndarray:
+    """Scale a random lam(0) by c > 0 so that H(0) = 0 when that is necessary.
+
+    For a free final time and an autonomous problem H is constant along an extremal and
+    vanishes at tf, so H(0) = 0 too; a random draw is therefore moved onto that condition by
+    a positive scaling (which keeps the sign of every switching function, hence the arc
+    structure of a bang-bang start). Found on a log grid of c then refined by Brent's method;
+    a draw without a root is kept as drawn.
+    """
+    prob = pmp.problem
+    if not (prob.final_time.is_free and prob.is_autonomous) or ca.depends_on(
+        prob.terminal_cost, prob.time
+    ):
+        return lam0
+    from scipy.optimize import brentq
+
+    x0, pv = prob.initial_state, prob.parameter_values
+
+    def H(logc):
+        z = np.concatenate([x0, np.exp(logc) * lam0])
+        return float(pmp.hamiltonian(0.0, z, pv))
+
+    grid = np.linspace(np.log(1e-4), np.log(1e4), 33)
+    vals = [H(g) for g in grid]
+    for a, b, fa, fb in zip(grid, grid[1:], vals, vals[1:]):
+        if np.isfinite(fa) and np.isfinite(fb) and fa * fb <= 0:
+            return np.exp(brentq(H, a, b, xtol=1e-12)) * lam0
+    return lam0
+
+
+def _worst_constraint(problem, shooter, traj) -> str:
+    from indirect.pmp import evaluate_on_grid
+
+    G = evaluate_on_grid(shooter.g, traj.t, traj.x, traj.u, shooter.p)[0]
+    k = int(np.argmax(np.max(G, axis=1)))
+    names = problem.path_constraint_names
+    return f"g[{names[k] if names else k}]"
+
+
+def solve_mission(
+    problem: MultiPhaseProblem,
+    method: SingleShooting | MultipleShooting | None = None,
+    *,
+    phase_options: list[dict] | None = None,
+) -> MissionResult:
+    """Solve the phases of a `MultiPhaseProblem` in sequence with the state handoff.
+
+    Phase ``k+1`` starts from the final state of phase ``k`` (its own ``initial_state`` is
+    replaced) on a clock starting at zero; each phase is optimal for its own cost given the
+    handoff. The mission stops at the first phase that fails (its result is kept).
+
+    Parameters
+    ----------
+    problem : MultiPhaseProblem
+    method : SingleShooting or MultipleShooting, default SingleShooting()
+        Used for every phase unless a phase's options give ``method``.
+    phase_options : list of dict, optional
+        Keyword arguments of `solve_shooting` per phase (``initial_costate``, ``tf``,
+        ``starts``, ``seed``, ``singular_controls``, ``method``, ...).
+
+    Returns
+    -------
+    MissionResult
+    """
+    if not isinstance(problem, MultiPhaseProblem):
+        raise ProblemDefinitionError("problem", "a MultiPhaseProblem", problem)
+    n_ph = len(problem.phases)
+    phase_options = [{} for _ in range(n_ph)] if phase_options is None else list(phase_options)
+    if len(phase_options) != n_ph or not all(isinstance(d, dict) for d in phase_options):
+        raise ProblemDefinitionError("phase_options", f"a list of {n_ph} dicts", phase_options)
+    allowed = {
+        "initial_costate",
+        "nu",
+        "tf",
+        "starts",
+        "seed",
+        "singular_controls",
+        "minimiser",
+        "method",
+    }
+    for k, d in enumerate(phase_options):
+        bad = set(d) - allowed
+        if bad:
+            raise ProblemDefinitionError(
+                f"phase_options[{k}]", f"keys among {sorted(allowed)}", sorted(bad)
+            )
+    method = SingleShooting() if method is None else method
+    t0 = _time.perf_counter()
+    results, starts_at = [], []
+    x_handoff = problem.phases[0].initial_state
+    clock = 0.0
+    for k, phase in enumerate(problem.phases):
+        ph = phase if k == 0 else phase.with_initial_state(x_handoff)
+        kw = dict(phase_options[k])
+        m = kw.pop("method", method)
+        res = solve_shooting(ph, m, **kw)
+        results.append(res)
+        starts_at.append(clock)
+        if not res.success or res.trajectory is None:
+            break
+        clock += res.final_time
+        x_handoff = res.trajectory.x[:, -1]
+    ok = len(results) == n_ph and all(r.success for r in results)
+    trajs = [r.trajectory for r in results if r.trajectory is not None]
+    traj = None
+    if trajs:
+        t = np.concatenate([tr.t + s for tr, s in zip(trajs, starts_at)])
+        traj = Trajectory(
+            t=t,
+            x=np.hstack([tr.x for tr in trajs]),
+            u=np.hstack([tr.u for tr in trajs]),
+            costate=np.hstack([tr.costate for tr in trajs]),
+            state_names=trajs[0].state_names,
+            control_names=trajs[0].control_names,
+            state_units=trajs[0].state_units,
+            control_units=trajs[0].control_units,
+            meta={"phase_start_times": tuple(starts_at)},
+        )
+    if ok:
+        status, detail = Status.SOLVED, ""
+    else:
+        bad = results[-1]
+        status = bad.status
+        detail = f"phase {len(results) - 1} ({bad.problem_name}): {bad.message}"
+    costs = [r.cost for r in results]
+    return MissionResult(
+        problem_name=problem.name,
+        method=method.name,
+        status=status,
+        trajectory=traj,
+        cost=float(sum(costs)) if ok and all(c is not None for c in costs) else None,
+        stats=SolverStats(
+            backend="scipy.least_squares+solve_ivp",
+            raw_status=[r.stats.raw_status for r in results],
+            iterations=sum(r.stats.iterations or 0 for r in results),
+            wall_time=_time.perf_counter() - t0,
+        ),
+        detail=detail,
+        phases=tuple(results),
+        phase_start_times=tuple(starts_at),
+        mission_time=float(sum(r.final_time for r in results)) if ok else float(clock),
+    )
