@@ -6,5 +6,27 @@ Costate convention everywhere: minimisation, H = L + p^T f, p(t) = dV/dx (LQR: p
 """
 
 from indirect.pmp import ControlStructure, PMPSystem, evaluate_on_grid
+from indirect.shooting import (
+    MissionResult,
+    MultipleShooting,
+    ShootingOptions,
+    ShootingResult,
+    SingleShooting,
+    StartReport,
+    solve_mission,
+    solve_shooting,
+)
 
-__all__ = ["ControlStructure", "PMPSystem", "evaluate_on_grid"]
+__all__ = [
+    "ControlStructure",
+    "PMPSystem",
+    "evaluate_on_grid",
+    "MissionResult",
+    "MultipleShooting",
+    "ShootingOptions",
+    "ShootingResult",
+    "SingleShooting",
+    "StartReport",
+    "solve_mission",
+    "solve_shooting",
+]

@@ -1,0 +1,378 @@
+"""Part III of the seed report: minimum-time ascent and the two-phase ascent -> landing mission.
+
+Phase A (minimum-time ascent to 8 m for v_z,sky = -2, 0, +2 m/s) and the missions on the flat
+(M1) and platform (M2) manifolds are solved by indirect single shooting (`solve_shooting`,
+`solve_mission`), and every number is set beside the report's (seed report, Section VI,
+with the data of seed-notes.md).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from crosscheck.output import OutputDir
+from crosscheck.studies import StudyResult, Table
+from indirect import (
+    PMPSystem,
+    ShootingOptions,
+    SingleShooting,
+    evaluate_on_grid,
+    solve_mission,
+    solve_shooting,
+)
+from ocp.models.planar import IU, IX
+from ocp.seed import ascent_problem, mission_problem, seed_lander
+
+PART = "part3"
+TITLE = "Part III: minimum-time ascent and the ascent -> landing mission (indirect shooting)"
+
+VZ_SKY = (-2.0, 0.0, 2.0)
+# Source: seed report, Section VI, Phase A text: t1 = 2.39, 2.16, 1.98 s; switch at 59-71 %
+# of t1; propellant ~2.08 kg; H_A ~ 0.
+REPORT_T1 = {-2.0: 2.39, 0.0: 2.16, 2.0: 1.98}
+REPORT_SWITCH_FRACTION = (0.59, 0.71)
+REPORT_PROPELLANT = 2.08
+# Source: seed report, Section VI, "Manifold Comparison" table and "Terminal sensitivity".
+REPORT_MISSION = {
+    "flat": {"mission_time": 8.097, "control_energy": 215.7, "touchdown": (0.0, 0.0)},
+    "platform": {"mission_time": 7.315, "control_energy": 526.2, "touchdown": (0.0, 5.0)},
+}
+REPORT_SENSITIVITY = {"flat": 51.0, "platform": 1.9e3}
+SENSITIVITY_STEP = 0.05
+
+# Solver settings of the study (our choices; the report gives only "12 random multi-starts").
+ASCENT_STARTS = 12
+LANDING_STARTS = 8
+ASCENT_METHOD = SingleShooting(options=ShootingOptions(homotopy=(0.01, 0.001)))
+# The torque is singular in vertical ascent (S_tau = lam_omega / I = 0): held at 0 as in the
+# report ("tau* = 0 throughout"); the solver then reports it among singular_channels.
+ASCENT_SINGULAR = {int(IU.tau): 0.0}
+
+
+def _ascent_options() -> dict:
+    return dict(
+        method=ASCENT_METHOD, starts=ASCENT_STARTS, seed=0, singular_controls=ASCENT_SINGULAR
+    )
+
+
+def _landing_options() -> dict:
+    return dict(starts=LANDING_STARTS, seed=0)
+
+
+def _propellant(traj) -> float:
+    """alpha * integral T dt with T = m0 g + dT [kg] (the published plant omits the hover burn
+    in dm/dt, so the mass state alone does not give the propellant; seed-notes.md)."""
+    prm = seed_lander().params
+    dT = traj.u[IU.dT]
+    return float(prm.alpha * (prm.hover_thrust * (traj.t[-1] - traj.t[0]) + _trapz(dT, traj.t)))
+
+
+def _trapz(y, t) -> float:
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
+def _control_energy(traj, R) -> float:
+    e = np.einsum("in,ij,jn->n", traj.u, R, traj.u)
+    return _trapz(e, traj.t)
+
+
+def _hamiltonian(problem, result, singular=None) -> np.ndarray:
+    pmp = PMPSystem(problem, singular_controls=singular)
+    tr = result.trajectory
+    return pmp.hamiltonian_along(tr.t, tr.x, tr.costate, tr.u)
+
+
+def _terminal_sensitivity(problem, result, step: float = SENSITIVITY_STEP) -> float:
+    """Worst ||terminal residual||_inf when the handoff state is perturbed by +-step per
+    component and the nominal (lam(0), nu, tf) of the phase are flown unchanged."""
+    pmp = PMPSystem(problem)
+    pv = problem.parameter_values
+    lam0, nu, tf = result.initial_costate, result.nu, result.final_time
+    worst = 0.0
+    for i in range(problem.n_x):
+        for sgn in (1.0, -1.0):
+            x0 = problem.initial_state.copy()
+            x0[i] += sgn * step
+            sol = solve_ivp(
+                lambda t, z: np.array(pmp.canonical(t, z, pv)).ravel(),
+                (0.0, tf),
+                np.concatenate([x0, lam0]),
+                method="DOP853",
+                rtol=1e-10,
+                atol=1e-10,
+            )
+            z = sol.y[:, -1]
+            res = pmp.terminal_residual(tf, z[: problem.n_x], z[problem.n_x :], nu)
+            worst = max(worst, float(np.max(np.abs(res))))
+    return worst
+
+
+def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s: None):
+    """Run the Part III study; figures go to ``out`` when given."""
+    ascent_rows, ascent_data, ascent_results = [], [], {}
+    for vz in VZ_SKY:
+        progress(f"Phase A: minimum-time ascent, v_z,sky = {vz:+g} m/s")
+        prob = ascent_problem(vz)
+        opts = _ascent_options()
+        res = solve_shooting(prob, opts.pop("method"), **opts)
+        ascent_results[vz] = (prob, res)
+        tr = res.trajectory
+        thrust_switches = [ts for ts, ch in res.switch_times if ch == IU.dT]
+        t_sw = thrust_switches[0] if thrust_switches else None
+        H = _hamiltonian(prob, res, ASCENT_SINGULAR)
+        entry = {
+            "vz_sky": vz,
+            "status": res.status.name,
+            "t1": res.final_time,
+            "switch_time": t_sw,
+            "switch_fraction": None if t_sw is None else t_sw / res.final_time,
+            "thrust_switches": len(thrust_switches),
+            "propellant": _propellant(tr),
+            "hamiltonian_max_abs": float(np.max(np.abs(H))),
+            "residual_norm": res.residual_norm,
+            "starts_converged": res.starts_converged,
+            "starts_tried": res.starts_tried,
+            "singular_channels": [prob.control_names[c] for c in res.singular_channels],
+            "mass_deviation_t1": float(tr.x[IX.m, -1]),
+        }
+        ascent_data.append(entry)
+        ascent_rows.append(
+            [
+                f"{vz:+g}",
+                REPORT_T1[vz],
+                entry["t1"],
+                "59-71 %",
+                None if t_sw is None else f"{100 * entry['switch_fraction']:.1f} %",
+                REPORT_PROPELLANT,
+                entry["propellant"],
+                entry["hamiltonian_max_abs"],
+                f"{res.starts_converged}/{res.starts_tried}",
+            ]
+        )
+
+    landing, missions = {}, {}
+    for manifold in ("flat", "platform"):
+        progress(f"Mission on manifold {manifold}: ascent, then free-time landing")
+        mp = mission_problem(manifold)
+        res = solve_mission(mp, phase_options=[_ascent_options(), _landing_options()])
+        missions[manifold] = (mp, res)
+        entry = {"status": res.status.name, "message": res.message}
+        if len(res.phases) == 2 and res.phases[1].trajectory is not None:
+            ph_a, ph_b = res.phases
+            prob_b = mp.phases[1].with_initial_state(ph_a.trajectory.x[:, -1])
+            tr_b = ph_b.trajectory
+            H_b = _hamiltonian(prob_b, ph_b)
+            entry.update(
+                {
+                    "mission_time": ph_a.final_time + ph_b.final_time,
+                    "ascent_time": ph_a.final_time,
+                    "phase_b_duration": ph_b.final_time,
+                    "control_energy": _control_energy(tr_b, prob_b.meta["R"]),
+                    "phase_b_cost": ph_b.cost,
+                    "hamiltonian_tf": float(H_b[-1]),
+                    "hamiltonian_b_max_abs": float(np.max(np.abs(H_b))),
+                    "min_altitude": float(np.min(res.trajectory.x[IX.pz])),
+                    "min_altitude_phase_b": float(np.min(tr_b.x[IX.pz])),
+                    "touchdown": [float(tr_b.x[IX.px, -1]), float(tr_b.x[IX.pz, -1])],
+                    "residual_norm": ph_b.residual_norm,
+                    "nu": ph_b.nu.tolist(),
+                    "starts_converged": ph_b.starts_converged,
+                    "starts_tried": ph_b.starts_tried,
+                    "extremals": sorted(
+                        {
+                            (round(s.final_time, 4), round(s.cost, 3), bool(s.feasible))
+                            for s in ph_b.starts
+                            if s.status.success
+                        }
+                    ),
+                    "terminal_sensitivity": _terminal_sensitivity(prob_b, ph_b),
+                }
+            )
+        landing[manifold] = entry
+
+    tables = [
+        Table(
+            "Part III-A: minimum-time ascent (report beside ours)",
+            [
+                "v_z,sky",
+                "t1 report [s]",
+                "t1 ours [s]",
+                "switch report",
+                "switch ours",
+                "propellant report [kg]",
+                "propellant ours [kg]",
+                "max |H_A|",
+                "starts converged",
+            ],
+            ascent_rows,
+            notes=[
+                "torque held at 0 and reported singular (S_tau = lam_omega / I vanishes "
+                "identically on the minimum-norm extremal)",
+                "propellant = alpha * integral (m0 g + dT) dt; the mass state of the published "
+                "plant omits the hover burn (seed-notes.md), hence its +0.037 kg at t1",
+            ],
+        )
+    ]
+    rows_b = []
+    for manifold, entry in landing.items():
+        rep = REPORT_MISSION[manifold]
+        rows_b.append(
+            [
+                manifold,
+                rep["mission_time"],
+                entry.get("mission_time"),
+                rep["control_energy"],
+                entry.get("control_energy"),
+                entry.get("hamiltonian_tf"),
+                entry.get("min_altitude"),
+                str(rep["touchdown"]),
+                str(tuple(round(v, 4) for v in entry.get("touchdown", ()))),
+                REPORT_SENSITIVITY[manifold],
+                entry.get("terminal_sensitivity"),
+                entry["status"],
+            ]
+        )
+    notes_b = [
+        "erratum (seed-notes.md): the report's '2.4x more energy on M2' compares Phase B runs "
+        "with two different Q matrices (M2 replaces Q_px, Q_pz, Q_vz by 4, 15, 5)",
+        "several extremals satisfy the conditions; we return the cheapest converged one whose "
+        "trajectory stays above ground (min p_z >= 0); all converged ones are listed in --json "
+        "under 'extremals' as (duration, cost, above ground)",
+        f"terminal sensitivity: worst ||terminal residual||_inf with the handoff state perturbed "
+        f"by +-{SENSITIVITY_STEP} per component and the nominal lam(0), nu, tf flown unchanged",
+    ]
+    plat = landing.get("platform", {})
+    if "mission_time" in plat and abs(plat["mission_time"] - 7.315) > 0.01:
+        notes_b.append(
+            "M2 differs from the report: the report's 7.315 s extremal (Phase B 5.157 s) is not "
+            "the cheapest feasible extremal of the stated problem that our multi-start finds; "
+            "see 'extremals'"
+        )
+    tables.append(
+        Table(
+            "Part III-B: missions on M1 (flat) and M2 (platform), report beside ours",
+            [
+                "manifold",
+                "t_f report [s]",
+                "t_f ours [s]",
+                "energy report",
+                "energy ours",
+                "H_B(t_f)",
+                "min p_z [m]",
+                "touchdown report",
+                "touchdown ours",
+                "sensitivity report",
+                "sensitivity ours",
+                "status",
+            ],
+            rows_b,
+            notes=notes_b,
+        )
+    )
+    figures = []
+    if out is not None:
+        figures = _figures(out, ascent_results, missions)
+    data = {"ascent": ascent_data, "landing": landing}
+    return StudyResult(part=PART, title=TITLE, data=data, tables=tables, figures=figures)
+
+
+# ----------------------------------------------------------------------------------------
+def _figures(out: OutputDir, ascent_results, missions) -> list:
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    paths = []
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    for vz, (prob, res) in ascent_results.items():
+        tr = res.trajectory
+        pmp = PMPSystem(prob, singular_controls=ASCENT_SINGULAR)
+        S = evaluate_on_grid(pmp.switching, tr.t, tr.x, tr.costate, prob.parameter_values)[0]
+        lab = f"v_z,sky = {vz:+g} m/s"
+        axes[0, 0].plot(tr.t, tr.x[IX.pz], label=lab)
+        axes[0, 1].plot(tr.t, tr.x[IX.vz], label=lab)
+        axes[1, 0].plot(tr.t, tr.u[IU.dT], label=lab)
+        axes[1, 1].plot(tr.t, S[0], label=lab)
+    for ax, title in zip(
+        axes.flat,
+        ("altitude p_z [m]", "vertical velocity v_z [m/s]", "thrust deviation dT [N]", "S_dT"),
+    ):
+        ax.set_title(title)
+        ax.grid(alpha=0.3)
+    axes[1, 1].axhline(0.0, color="k", lw=0.8)
+    axes[1, 0].set_xlabel("t [s]")
+    axes[1, 1].set_xlabel("t [s]")
+    axes[0, 0].legend()
+    fig.suptitle("Part III-A: minimum-time ascent (bang-bang thrust, one switch)")
+    paths.append(out.savefig(fig, "part3_ascent.png"))
+
+    for manifold, (_mp, res) in missions.items():
+        if res.trajectory is None:
+            continue
+        tr = res.trajectory
+        fig, ax = plt.subplots(figsize=(6, 6))
+        ax.plot(tr.x[IX.px], tr.x[IX.pz], "k-", lw=1)
+        idx = np.linspace(0, tr.t.size - 1, 25).astype(int)
+        th = tr.x[IX.theta, idx]
+        # Body axis (thrust direction) of the planar lander: (-sin theta, cos theta).
+        ax.quiver(
+            tr.x[IX.px, idx],
+            tr.x[IX.pz, idx],
+            -np.sin(th),
+            np.cos(th),
+            color="tab:red",
+            scale=20,
+            width=0.004,
+            label="attitude (body axis)",
+        )
+        if manifold == "platform":
+            a = np.linspace(0, np.pi, 200)
+            ax.plot(5.0 * np.cos(a), 5.0 * np.sin(a), "b:", label="platform r = 5 m")
+        ax.axhline(0.0, color="brown", lw=1)
+        ax.set_xlabel("p_x [m]")
+        ax.set_ylabel("p_z [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.legend(loc="upper right")
+        ax.set_title(f"Mission plane, {manifold} ({'M1' if manifold == 'flat' else 'M2'})")
+        paths.append(out.savefig(fig, f"part3_mission_plane_{manifold}.png"))
+
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for manifold, (_mp, res) in missions.items():
+        if res.trajectory is None:
+            continue
+        tr = res.trajectory
+        axes[0].plot(tr.t, tr.u[IU.dT], label=manifold)
+        axes[1].plot(tr.t, tr.u[IU.tau], label=manifold)
+        if len(res.phase_start_times) > 1:
+            for ax in axes:
+                ax.axvline(res.phase_start_times[1], color="k", ls=":", lw=1)
+    axes[0].set_ylabel("dT [N]")
+    axes[1].set_ylabel("tau [N m]")
+    axes[1].set_xlabel("mission time [s] (dotted: Phase A/B handoff)")
+    axes[0].legend()
+    fig.suptitle("Part III: control histories")
+    paths.append(out.savefig(fig, "part3_controls.png"))
+
+    fig, ax = plt.subplots(figsize=(9, 4))
+    for manifold, (mp, res) in missions.items():
+        if len(res.phases) < 2 or res.phases[1].trajectory is None:
+            continue
+        ph_a, ph_b = res.phases
+        H_a = _hamiltonian(mp.phases[0], ph_a, ASCENT_SINGULAR)
+        prob_b = mp.phases[1].with_initial_state(ph_a.trajectory.x[:, -1])
+        H_b = _hamiltonian(prob_b, ph_b)
+        t_b = ph_b.trajectory.t + res.phase_start_times[1]
+        ax.semilogy(ph_a.trajectory.t, np.abs(H_a) + 1e-17, label=f"|H_A| ({manifold})")
+        ax.semilogy(t_b, np.abs(H_b) + 1e-17, label=f"|H_B| ({manifold})")
+        ax.axvline(res.phase_start_times[1], color="k", ls=":", lw=1)
+    ax.set_xlabel("mission time [s]")
+    ax.set_ylabel("|H|")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    ax.set_title("Hamiltonian along each phase (both free-time: H = 0)")
+    paths.append(out.savefig(fig, "part3_hamiltonian.png"))
+    return paths
