@@ -29,6 +29,16 @@ from indirect.riccati import (
     simulate_closed_loop,
     solve_riccati,
 )
+from indirect.shooting import (
+    MissionResult,
+    MultipleShooting,
+    ShootingOptions,
+    ShootingResult,
+    SingleShooting,
+    StartReport,
+    solve_mission,
+    solve_shooting,
+)
 
 __all__ = [
     "Collocation",
@@ -37,9 +47,15 @@ __all__ = [
     "ControlStructure",
     "ControllabilityReport",
     "LQData",
+    "MissionResult",
+    "MultipleShooting",
     "PMPSystem",
     "RiccatiResult",
     "RiccatiSweep",
+    "ShootingOptions",
+    "ShootingResult",
+    "SingleShooting",
+    "StartReport",
     "bvp_status",
     "controllability",
     "controllability_matrix",
@@ -50,5 +66,7 @@ __all__ = [
     "riccati_sweep",
     "simulate_closed_loop",
     "solve_collocation",
+    "solve_mission",
     "solve_riccati",
+    "solve_shooting",
 ]
