@@ -24,8 +24,11 @@ Hamiltonian derived by AD (`indirect.PMPSystem`), library convention ``H = L + p
     ``max H - min H = 0`` along an autonomous problem's extremal.
 
 Tolerances are derived, not chosen: each is ``safety * (err_method + err_quadrature) +
-solver_tol`` (relative), where ``err_method = (h_max / T)^order`` is the discretisation error
-model of the method that produced the solution (its declared order on its mesh) and
+solver_tol`` (relative), where ``err_method = (h_max rho)^q / (q + 1)!`` is the local error
+model of a method of order q on its mesh (h_max the largest step, rho the largest eigenvalue
+modulus of the canonical system's Jacobian along the solution, i.e. the fastest time scale of
+the extremal; ``q = order`` for the costate conditions and ``q = control_order`` for the control
+conditions, since some transcriptions resolve the control at a lower order), and
 ``err_quadrature`` is a Richardson estimate of this module's own quadrature error (the
 cumulative Simpson integral on the grid against the same on every other node, / 15).
 ``safety`` (default 10) is the one constant, stated here.
@@ -33,6 +36,7 @@ cumulative Simpson integral on the grid against the same on every other node, / 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -108,6 +112,7 @@ def certify(
     nu=None,
     method: str = "",
     order: float = 2.0,
+    control_order: float | None = None,
     solver_tolerance: float = 1e-8,
     pmp: PMPSystem | None = None,
     safety: float = SAFETY,
@@ -124,8 +129,10 @@ def certify(
     method : str
         Label of the method that produced the solution.
     order : float
-        The method's order of accuracy on this mesh (Riccati/RK4 grid: 2 for the trapezoid
-        cost; Hermite-Simpson: its costate order, ...).
+        Order of accuracy of the solution's states and costate (``inf`` for a solution that is
+        exact up to ``solver_tolerance``, such as an adaptive integration).
+    control_order : float, optional
+        Order of accuracy of its controls (default ``order``; piecewise-constant controls: 1).
     solver_tolerance : float
         The solver's own relative tolerance.
     pmp : PMPSystem, optional
@@ -135,15 +142,30 @@ def certify(
         raise ProblemDefinitionError("trajectory.costate", "a trajectory with a costate", None)
     if trajectory.n_x != problem.n_x or trajectory.n_u != problem.n_u:
         raise ProblemDefinitionError(
-            "trajectory", f"{problem.n_x} states and {problem.n_u} controls",
+            "trajectory",
+            f"{problem.n_x} states and {problem.n_u} controls",
             (trajectory.n_x, trajectory.n_u),
-        )  # fmt: skip
+        )
     pmp = pmp or PMPSystem(problem)
     t, x, u, lam = trajectory.t, trajectory.x, trajectory.u, trajectory.costate
     pv = problem.parameter_values
-    T = max(t[-1] - t[0], np.finfo(float).tiny)
     h = float(np.max(np.diff(t)))
-    err_method = (h / T) ** order
+    sample = np.unique(np.linspace(0, t.size - 1, min(t.size, 11)).astype(int))
+    z = np.vstack([x[:, sample], lam[:, sample]])
+    jac = evaluate_on_grid(pmp.canonical_jacobian, t[sample], z, pv)[0]
+    n2 = 2 * problem.n_x
+    rho = max(
+        float(np.max(np.abs(np.linalg.eigvals(jac[:, k * n2 : (k + 1) * n2]))))
+        for k in range(sample.size)
+    )
+
+    def err_model(q: float) -> float:
+        if not np.isfinite(q):
+            return 0.0
+        return float((h * rho) ** q / math.gamma(q + 2.0))
+
+    err_state = err_model(order)
+    err_control = err_model(order if control_order is None else control_order)
 
     Hx = evaluate_on_grid(pmp.Hx, t, x, u, lam, pv)[0]
     Hu = evaluate_on_grid(pmp.Hu, t, x, u, lam, pv)[0]
@@ -160,8 +182,8 @@ def certify(
     fu_p = evaluate_on_grid(pmp.fu_T_lam, t, x, u, lam, pv)[0]
     scale_Hu = float(np.max(np.abs(Lu) + np.abs(fu_p))) + 1e-300
 
-    def tol(err_quadrature: float = 0.0) -> float:
-        return safety * (err_method + err_quadrature) + solver_tolerance
+    def tol(err: float, err_quadrature: float = 0.0) -> float:
+        return safety * (err + err_quadrature) + solver_tolerance
 
     checks = []
     # -- costate equation, integral form ------------------------------------------------
@@ -174,13 +196,27 @@ def certify(
         idx = np.arange(0, t.size, 2)
         coarse = _cumulative(t[idx], Hx[:, idx])
         err_q = float(np.max(np.abs(integral[:, idx] - coarse))) / 15.0 / scale_p
-    checks.append(Check("costate_equation", method, value, tol(err_q),
-                        "max_t |p(t) - p(0) + int_0^t dH/dx| / max|p|"))  # fmt: skip
+    checks.append(
+        Check(
+            "costate_equation",
+            method,
+            value,
+            tol(err_state, err_q),
+            "max_t |p(t) - p(0) + int_0^t dH/dx| / max|p|",
+        )
+    )
 
     # -- minimum of H over the control set ------------------------------------------------
     gap = H - H_star
-    checks.append(Check("control_minimality", method, float(np.max(gap)) / scale_H, tol(),
-                        "max_t (H(u) - min_v H(v)) / scale(H)"))  # fmt: skip
+    checks.append(
+        Check(
+            "control_minimality",
+            method,
+            float(np.max(gap)) / scale_H,
+            tol(err_control),
+            "max_t (H(u) - min_v H(v)) / scale(H)",
+        )
+    )
 
     # -- box-KKT sign conditions of dH/du --------------------------------------------------
     lo, hi = problem.control_lower[:, None], problem.control_upper[:, None]
@@ -196,8 +232,15 @@ def certify(
         # a node that straddles a switch is not a violation of the sign condition.
         interior = ~(at_hi | at_lo)
         kkt[affine] = np.where(interior[affine], 0.0, kkt[affine])
-    checks.append(Check("stationarity", method, float(np.max(kkt)) / scale_Hu, tol(),
-                        "box-KKT residual of dH/du / max|dH/du|"))  # fmt: skip
+    checks.append(
+        Check(
+            "stationarity",
+            method,
+            float(np.max(kkt)) / scale_Hu,
+            tol(err_control),
+            "box-KKT residual of dH/du / max|dH/du|",
+        )
+    )
 
     # -- transversality ------------------------------------------------------------------
     tf, xf, pf = float(t[-1]), x[:, -1], lam[:, -1]
@@ -205,10 +248,16 @@ def certify(
     if nu is None and n_h:
         import casadi as ca
 
-        hx = ca.Function("hx", [problem.time, problem.state, problem.parameters],
-                         [ca.jacobian(problem.terminal_expression, problem.state)])  # fmt: skip
-        phix = ca.Function("phix", [problem.time, problem.state, problem.parameters],
-                           [ca.gradient(problem.terminal_cost, problem.state)])  # fmt: skip
+        hx = ca.Function(
+            "hx",
+            [problem.time, problem.state, problem.parameters],
+            [ca.jacobian(problem.terminal_expression, problem.state)],
+        )
+        phix = ca.Function(
+            "phix",
+            [problem.time, problem.state, problem.parameters],
+            [ca.gradient(problem.terminal_cost, problem.state)],
+        )
         J = np.array(hx(tf, xf, pv))
         g = pf - np.array(phix(tf, xf, pv)).ravel()
         nu_hat = np.linalg.lstsq(J.T, g, rcond=None)[0]
@@ -216,12 +265,33 @@ def certify(
         nu_hat = np.zeros(n_h) if nu is None else np.asarray(nu, float).ravel()
     res = pmp.terminal_residual(tf, xf, pf, nu_hat)
     lam_res = res[n_h : n_h + problem.n_x]
-    checks.append(Check("transversality", method, float(np.max(np.abs(lam_res))) / scale_p,
-                        tol(), "|p(tf) - dphi/dx - (dh/dx)^T nu| / max|p|"))  # fmt: skip
+    checks.append(
+        Check(
+            "transversality",
+            method,
+            float(np.max(np.abs(lam_res))) / scale_p,
+            tol(err_state),
+            "|p(tf) - dphi/dx - (dh/dx)^T nu| / max|p|",
+        )
+    )
     if problem.final_time.is_free:
-        checks.append(Check("free_time_hamiltonian", method, abs(float(res[-1])) / scale_H,
-                            tol(), "|H(tf) + dphi/dt| / scale(H)"))  # fmt: skip
+        checks.append(
+            Check(
+                "free_time_hamiltonian",
+                method,
+                abs(float(res[-1])) / scale_H,
+                tol(max(err_state, err_control)),
+                "|H(tf) + dphi/dt| / scale(H)",
+            )
+        )
     if problem.is_autonomous:
-        checks.append(Check("hamiltonian_constant", method, float(np.ptp(H)) / scale_H, tol(),
-                            "(max H - min H) / scale(H)"))  # fmt: skip
+        checks.append(
+            Check(
+                "hamiltonian_constant",
+                method,
+                float(np.ptp(H)) / scale_H,
+                tol(max(err_state, err_control)),
+                "(max H - min H) / scale(H)",
+            )
+        )
     return Certificate(problem.name, method, tuple(checks), nu=np.asarray(nu_hat))

@@ -8,7 +8,7 @@ import pytest
 
 from crosscheck.certificate import certify
 from indirect import solve_riccati
-from ocp import FixedTime, OptimalControlProblem, TargetState, Trajectory
+from ocp import OptimalControlProblem, TargetState, Trajectory
 from ocp.seed import regulation_problem
 
 
@@ -25,33 +25,39 @@ def _with(tr: Trajectory, **changes) -> Trajectory:
     return Trajectory(**data)
 
 
+# The continuous closed loop is exact to the integrator's tolerance: order inf, and the
+# certificate's own quadrature error (estimated) is all that remains.
+EXACT = {"order": np.inf, "solver_tolerance": 1e-9}
+
+
 def test_exact_lq_extremal_passes_every_check(exact):
     problem, tr = exact
-    cert = certify(problem, tr, method="riccati", order=2)
+    cert = certify(problem, tr, method="riccati", **EXACT)
     assert cert.passed, [c.as_dict() for c in cert.checks if not c.passed]
     names = {c.name for c in cert.checks}
     assert names == {"costate_equation", "control_minimality", "stationarity",
                      "transversality", "hamiltonian_constant"}  # fmt: skip
 
 
-def test_rk4_held_control_is_not_an_extremal(exact):
+def test_rk4_held_control_passes_only_at_its_honest_order(exact):
     """The seed report's ZOH simulation differs from the continuous optimum at O(dt)."""
     problem, _ = exact
     held = solve_riccati(problem, hold=True).trajectory
-    assert not certify(problem, held, order=2).check("costate_equation").passed
+    assert certify(problem, held, order=1).passed
+    assert not certify(problem, held, **EXACT).check("costate_equation").passed
 
 
 def test_corrupted_costate_fails_the_costate_equation(exact):
     problem, tr = exact
     bad = _with(tr, costate=tr.costate * (1 + 0.01 * np.sin(tr.t / 3)))
-    assert not certify(problem, bad, order=2).check("costate_equation").passed
+    assert not certify(problem, bad, **EXACT).check("costate_equation").passed
 
 
 def test_corrupted_control_fails_stationarity_and_minimality(exact):
     problem, tr = exact
-    cert = certify(problem, _with(tr, u=tr.u * 1.01), order=2)
+    cert = certify(problem, _with(tr, u=tr.u * 1.01), **EXACT)
     assert not cert.check("stationarity").passed
-    cert = certify(problem, _with(tr, u=tr.u + 5.0), order=2)
+    cert = certify(problem, _with(tr, u=tr.u + 5.0), **EXACT)
     assert not cert.check("control_minimality").passed
 
 
@@ -59,14 +65,14 @@ def test_corrupted_terminal_costate_fails_transversality(exact):
     problem, tr = exact
     lam = tr.costate.copy()
     lam[:, -1] += 0.05 * np.abs(lam).max()
-    assert not certify(problem, _with(tr, costate=lam), order=2).check("transversality").passed
+    assert not certify(problem, _with(tr, costate=lam), **EXACT).check("transversality").passed
 
 
 def test_hamiltonian_drift_is_detected(exact):
     problem, tr = exact
     # a costate scaled by a ramp breaks the constancy of H (and the costate equation)
     bad = _with(tr, costate=tr.costate * np.linspace(1.0, 1.05, tr.t.size))
-    assert not certify(problem, bad, order=2).check("hamiltonian_constant").passed
+    assert not certify(problem, bad, **EXACT).check("hamiltonian_constant").passed
 
 
 def _min_time_double_integrator():
@@ -101,7 +107,7 @@ def _min_time_extremal(n=401, switch_sign=1.0):
 
 def test_bang_bang_extremal_passes_with_switching_sign_and_free_time():
     problem = _min_time_double_integrator()
-    cert = certify(problem, _min_time_extremal(), method="closed form", order=4)
+    cert = certify(problem, _min_time_extremal(), method="closed form", **EXACT)
     assert cert.passed, [c.as_dict() for c in cert.checks if not c.passed]
     assert cert.check("free_time_hamiltonian").value < 1e-12
     np.testing.assert_allclose(cert.nu, [1.0, -1.0], atol=1e-12)  # nu = p(tf)
@@ -110,7 +116,7 @@ def test_bang_bang_extremal_passes_with_switching_sign_and_free_time():
 def test_bang_bang_with_wrong_switch_sign_fails():
     problem = _min_time_double_integrator()
     bad = _min_time_extremal(switch_sign=-1.0)  # the control that maximises H
-    cert = certify(problem, bad, order=4)
+    cert = certify(problem, bad, **EXACT)
     assert not cert.check("control_minimality").passed
     assert not cert.check("stationarity").passed
 
@@ -120,7 +126,7 @@ def test_wrong_final_time_fails_the_free_time_condition():
     tr = _min_time_extremal()
     # the same costate scaled by 2: still an adjoint solution, but H(tf) = 1 - 2 != 0
     bad = _with(tr, costate=2 * tr.costate)
-    assert not certify(problem, bad, order=4).check("free_time_hamiltonian").passed
+    assert not certify(problem, bad, **EXACT).check("free_time_hamiltonian").passed
 
 
 def test_switching_times_and_comparison_of_two_samplings():

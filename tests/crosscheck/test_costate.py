@@ -1,0 +1,81 @@
+"""Dual-to-costate maps: recovered costates match 2 S(t) x(t) at each transcription's order."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from crosscheck.certificate import certify
+from crosscheck.costate import orders, recover_costate
+from guidance.direct import (
+    HermiteSimpson,
+    IpoptOptions,
+    MultipleShooting,
+    Radau,
+    Trapezoidal,
+    solve_direct,
+)
+from indirect import solve_riccati
+from ocp.seed import regulation_problem
+
+METHODS = [Trapezoidal, HermiteSimpson, Radau, MultipleShooting]
+MESHES = (25, 50, 100)
+
+
+@pytest.fixture(scope="module")
+def lq():
+    """regulate-descent (LTV) and its analytic costate p = 2 S(t) x(t) (continuous loop)."""
+    problem = regulation_problem(trim="descent")
+    exact = solve_riccati(problem, hold=False, t_grid=np.linspace(0, 20, 2001))
+
+    def costate(t):
+        return np.column_stack([exact.sweep.costate(tt, exact.trajectory(tt)) for tt in t])
+
+    return problem, costate
+
+
+@pytest.mark.parametrize("method", METHODS, ids=lambda m: m.__name__)
+def test_recovered_costate_converges_at_the_declared_order(lq, method):
+    problem, costate = lq
+    errors = []
+    for n in MESHES:
+        res = solve_direct(problem, method(n), options=IpoptOptions(tol=1e-13))
+        rec = recover_costate(problem, res)
+        exact = costate(rec.trajectory.t)
+        errors.append(np.abs(rec.trajectory.costate - exact).max() / np.abs(exact).max())
+    slopes = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    declared = orders(method(10))[0]
+    # Source: the declared order (module docstring of crosscheck.costate); within 0.5, as
+    # the transcriptions' own order tests.
+    assert slopes[-1] >= declared - 0.5, (errors, slopes)
+    cert = certify(problem, rec.trajectory, order=rec.order, control_order=rec.control_order)
+    assert cert.passed, [c.as_dict() for c in cert.checks if not c.passed]
+
+
+def test_raw_hermite_simpson_multipliers_are_only_second_order(lq):
+    """Why the map is needed: -mu at the midpoints converges at order 2, not 4."""
+    problem, costate = lq
+    errors = []
+    for n in MESHES:
+        res = solve_direct(problem, HermiteSimpson(n), options=IpoptOptions(tol=1e-13))
+        blk = res.multipliers["defects"]
+        exact = costate(blk.t)
+        errors.append(np.abs(-blk.values - exact).max() / np.abs(exact).max())
+    slope = np.log2(errors[-2] / errors[-1])
+    assert 1.5 < slope < 2.6, errors
+
+
+def test_sign_error_is_caught_by_the_certificate(lq):
+    """The mistake users make: taking +lam instead of -lam."""
+    problem, _ = lq
+    res = solve_direct(problem, HermiteSimpson(50))
+    rec = recover_costate(problem, res)
+    tr = rec.trajectory
+    from ocp import Trajectory
+
+    flipped = Trajectory(t=tr.t, x=tr.x, u=tr.u, costate=-tr.costate)
+    halved = Trajectory(t=tr.t, x=tr.x, u=tr.u, costate=0.5 * tr.costate)  # P = 2 S confusion
+    for bad in (flipped, halved):
+        cert = certify(problem, bad, order=rec.order, control_order=rec.control_order)
+        assert not cert.passed
+        assert not cert.check("stationarity").passed
