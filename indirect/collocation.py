@@ -459,12 +459,15 @@ class CollocationSolver:
                     "mesh_nodes": result.mesh_nodes,
                 }
             )
-            if result.status is not Status.SOLVED or result.trajectory is None:
+            # A converged step warm-starts the next, even if its extremal violates a path
+            # constraint (only the last step's verdict counts); anything else ends the homotopy.
+            converged = result.status in (Status.SOLVED, Status.CONSTRAINT_VIOLATED)
+            if not converged or result.trajectory is None:
                 break
             mesh, y, p = result.stats.extra.pop("_warm")
         result.stats.extra.pop("_warm", None)
         result.stats.extra["continuation"] = history
-        if len(self._systems) > 1 and result.status is not Status.SOLVED:
+        if len(history) < len(self._systems):
             detail = f"continuation stopped at smoothing eps = {history[-1]['smoothing']:g}"
             result = _replace(result, detail=_join(result.detail, detail))
         return _replace(result, stats=_replace(result.stats, wall_time=wall))
