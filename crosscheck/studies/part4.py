@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from crosscheck.certificate import certify
 from crosscheck.studies import StudyResult, Table
 from indirect import (
     Collocation,
@@ -95,6 +96,7 @@ class Part4Data:
     pmp_result: object
     pmp_from_derived: object
     pitch: dict
+    certificates: dict
 
 
 def _lq_problem(linearization: str, x0, tf: float):
@@ -189,7 +191,22 @@ def compute(progress: Callable[[str], None] = lambda s: None) -> Part4Data:
         pitch["pmp"].append(_effort(res.trajectory, R) if res.success else None)
         for name in LINEARIZATIONS:
             pitch[f"lqr_nonlinear_{name}"].append(efforts[name])
+    progress("part4: PMP certificates (collocation extremal, LQR laws on the nonlinear plant)")
+    # Collocation is 4th order on its mesh; the LQR rollouts are RK4 on 201 nodes (order 4
+    # for the states; their costate 2 (S x + v) is not an extremal's, which is the point).
+    certificates = {
+        "pmp": certify(nonlinear, pmp_res.trajectory, method="collocation", order=4,
+                       solver_tolerance=TOL),
+        **{
+            f"lqr_nonlinear_{name}": certify(
+                nonlinear, nl[name].trajectory, method=f"LQR ({name})", order=4,
+                solver_tolerance=TOL,
+            )
+            for name in LINEARIZATIONS
+        },
+    }  # fmt: skip
     return Part4Data(
+        certificates=certificates,
         lqr_linear=lin,
         lqr_nonlinear=nl,
         pmp=_pmp_scenario(pmp_res, R),
@@ -296,6 +313,27 @@ def tables(d: Part4Data) -> list[Table]:
             "The report prints the LQR law's H drift on the nonlinear plant as O(1e2).",
         ],
     )
+    certs = d.certificates
+    names = [c.name for c in certs["pmp"].checks]
+    cert_rows = []
+    for name in names:
+        row = [name]
+        for key in ("pmp", "lqr_nonlinear_published", "lqr_nonlinear_derived"):
+            c = certs[key].check(name)
+            row += [c.value, "pass" if c.passed else "FAIL"]
+        row.append(certs["pmp"].check(name).tolerance)
+        cert_rows.append(row)
+    certificate = Table(
+        "Part IV: PMP necessary conditions checked on each nonlinear-plant solution",
+        ["condition", "PMP", "", "LQR nonlin (published)", "", "LQR nonlin (derived)", "",
+         "tolerance (PMP)"],
+        cert_rows,
+        notes=[
+            "crosscheck.certificate: relative residuals, tolerances derived from each method's "
+            "order and the solver tolerance. The report: the LQR law's drifting H is 'a direct, "
+            "quantitative certificate that the linear law is not an extremal'.",
+        ],
+    )  # fmt: skip
     p = d.pitch
     rows = []
     for k, s in enumerate(p["scale"]):
@@ -327,7 +365,7 @@ def tables(d: Part4Data) -> list[Table]:
         rows,
         notes=["Report (Fig. 26): the PMP advantage grows with initial pitch; ~8 % at scale 1."],
     )
-    return [effort, cert, sweep]
+    return [effort, cert, certificate, sweep]
 
 
 def run(out=None, progress: Callable[[str], None] = lambda s: None) -> StudyResult:

@@ -71,3 +71,13 @@ def test_tables_carry_report_values_and_figures_exist(study):
     assert len(study.figures) == 6
     for path in study.figures:
         assert path.exists() and path.stat().st_size > 10_000
+
+
+def test_certificate_passes_the_extremal_and_fails_the_lqr_laws(study):
+    """Source: seed report, Section VII, "Validation": the PMP solution satisfies the
+    necessary conditions; the LQR law on the nonlinear plant is not an extremal."""
+    table = next(t for t in study.tables if "necessary conditions" in t.title)
+    verdicts = {row[0]: (row[2], row[4], row[6]) for row in table.rows}
+    assert all(v[0] == "pass" for v in verdicts.values())
+    assert verdicts["hamiltonian_constant"][1:] == ("FAIL", "FAIL")
+    assert verdicts["costate_equation"][1:] == ("FAIL", "FAIL")
