@@ -363,7 +363,11 @@ def tables(d: Part4Data) -> list[Table]:
             "PMP status",
         ],
         rows,
-        notes=["Report (Fig. 26): the PMP advantage grows with initial pitch; ~8 % at scale 1."],
+        notes=[
+            "Report (Fig. 26): the PMP advantage grows with initial pitch; ~8 % at scale 1.",
+            "PMP minimises the total cost J, not the effort alone: against the derived LQR law "
+            "its effort is higher at small pitch while its J is lower (see the first table).",
+        ],
     )
     return [effort, cert, certificate, sweep]
 
