@@ -1,0 +1,80 @@
+"""The Part III study: runs end to end, JSON keys present, numbers beside the report's."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from crosscheck.output import OutputDir
+from crosscheck.studies import discover
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = OutputDir(tmp_path_factory.mktemp("part3"))
+    return discover()["part3"].run(out, progress=lambda s: None)
+
+
+def test_json_has_the_issue_keys(study):
+    data = json.loads(json.dumps(study.data, default=float))
+    assert [e["vz_sky"] for e in data["ascent"]] == [-2.0, 0.0, 2.0]
+    for e in data["ascent"]:
+        assert {"vz_sky", "t1", "switch_time", "propellant", "hamiltonian_max_abs"} <= set(e)
+    for manifold in ("flat", "platform"):
+        assert {
+            "mission_time",
+            "phase_b_duration",
+            "control_energy",
+            "hamiltonian_tf",
+            "min_altitude",
+        } <= set(data["landing"][manifold])
+
+
+def test_ascent_numbers_match_the_report(study):
+    # Source: seed report, Section VI, Phase A: t1 = 2.39 / 2.16 / 1.98 s, switch at 59-71 %
+    # of t1, propellant ~2.08 kg, H_A = 0.
+    t1 = [e["t1"] for e in study.data["ascent"]]
+    np.testing.assert_allclose(t1, [2.39, 2.16, 1.98], rtol=0, atol=0.006)
+    for e in study.data["ascent"]:
+        assert 0.585 <= e["switch_fraction"] <= 0.715
+        assert e["thrust_switches"] == 1
+        assert abs(e["propellant"] - 2.08) < 0.03
+        assert e["hamiltonian_max_abs"] < 1e-8
+        assert e["singular_channels"] == ["tau"]
+        assert e["starts_converged"] >= 6  # at least half of the 12 seeded starts
+
+
+def test_flat_mission_matches_the_report(study):
+    flat = study.data["landing"]["flat"]
+    assert flat["status"] == "SOLVED"
+    # Source: seed report, Section VI, "Manifold Comparison": t_f = 8.097 s, energy 215.7.
+    np.testing.assert_allclose(flat["mission_time"], 8.097, rtol=0, atol=0.002)
+    np.testing.assert_allclose(flat["control_energy"], 215.7, rtol=0, atol=0.1)
+    assert abs(flat["hamiltonian_tf"]) < 1e-8
+    assert flat["min_altitude"] >= -1e-9
+    np.testing.assert_allclose(flat["touchdown"], [0.0, 0.0], atol=1e-8)
+
+
+def test_platform_mission_is_a_feasible_free_time_extremal_on_the_sphere(study):
+    plat = study.data["landing"]["platform"]
+    assert plat["status"] == "SOLVED"
+    px, pz = plat["touchdown"]
+    np.testing.assert_allclose(px**2 + pz**2, 25.0, atol=1e-8)  # on the r = 5 m platform
+    assert abs(plat["hamiltonian_tf"]) < 1e-8
+    assert plat["min_altitude_phase_b"] >= 0.0
+
+
+def test_tables_and_figures(study):
+    assert len(study.tables) == 2
+    assert any("2.4x" in n for n in study.tables[1].notes)  # the erratum is shown
+    names = {p.name for p in study.figures}
+    assert {
+        "part3_ascent.png",
+        "part3_mission_plane_flat.png",
+        "part3_mission_plane_platform.png",
+        "part3_controls.png",
+        "part3_hamiltonian.png",
+    } <= names
+    assert all(p.stat().st_size > 10_000 for p in study.figures)
