@@ -30,7 +30,7 @@ A. E. Bryson, Y.-C. Ho, *Applied Optimal Control*, 1975, ch. 2-3 (transversality
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -674,10 +674,24 @@ def solve_shooting(
         singular_controls=singular_controls,
     )
     shooter = _Shooter(problem, method, pmp)
+    # Homotopy stages only steer a start toward the right switching structure: they are
+    # solved loosely (residual 1e-6, integration rtol 1e-7, at most 30 Newton steps); the
+    # final exact stage alone decides convergence, at the method's own tolerances.
+    o = method.options
+    stage_method = replace(
+        method,
+        options=replace(
+            o,
+            tolerance=max(o.tolerance, 1e-6),
+            rtol=max(o.rtol, 1e-7),
+            atol=max(o.atol, 1e-9),
+            max_iterations=min(o.max_iterations, 30),
+        ),
+    )
     stages = [
         _Shooter(
             problem,
-            method,
+            stage_method,
             PMPSystem(
                 problem, smoothing=eps, minimiser=minimiser, singular_controls=singular_controls
             ),
