@@ -19,7 +19,11 @@ from indirect.controllability import (
     minimum_energy,
     reachability_gramian,
 )
-from indirect.pmp import ControlStructure, PMPSystem, evaluate_on_grid
+from indirect.pmp import (
+    ControlStructure,
+    PMPSystem,
+    evaluate_on_grid,
+)
 from indirect.riccati import (
     LQData,
     RiccatiResult,
