@@ -1,9 +1,9 @@
 """Every seed problem of the catalogue, solved with every transcription, against a reference.
 
 References (none is the code under test):
-* LQ problems (regulate-hover, regulate-descent, track): the Riccati sweep of
-  `tests/lq_reference.py` (scipy solve_ivp on the Riccati ODE), or ``indirect.solve_riccati``
-  where that exists -- both are independent of the NLP.
+* LQ problems (regulate-hover, regulate-descent, track): ``indirect.solve_riccati``'s
+  V(0, x0), itself checked against a second sweep (`tests/lq_reference.py`, scipy solve_ivp
+  on the Riccati ODE) -- both independent of the NLP.
 * ascent: the one-switch bang-bang solution of PMP computed with exact matrix exponentials
   (`tests/ascent_reference.py`), checked itself against the seed report's t1 values.
 * nonlinear-hover: ``indirect.solve_collocation`` when it is importable, otherwise the most
@@ -29,9 +29,9 @@ from guidance.direct import (
     Trapezoidal,
     solve_direct,
 )
-from ocp import Trajectory, seed
+from ocp import seed
 from tests.ascent_reference import ascent_reference
-from tests.lq_reference import riccati_reference, riccati_rollout
+from tests.lq_reference import riccati_reference
 
 # Issue 4, "Must show": relative cost gap on smooth problems with hermite-simpson or radau at
 # 100 intervals, and on the bang-bang ascent.
@@ -53,22 +53,16 @@ def _indirect(name):
 
 @functools.cache
 def _problem(name):
-    if name == "track" and "track" not in catalogue.names():
-        # The catalogue entry lands from another branch; until then build it as specified:
-        # Part II tracks the Part I optimal regulation trajectory sampled at the seed grid.
-        reg = catalogue.get("regulate-hover")
-        t = np.linspace(0.0, seed.SEED_HORIZON, seed.SEED_POINTS)
-        x, u = riccati_rollout(reg, t)
-        return seed.tracking_problem(Trajectory(t=t, x=x, u=u))
     return catalogue.get(name)
 
 
 @functools.cache
 def _lq_cost(name):
+    """V(0, x0) of the LQ problem: indirect.solve_riccati where available, else scipy's sweep."""
     problem = _problem(name)
     solve_riccati = _indirect("solve_riccati")
     if solve_riccati is not None:
-        return float(solve_riccati(problem).cost)
+        return float(solve_riccati(problem).predicted_cost)
     # rtol 1e-9: the reference cost is then good to ~1e-8 relative (measured against 1e-10)
     return riccati_reference(problem, rtol=1e-9, atol=1e-9)[0]
 
@@ -97,7 +91,7 @@ METHODS = {
 
 
 @pytest.mark.parametrize("method", list(METHODS))
-@pytest.mark.parametrize("name", ["regulate-hover", "regulate-descent", "nonlinear-hover"])
+@pytest.mark.parametrize("name", ["regulate-hover", "regulate-descent", "track", "nonlinear-hover"])
 def test_smooth_problems_agree_with_the_reference(name, method):
     transcription, tol = METHODS[method]
     ref = _nonlinear_hover_cost() if name == "nonlinear-hover" else _lq_cost(name)
@@ -106,27 +100,14 @@ def test_smooth_problems_agree_with_the_reference(name, method):
     np.testing.assert_allclose(_gap(result.cost, ref), 0.0, rtol=0, atol=tol)
 
 
-# The track data (the reference trajectory) is only piecewise linear between its 401 samples,
-# so the integrand has kinks every 0.05 s: at 100 intervals the quadratures lose their order
-# (measured gaps 2.4e-5 HS, 6.7e-6 Radau, 2.6e-5 MS). On a mesh through every kink (400
-# intervals) Hermite-Simpson is back to its smooth accuracy (measured 4e-9).
-TRACK_GAP_100 = 5e-5
-
-
-@pytest.mark.parametrize("method", list(METHODS))
-def test_track_agrees_with_the_riccati_reference(method):
-    transcription, tol = METHODS[method]
-    result = solve_direct(_problem("track"), transcription)
-    assert result.success, result.message
-    np.testing.assert_allclose(
-        _gap(result.cost, _lq_cost("track")), 0.0, rtol=0, atol=max(tol, TRACK_GAP_100)
-    )
-
-
-def test_track_on_a_mesh_through_the_reference_samples_meets_the_smooth_gap():
-    result = solve_direct(_problem("track"), HermiteSimpson(400))
-    assert result.success, result.message
-    np.testing.assert_allclose(_gap(result.cost, _lq_cost("track")), 0.0, rtol=0, atol=SMOOTH_GAP)
+@pytest.mark.parametrize("name", ["regulate-hover", "track"])
+def test_the_two_lq_references_agree(name):
+    # Two independent Riccati sweeps (indirect.solve_riccati and scipy's DOP853 on the ODE of
+    # tests/lq_reference.py); 1e-8 is far below every gap asserted in this file.
+    if _indirect("solve_riccati") is None:
+        pytest.skip("only one LQ reference available on this branch")
+    scipy_cost = riccati_reference(_problem(name), rtol=1e-9, atol=1e-9)[0]
+    np.testing.assert_allclose(scipy_cost, _lq_cost(name), rtol=1e-8)
 
 
 def test_trapezoidal_converges_at_second_order_on_regulate_hover():
