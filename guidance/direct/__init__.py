@@ -10,6 +10,7 @@ Costate convention of everything here: minimisation, ``H = L + p^T f``, ``p(t) =
 
 from __future__ import annotations
 
+from guidance.direct.joint import solve_joint
 from guidance.direct.methods import HermiteSimpson, MultipleShooting, Radau, Trapezoidal
 from guidance.direct.multiphase import MultiPhaseResult, solve_phases
 from guidance.direct.options import IpoptOptions, ipopt_status
@@ -35,7 +36,7 @@ __all__ = [
 ]
 
 
-def solve_direct(problem, method=None, *, initial_guess=None, options=None):
+def solve_direct(problem, method=None, *, initial_guess=None, options=None, phases="sequential"):
     """Solve an optimal control problem by direct transcription and IPOPT.
 
     Parameters
@@ -47,6 +48,11 @@ def solve_direct(problem, method=None, *, initial_guess=None, options=None):
         Default ``HermiteSimpson(intervals=100)``.
     initial_guess : Trajectory or DirectResult (or a sequence of them, one per phase), optional
     options : IpoptOptions, optional
+    phases : {"sequential", "joint"}
+        Multi-phase semantics: each phase optimal for its own cost given the previous phase's
+        end state (the seed report's mission; default), or one NLP minimising the total cost
+        with the linkage x_{k+1}(0) = x_k(tf_k) as equality constraints
+        (`guidance.direct.joint`, started from the sequential solution).
 
     Returns
     -------
@@ -65,9 +71,15 @@ def solve_direct(problem, method=None, *, initial_guess=None, options=None):
             raise ProblemDefinitionError(
                 "initial_guess", f"{len(problem.phases)} guesses (one per phase)", len(guesses)
             )
-        return solve_phases(
-            problem, lambda ph: DirectTranscription(ph, method, options=options), guesses
-        )
+        if phases not in ("sequential", "joint"):
+            raise ProblemDefinitionError("phases", "'sequential' or 'joint'", phases)
+
+        def transcribe(phase):
+            return DirectTranscription(phase, method, options=options)
+
+        if phases == "joint":
+            return solve_joint(problem, transcribe, guesses, options)
+        return solve_phases(problem, transcribe, guesses)
     if not isinstance(problem, OptimalControlProblem):
         raise ProblemDefinitionError(
             "problem", "an OptimalControlProblem or MultiPhaseProblem", type(problem).__name__

@@ -80,3 +80,27 @@ def test_wrong_number_of_phase_guesses():
     with pytest.raises(ProblemDefinitionError) as err:
         solve_direct(catalogue.get("mission-flat"), Radau(10), initial_guess=[None])
     assert err.value.field == "initial_guess"
+
+
+def test_joint_transcription_agrees_with_the_sequential_mission():
+    # The ascent's end state is fixed except for its mass, so the total cost can only gain
+    # through the mass coupling: the joint optimum equals the sequential one to within the
+    # NLP tolerance (IPOPT tol 1e-8 on a cost scaled by ~2e3 -> ~1e-7 relative), and is never
+    # worse than it by more than that.
+    mission = catalogue.get("mission-flat")
+    seq = _solve("mission-flat", "hermite-simpson")
+    joint = solve_direct(mission, METHODS["hermite-simpson"], phases="joint")
+    assert joint.success, joint.message
+    assert joint.stats.extra["semantics"] == "joint"
+    np.testing.assert_allclose(joint.cost, seq.cost, rtol=1e-7)
+    a, b = joint.phases
+    # the linkage is a constraint of the joint NLP
+    np.testing.assert_allclose(b.trajectory.x[:, 0], a.trajectory.x[:, -1], rtol=0, atol=1e-8)
+    assert b.multipliers["initial"].values.shape == (7, 1)
+    np.testing.assert_allclose(a.final_time, seq.phases[0].final_time, rtol=1e-5)
+
+
+def test_unknown_phase_semantics():
+    with pytest.raises(ProblemDefinitionError) as err:
+        solve_direct(catalogue.get("mission-flat"), Radau(10), phases="parallel")
+    assert err.value.field == "phases"
