@@ -20,19 +20,23 @@ so the defect multiplier approximates ``-p`` times the quadrature weight of its 
 * Radau: ``p(t_{k,j}) ~ -lam_defects[:, kd+j] / w_j`` (collocation points, LGR weights w_j
   on the unit segment).
 * Multiple shooting: ``p(t_{k+1}) ~ -lam_defects[:, k]`` (the node at each interval's end).
-* ``initial``: ``lam_initial = -dJ*/dx0 = -p(0)``; ``terminal``: ``nu = -lam_terminal`` in
-  ``p(tf) = dphi/dx + (dh/dx)^T nu``.
+* ``initial``: ``lam_initial = -dJ*/dx0 = -p(0)``.
+* ``terminal``: ``nu = lam_terminal`` in the transversality ``p(tf) = dphi/dx + (dh/dx)^T nu``
+  (stationarity of the Lagrangian in x(tf): ``dphi/dx + (dh/dx)^T lam_terminal + lam_last = 0``
+  with ``lam_last ~ -p(tf)``).
 
 `DirectResult.costate_estimate` applies these maps; ``crosscheck`` holds the certified ones.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
+import casadi as ca
 import numpy as np
 
 from ocp.result import SolveResult
+from ocp.trajectory import Trajectory
 
 __all__ = ["DirectResult", "MultiplierBlock", "Multipliers"]
 
@@ -113,3 +117,43 @@ class DirectResult(SolveResult):
             w = method._tables()[2]
             lam = lam / np.tile(w, method.intervals)[None, :]
         return block.t.copy(), -lam
+
+    def costate_trajectory(self) -> Trajectory:
+        """The trajectory with a costate on its own grid (for warm-starting indirect methods).
+
+        Interior values interpolate `costate_estimate` linearly; the end points use the exact
+        multiplier relations where the defect grid does not reach them:
+        ``p(0) = -lam_initial`` and ``p(tf) = dphi/dx + (dh/dx)^T lam_terminal`` (by AD).
+        Convention: minimisation, ``H = L + p^T f``, ``p = dV/dx``.
+        """
+        tr = self.trajectory
+        if tr is None:
+            raise ValueError("this result carries no trajectory")
+        t, p = self.costate_estimate()
+        tf = tr.tf
+        if t[0] > tr.t0:
+            t = np.concatenate([[tr.t0], t])
+            p = np.column_stack([-self.multipliers["initial"].values[:, 0], p])
+        if t[-1] < tf:
+            problem = self.transcription.problem
+            pv = problem.parameter_values
+            xN = tr.x[:, -1]
+            x = problem.state
+            grad_phi = ca.Function(
+                "dphi",
+                [problem.time, x, problem.parameters],
+                [ca.gradient(problem.terminal_cost, x)],
+            )
+            pf = np.array(grad_phi(tf, xN, pv)).ravel()
+            if "terminal" in self.multipliers:
+                jac_h = ca.Function(
+                    "dh",
+                    [problem.time, x, problem.parameters],
+                    [ca.jacobian(problem.terminal_expression, x)],
+                )
+                nu = self.multipliers["terminal"].values[:, 0]
+                pf = pf + np.array(jac_h(tf, xN, pv)).T @ nu
+            t = np.concatenate([t, [tf]])
+            p = np.column_stack([p, pf])
+        costate = np.vstack([np.interp(tr.t, t, row) for row in p])
+        return replace(tr, costate=costate)

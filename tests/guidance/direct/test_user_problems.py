@@ -112,3 +112,32 @@ def test_minimum_time_double_integrator(method):
     t = result.trajectory.t
     # bang-bang: full thrust back and forth, switching at T/2
     assert np.all(u[t < 0.45 * di.T] < -0.99) and np.all(u[t > 0.55 * di.T] > 0.99)
+
+
+@pytest.mark.parametrize(
+    "method",
+    [Trapezoidal(100), HermiteSimpson(100), Radau(50), MultipleShooting(100)],
+    ids=lambda m: m.name,
+)
+def test_costate_of_the_minimum_time_double_integrator(method):
+    # Source: closed form (PMP, Kirk 2004 Sec. 5.4 with H = 1 + p1 v + p2 u): p1 = 1,
+    # p2 = 1 - t on [0, T = 2] (H(0) = 1 - |p2(0)| = 0, switch where p2 = 0 at t = 1).
+    di = MinimumTimeDoubleIntegrator()
+    result = solve_direct(di.problem(), method)
+    tr = result.costate_trajectory()
+    assert tr.costate.shape == tr.x.shape
+    # the end points from the multiplier relations: p(0) = -lam_initial, p(tf) = nu = lam_T
+    np.testing.assert_allclose(tr.costate[:, 0], [1.0, 1.0], atol=2e-3)
+    np.testing.assert_allclose(tr.costate[:, -1], [1.0, -1.0], atol=2e-3)
+    # and everywhere, to the mesh resolution of the switch (one interval ~ 0.02 s)
+    np.testing.assert_allclose(tr.costate[0], 1.0, atol=2e-3)
+    np.testing.assert_allclose(tr.costate[1], 1.0 - tr.t, atol=3e-2)
+
+
+def test_costate_trajectory_with_a_terminal_cost():
+    # p(tf) = dphi/dx = 2 s_f x(T) (no manifold): the transversality branch by AD.
+    lq = ScalarLQ()
+    result = solve_direct(lq.problem(), HermiteSimpson(50), options=TIGHT)
+    tr = result.costate_trajectory()
+    np.testing.assert_allclose(tr.costate[0], lq.costate(tr.t), rtol=0, atol=2e-3)
+    np.testing.assert_allclose(tr.costate[0, -1], 2 * lq.s_f * tr.x[0, -1], rtol=1e-10)
