@@ -297,3 +297,14 @@ def test_dynamics_duals_propagate_like_a_costate(optimum, mars50):
     phi = np.array(mars50._disc(optimum.final_time)[0])
     y_init, y_dyn = optimum.duals["initial"], optimum.duals["dynamics"]
     np.testing.assert_allclose(y_init[:6], (phi.T @ y_dyn[:, 0])[:6], rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.slow
+def test_foh_fuel_converges_monotonically_faster_than_first_order():
+    tf = 78.0
+    fuel = np.array([solve_lcvx(mars_min_fuel(N), tf=tf).fuel for N in (25, 50, 100, 200, 400)])
+    d = np.diff(fuel)
+    assert np.all(d < 0), fuel  # monotone here (not guaranteed: new nodes add constraints too)
+    # Differences shrink by more than 2x per doubling (first order would be 2x); the thrust
+    # switches between its bounds, so a clean order 2 is not expected.
+    assert np.all(np.abs(d[:-1]) / np.abs(d[1:]) > 2.2), fuel
