@@ -224,10 +224,12 @@ class ConvexLandingGuidance:
         `_lagrangian_derivative`), so the search is a safeguarded secant iteration on
         ``dJ~/dtf = 0``: a bracket ``[a, b]`` with ``J' (a) < 0 < J' (b)`` is kept, each step is
         the secant root of the last two derivatives when it falls inside the bracket and the
-        bisection otherwise, and the search stops when the next step is shorter than ``tol``
-        [s]; that step is the reported uncertainty. An infeasible elastic SOCP can only come
-        from the mass bounds (too long a burn) or the path cones; it shrinks the bracket from
-        above.
+        bisection otherwise. Once the step falls below ``tol / 2`` one more solve just beyond
+        the estimate closes the bracket; the search stops when solves on both sides of the root
+        lie within ``tol`` [s] of each other (``TfSearch.step`` is that width, so the reported
+        tf is within ``tol`` of the minimiser of a unimodal objective). An infeasible elastic
+        SOCP can only come from the mass bounds (too long a burn) or the path cones; it shrinks
+        the bracket from above.
         """
         x0, q = self._state_and_target(x0, q)
         lo, hi = self.problem.bracket
@@ -284,12 +286,23 @@ class ConvexLandingGuidance:
             elif pts:
                 t1, d1 = pts[-1]
                 cand = t1 - np.sign(d1) * 0.1 * (hi - lo)
-            if cand is None or not (a + margin < cand < b - margin):
+            inside_ab = cand is not None and a <= cand <= b
+            if da is not None and db is not None and b - a <= tol:
+                # Solves on both sides of the root within tol: any point between is within tol.
+                t_next, step = (float(cand) if inside_ab else 0.5 * (a + b)), b - a
+                break
+            if b - a <= tol:  # the root sits against an infeasible end of the bracket
+                t_next, step = a, b - a
+                break
+            if inside_ab and abs(cand - t_next) < 0.5 * tol:
+                # Converging: close the bracket with a solve just beyond the estimate.
+                d_last = pts[-1][1] if pts else -1.0
+                sgn = np.sign(cand - t_next) or -np.sign(d_last) or 1.0
+                cand = float(np.clip(cand + sgn * 0.5 * tol, a, b))
+            elif cand is None or not (a + margin < cand < b - margin):
                 cand = 0.5 * (a + b)
             step = abs(cand - t_next)
             t_next = float(cand)
-            if step < tol or b - a < tol:
-                break
         tf = t_next if pts else None
         return TfSearch((lo, hi), tuple(evals), tf, step)
 
@@ -318,6 +331,8 @@ class ConvexLandingGuidance:
                 cand = t1 - d1 * (t1 - t0) / (d1 - d0)
             else:
                 cand = t1 - np.sign(d1) * min(1.0, 0.05 * (hi - lo))
+            if a <= cand <= b and abs(cand - t1) < tol:
+                break
             margin = 1e-3 * (b - a)
             if not (a + margin < cand < b - margin):
                 cand = 0.5 * (a + b) if t_next is None else 0.5 * (best.tf + (a if d1 < 0 else b))

@@ -45,3 +45,21 @@ def test_every_returned_trajectory_is_feasible(altitude, cross, down, v):
 def test_the_property_saw_feasible_states():
     # Guards against a vacuous property (every example infeasible): the nominal state lands.
     assert GUIDANCE.solve().status is Status.SOLVED
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    altitude=st.floats(1200.0, 2200.0),
+    down=st.floats(1200.0, 2400.0),
+    vdown=st.floats(60.0, 110.0),
+)
+def test_the_tf_search_locates_the_optimum_to_a_hundredth(altitude, down, vdown):
+    r0, v0 = [altitude, 0.0, down], [-75.0, 0.0, vdown]
+    res = GUIDANCE.solve(initial_position=r0, initial_velocity=v0)
+    if not res.success:
+        return
+    assert res.tf_search.step <= 0.01
+    for t in (res.final_time - 0.01, res.final_time + 0.01):
+        other = GUIDANCE.solve(t, initial_position=r0, initial_velocity=v0)
+        # Neighbours within 0.01 s are infeasible or use no less fuel (Clarabel: ~2e-6 kg).
+        assert not other.success or other.fuel >= res.fuel - 2e-6
