@@ -217,7 +217,15 @@ class ConvexLandingGuidance:
         return out
 
     # -- tf search ------------------------------------------------------------------------
-    def search_tf(self, x0=None, q=None, *, tol: float = 0.01, max_solves: int = 30) -> TfSearch:
+    def search_tf(
+        self,
+        x0=None,
+        q=None,
+        *,
+        tol: float = 0.01,
+        max_solves: int = 30,
+        guess: float | None = None,
+    ) -> TfSearch:
         """Minimise the elastic objective over tf in the problem's bracket.
 
         The derivative ``dJ~/dtf`` of every solve comes from its duals (envelope theorem,
@@ -229,10 +237,13 @@ class ConvexLandingGuidance:
         lie within ``tol`` [s] of each other (``TfSearch.step`` is that width, so the reported
         tf is within ``tol`` of the minimiser of a unimodal objective). An infeasible elastic
         SOCP can only come from the mass bounds (too long a burn) or the path cones; it shrinks
-        the bracket from above.
+        the bracket from above. ``guess`` [s] is the first tf tried (default 40 % into the
+        bracket).
         """
         x0, q = self._state_and_target(x0, q)
         lo, hi = self.problem.bracket
+        if guess is not None and not np.isfinite(guess):
+            raise ProblemDefinitionError("guess", "a finite time [s]", guess)
         evals: list[TfEvaluation] = []
         a, b = lo, hi
         pts: list[tuple[float, float]] = []  # (tf, derivative) of feasible solves
@@ -251,7 +262,7 @@ class ConvexLandingGuidance:
         inside: list[tuple[float, float]] = []
         da = db = None
         last_side = None
-        t_next = lo + 0.4 * (hi - lo)
+        t_next = lo + 0.4 * (hi - lo) if guess is None else float(np.clip(guess, lo, hi))
         step = None
         while len(evals) < max_solves:
             o = evaluate(t_next)
@@ -376,6 +387,7 @@ class ConvexLandingGuidance:
         initial_position=None,
         initial_velocity=None,
         target=None,
+        tf_guess: float | None = None,
     ) -> LcvxResult:
         """Solve the problem (P4, or P3 then P4 for ``objective="min-error"``).
 
@@ -388,6 +400,9 @@ class ConvexLandingGuidance:
             A new initial state (default: the problem's).
         target : (3,) [m], optional
             A new landing target (default: the problem's).
+        tf_guess : float, optional
+            First tf [s] of the search (default 40 % into the bracket); in a re-planning loop
+            the previous optimum (minus the elapsed time) makes the search short.
 
         Returns
         -------
@@ -410,7 +425,9 @@ class ConvexLandingGuidance:
             tf = pr.final_time
         search = None
         if tf is None:
-            search = self.search_tf(x0, q)
+            if tf_guess is not None and not np.isfinite(tf_guess):
+                raise ProblemDefinitionError("tf_guess", "a finite time [s]", tf_guess)
+            search = self.search_tf(x0, q, guess=tf_guess)
             if search.tf is None:
                 return self._failed_result(search, t_start)
             tf = search.tf

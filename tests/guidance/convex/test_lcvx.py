@@ -308,3 +308,12 @@ def test_foh_fuel_converges_monotonically_faster_than_first_order():
     # Differences shrink by more than 2x per doubling (first order would be 2x); the thrust
     # switches between its bounds, so a clean order 2 is not expected.
     assert np.all(np.abs(d[:-1]) / np.abs(d[1:]) > 2.2), fuel
+
+
+def test_a_tf_guess_finds_the_same_optimum(optimum, mars50):
+    res = mars50.solve(tf_guess=optimum.final_time + 2.0)
+    assert res.tf_search.evaluations[0].tf == optimum.final_time + 2.0
+    # Both searches end with a bracket of width <= 0.01 s around the same minimiser.
+    np.testing.assert_allclose(res.final_time, optimum.final_time, atol=0.02)
+    with pytest.raises(ProblemDefinitionError):
+        mars50.solve(tf_guess=float("nan"))
