@@ -196,7 +196,7 @@ def _figures(args, problem, guidance, result) -> None:
         out.savefig(fig, "trajectory.png")
 
         fig, ax = plt.subplots(figsize=(6, 4))
-        ax.plot(traj.t, np.linalg.norm(traj.u, axis=0), drawstyle=None, label="||T||")
+        ax.plot(traj.t, np.linalg.norm(traj.u, axis=0), label="||T||")
         ax.axhline(veh.thrust_min, color="r", ls="--", label="rho1")
         ax.axhline(veh.thrust_max, color="r", ls=":", label="rho2")
         ax.set(xlabel="t [s]", ylabel="thrust [N]", title="thrust magnitude and its bounds")
