@@ -28,6 +28,7 @@ A. E. Bryson, Y.-C. Ho, *Applied Optimal Control*, 1975, sec. 5.2.
 from __future__ import annotations
 
 import time as _time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -36,7 +37,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ocp.errors import ProblemDefinitionError
-from ocp.evaluation import integrate, path_violation, trajectory_cost
+from ocp.evaluation import NumericFunction, integrate, path_violation, trajectory_cost
 from ocp.problem import OptimalControlProblem
 from ocp.result import SolveResult, SolverStats
 from ocp.status import Status
@@ -44,6 +45,7 @@ from ocp.trajectory import Trajectory
 
 __all__ = [
     "LQData",
+    "lq_data",
     "RiccatiSweep",
     "riccati_sweep",
     "simulate_closed_loop",
@@ -127,7 +129,39 @@ class LQData:
             ["Qf", "qf", "phi0"],
         )
         self.n_x, self.n_u = problem.n_x, problem.n_u
+        self.time_invariant = not any(
+            ca.depends_on(e, t) for e in at_origin([A, B, f, Q, R, N, q, r, L])
+        )
         self._rhs = self._build_rhs()
+
+    def numeric_rhs(self):
+        """``rhs(t, y) -> dy/dt`` as a plain Python callable for `solve_ivp`.
+
+        Time-invariant data (hover LTI) is evaluated once and the equations run in numpy;
+        otherwise each call evaluates the CasADi Function through its buffer
+        (`NumericFunction`), since a plain call's conversion overhead dominates for small n.
+        """
+        if not self.time_invariant:
+            fun = NumericFunction(self._rhs)
+            return lambda t, y: fun(t, y)[0].ravel()
+        n = self.n_x
+        A, B, c = (np.array(a) for a in self.dynamics(0.0))
+        Q, R, N, q, r, l0 = (np.array(a) for a in self.running(0.0))
+        c, q, r, l0 = c.ravel(), q.ravel(), r.ravel(), float(l0.item())
+        Rinv = np.linalg.inv(R)
+
+        def rhs(t, y):
+            S = y[: n * n].reshape(n, n, order="F")
+            S = 0.5 * (S + S.T)
+            v = y[n * n : n * n + n]
+            K = Rinv @ (B.T @ S + N.T)
+            k = Rinv @ (B.T @ v + r)
+            dS = -(A.T @ S + S @ A + Q - (S @ B + N) @ K)
+            dv = -((A - B @ K).T @ v + S @ c + q - K.T @ r)
+            dw = -(l0 + 2 * v @ c - k @ R @ k)
+            return np.concatenate([dS.ravel(order="F"), dv, [dw]])
+
+        return rhs
 
     def _build_rhs(self) -> ca.Function:
         """Backward RHS of (S, v, w), stacked as y = [vec(S); v; w], as one CasADi Function.
@@ -151,6 +185,19 @@ class LQData:
         dv = -(ca.mtimes((A - ca.mtimes(B, K)).T, v) + ca.mtimes(S, c) + q - ca.mtimes(K.T, r))
         dw = -(l0 + 2 * ca.dot(v, c) - ca.bilin(R, k, k))
         return ca.Function("riccati_rhs", [t, y], [ca.vertcat(ca.vec(dS), dv, dw)])
+
+
+_LQ_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def lq_data(problem: OptimalControlProblem) -> LQData:
+    """`LQData` of a problem, built once per problem object (problems are immutable)."""
+    try:
+        return _LQ_CACHE[problem]
+    except (KeyError, TypeError):
+        data = LQData(problem)
+        _LQ_CACHE[problem] = data
+        return data
 
 
 @dataclass(frozen=True, eq=False)
@@ -230,19 +277,16 @@ def riccati_sweep(
 ) -> RiccatiSweep:
     """Integrate (S, v, w) backward from tf to 0 with `scipy.integrate.solve_ivp` (DOP853).
 
-    The right-hand side is one CasADi Function of (t, y); the dense output interpolates the
-    gains for the forward pass.
+    The right-hand side is one CasADi Function of (t, y) (numpy on constant data, see
+    `LQData.numeric_rhs`); the dense output interpolates the gains for the forward pass.
     """
-    data = LQData(problem)
+    data = lq_data(problem)
     tf = problem.final_time.tf
     Qf, qf, phi0 = (np.array(a) for a in data.terminal(tf))
     y_f = np.concatenate([Qf.ravel(order="F"), qf.ravel(), np.atleast_1d(phi0).ravel()])
-    rhs = data._rhs
-
-    def fun(t, y):
-        return np.array(rhs(t, y)).ravel()
-
-    sol = solve_ivp(fun, (tf, 0.0), y_f, method="DOP853", rtol=rtol, atol=atol, dense_output=True)
+    sol = solve_ivp(
+        data.numeric_rhs(), (tf, 0.0), y_f, method="DOP853", rtol=rtol, atol=atol, dense_output=True
+    )
     if not sol.success:  # pragma: no cover - smooth linear ODE; a failure here is a bug
         raise RuntimeError(f"Riccati integration failed: {sol.message}")
     return RiccatiSweep(data=data, solution=sol.sol, t0=0.0, tf=tf, nfev=sol.nfev)
@@ -256,12 +300,15 @@ def simulate_closed_loop(
     initial_state=None,
     saturate: bool = True,
     costate: Callable[[float, np.ndarray], np.ndarray] | None = None,
+    hold: bool = True,
 ) -> tuple[Trajectory, bool]:
-    """Fixed-step RK4 of the problem's own dynamics under ``u = controller(t, x)``.
+    """Fly ``u = controller(t, x)`` on the problem's own dynamics.
 
-    The control is computed at the start of each step, clipped to the problem's control box
-    when ``saturate``, and held over the step (the seed report's simulation). ``problem`` may
-    be nonlinear: this is how a linear law is flown on the true plant.
+    With ``hold`` (default, the seed report's simulation): fixed-step RK4, the control computed
+    at the start of each step, clipped to the problem's control box when ``saturate``, and held
+    over the step. Without it: the continuous closed loop by `solve_ivp` (DOP853, rtol 1e-11),
+    sampled on ``t_grid``; this is the trajectory an LQ optimum actually is. ``problem`` may be
+    nonlinear: this is how a linear law is flown on the true plant.
 
     Returns
     -------
@@ -274,7 +321,7 @@ def simulate_closed_loop(
     if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
         raise ProblemDefinitionError("t_grid", "an increasing grid of >= 2 times", t_grid)
     x0 = problem.initial_state if initial_state is None else np.asarray(initial_state, float)
-    f = problem.functions.f
+    f = NumericFunction(problem.functions.f)
     pv = problem.parameter_values
     lo, hi = problem.control_lower, problem.control_upper
     X = np.zeros((problem.n_x, t.size))
@@ -283,7 +330,7 @@ def simulate_closed_loop(
     saturated = False
 
     def rate(tk, xk, uk):
-        return np.array(f(tk, xk, uk, pv)).ravel()
+        return f(tk, xk, uk, pv)[0].ravel()
 
     def command(k):
         nonlocal saturated
@@ -295,6 +342,19 @@ def simulate_closed_loop(
         U[:, k] = u
         return u
 
+    if not hold:
+
+        def closed_loop(tk, xk):
+            uk = np.asarray(controller(tk, xk), float)
+            return rate(tk, xk, np.clip(uk, lo, hi) if saturate else uk)
+
+        sol = solve_ivp(closed_loop, (t[0], t[-1]), x0, method="DOP853", t_eval=t,
+                        rtol=1e-11, atol=1e-11)  # fmt: skip
+        X[:, :] = sol.y
+        for k in range(t.size):
+            command(k)
+        return _closed_loop_trajectory(problem, t, X, U, costate), saturated
+
     for k in range(t.size - 1):
         h = t[k + 1] - t[k]
         u = command(k)
@@ -304,22 +364,18 @@ def simulate_closed_loop(
         k4 = rate(t[k] + h, X[:, k] + h * k3, u)
         X[:, k + 1] = X[:, k] + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     command(t.size - 1)  # the law's value at the final node (it acts over no step)
-    lam = (
-        None
-        if costate is None
-        else np.column_stack([costate(tk, X[:, k]) for k, tk in enumerate(t)])
-    )
-    traj = Trajectory(
-        t=t,
-        x=X,
-        u=U,
-        costate=lam,
-        state_names=problem.state_names,
-        control_names=problem.control_names,
-        state_units=problem.state_units,
-        control_units=problem.control_units,
-    )
-    return traj, saturated
+    return _closed_loop_trajectory(problem, t, X, U, costate), saturated
+
+
+def _closed_loop_trajectory(problem, t, X, U, costate) -> Trajectory:
+    lam = None
+    if costate is not None:
+        lam = np.column_stack([costate(tk, X[:, k]) for k, tk in enumerate(t)])
+    return Trajectory(
+        t=t, x=X, u=U, costate=lam,
+        state_names=problem.state_names, control_names=problem.control_names,
+        state_units=problem.state_units, control_units=problem.control_units,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -351,6 +407,7 @@ def solve_riccati(
     *,
     t_grid=None,
     saturate: bool = True,
+    hold: bool = True,
     rtol: float = 1e-10,
 ) -> RiccatiResult:
     """Solve an LQ problem by a backward Riccati sweep and a forward closed-loop RK4 pass.
@@ -363,6 +420,9 @@ def solve_riccati(
         Forward-simulation grid; default 401 uniform points on [0, tf] (seed-notes.md).
     saturate : bool
         Clip the law to the control box in the forward pass.
+    hold : bool
+        True: the seed report's RK4 with the control held over each step; False: the
+        continuous closed loop (the LQ optimum itself, used by the crosscheck).
 
     Returns
     -------
@@ -375,7 +435,7 @@ def solve_riccati(
     tf = problem.final_time.tf
     grid = np.linspace(0.0, tf, 401) if t_grid is None else np.asarray(t_grid, float)
     traj, saturated = simulate_closed_loop(
-        problem, sweep.control, grid, saturate=saturate, costate=sweep.costate
+        problem, sweep.control, grid, saturate=saturate, costate=sweep.costate, hold=hold
     )
     wall = _time.perf_counter() - start
     R = np.array(sweep.data.running(0.0)[1])
