@@ -217,20 +217,33 @@ class ConvexLandingGuidance:
         return out
 
     # -- tf search ------------------------------------------------------------------------
-    def search_tf(self, x0=None, q=None, *, tol: float = 0.01, max_solves: int = 30) -> TfSearch:
+    def search_tf(
+        self,
+        x0=None,
+        q=None,
+        *,
+        tol: float = 0.01,
+        max_solves: int = 30,
+        guess: float | None = None,
+    ) -> TfSearch:
         """Minimise the elastic objective over tf in the problem's bracket.
 
         The derivative ``dJ~/dtf`` of every solve comes from its duals (envelope theorem,
         `_lagrangian_derivative`), so the search is a safeguarded secant iteration on
         ``dJ~/dtf = 0``: a bracket ``[a, b]`` with ``J' (a) < 0 < J' (b)`` is kept, each step is
         the secant root of the last two derivatives when it falls inside the bracket and the
-        bisection otherwise, and the search stops when the next step is shorter than ``tol``
-        [s]; that step is the reported uncertainty. An infeasible elastic SOCP can only come
-        from the mass bounds (too long a burn) or the path cones; it shrinks the bracket from
-        above.
+        bisection otherwise. Once the step falls below ``tol / 2`` one more solve just beyond
+        the estimate closes the bracket; the search stops when solves on both sides of the root
+        lie within ``tol`` [s] of each other (``TfSearch.step`` is that width, so the reported
+        tf is within ``tol`` of the minimiser of a unimodal objective). An infeasible elastic
+        SOCP can only come from the mass bounds (too long a burn) or the path cones; it shrinks
+        the bracket from above. ``guess`` [s] is the first tf tried (default 40 % into the
+        bracket).
         """
         x0, q = self._state_and_target(x0, q)
         lo, hi = self.problem.bracket
+        if guess is not None and not np.isfinite(guess):
+            raise ProblemDefinitionError("guess", "a finite time [s]", guess)
         evals: list[TfEvaluation] = []
         a, b = lo, hi
         pts: list[tuple[float, float]] = []  # (tf, derivative) of feasible solves
@@ -249,7 +262,7 @@ class ConvexLandingGuidance:
         inside: list[tuple[float, float]] = []
         da = db = None
         last_side = None
-        t_next = lo + 0.4 * (hi - lo)
+        t_next = lo + 0.4 * (hi - lo) if guess is None else float(np.clip(guess, lo, hi))
         step = None
         while len(evals) < max_solves:
             o = evaluate(t_next)
@@ -284,12 +297,23 @@ class ConvexLandingGuidance:
             elif pts:
                 t1, d1 = pts[-1]
                 cand = t1 - np.sign(d1) * 0.1 * (hi - lo)
-            if cand is None or not (a + margin < cand < b - margin):
+            inside_ab = cand is not None and a <= cand <= b
+            if da is not None and db is not None and b - a <= tol:
+                # Solves on both sides of the root within tol: any point between is within tol.
+                t_next, step = (float(cand) if inside_ab else 0.5 * (a + b)), b - a
+                break
+            if b - a <= tol:  # the root sits against an infeasible end of the bracket
+                t_next, step = a, b - a
+                break
+            if inside_ab and abs(cand - t_next) < 0.5 * tol:
+                # Converging: close the bracket with a solve just beyond the estimate.
+                d_last = pts[-1][1] if pts else -1.0
+                sgn = np.sign(cand - t_next) or -np.sign(d_last) or 1.0
+                cand = float(np.clip(cand + sgn * 0.5 * tol, a, b))
+            elif cand is None or not (a + margin < cand < b - margin):
                 cand = 0.5 * (a + b)
             step = abs(cand - t_next)
             t_next = float(cand)
-            if step < tol or b - a < tol:
-                break
         tf = t_next if pts else None
         return TfSearch((lo, hi), tuple(evals), tf, step)
 
@@ -318,6 +342,8 @@ class ConvexLandingGuidance:
                 cand = t1 - d1 * (t1 - t0) / (d1 - d0)
             else:
                 cand = t1 - np.sign(d1) * min(1.0, 0.05 * (hi - lo))
+            if a <= cand <= b and abs(cand - t1) < tol:
+                break
             margin = 1e-3 * (b - a)
             if not (a + margin < cand < b - margin):
                 cand = 0.5 * (a + b) if t_next is None else 0.5 * (best.tf + (a if d1 < 0 else b))
@@ -361,6 +387,7 @@ class ConvexLandingGuidance:
         initial_position=None,
         initial_velocity=None,
         target=None,
+        tf_guess: float | None = None,
     ) -> LcvxResult:
         """Solve the problem (P4, or P3 then P4 for ``objective="min-error"``).
 
@@ -373,6 +400,9 @@ class ConvexLandingGuidance:
             A new initial state (default: the problem's).
         target : (3,) [m], optional
             A new landing target (default: the problem's).
+        tf_guess : float, optional
+            First tf [s] of the search (default 40 % into the bracket); in a re-planning loop
+            the previous optimum (minus the elapsed time) makes the search short.
 
         Returns
         -------
@@ -395,7 +425,9 @@ class ConvexLandingGuidance:
             tf = pr.final_time
         search = None
         if tf is None:
-            search = self.search_tf(x0, q)
+            if tf_guess is not None and not np.isfinite(tf_guess):
+                raise ProblemDefinitionError("tf_guess", "a finite time [s]", tf_guess)
+            search = self.search_tf(x0, q, guess=tf_guess)
             if search.tf is None:
                 return self._failed_result(search, t_start)
             tf = search.tf
