@@ -26,9 +26,10 @@ Hamiltonian derived by AD (`indirect.PMPSystem`), library convention ``H = L + p
 Tolerances are derived, not chosen: each is ``safety * (err_method + err_quadrature) +
 solver_tol`` (relative), where ``err_method = (h_max rho)^q / (q + 1)!`` is the local error
 model of a method of order q on its mesh (h_max the largest step, rho the largest eigenvalue
-modulus of the canonical system's Jacobian along the solution, i.e. the fastest time scale of
-the extremal; ``q = order`` for the costate conditions and ``q = control_order`` for the control
-conditions, since some transcriptions resolve the control at a lower order), and
+modulus of the canonical system's Jacobian along the solution, and at least 1/T: the fastest
+time scale of the extremal; ``q = order`` for the costate conditions and ``q = control_order``
+for the control conditions, since some transcriptions resolve the control at a lower order),
+and
 ``err_quadrature`` is a Richardson estimate of this module's own quadrature error (the
 cumulative Simpson integral on the grid against the same on every other node, / 15).
 ``safety`` (default 10) is the one constant, stated here.
@@ -98,11 +99,27 @@ class Certificate:
 
 
 def _cumulative(t: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Cumulative integral of rows of y (rows, N) over t from t[0] (composite Simpson, O(h^4))."""
-    if t.size < 3:
-        inc = 0.5 * np.diff(t) * (y[:, 1:] + y[:, :-1])
-        return np.concatenate([np.zeros((y.shape[0], 1)), np.cumsum(inc, axis=1)], axis=1)
-    return cumulative_simpson(y, x=t, axis=-1, initial=0.0)
+    """Cumulative integral of rows of y (rows, N) over t from t[0] (composite Simpson, O(h^4)).
+
+    A repeated instant (a switch or phase boundary stored twice, with the values before and
+    after) splits the grid into smooth pieces, each integrated on its own and chained.
+    """
+    out = np.zeros_like(y, dtype=float)
+    cuts = np.concatenate([[0], np.nonzero(np.diff(t) == 0)[0] + 1, [t.size]])
+    offset = np.zeros(y.shape[0])
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        ts, ys = t[a:b], y[:, a:b]
+        if ts.size >= 3:
+            piece = cumulative_simpson(ys, x=ts, axis=-1, initial=0.0)
+        elif ts.size == 2:
+            piece = np.column_stack(
+                [np.zeros(y.shape[0]), 0.5 * (ts[1] - ts[0]) * (ys[:, 0] + ys[:, 1])]
+            )
+        else:
+            piece = np.zeros((y.shape[0], ts.size))
+        out[:, a:b] = piece + offset[:, None]
+        offset = out[:, b - 1]
+    return out
 
 
 def certify(
@@ -116,6 +133,8 @@ def certify(
     solver_tolerance: float = 1e-8,
     pmp: PMPSystem | None = None,
     safety: float = SAFETY,
+    step: float | None = None,
+    impulses: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> Certificate:
     """Check the PMP conditions on ``trajectory`` (see the module docstring).
 
@@ -137,6 +156,13 @@ def certify(
         The solver's own relative tolerance.
     pmp : PMPSystem, optional
         Reuse a built system (e.g. with ``singular_controls``).
+    impulses : (t_j, J_j), optional
+        Costate jumps ``p(t_j+) - p(t_j-) = -J_j`` from active path constraints (state
+        constraints adjoined directly, as the NLP multipliers give them), shapes (K,) and
+        (n_x, K); they enter the costate equation's integral form.
+    step : float, optional
+        The method's step (a collocation segment; default: the largest spacing of the grid,
+        which understates the step of a method sampled inside its segments).
     """
     if trajectory.costate is None:
         raise ProblemDefinitionError("trajectory.costate", "a trajectory with a costate", None)
@@ -149,14 +175,19 @@ def certify(
     pmp = pmp or PMPSystem(problem)
     t, x, u, lam = trajectory.t, trajectory.x, trajectory.u, trajectory.costate
     pv = problem.parameter_values
-    h = float(np.max(np.diff(t)))
+    h = float(np.max(np.diff(t))) if step is None else float(step)
     sample = np.unique(np.linspace(0, t.size - 1, min(t.size, 11)).astype(int))
     z = np.vstack([x[:, sample], lam[:, sample]])
     jac = evaluate_on_grid(pmp.canonical_jacobian, t[sample], z, pv)[0]
     n2 = 2 * problem.n_x
+    # the extremal's fastest rate; at least 1/T, since a nilpotent system (a chain of
+    # integrators) has no eigenvalue to speak of yet still varies on the horizon's scale
     rho = max(
-        float(np.max(np.abs(np.linalg.eigvals(jac[:, k * n2 : (k + 1) * n2]))))
-        for k in range(sample.size)
+        1.0 / max(t[-1] - t[0], np.finfo(float).tiny),
+        *(
+            float(np.max(np.abs(np.linalg.eigvals(jac[:, k * n2 : (k + 1) * n2]))))
+            for k in range(sample.size)
+        ),
     )
 
     def err_model(q: float) -> float:
@@ -189,6 +220,13 @@ def certify(
     # -- costate equation, integral form ------------------------------------------------
     integral = _cumulative(t, Hx)
     residual = lam - lam[:, :1] + integral
+    if impulses is not None and np.size(impulses[0]):
+        t_j, J_j = np.asarray(impulses[0], float), np.asarray(impulses[1], float)
+        # sum of the impulses at or before each node (p at a node is the value after it)
+        order_j = np.argsort(t_j)
+        cum = np.cumsum(J_j[:, order_j], axis=1)
+        k = np.searchsorted(t_j[order_j], t, side="right")
+        residual = residual + np.where(k > 0, cum[:, np.maximum(k - 1, 0)], 0.0)
     value = float(np.max(np.abs(residual))) / scale_p
     err_q = 0.0
     if t.size >= 7:

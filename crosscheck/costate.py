@@ -31,7 +31,13 @@ Multiple shooting (defects ``x_{k+1} - Phi_h(x_k, u_k)``)
     the initial-condition multiplier. Order of the integrator (RK4: 4).
 
 Initial condition ``x_0 - x0 = 0``: ``p(0) = -lam_initial``. Terminal manifold ``h = 0``:
-``nu = -lam_terminal`` in ``p(tf) = dphi/dx + (dh/dx)^T nu``.
+``nu = +lam_terminal`` in ``p(tf) = dphi/dx + (dh/dx)^T nu``: stationarity in x_N reads
+``dphi/dx + (last defect terms) + (dh/dx)^T lam_terminal = 0`` and the last defect terms are
+``-p(t_N)`` by the maps above. (The raw block's docstring in `guidance.direct.result` had the
+opposite sign; the certificate's transversality check is what caught it.)
+
+A solution with a bang-bang control switching inside an interval is only first-order
+accurate whatever the transcription: `orders` is then (1, 1) (see ``bang_bang``).
 """
 
 from __future__ import annotations
@@ -41,6 +47,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from indirect import PMPSystem
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
@@ -63,14 +70,18 @@ class RecoveredCostate:
     order: float
     control_order: float
     method: str
+    step: float
+    impulses: tuple[np.ndarray, np.ndarray] | None = None
 
 
-def orders(method) -> tuple[float, float]:
+def orders(method, *, bang_bang: bool = False) -> tuple[float, float]:
     """(costate order, control order) of a transcription object's recovered solution.
 
     Costate orders measured in the tests against 2 S(t) x(t): Trapezoidal 2, Hermite-Simpson
     4 (with the map above; 2 from the raw multipliers), Radau = degree, multiple shooting 4.
     """
+    if bang_bang:
+        return (1.0, 1.0)
     kind = type(method).__name__
     degree = float(getattr(method, "degree", 3))
     return {
@@ -96,7 +107,9 @@ def _on_nodes(fun, t, x, u, pv) -> np.ndarray:
     return arr.reshape(rows, t.size, -1).transpose(1, 0, 2)  # blocks [F_0, F_1, ...] side by side
 
 
-def recover_costate(problem: OptimalControlProblem, result) -> RecoveredCostate:
+def recover_costate(
+    problem: OptimalControlProblem, result, *, bang_bang: bool | None = None
+) -> RecoveredCostate:
     """The costate of a `guidance.direct` result, on the grid where the map is exact-order.
 
     Returns the solution resampled to that grid (nodes for Trapezoidal, Hermite-Simpson and
@@ -143,5 +156,46 @@ def recover_costate(problem: OptimalControlProblem, result) -> RecoveredCostate:
         t=t, x=x, u=u, costate=P, state_names=tr.state_names, control_names=tr.control_names,
         state_units=tr.state_units, control_units=tr.control_units,
     )  # fmt: skip
-    nu = -mult["terminal"].values[:, 0] if "terminal" in mult else np.zeros(0)
-    return RecoveredCostate(traj, nu, *orders(method), getattr(method, "name", kind))
+    nu = mult["terminal"].values[:, 0] if "terminal" in mult else np.zeros(0)
+    impulses = None
+    if "path" in mult and problem.path_constraints.shape[0]:
+        impulses, terminal_push = _path_impulses(problem, result)
+        if np.any(terminal_push) and nu.size:
+            # a path constraint active at tf (the ground at touchdown) pushes p(tf) along its
+            # gradient; where that lies in the span of dh/dx it is part of the manifold
+            # multiplier, which the least-squares fold below makes explicit
+            hx = ca.Function("hx", [problem.time, problem.state, problem.parameters],
+                             [ca.jacobian(problem.terminal_expression, problem.state)])  # fmt: skip
+            Hx = np.array(hx(tr.tf, tr.x[:, -1], pv))
+            nu = np.linalg.lstsq(Hx.T, Hx.T @ nu + terminal_push, rcond=None)[0]
+    step = float(result.final_time) / method.intervals
+    if bang_bang is None:  # H affine in some control: a switch may fall inside an interval
+        bang_bang = bool(PMPSystem(problem).structure.affine_channels)
+    name = getattr(method, "name", kind)
+    return RecoveredCostate(
+        traj, nu, *orders(method, bang_bang=bang_bang), name, step, impulses=impulses
+    )
+
+
+def _path_impulses(problem: OptimalControlProblem, result):
+    """Costate impulses ``(dg/dx)^T nu_j`` of the path-constraint multipliers.
+
+    In the NLP each path point j adds ``(dg/dx)^T nu_j`` to the stationarity in its state, so
+    the discrete costate jumps by ``-(dg/dx)^T nu_j`` there (the direct adjoining of a state
+    constraint). Returns the interior impulses ``(t_j, J_j)`` for the certificate's costate
+    equation, and the one at tf, which belongs to the transversality condition.
+    """
+    tr, blk = result.trajectory, result.multipliers["path"]
+    idx = np.searchsorted(tr.t, blk.t - 1e-12 * max(1.0, tr.tf))
+    idx = np.clip(idx, 0, tr.t.size - 1)
+    if not np.allclose(tr.t[idx], blk.t, rtol=0, atol=1e-9 * max(1.0, tr.tf)):
+        raise ProblemDefinitionError(
+            "result.multipliers['path'].t", "points of the trajectory", blk.t
+        )
+    gx_T = ca.Function("gx_T", [problem.time, problem.state, problem.control, problem.parameters],
+                       [ca.jacobian(problem.path_constraints, problem.state).T])  # fmt: skip
+    G = _on_nodes(gx_T, tr.t[idx], tr.x[:, idx], tr.u[:, idx], problem.parameter_values)
+    J = np.einsum("kij,jk->ik", G, blk.values)  # (n_x, points)
+    at_end = np.isclose(blk.t, tr.tf, rtol=0, atol=1e-9 * max(1.0, tr.tf))
+    inside = (blk.t > tr.t[0]) & ~at_end
+    return (blk.t[inside], J[:, inside]), J[:, at_end].sum(axis=1)

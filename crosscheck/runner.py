@@ -1,0 +1,324 @@
+"""Solve one catalogue problem indirectly and directly, and certify each answer by the other.
+
+For every problem the direct transcriptions run first; the indirect method is then started
+from the direct solution's recovered costate (and nu, tf, switching structure), so that no
+costate is ever guessed by hand; LQ problems use the Riccati sweep, which needs no start.
+Every solution that carries a costate gets a PMP certificate, and every direct solution is
+compared with the indirect one (cost gap, costate error, final time).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from crosscheck import catalogue
+from crosscheck.certificate import Certificate, Check, certify
+from crosscheck.compare import relative_gap
+from crosscheck.costate import orders, recover_costate
+from guidance.direct import (
+    HermiteSimpson,
+    IpoptOptions,
+    MultipleShooting,
+    Radau,
+    Trapezoidal,
+    solve_direct,
+)
+from indirect import PMPSystem, solve_collocation, solve_riccati, solve_shooting
+from ocp.problem import MultiPhaseProblem, OptimalControlProblem
+from ocp.trajectory import Trajectory
+
+__all__ = ["MethodRun", "ProblemReport", "crosscheck_problem", "DIRECT_METHODS", "SAFETY"]
+
+SAFETY = 10.0
+INTERVALS = 100
+DIRECT_METHODS: dict[str, Callable[[int], object]] = {
+    "hermite-simpson": lambda n: HermiteSimpson(intervals=n),
+    "radau": lambda n: Radau(intervals=n, degree=3),
+    "trapezoidal": lambda n: Trapezoidal(intervals=n),
+    "multiple-shooting": lambda n: MultipleShooting(intervals=n),
+}
+DEFAULT_DIRECT = ("hermite-simpson", "radau")
+
+
+@dataclass
+class MethodRun:
+    """One method's solution of one problem (or of one phase)."""
+
+    name: str
+    status: str
+    success: bool
+    cost: float | None
+    final_time: float | None
+    solve_time: float
+    trajectory: Trajectory | None = None
+    nu: np.ndarray | None = None
+    certificate: Certificate | None = None
+    result: object = None
+
+    def summary(self) -> dict:
+        return {
+            "status": self.status,
+            "cost": self.cost,
+            "final_time": self.final_time,
+            "solve_time": self.solve_time,
+        }
+
+
+@dataclass
+class ProblemReport:
+    """Everything the crosscheck found for one problem."""
+
+    problem: str
+    kind: str
+    methods: dict[str, MethodRun] = field(default_factory=dict)
+    checks: list[Check] = field(default_factory=list)
+    phases: list[tuple[str, OptimalControlProblem, dict[str, MethodRun]]] = field(
+        default_factory=list
+    )
+    solve_time: float = 0.0
+    check_time: float = 0.0
+
+    @property
+    def passed(self) -> bool:
+        return (
+            bool(self.checks)
+            and all(c.passed for c in self.checks)
+            and all(m.success for m in self.methods.values())
+        )
+
+    def as_dict(self) -> dict:
+        return {
+            "problem": self.problem,
+            "passed": self.passed,
+            "methods": {k: m.summary() for k, m in self.methods.items()},
+            "checks": [c.as_dict() for c in self.checks],
+        }
+
+
+def _err_model(h: float, rho: float, q: float) -> float:
+    """(h rho)^q / (q + 1)!: the local error model of an order-q method (as the certificate)."""
+    return (h * rho) ** q / math.gamma(q + 2.0)
+
+
+def _rate(problem: OptimalControlProblem, traj: Trajectory) -> float:
+    """Largest eigenvalue modulus of the canonical Jacobian over samples, at least 1/T."""
+    pmp = PMPSystem(problem)
+    idx = np.unique(np.linspace(0, traj.t.size - 1, 11).astype(int))
+    rho = 1.0 / (traj.tf - traj.t[0])
+    for k in idx:
+        z = np.concatenate([traj.x[:, k], traj.costate[:, k]])
+        J = np.array(pmp.canonical_jacobian(traj.t[k], z, problem.parameter_values))
+        rho = max(rho, float(np.max(np.abs(np.linalg.eigvals(J)))))
+    return rho
+
+
+def _timed(fn):
+    start = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - start
+
+
+def _direct_runs(problem, names, intervals, progress, guess=None):
+    runs = {}
+    for name in names:
+        method = DIRECT_METHODS[name](intervals)
+        res, wall = _timed(lambda m=method: solve_direct(
+            problem, m, initial_guess=guess, options=IpoptOptions(tol=1e-10)))  # fmt: skip
+        run = MethodRun(name, res.status.name, res.success, res.cost, res.final_time, wall,
+                        result=res)  # fmt: skip
+        if res.success:
+            rec = recover_costate(problem, res)
+            run.trajectory, run.nu = rec.trajectory, rec.nu
+            run.certificate = certify(problem, rec.trajectory, nu=rec.nu, method=name,
+                                      order=rec.order, control_order=rec.control_order,
+                                      solver_tolerance=1e-8, step=rec.step,
+                                      impulses=rec.impulses)  # fmt: skip
+        progress(f"  {name}: {res.status.name}, J = {res.cost:.8g}, {wall:.2f} s")
+        runs[name] = run
+    return runs
+
+
+def _indirect_run(problem, kind, direct: MethodRun | None, progress) -> MethodRun:
+    """The indirect solution, started from the direct one where a start is needed."""
+    if kind == "lq":
+        res, wall = _timed(lambda: solve_riccati(problem, hold=False, saturate=False))
+        run = MethodRun(
+            "riccati",
+            res.status.name,
+            res.success,
+            res.predicted_cost,
+            problem.final_time.tf,
+            wall,
+            res.trajectory,
+            np.zeros(0),
+            result=res,
+        )
+        run.certificate = certify(problem, res.trajectory, method="riccati", order=np.inf,
+                                  solver_tolerance=1e-9)  # fmt: skip
+    elif kind == "nonlinear":
+        res, wall = _timed(lambda: solve_collocation(problem, initial_guess=direct.trajectory))
+        run = MethodRun("collocation", res.status.name, res.success, res.cost, res.final_time,
+                        wall, res.trajectory, res.nu, result=res)  # fmt: skip
+        if res.success:
+            run.certificate = certify(problem, res.trajectory, nu=res.nu, method="collocation",
+                                      order=4, solver_tolerance=1e-6)  # fmt: skip
+    else:  # bang-bang or a free-time phase: shooting from the direct duals
+        pmp = PMPSystem(problem)
+        tr = direct.trajectory
+        singular = pmp.singular_channels(tr.t, tr.x, tr.costate, tol=1e-6)
+        singular_controls = {ch: float(np.median(tr.u[ch])) for ch in singular}
+        res, wall = _timed(lambda: solve_shooting(
+            problem, initial_costate=tr.costate[:, 0], nu=direct.nu, tf=direct.final_time,
+            singular_controls=singular_controls or None, starts=1))  # fmt: skip
+        run = MethodRun("shooting", res.status.name, res.success, res.cost, res.final_time,
+                        wall, res.trajectory, res.nu, result=res)  # fmt: skip
+        if res.success:
+            run.certificate = certify(problem, res.trajectory, nu=res.nu, method="shooting",
+                                      order=np.inf, solver_tolerance=1e-7,
+                                      pmp=PMPSystem(problem, singular_controls=singular_controls
+                                                    or None))  # fmt: skip
+    progress(f"  {run.name}: {run.status}, J = {run.cost:.8g}, {run.solve_time:.2f} s")
+    return run
+
+
+def _compare(problem, kind, indirect: MethodRun, runs: dict[str, MethodRun], prefix=""):
+    """Cost gap and costate error of each direct run against the indirect one."""
+    checks = []
+    for name, run in runs.items():
+        if not (run.success and indirect.success):
+            continue
+        method = run.result.transcription.method
+        h = run.final_time / method.intervals
+        rho = _rate(problem, run.trajectory)
+        # bang-bang: the cost of a transcription with a switch inside an interval is first order
+        q_cost = 1.0 if kind == "bang-bang" else float(method.order)
+        tol_cost = SAFETY * _err_model(h, rho, q_cost) + 1e-8
+        checks.append(Check(f"{prefix}cost_gap", name, relative_gap(indirect.cost, run.cost),
+                            tol_cost, f"|J_{name} - J_{indirect.name}| / |J|"))  # fmt: skip
+        tol_tf = 0.0
+        if problem.final_time.is_free:
+            # At a free-time optimum dJ/dtf = 0 (H(tf) = 0), so a cost error dJ moves tf by
+            # O(sqrt(dJ)): the final time is known only to the square root of the cost's
+            # accuracy (for minimum time J = tf and the bound is merely loose).
+            tol_tf = math.sqrt(tol_cost)
+            checks.append(Check(f"{prefix}final_time_gap", name,
+                                relative_gap(indirect.final_time, run.final_time), tol_tf,
+                                "|tf_direct - tf_indirect| / tf"))  # fmt: skip
+        ref = _reference_costate(indirect, run.trajectory)
+        if ref is not None:
+            err = float(np.max(np.abs(run.trajectory.costate - ref)) / np.max(np.abs(ref)))
+            q = orders(method, bang_bang=kind == "bang-bang")[0]
+            # compared on normalised time, a tf error shifts p by rho * tf * (relative tf gap)
+            tol = SAFETY * _err_model(h, rho, q) + rho * run.final_time * tol_tf + 1e-7
+            checks.append(Check(f"{prefix}costate_error", name, err, tol,
+                                f"max|p_{name} - p_{indirect.name}| / max|p|"))  # fmt: skip
+    return checks
+
+
+def _reference_costate(indirect: MethodRun, traj: Trajectory) -> np.ndarray | None:
+    """The indirect costate at the direct grid (exact Riccati law where available)."""
+    res = indirect.result
+    if indirect.name == "riccati":
+        return np.column_stack([res.sweep.costate(t, x) for t, x in zip(traj.t, traj.x.T)])
+    ind = indirect.trajectory
+    if ind is None or ind.costate is None:
+        return None
+    s = (traj.t - traj.t[0]) / (traj.tf - traj.t[0])
+    return _cubic(ind.t, ind.costate, ind.t[0] + s * (ind.tf - ind.t[0]))
+
+
+def _cubic(t: np.ndarray, y: np.ndarray, tq: np.ndarray) -> np.ndarray:
+    """Cubic-spline interpolation of rows of y, piece by piece between repeated instants.
+
+    Linear interpolation of an indirect solution onto a direct grid would add an O(h^2)
+    error of its own to the comparison; a switch stored twice splits the pieces.
+    """
+    cuts = np.concatenate([[0], np.nonzero(np.diff(t) == 0)[0] + 1, [t.size]])
+    out = np.zeros((y.shape[0], tq.size))
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        sel = (tq >= t[a]) & (tq <= t[b - 1])
+        if b - a >= 4:
+            out[:, sel] = CubicSpline(t[a:b], y[:, a:b], axis=1)(tq[sel])
+        elif b - a >= 2:
+            out[:, sel] = np.vstack([np.interp(tq[sel], t[a:b], row) for row in y[:, a:b]])
+    return out
+
+
+def _certificate_checks(runs: dict[str, MethodRun], prefix="") -> list[Check]:
+    out = []
+    for run in runs.values():
+        if run.certificate is not None:
+            out += [Check(prefix + c.name, c.method, c.value, c.tolerance, c.detail)
+                    for c in run.certificate.checks]  # fmt: skip
+        elif not run.success:
+            out.append(Check(prefix + "solved", run.name, 1.0, 0.0, run.status))
+    return out
+
+
+def _solve_single(problem, kind, names, intervals, progress, prefix=""):
+    direct = _direct_runs(problem, names, intervals, progress)
+    start = next((r for r in direct.values() if r.success), None)
+    if start is None and kind != "lq":
+        return direct, [Check(prefix + "solved", "direct", 1.0, 0.0, "no direct solution")]
+    indirect = _indirect_run(problem, kind, start, progress)
+    runs = {indirect.name: indirect, **direct}
+    t0 = time.perf_counter()
+    checks = _certificate_checks(runs, prefix) + _compare(problem, kind, indirect, direct, prefix)
+    return runs, checks, time.perf_counter() - t0
+
+
+def crosscheck_problem(
+    name: str,
+    *,
+    methods: tuple[str, ...] = DEFAULT_DIRECT,
+    intervals: int = INTERVALS,
+    progress: Callable[[str], None] = lambda s: None,
+) -> ProblemReport:
+    """Solve ``name`` from the catalogue every way and return the report."""
+    entry = catalogue.entry(name)
+    problem = entry.build()
+    report = ProblemReport(name, entry.kind)
+    start = time.perf_counter()
+    check_time = 0.0
+    if isinstance(problem, MultiPhaseProblem):
+        x0 = problem.phases[0].initial_state
+        total = {}
+        for k, phase in enumerate(problem.phases):
+            phase = phase.with_initial_state(x0)
+            kind = "bang-bang" if PMPSystem(phase).structure.affine_channels else "free-time"
+            progress(f" phase {k} ({phase.name})")
+            out = _solve_single(phase, kind, methods, intervals, progress, f"phase{k}.")
+            runs, checks = out[0], out[1]
+            check_time += out[2] if len(out) > 2 else 0.0
+            report.phases.append((phase.name, phase, runs))
+            report.checks += checks
+            for mname, run in runs.items():
+                agg = total.setdefault(mname, [])
+                agg.append(run)
+            ref = runs.get("shooting") or next(iter(runs.values()))
+            if ref.trajectory is None:
+                break
+            x0 = ref.trajectory.x[:, -1]
+        for mname, parts in total.items():
+            ok = all(p.success for p in parts) and len(parts) == len(problem.phases)
+            report.methods[mname] = MethodRun(
+                mname, "SOLVED" if ok else parts[-1].status, ok,
+                sum(p.cost for p in parts if p.cost is not None),
+                sum(p.final_time for p in parts if p.final_time is not None),
+                sum(p.solve_time for p in parts),
+            )  # fmt: skip
+    else:
+        out = _solve_single(problem, entry.kind, methods, intervals, progress)
+        report.methods = out[0]
+        report.checks = out[1]
+        check_time += out[2] if len(out) > 2 else 0.0
+        report.phases.append((problem.name, problem, report.methods))
+    report.check_time = check_time
+    report.solve_time = time.perf_counter() - start - check_time
+    return report
