@@ -60,6 +60,7 @@ class MethodRun:
     nu: np.ndarray | None = None
     certificate: Certificate | None = None
     result: object = None
+    recovered: object = None
 
     def summary(self) -> dict:
         return {
@@ -130,22 +131,47 @@ def _direct_runs(problem, names, intervals, progress, guess=None):
         method = DIRECT_METHODS[name](intervals)
         res, wall = _timed(lambda m=method: solve_direct(
             problem, m, initial_guess=guess, options=IpoptOptions(tol=1e-10)))  # fmt: skip
-        run = MethodRun(name, res.status.name, res.success, res.cost, res.final_time, wall,
-                        result=res)  # fmt: skip
-        if res.success:
-            rec = recover_costate(problem, res)
-            run.trajectory, run.nu = rec.trajectory, rec.nu
-            run.certificate = certify(problem, rec.trajectory, nu=rec.nu, method=name,
-                                      order=rec.order, control_order=rec.control_order,
-                                      solver_tolerance=1e-8, step=rec.step,
-                                      impulses=rec.impulses)  # fmt: skip
+        runs[name] = MethodRun(name, res.status.name, res.success, res.cost, res.final_time,
+                               wall, result=res)  # fmt: skip
         progress(f"  {name}: {res.status.name}, J = {res.cost:.8g}, {wall:.2f} s")
-        runs[name] = run
     return runs
 
 
-def _indirect_run(problem, kind, direct: MethodRun | None, progress) -> MethodRun:
-    """The indirect solution, started from the direct one where a start is needed."""
+def _recover(problem, run: MethodRun) -> None:
+    """Fill in a direct run's costate trajectory and nu from its multipliers."""
+    rec = recover_costate(problem, run.result)
+    run.trajectory, run.nu, run.recovered = rec.trajectory, rec.nu, rec
+
+
+def _certify(problem, run: MethodRun, singular_controls=None) -> None:
+    """Attach the PMP certificate to a run, with the orders of the method that produced it."""
+    if not run.success or run.trajectory is None:
+        return
+    if run.recovered is not None:  # a direct solution
+        rec = run.recovered
+        run.certificate = certify(problem, rec.trajectory, nu=rec.nu, method=run.name,
+                                  order=rec.order, control_order=rec.control_order,
+                                  solver_tolerance=1e-8, step=rec.step,
+                                  impulses=rec.impulses)  # fmt: skip
+    elif run.name == "riccati":  # the continuous closed loop: exact to the integrator
+        run.certificate = certify(problem, run.trajectory, method="riccati", order=np.inf,
+                                  solver_tolerance=1e-9)  # fmt: skip
+    elif run.name == "collocation":  # solve_bvp: fourth order, residual tolerance 1e-6
+        run.certificate = certify(problem, run.trajectory, nu=run.nu, method="collocation",
+                                  order=4, solver_tolerance=1e-6)  # fmt: skip
+    else:  # shooting: an adaptive integration of the extremal (rtol 1e-10), exact switches
+        pmp = PMPSystem(problem, singular_controls=singular_controls or None)
+        run.certificate = certify(problem, run.trajectory, nu=run.nu, method=run.name,
+                                  order=np.inf, solver_tolerance=1e-7, pmp=pmp)  # fmt: skip
+
+
+def _indirect_run(problem, kind, direct: MethodRun | None, progress) -> tuple[MethodRun, dict]:
+    """The indirect solution, started from the direct one where a start is needed.
+
+    Returns the run and the singular controls it was given (detected from the direct
+    solution's switching functions, never set by hand).
+    """
+    singular_controls: dict[int, float] = {}
     if kind == "lq":
         res, wall = _timed(lambda: solve_riccati(problem, hold=False, saturate=False))
         run = MethodRun(
@@ -159,15 +185,10 @@ def _indirect_run(problem, kind, direct: MethodRun | None, progress) -> MethodRu
             np.zeros(0),
             result=res,
         )
-        run.certificate = certify(problem, res.trajectory, method="riccati", order=np.inf,
-                                  solver_tolerance=1e-9)  # fmt: skip
     elif kind == "nonlinear":
         res, wall = _timed(lambda: solve_collocation(problem, initial_guess=direct.trajectory))
         run = MethodRun("collocation", res.status.name, res.success, res.cost, res.final_time,
                         wall, res.trajectory, res.nu, result=res)  # fmt: skip
-        if res.success:
-            run.certificate = certify(problem, res.trajectory, nu=res.nu, method="collocation",
-                                      order=4, solver_tolerance=1e-6)  # fmt: skip
     else:  # bang-bang or a free-time phase: shooting from the direct duals
         pmp = PMPSystem(problem)
         tr = direct.trajectory
@@ -178,13 +199,8 @@ def _indirect_run(problem, kind, direct: MethodRun | None, progress) -> MethodRu
             singular_controls=singular_controls or None, starts=1))  # fmt: skip
         run = MethodRun("shooting", res.status.name, res.success, res.cost, res.final_time,
                         wall, res.trajectory, res.nu, result=res)  # fmt: skip
-        if res.success:
-            run.certificate = certify(problem, res.trajectory, nu=res.nu, method="shooting",
-                                      order=np.inf, solver_tolerance=1e-7,
-                                      pmp=PMPSystem(problem, singular_controls=singular_controls
-                                                    or None))  # fmt: skip
     progress(f"  {run.name}: {run.status}, J = {run.cost:.8g}, {run.solve_time:.2f} s")
-    return run
+    return run, singular_controls
 
 
 def _compare(problem, kind, indirect: MethodRun, runs: dict[str, MethodRun], prefix=""):
@@ -262,15 +278,23 @@ def _certificate_checks(runs: dict[str, MethodRun], prefix="") -> list[Check]:
 
 
 def _solve_single(problem, kind, names, intervals, progress, prefix=""):
+    """Solve one phase every way; returns (runs, checks, time spent checking)."""
     direct = _direct_runs(problem, names, intervals, progress)
+    t0 = time.perf_counter()
+    for run in direct.values():
+        if run.success:
+            _recover(problem, run)
+    check_time = time.perf_counter() - t0
     start = next((r for r in direct.values() if r.success), None)
     if start is None and kind != "lq":
-        return direct, [Check(prefix + "solved", "direct", 1.0, 0.0, "no direct solution")]
-    indirect = _indirect_run(problem, kind, start, progress)
+        return direct, [Check(prefix + "solved", "direct", 1.0, 0.0, "no direct solution")], 0.0
+    indirect, singular = _indirect_run(problem, kind, start, progress)
     runs = {indirect.name: indirect, **direct}
     t0 = time.perf_counter()
+    for run in runs.values():
+        _certify(problem, run, singular if run is indirect else None)
     checks = _certificate_checks(runs, prefix) + _compare(problem, kind, indirect, direct, prefix)
-    return runs, checks, time.perf_counter() - t0
+    return runs, checks, check_time + time.perf_counter() - t0
 
 
 def crosscheck_problem(
@@ -293,9 +317,9 @@ def crosscheck_problem(
             phase = phase.with_initial_state(x0)
             kind = "bang-bang" if PMPSystem(phase).structure.affine_channels else "free-time"
             progress(f" phase {k} ({phase.name})")
-            out = _solve_single(phase, kind, methods, intervals, progress, f"phase{k}.")
-            runs, checks = out[0], out[1]
-            check_time += out[2] if len(out) > 2 else 0.0
+            runs, checks, spent = _solve_single(phase, kind, methods, intervals, progress,
+                                                f"phase{k}.")  # fmt: skip
+            check_time += spent
             report.phases.append((phase.name, phase, runs))
             report.checks += checks
             for mname, run in runs.items():
@@ -314,10 +338,9 @@ def crosscheck_problem(
                 sum(p.solve_time for p in parts),
             )  # fmt: skip
     else:
-        out = _solve_single(problem, entry.kind, methods, intervals, progress)
-        report.methods = out[0]
-        report.checks = out[1]
-        check_time += out[2] if len(out) > 2 else 0.0
+        report.methods, report.checks, check_time = _solve_single(
+            problem, entry.kind, methods, intervals, progress
+        )
         report.phases.append((problem.name, problem, report.methods))
     report.check_time = check_time
     report.solve_time = time.perf_counter() - start - check_time
