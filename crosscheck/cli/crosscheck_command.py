@@ -1,0 +1,133 @@
+"""``lander crosscheck [PROBLEM ...] [--method NAME ...] [--json] [--report DIR]``: the main job.
+
+Every catalogue problem (or the ones named) is solved indirectly and with each direct method,
+each solution is certified by the PMP conditions, and the direct solutions are compared with
+the indirect one. Exit code 0 when every check passes, 1 otherwise, 2 on bad arguments.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+from crosscheck import catalogue
+from crosscheck.output import OutputDir, print_table
+from crosscheck.runner import DEFAULT_DIRECT, DIRECT_METHODS, INTERVALS, crosscheck_problem
+
+COMMAND = "crosscheck"
+ORDER = 5
+HELP = (
+    "Solve each problem indirectly and directly, certify every answer by the PMP conditions "
+    "and compare them (the main job)."
+)
+COLUMNS = ["problem", "methods", "costs", "max cost gap", "max costate err", "H residual",
+           "transversality", "checks", "verdict"]  # fmt: skip
+
+
+def _problems() -> list[str]:
+    return [e.name for e in catalogue.entries() if e.kind in SUPPORTED_KINDS]
+
+
+SUPPORTED_KINDS = {"lq", "nonlinear", "bang-bang", "mission"}
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument(
+        "problems",
+        nargs="*",
+        metavar="PROBLEM",
+        help="catalogue problems (default: every supported one; see lander list)",
+    )
+    parser.add_argument(
+        "--method",
+        nargs="+",
+        dest="methods",
+        metavar="NAME",
+        default=list(DEFAULT_DIRECT),
+        help=f"direct methods, any of: {', '.join(DIRECT_METHODS)} "
+        f"(default: {' '.join(DEFAULT_DIRECT)})",
+    )
+    parser.add_argument(
+        "--intervals",
+        type=int,
+        default=INTERVALS,
+        help=f"intervals of each transcription (default {INTERVALS})",
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print a JSON list, one record per problem"
+    )
+    parser.add_argument(
+        "--report", metavar="DIR", help="write report.html (figures embedded) into DIR"
+    )
+
+
+def _worst(checks, key):
+    vals = [(c.value, c.tolerance) for c in checks if c.name.split(".")[-1] in key]
+    if not vals:
+        return "-"
+    v, t = max(vals, key=lambda p: p[0] / max(p[1], 1e-300))
+    return f"{v:.1e} (tol {t:.0e})"
+
+
+def _row(rep) -> list:
+    methods = list(rep.methods)
+    costs = " / ".join(f"{m.cost:.8g}" if m.cost is not None else "-" for m in rep.methods.values())
+    n_pass = sum(c.passed for c in rep.checks)
+    return [
+        rep.problem, " / ".join(methods), costs,
+        _worst(rep.checks, {"cost_gap"}), _worst(rep.checks, {"costate_error"}),
+        _worst(rep.checks, {"hamiltonian_constant", "free_time_hamiltonian"}),
+        _worst(rep.checks, {"transversality"}), f"{n_pass}/{len(rep.checks)}",
+        "pass" if rep.passed else "FAIL",
+    ]  # fmt: skip
+
+
+def run(args) -> int:
+    available = _problems()
+    names = args.problems or available
+    unknown = [n for n in names if n not in catalogue.names()]
+    unsupported = [n for n in names if n in catalogue.names() and n not in available]
+    bad_methods = [m for m in args.methods if m not in DIRECT_METHODS]
+    for label, bad in (("unknown problem(s)", unknown), ("no crosscheck yet for", unsupported),
+                       ("unknown method(s)", bad_methods)):  # fmt: skip
+        if bad:
+            print(f"lander crosscheck: error: {label} {', '.join(bad)}", file=sys.stderr)
+            return 2
+    if args.intervals < 4:
+        print("lander crosscheck: error: --intervals must be >= 4", file=sys.stderr)
+        return 2
+    reports = []
+    start = time.perf_counter()
+    for k, name in enumerate(names, 1):
+        print(f"[{k}/{len(names)}] {name} ...", file=sys.stderr, flush=True)
+        rep = crosscheck_problem(name, methods=tuple(args.methods), intervals=args.intervals)
+        reports.append(rep)
+        print(f"[{k}/{len(names)}] {name}: {'pass' if rep.passed else 'FAIL'} "
+              f"(solve {rep.solve_time:.2f} s, checks {rep.check_time:.2f} s)",
+              file=sys.stderr, flush=True)  # fmt: skip
+    total = time.perf_counter() - start
+    rows = [_row(r) for r in reports]
+    if args.json:
+        print(json.dumps([r.as_dict() for r in reports], indent=1, default=float))
+    else:
+        solve = sum(r.solve_time for r in reports)
+        check = sum(r.check_time for r in reports)
+        print_table("lander crosscheck: indirect vs direct, each certified by PMP", COLUMNS, rows,
+                    [f"total {total:.1f} s: solving {solve:.1f} s, certifying and comparing "
+                     f"{check:.2f} s (ratio {check / max(solve, 1e-9):.3f})",
+                     "values are relative; each tolerance is derived from the method's order "
+                     "and mesh (see crosscheck.certificate)"])  # fmt: skip
+        for rep in reports:
+            for c in rep.checks:
+                if not c.passed:
+                    print(f"  FAIL {rep.problem}: {c.name} [{c.method}] {c.value:.3e} > "
+                          f"{c.tolerance:.3e}")  # fmt: skip
+    if args.report:
+        from crosscheck.report import html_page
+
+        out = OutputDir(args.report)
+        path = out.target("report.html")
+        path.write_text(html_page(reports, rows, COLUMNS))
+        print(f"report: {path}", file=sys.stderr)
+    return 0 if all(r.passed for r in reports) else 1

@@ -1,0 +1,159 @@
+"""Figures and a self-contained HTML page for ``lander crosscheck --report DIR``."""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from crosscheck.compare import switching_times  # noqa: E402
+from indirect import PMPSystem, evaluate_on_grid  # noqa: E402
+
+__all__ = ["problem_figures", "html_page"]
+
+
+def _png(fig) -> str:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90, bbox_inches="tight")
+    plt.close(fig)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def _runs_with_costate(runs):
+    return {
+        k: r
+        for k, r in runs.items()
+        if r.trajectory is not None and r.trajectory.costate is not None
+    }
+
+
+def problem_figures(report) -> list[tuple[str, str]]:
+    """(caption, base64 PNG) for each phase: costates, H(t), switching functions, states."""
+    out = []
+    for name, problem, runs in report.phases:
+        runs = _runs_with_costate(runs)
+        if not runs:
+            continue
+        first = next(iter(runs.values())).trajectory
+        n = problem.n_x
+        cols = 4 if n > 4 else n
+        rows = int(np.ceil(n / cols))
+        fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 2.3 * rows), squeeze=False)
+        for i, ax in enumerate(axes.flat):
+            if i >= n:
+                ax.axis("off")
+                continue
+            for label, run in runs.items():
+                tr = run.trajectory
+                style = "-" if run.recovered is None else "--"
+                ax.plot(tr.t, tr.costate[i], style, label=label, lw=1.2)
+            label = first.state_names[i] if first.state_names else f"x{i}"
+            ax.set_title(f"p_{label}", fontsize=9)
+            ax.grid(alpha=0.3)
+        axes.flat[0].legend(fontsize=7)
+        fig.suptitle(f"{name}: costates, indirect (solid) vs recovered from the NLP duals (dashed)")
+        fig.tight_layout()
+        out.append((f"{name}: costates", _png(fig)))
+
+        fig, ax = plt.subplots(figsize=(6, 3))
+        pmp = PMPSystem(problem)
+        pv = problem.parameter_values
+        for label, run in runs.items():
+            tr = run.trajectory
+            H = evaluate_on_grid(pmp.H, tr.t, tr.x, tr.u, tr.costate, pv)[0].ravel()
+            ax.plot(tr.t, H, label=label)
+        ax.set_xlabel("t [s]")
+        ax.set_ylabel("H")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+        ax.set_title(f"{name}: Hamiltonian along each solution")
+        fig.tight_layout()
+        out.append((f"{name}: Hamiltonian", _png(fig)))
+
+        if pmp.structure.affine_channels:
+            fig, ax = plt.subplots(figsize=(6, 3))
+            for label, run in runs.items():
+                tr = run.trajectory
+                S = evaluate_on_grid(pmp.switching, tr.t, tr.x, tr.costate, pv)[0]
+                for k, ch in enumerate(pmp.structure.affine_channels):
+                    cname = tr.control_names[ch] if tr.control_names else f"u{ch}"
+                    ax.plot(tr.t, S[k], label=f"{label}: S_{cname}")
+                sw = switching_times(problem, tr, pmp)
+                for ts in sw.values():
+                    for t_s in ts:
+                        ax.axvline(t_s, color="k", ls=":", lw=0.8)
+            ax.axhline(0, color="k", lw=0.5)
+            ax.set_xlabel("t [s]")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=7)
+            ax.set_title(f"{name}: switching functions (dotted: switches found)")
+            fig.tight_layout()
+            out.append((f"{name}: switching functions", _png(fig)))
+
+        fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 2.3 * rows), squeeze=False)
+        for i, ax in enumerate(axes.flat):
+            if i >= n:
+                ax.axis("off")
+                continue
+            for label, run in runs.items():
+                ax.plot(run.trajectory.t, run.trajectory.x[i], label=label, lw=1.2)
+            label = first.state_names[i] if first.state_names else f"x{i}"
+            ax.set_title(label, fontsize=9)
+            ax.grid(alpha=0.3)
+        axes.flat[0].legend(fontsize=7)
+        fig.suptitle(f"{name}: states")
+        fig.tight_layout()
+        out.append((f"{name}: states", _png(fig)))
+    return out
+
+
+def html_page(reports, summary_rows, columns) -> str:
+    """One self-contained page: the summary table, then per problem its checks and figures."""
+    esc = html.escape
+    parts = [
+        "<!doctype html><html><head><meta charset='utf-8'><title>lander crosscheck</title>",
+        "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:"
+        "collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;text-align:right}"
+        ".fail{background:#fdd}.pass{background:#dfd}img{max-width:100%}</style></head><body>",
+        "<h1>lander crosscheck</h1><p>Each problem solved indirectly (PMP) and directly (NLP), "
+        "each solution certified by the PMP conditions and compared with the other. Costates "
+        "of direct solutions are recovered from the NLP multipliers.</p><table><tr>",
+        "".join(f"<th>{esc(c)}</th>" for c in columns),
+        "</tr>",
+    ]
+    for row in summary_rows:
+        cls = "pass" if row[-1] == "pass" else "fail"
+        parts.append(
+            f"<tr class='{cls}'>" + "".join(f"<td>{esc(str(v))}</td>" for v in row) + "</tr>"
+        )
+    parts.append("</table>")
+    for rep in reports:
+        verdict = "passed" if rep.passed else "FAILED"
+        parts.append(f"<h2>{esc(rep.problem)} ({esc(rep.kind)}): {verdict}</h2>")
+        parts.append("<table><tr><th>method</th><th>status</th><th>cost</th><th>final time</th>"
+                     "<th>solve time [s]</th></tr>")  # fmt: skip
+        for name, m in rep.methods.items():
+            parts.append(
+                f"<tr><td>{esc(name)}</td><td>{esc(m.status)}</td><td>{m.cost:.10g}</td>"
+                f"<td>{(m.final_time or 0):.6g}</td><td>{m.solve_time:.3f}</td></tr>"
+            )
+        parts.append("</table><p></p><table><tr><th>check</th><th>method</th><th>value</th>"
+                     "<th>tolerance</th><th>verdict</th></tr>")  # fmt: skip
+        for c in rep.checks:
+            cls = "pass" if c.passed else "fail"
+            parts.append(
+                f"<tr class='{cls}'><td>{esc(c.name)}</td><td>{esc(c.method)}</td>"
+                f"<td>{c.value:.3e}</td><td>{c.tolerance:.3e}</td>"
+                f"<td>{'pass' if c.passed else 'FAIL'}</td></tr>"
+            )
+        parts.append("</table>")
+        for caption, png in problem_figures(rep):
+            parts.append(f"<h3>{esc(caption)}</h3><img src='data:image/png;base64,{png}'>")
+    parts.append("</body></html>")
+    return "\n".join(parts)
