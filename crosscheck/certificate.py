@@ -270,15 +270,16 @@ def certify(
         # a node that straddles a switch is not a violation of the sign condition.
         interior = ~(at_hi | at_lo)
         kkt[affine] = np.where(interior[affine], 0.0, kkt[affine])
-    checks.append(
-        Check(
-            "stationarity",
-            method,
-            float(np.max(kkt)) / scale_Hu,
-            tol(err_control),
-            "box-KKT residual of dH/du / max|dH/du|",
+    if "supplied" not in pmp.structure.kinds:  # not a box: control_minimality says it all
+        checks.append(
+            Check(
+                "stationarity",
+                method,
+                float(np.max(kkt)) / scale_Hu,
+                tol(err_control),
+                "box-KKT residual of dH/du / max|dH/du|",
+            )
         )
-    )
 
     # -- transversality ------------------------------------------------------------------
     tf, xf, pf = float(t[-1]), x[:, -1], lam[:, -1]

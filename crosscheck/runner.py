@@ -107,9 +107,9 @@ def _err_model(h: float, rho: float, q: float) -> float:
     return (h * rho) ** q / math.gamma(q + 2.0)
 
 
-def _rate(problem: OptimalControlProblem, traj: Trajectory) -> float:
+def _rate(problem: OptimalControlProblem, traj: Trajectory, pmp: PMPSystem | None = None) -> float:
     """Largest eigenvalue modulus of the canonical Jacobian over samples, at least 1/T."""
-    pmp = PMPSystem(problem)
+    pmp = pmp or PMPSystem(problem)
     idx = np.unique(np.linspace(0, traj.t.size - 1, 11).astype(int))
     rho = 1.0 / (traj.tf - traj.t[0])
     for k in idx:
@@ -137,9 +137,9 @@ def _direct_runs(problem, names, intervals, progress, guess=None):
     return runs
 
 
-def _recover(problem, run: MethodRun) -> None:
+def _recover(problem, run: MethodRun, bang_bang: bool | None = None) -> None:
     """Fill in a direct run's costate trajectory and nu from its multipliers."""
-    rec = recover_costate(problem, run.result)
+    rec = recover_costate(problem, run.result, bang_bang=bang_bang)
     run.trajectory, run.nu, run.recovered = rec.trajectory, rec.nu, rec
 
 
@@ -307,6 +307,8 @@ def crosscheck_problem(
     """Solve ``name`` from the catalogue every way and return the report."""
     entry = catalogue.entry(name)
     problem = entry.build()
+    if entry.kind == "convex":
+        return _crosscheck_convex(name, problem, methods, intervals, progress)
     report = ProblemReport(name, entry.kind)
     start = time.perf_counter()
     check_time = 0.0
@@ -344,4 +346,130 @@ def crosscheck_problem(
         report.phases.append((problem.name, problem, report.methods))
     report.check_time = check_time
     report.solve_time = time.perf_counter() - start - check_time
+    return report
+
+
+def _crosscheck_convex(name, problem, methods, intervals, progress) -> ProblemReport:
+    """Convex landing: LCVX against the NLP of the same problem, costates from the SOCP duals.
+
+    The SOCP solution (tf searched) fixes tf; `to_ocp(tf)` goes through the transcriptions
+    from the LCVX trajectory; every solution is certified with the annulus minimiser, and the
+    max-min-max thrust structure is read off both costates. The glide slope touches the
+    trajectory, where PMP needs state-constraint junctions that shooting does not model, so
+    the indirect solution is computed on the same problem without the glide slope, against
+    LCVX on that problem.
+    """
+    from dataclasses import replace
+
+    from crosscheck.convex import shoot_from_socp, socp_costate, thrust_switches
+    from guidance.convex import solve_lcvx
+
+    report = ProblemReport(name, "convex")
+    wet = problem.vehicle.wet_mass
+    lc, wall = _timed(lambda: solve_lcvx(problem))
+    progress(f"  lcvx: {lc.status.name}, fuel {lc.fuel} kg, tf {lc.final_time} s, {wall:.2f} s")
+    report.methods["lcvx"] = lc_run = MethodRun("lcvx", lc.status.name, lc.success, lc.fuel,
+                                                lc.final_time, wall, result=lc)  # fmt: skip
+    if not lc.success:
+        report.checks.append(Check("solved", "lcvx", 1.0, 0.0, lc.message))
+        return report
+    ocp = problem.to_ocp(lc.final_time)
+    direct = _direct_runs(ocp, methods, intervals, progress, guess=lc.trajectory)
+    for run in direct.values():
+        run.cost = None if run.cost is None else wet + run.cost  # fuel = m_wet - m(tf)
+        report.methods[run.name] = run
+
+    variant = replace(problem, glide_slope_deg=None)
+    lc2, wall2 = _timed(lambda: solve_lcvx(variant))
+    t0 = time.perf_counter()
+    socp2 = socp_costate(variant, lc2) if lc2.success else None
+    check_time = time.perf_counter() - t0
+    shot = None
+    if socp2 is not None:
+        ocp2 = variant.to_ocp(lc2.final_time)
+        (res, eps), wall3 = _timed(lambda: shoot_from_socp(variant, ocp2, socp2))
+        shot = MethodRun("shooting (no glide slope)", res.status.name, res.success,
+                         None if res.cost is None else wet + res.cost, res.final_time,
+                         wall3, res.trajectory, res.nu, result=res)  # fmt: skip
+        report.methods["lcvx (no glide slope)"] = MethodRun(
+            "lcvx (no glide slope)", lc2.status.name, lc2.success, lc2.fuel, lc2.final_time,
+            wall2, socp2, result=lc2)  # fmt: skip
+        report.methods[shot.name] = shot
+        progress(f"  {shot.name}: {shot.status}, fuel {shot.cost} kg (smoothing to {eps:g})")
+
+    t0 = time.perf_counter()
+    pmp = PMPSystem(ocp, minimiser=problem.thrust_minimiser())
+    socp = socp_costate(problem, lc)
+    lc_run.trajectory = socp
+    n_socp = socp.t.size - 1
+    h_socp = lc.final_time / n_socp
+    rho = _rate(ocp, socp, pmp)
+    # the SOCP holds its control (first order with the switches) and its costate comes from
+    # the discrete duals: order 1 throughout
+    lc_run.certificate = certify(ocp, socp, method="lcvx", order=1, control_order=1,
+                                 solver_tolerance=1e-7, pmp=pmp, step=h_socp)  # fmt: skip
+    checks = list(_certificate_checks({"lcvx": lc_run}))
+    tol_fuel = SAFETY * _err_model(h_socp, rho, 1.0) + 1e-8
+    times_socp, pattern_socp = thrust_switches(problem, socp)
+    checks.append(Check("thrust_structure", "lcvx", 0.0 if pattern_socp == "max-min-max" else 1.0,
+                        0.5, f"{pattern_socp} (A&P: max-min-max)"))  # fmt: skip
+    for run in direct.values():
+        if not run.success:
+            checks.append(Check("solved", run.name, 1.0, 0.0, run.status))
+            continue
+        _recover(ocp, run, bang_bang=True)  # the thrust magnitude is bang-bang
+        rec = run.recovered
+        run.certificate = certify(ocp, rec.trajectory, nu=rec.nu, method=run.name,
+                                  order=rec.order, control_order=rec.control_order,
+                                  solver_tolerance=1e-8, pmp=pmp, step=rec.step,
+                                  impulses=rec.impulses)  # fmt: skip
+        checks += _certificate_checks({run.name: run})
+        checks.append(Check("cost_gap", run.name, relative_gap(lc.fuel, run.cost), tol_fuel,
+                            "|fuel_direct - fuel_lcvx| / fuel"))  # fmt: skip
+        ref = _cubic(rec.trajectory.t, rec.trajectory.costate, socp.t)
+        err = float(np.max(np.abs(socp.costate - ref)) / np.max(np.abs(ref)))
+        checks.append(
+            Check(
+                "costate_error",
+                run.name,
+                err,
+                SAFETY * _err_model(h_socp, rho, 1.0) + 1e-7,
+                f"max|p_lcvx - p_{run.name}| / max|p| (SOCP duals vs NLP duals)",
+            )
+        )
+        times, pattern = thrust_switches(problem, rec.trajectory)
+        gap = (max(abs(a - b) for a, b in zip(times, times_socp)) / lc.final_time
+               if pattern == pattern_socp else 1.0)  # fmt: skip
+        checks.append(Check("switch_times", run.name, gap, tol_fuel + 2 * h_socp / lc.final_time,
+                            f"{pattern}: max |t_s - t_s(lcvx)| / tf"))  # fmt: skip
+    if shot is not None:
+        if shot.success:
+            checks.append(
+                Check(
+                    "cost_gap",
+                    shot.name,
+                    relative_gap(lc2.fuel, shot.cost),
+                    SAFETY * _err_model(lc2.final_time / n_socp, rho, 1.0) + 1e-8,
+                    "|fuel_shooting - fuel_lcvx| / fuel, without glide slope",
+                )
+            )
+            ref = _cubic(shot.trajectory.t, shot.trajectory.costate, socp2.t)
+            err = float(np.max(np.abs(socp2.costate - ref)) / np.max(np.abs(ref)))
+            checks.append(
+                Check(
+                    "costate_error",
+                    shot.name,
+                    err,
+                    SAFETY * _err_model(lc2.final_time / n_socp, rho, 1.0) + 1e-7,
+                    "max|p_lcvx - p_shooting| / max|p|, without glide slope",
+                )
+            )
+        else:
+            checks.append(Check("solved", shot.name, 1.0, 0.0, shot.status))
+    report.checks = checks
+    report.phases.append((name, ocp, {k: v for k, v in report.methods.items()
+                                      if k in ("lcvx", *direct)}))  # fmt: skip
+    report.check_time = check_time + time.perf_counter() - t0
+    report.solve_time = (wall + wall2 + sum(r.solve_time for r in direct.values())
+                         + (shot.solve_time if shot else 0.0))  # fmt: skip
     return report

@@ -37,6 +37,10 @@ from ocp.problem import FixedTime, OptimalControlProblem, TargetState
 
 __all__ = ["PoweredDescentProblem", "OBJECTIVES"]
 
+# [m] Smoothing of the glide-slope norm in `PoweredDescentProblem.to_ocp`: moves the cone by
+# at most cot(gs) * 1e-3 m (7e-5 m at 86 deg) and makes its derivative exist at the apex.
+GLIDE_SLOPE_SMOOTHING = 1e-3
+
 OBJECTIVES = ("min-fuel", "min-error")
 
 
@@ -173,6 +177,42 @@ class PoweredDescentProblem:
         return self.tf_bracket if self.tf_bracket is not None else self.paper_bracket
 
     # -- the same physics as a general optimal control problem -----------------------------
+    def thrust_minimiser(self, smoothing: float = 0.0):
+        """Pointwise minimiser of H over the thrust annulus, for the indirect side.
+
+        With ``H = L + lam_r^T v + lam_v^T (g + T/m + ...) - lam_m alpha ||T||`` the thrust
+        direction is ``-lam_v / ||lam_v||`` (the primer vector) and its magnitude
+        ``rho2`` where the switching function ``S = -||lam_v|| / m - alpha lam_m`` is negative,
+        ``rho1`` where it is positive: the max-min-max structure of A&P 2007, Sec. III.
+        Returns ``minimiser(t, x, lam, p) -> T`` for `indirect.PMPSystem` (states of
+        `to_ocp`: ``[r, v, m]``). ``smoothing`` eps > 0 replaces the bang-bang magnitude by
+        ``mid - half tanh(S / eps)`` (a homotopy toward eps -> 0 for shooting).
+        """
+        veh = self.vehicle
+        if not (np.isfinite(smoothing) and smoothing >= 0):
+            raise ProblemDefinitionError("smoothing", "a finite eps >= 0", smoothing)
+
+        def minimiser(t, x, lam, p):
+            lam_v = lam[IX3.v1 : IX3.v3 + 1]
+            norm = ca.sqrt(ca.sumsqr(lam_v) + 1e-300)
+            S = -norm / x[IX3.m] - veh.alpha * lam[IX3.m]
+            if smoothing > 0:
+                mid = 0.5 * (veh.thrust_max + veh.thrust_min)
+                half = 0.5 * (veh.thrust_max - veh.thrust_min)
+                magnitude = mid - half * ca.tanh(S / smoothing)
+            else:
+                magnitude = ca.if_else(S < 0, veh.thrust_max, veh.thrust_min)
+            return -magnitude * lam_v / norm
+
+        return minimiser
+
+    def switching_function(self):
+        """``S(x, lam) = -||lam_v|| / m - alpha lam_m`` as a CasADi Function of (x, lam)."""
+        x = ca.SX.sym("x", len(IX3))
+        lam = ca.SX.sym("lam", len(IX3))
+        S = -ca.norm_2(lam[IX3.v1 : IX3.v3 + 1]) / x[IX3.m] - self.vehicle.alpha * lam[IX3.m]
+        return ca.Function("S_thrust", [x, lam], [S])
+
     def to_ocp(self, tf: float | None = None) -> OptimalControlProblem:
         """This problem as an `OptimalControlProblem` with fixed final time ``tf`` [s].
 
@@ -180,7 +220,9 @@ class PoweredDescentProblem:
         ``-m(tf)`` (minimum fuel); terminal target ``r(tf) = q, v(tf) = 0``; path constraints
         ``g <= 0`` named ``thrust_min`` (rho1 - ||T||), ``thrust_max`` (||T|| - rho2),
         ``mass_min`` (m_dry - m), and, when enabled, ``glide_slope``
-        (cot(gs) ||S (r - q)|| - e1.(r - q)), ``pointing`` (||T|| cos(theta_p) - e1.T) and
+        (cot(gs) ||S (r - q)||_eps - e1.(r - q), the lateral norm smoothed as
+        ``sqrt(d^2 + eps^2) - eps`` with eps = `GLIDE_SLOPE_SMOOTHING`, within cot(gs) eps of the
+        cone everywhere and exact at the apex), ``pointing`` (||T|| cos(theta_p) - e1.T) and
         ``speed`` (||v|| - V_max). This is the min-fuel problem; for ``"min-error"`` the
         target here is the nominal q.
         """
@@ -196,7 +238,11 @@ class PoweredDescentProblem:
         names = ["thrust_min", "thrust_max", "mass_min"]
         if self.glide_slope_deg is not None:
             cot = 1.0 / np.tan(np.deg2rad(self.glide_slope_deg))
-            g.append(cot * ca.norm_2(r[1:3]) - r[0])
+            # ||S (r - q)|| smoothed at the apex: the plain norm has no derivative there, and
+            # the NLP evaluates this constraint at the final node, where r = q (NaN Jacobian).
+            eps = GLIDE_SLOPE_SMOOTHING
+            lateral = ca.sqrt(ca.sumsqr(r[1:3]) + eps**2) - eps
+            g.append(cot * lateral - r[0])
             names.append("glide_slope")
         if self.pointing_deg is not None:
             g.append(tn * np.cos(np.deg2rad(self.pointing_deg)) - T[IU3.T1])

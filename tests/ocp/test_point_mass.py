@@ -100,7 +100,9 @@ def test_to_ocp_has_the_same_dynamics_and_constraints(r, v, m, T):
     np.testing.assert_allclose(g["thrust_max"], tn - 13258.177079923, rtol=1e-9)
     np.testing.assert_allclose(g["mass_min"], 1505 - m)
     gs = np.hypot(r[1], r[2]) / np.tan(np.radians(86)) - r[0]
-    np.testing.assert_allclose(g["glide_slope"], gs, atol=1e-9)
+    # Source: the cone's definition; to_ocp smooths the lateral norm by eps = 1e-3 m, which
+    # moves g by at most cot(86 deg) * eps = 7e-5 m (ocp.landing.GLIDE_SLOPE_SMOOTHING).
+    np.testing.assert_allclose(g["glide_slope"], gs, atol=np.tan(np.radians(4)) * 1e-3)
     np.testing.assert_allclose(g["pointing"], tn * 0.5 - T[IU3.T1], rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(g["speed"], np.linalg.norm(v) - 150, atol=1e-9)
     # terminal cost -m(tf), target r = q, v = 0, x(0) = [r0, v0, m_wet]

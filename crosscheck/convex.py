@@ -1,0 +1,105 @@
+"""The convex landing side of the crosscheck: costates from the SOCP duals, the PMP thrust
+structure, and the same problem through the NLP and through shooting.
+
+SOCP duals to costates. `guidance.convex` solves A&P's P4 in scaled log-mass variables
+``x~ = (r / L, v / V, z - ln m_wet)``, ``z = ln m``, with objective ``J~ = -(z_N - ln m_wet)``;
+``-duals["dynamics"][:, k]`` is the scaled discrete costate at node k+1 and
+``-duals["initial"]`` the one at node 0 (`guidance.convex.results`). The to_ocp problem has
+states ``(r, v, m)`` and cost ``J = -m(tf) = -m_wet exp(-J~)``. Along the optimum
+``V = -m_N`` and ``V~ = -(ln m_N - ln m_wet)``, so ``dV/dx = m_N dV~/dx``; undoing the scaling
+(``p = p~ / D``) and the change of variables (``p_m = p_z dz/dm = p_z / m``)::
+
+    p_r = m_N p~_r / L,    p_v = m_N p~_v / V,    p_m = m_N p~_z / m(t).
+
+The last relation holds for the exact problem but not for P4: A&P replace the thrust bounds
+``rho e^{-z}`` by Taylor expansions about a reference profile z0(t) (first order for the upper
+bound, second order for the lower), so an active bound feeds the z-dual with the slope of the
+approximation, off by O(z - z0) on the max-thrust arcs (a factor ~5 at t = 0 in the Mars
+example) and only O((z - z0)^2) on the min-thrust arc. The trajectory is unaffected (the
+relaxation is lossless), but the z-dual is not the mass costate there. `socp_costate`
+therefore keeps the SOCP's p_r, p_v and rebuilds p_m from the exact adjoint equation,
+``dp_m/dt = -dH/dm = p_v . T / m^2``, integrated back from its transversality value
+``p_m(tf) = dphi/dm = -1``; the raw dual-based p_m is kept in ``meta["p_m_from_duals"]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ocp.landing import PoweredDescentProblem
+from ocp.models.point_mass import IX3
+from ocp.trajectory import Trajectory
+
+__all__ = ["socp_costate", "thrust_switches", "SMOOTHING_PATH", "shoot_from_socp"]
+
+# Homotopy on the thrust switching function S (~1e-3 in the Mars example): each eps starts
+# from the previous solution; the last is small enough that the fuel has settled (5e-4 kg
+# between 1e-6 and 3e-7), while the exact bang-bang right-hand side defeats Newton's method.
+SMOOTHING_PATH = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7)
+
+
+def socp_costate(problem: PoweredDescentProblem, result) -> Trajectory:
+    """The LCVX solution with its costate in the library convention, for `to_ocp`'s states.
+
+    Parameters
+    ----------
+    problem : PoweredDescentProblem
+    result : guidance.convex.LcvxResult
+        A solved minimum-fuel (P4) result carrying ``duals`` and ``dual_scaling``.
+    """
+    tr = result.trajectory
+    sc = result.dual_scaling
+    D = np.array([sc["L"]] * 3 + [sc["V"]] * 3 + [1.0])
+    p_scaled = np.column_stack([-np.asarray(result.duals["initial"]), -result.duals["dynamics"]])
+    m = tr.x[IX3.m]
+    m_N = m[-1]
+    lam = m_N * p_scaled / D[:, None]
+    from_duals = m_N * p_scaled[IX3.m] / m
+    # dp_m/dt = p_v . T / m^2, from p_m(tf) = -1 backwards (trapezoid on the SOCP grid)
+    rate = np.einsum("it,it->t", lam[IX3.v1 : IX3.v3 + 1], tr.u) / m**2
+    tail = np.concatenate(
+        [[0.0], np.cumsum(0.5 * np.diff(tr.t)[::-1] * (rate[1:] + rate[:-1])[::-1])]
+    )
+    lam[IX3.m] = -1.0 - tail[::-1]
+    return Trajectory(
+        t=tr.t, x=tr.x, u=tr.u, costate=lam, state_names=tr.state_names,
+        control_names=tr.control_names, state_units=tr.state_units,
+        control_units=tr.control_units, meta={"p_m_from_duals": from_duals},
+    )  # fmt: skip
+
+
+def thrust_switches(problem: PoweredDescentProblem, traj: Trajectory) -> tuple[list[float], str]:
+    """Zero crossings of the thrust switching function and the structure they imply.
+
+    Returns the switch times and a pattern such as ``"max-min-max"`` (the magnitude on each
+    arc: ``max`` where S < 0, ``min`` where S > 0).
+    """
+    S = np.array(problem.switching_function().map(traj.t.size)(traj.x, traj.costate)).ravel()
+    sign = np.sign(S)
+    arcs = [sign[0]]
+    times = []
+    for k in range(1, S.size):
+        if sign[k] != 0 and sign[k] != arcs[-1]:
+            times.append(float(traj.t[k - 1] - S[k - 1] * (traj.t[k] - traj.t[k - 1])
+                               / (S[k] - S[k - 1])))  # fmt: skip
+            arcs.append(sign[k])
+    return times, "-".join("max" if a < 0 else "min" for a in arcs)
+
+
+def shoot_from_socp(problem: PoweredDescentProblem, ocp, costate: Trajectory):
+    """Indirect shooting on ``ocp`` started from the SOCP costate, by smoothing continuation.
+
+    Returns the last `indirect.ShootingResult` (its ``meta`` records the path) or the first
+    failure.
+    """
+    from indirect import solve_shooting
+
+    p0, nu = costate.costate[:, 0], costate.costate[: IX3.v3 + 1, -1]
+    res = None
+    for eps in SMOOTHING_PATH:
+        res = solve_shooting(ocp, initial_costate=p0, nu=nu,
+                             minimiser=problem.thrust_minimiser(smoothing=eps))  # fmt: skip
+        if not res.success:
+            return res, eps
+        p0, nu = res.initial_costate, res.nu
+    return res, SMOOTHING_PATH[-1]
