@@ -1,0 +1,81 @@
+"""Convex landing in the crosscheck: SOCP duals as costates, structure, agreement."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from crosscheck import catalogue
+from crosscheck.convex import socp_costate, thrust_switches
+from crosscheck.costate import recover_costate
+from crosscheck.runner import crosscheck_problem
+from guidance.convex import solve_lcvx
+from guidance.direct import HermiteSimpson, IpoptOptions, solve_direct
+from ocp.models.point_mass import IX3
+
+
+@pytest.fixture(scope="module")
+def mars():
+    problem = catalogue.get("mars-min-fuel")
+    lcvx = solve_lcvx(problem)
+    ocp = problem.to_ocp(lcvx.final_time)
+    direct = solve_direct(ocp, HermiteSimpson(100), initial_guess=lcvx.trajectory,
+                          options=IpoptOptions(tol=1e-10))  # fmt: skip
+    return problem, lcvx, ocp, direct
+
+
+def test_socp_costate_matches_the_nlp_costate(mars):
+    problem, lcvx, ocp, direct = mars
+    socp = socp_costate(problem, lcvx)
+    rec = recover_costate(ocp, direct, bang_bang=True).trajectory
+    ref = np.vstack([np.interp(socp.t, rec.t, row) for row in rec.costate])
+    # position and velocity costates from the duals, the mass costate rebuilt: all within
+    # the first-order accuracy of the N = 50 SOCP (h / tf = 2 %)
+    err = np.abs(socp.costate - ref).max(axis=1) / np.abs(ref).max(axis=1)
+    assert np.all(err[[IX3.r1, IX3.r3, IX3.v1, IX3.v3]] < 0.05), err
+    assert err[IX3.m] < 0.02, err
+    # transversality of the free final mass: p_m(tf) = dphi/dm = -1 (phi = -m(tf))
+    assert socp.costate[IX3.m, -1] == pytest.approx(-1.0)
+
+
+def test_raw_z_dual_is_not_the_mass_costate_on_the_max_thrust_arc(mars):
+    """Why p_m is rebuilt: the linearised upper thrust bound carries the wrong z-slope."""
+    problem, lcvx, ocp, direct = mars
+    socp = socp_costate(problem, lcvx)
+    raw = socp.meta["p_m_from_duals"]
+    rec = recover_costate(ocp, direct, bang_bang=True).trajectory
+    p_m = np.interp(socp.t, rec.t, rec.costate[IX3.m])
+    times, _ = thrust_switches(problem, socp)
+    first_arc = socp.t < times[0]
+    last_arc = socp.t > times[1]
+    assert np.max(np.abs(raw[first_arc] - p_m[first_arc])) > 1.0  # far off (factor ~5)
+    mid = ~first_arc & ~last_arc  # min-thrust arc: the second-order bound is close
+    assert np.max(np.abs(raw[mid] - p_m[mid]) / np.abs(p_m[mid])) < 0.01
+
+
+def test_thrust_is_max_min_max_from_both_costates(mars):
+    problem, lcvx, ocp, direct = mars
+    # Source: A&P 2007, Sec. III: the optimal thrust magnitude is max-min-max.
+    assert thrust_switches(problem, socp_costate(problem, lcvx))[1] == "max-min-max"
+    rec = recover_costate(ocp, direct, bang_bang=True).trajectory
+    assert thrust_switches(problem, rec)[1] == "max-min-max"
+    # the LCVX thrust follows the structure the costates predict: near rho2 on the first and
+    # last arcs, near rho1 between (A&P's bounds are conservative: slightly inside)
+    socp = socp_costate(problem, lcvx)
+    (t1, t2), _ = thrust_switches(problem, socp)
+    mag = np.linalg.norm(lcvx.trajectory.u, axis=0)
+    t, veh = lcvx.trajectory.t, problem.vehicle
+    assert np.all(mag[(t < t1 - 2) | (t > t2 + 2)] > 0.97 * veh.thrust_max)
+    assert np.all(mag[(t > t1 + 2) & (t < t2 - 2)] < 1.03 * veh.thrust_min)
+
+
+def test_mars_min_fuel_crosscheck_passes():
+    rep = crosscheck_problem("mars-min-fuel")
+    assert rep.passed, [c.as_dict() for c in rep.checks if not c.passed]
+    fuels = {k: m.cost for k, m in rep.methods.items()}
+    # LCVX (N = 50) and the NLP (N = 100) agree to the SOCP's first-order accuracy
+    np.testing.assert_allclose(fuels["hermite-simpson"], fuels["lcvx"], rtol=1e-3)
+    np.testing.assert_allclose(fuels["radau"], fuels["lcvx"], rtol=1e-3)
+    # the indirect solution, started from the SOCP duals alone, on the glide-slope-free problem
+    np.testing.assert_allclose(fuels["shooting (no glide slope)"],
+                               fuels["lcvx (no glide slope)"], rtol=1e-3)  # fmt: skip
