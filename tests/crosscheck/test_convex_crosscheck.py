@@ -31,9 +31,10 @@ def test_socp_costate_matches_the_nlp_costate(mars):
     ref = np.vstack([np.interp(socp.t, rec.t, row) for row in rec.costate])
     # position and velocity costates from the duals, the mass costate rebuilt: all within
     # the first-order accuracy of the N = 50 SOCP (h / tf = 2 %)
-    err = np.abs(socp.costate - ref).max(axis=1) / np.abs(ref).max(axis=1)
-    assert np.all(err[[IX3.r1, IX3.r3, IX3.v1, IX3.v3]] < 0.05), err
-    assert err[IX3.m] < 0.02, err
+    active = [IX3.r1, IX3.r3, IX3.v1, IX3.v3, IX3.m]  # r2, v2 and their costates are 0
+    err = np.abs(socp.costate - ref)[active].max(axis=1) / np.abs(ref)[active].max(axis=1)
+    assert np.all(err[:4] < 0.05), err
+    assert err[4] < 0.02, err
     # transversality of the free final mass: p_m(tf) = dphi/dm = -1 (phi = -m(tf))
     assert socp.costate[IX3.m, -1] == pytest.approx(-1.0)
 
