@@ -69,7 +69,8 @@ def _load() -> None:
     if _LOADED:
         return
     _LOADED = True
-    for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
+    # the seed report's problems first, then the others alphabetically by module
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: (i.name != "seed", i.name)):
         if not info.name.startswith("_"):
             importlib.import_module(f"{__name__}.{info.name}")
 
