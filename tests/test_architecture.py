@@ -74,3 +74,14 @@ def _stdlib():
     import sys
 
     return set(sys.stdlib_module_names) | {"__future__"}
+
+
+def test_every_source_folder_is_a_package():
+    """A folder of modules without __init__.py is not installed by `pip install .`."""
+    missing = [
+        str(d.relative_to(ROOT))
+        for pkg in sorted(OURS)
+        for d in [ROOT / pkg, *(p for p in (ROOT / pkg).rglob("*") if p.is_dir())]
+        if d.name != "__pycache__" and list(d.glob("*.py")) and not (d / "__init__.py").exists()
+    ]
+    assert not missing, missing

@@ -131,3 +131,23 @@ def test_output_dir_never_overwrites_a_foreign_file(tmp_path):
     # a second run may overwrite what the library itself wrote, and still not the user's file
     again = OutputDir(tmp_path).target("part1_fig01_presets.png")
     assert again == target
+
+
+def test_installed_console_script_works_outside_the_source_tree(tmp_path):
+    """What a user gets from `pip install .`: the `lander` script, run from anywhere."""
+    import os
+    from pathlib import Path
+
+    script = Path(sys.executable).parent / "lander"
+    if not script.exists():
+        pytest.skip("the package is not installed in this interpreter's environment")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    proc = subprocess.run([str(script), "list", "--json"], cwd=tmp_path, env=env,
+                          capture_output=True, text=True)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert "regulate-hover" in proc.stdout
+    code = ("import crosscheck, crosscheck.output, crosscheck.runner, guidance.direct, "
+            "guidance.convex, indirect, ocp.seed; print('ok')")  # fmt: skip
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env,
+                          capture_output=True, text=True)  # fmt: skip
+    assert proc.stdout.strip() == "ok", proc.stderr

@@ -1,0 +1,31 @@
+"""crosscheck: certify each answer by the other.
+
+Costates recovered from NLP and SOCP multipliers (`recover_costate`, `socp_costate`), the PMP
+certificate (`certify`), comparisons (`compare_trajectories`, `switching_times`), the problem
+catalogue, and the crosscheck of a catalogue problem (`crosscheck_problem`, the engine of
+``lander crosscheck``). Costate convention: minimisation, ``H = L + p^T f``, ``p = dV/dx``.
+"""
+
+from crosscheck.certificate import Certificate, Check, certify
+from crosscheck.compare import Comparison, compare_trajectories, relative_gap, switching_times
+from crosscheck.convex import socp_costate, thrust_switches
+from crosscheck.costate import RecoveredCostate, orders, recover_costate
+from crosscheck.runner import MethodRun, ProblemReport, crosscheck_problem
+
+__all__ = [
+    "Certificate",
+    "Check",
+    "Comparison",
+    "MethodRun",
+    "ProblemReport",
+    "RecoveredCostate",
+    "certify",
+    "compare_trajectories",
+    "crosscheck_problem",
+    "orders",
+    "recover_costate",
+    "relative_gap",
+    "socp_costate",
+    "switching_times",
+    "thrust_switches",
+]
