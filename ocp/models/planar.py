@@ -200,6 +200,18 @@ class PlanarLander:
             -prm.alpha * thrust,
         )
 
+    def problem_fields(self) -> dict:
+        """Control box and labels, as keyword arguments of `OptimalControlProblem`."""
+        prm = self.params
+        return dict(
+            control_lower=prm.control_lower,
+            control_upper=prm.control_upper,
+            state_names=self.state_names,
+            control_names=self.control_names,
+            state_units=self.state_units,
+            control_units=self.control_units,
+        )
+
     @cached_property
     def f(self) -> ca.Function:
         """Dynamics as a Function with the library's signature (t, x, u, p)."""

@@ -101,18 +101,6 @@ def seed_plant(trim: str = "hover", linearization: str = "published") -> LinearP
     return table[trim, linearization]()
 
 
-def _labels(lander: PlanarLander) -> dict:
-    prm = lander.params
-    return dict(
-        control_lower=prm.control_lower,
-        control_upper=prm.control_upper,
-        state_names=lander.state_names,
-        control_names=lander.control_names,
-        state_units=lander.state_units,
-        control_units=lander.control_units,
-    )
-
-
 def regulation_problem(
     *,
     trim: str = "hover",
@@ -140,7 +128,7 @@ def regulation_problem(
         initial_state=initial_state,
         tf=tf,
         description=f"Part I LQ regulation about the {trim} trim ({plant.name}, preset {preset})",
-        **_labels(lander),
+        **lander.problem_fields(),
     )
 
 
@@ -174,5 +162,5 @@ def tracking_problem(
         initial_state=initial_state,
         tf=tf,
         description="Part II LQ tracking of the Part I optimal regulation trajectory",
-        **_labels(lander),
+        **lander.problem_fields(),
     )

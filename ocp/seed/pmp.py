@@ -54,18 +54,6 @@ NONLINEAR_X0 = np.array([1.0, 1.5, 0.4, -0.25, 0.12, 0.0, 0.05])
 NONLINEAR_HORIZON = 4.0
 
 
-def _labels(lander) -> dict:
-    prm = lander.params
-    return dict(
-        control_lower=prm.control_lower,
-        control_upper=prm.control_upper,
-        state_names=lander.state_names,
-        control_names=lander.control_names,
-        state_units=lander.state_units,
-        control_units=lander.control_units,
-    )
-
-
 def _ground(x) -> ca.SX:
     """Path constraint p_z >= 0 written as g = -p_z <= 0."""
     return -x[IX.pz]
@@ -101,7 +89,7 @@ def ascent_problem(
         path_constraint_names=("ground",),
         description=f"Part III-A minimum-time ascent to p_z = 8 m, v_z = {vz_sky:+g} m/s",
         meta={"vz_sky": float(vz_sky), "plant": plant.name},
-        **_labels(lander),
+        **lander.problem_fields(),
     )
 
 
@@ -152,7 +140,7 @@ def landing_problem(
         path_constraint_names=("ground",),
         description=f"Part III-B free-time landing on manifold {manifold}",
         meta={"manifold": manifold, "plant": plant.name, "Q": np.array(Q), "R": np.array(R)},
-        **_labels(lander),
+        **lander.problem_fields(),
     )
 
 
@@ -195,5 +183,5 @@ def nonlinear_hover_problem(
         final_time=FixedTime(tf),
         description="Part IV nonlinear quadratic regulation near hover",
         meta={"Q": np.array(Q), "R": np.array(R), "Qf": np.array(Qf), "preset": preset},
-        **_labels(lander),
+        **lander.problem_fields(),
     )
