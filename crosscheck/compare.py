@@ -27,15 +27,20 @@ def switching_times(problem: OptimalControlProblem, traj: Trajectory, pmp: PMPSy
     """Zero crossings of each bang-bang channel's switching function S = dH/du along ``traj``.
 
     Returns ``{channel: [t_switch, ...]}`` (linear interpolation between the bracketing nodes);
-    needs the trajectory's costate. Channels where H is quadratic in u have no switches.
+    needs the trajectory's costate. Channels where H is quadratic in u have no switches, and
+    singular channels (S identically zero along the arc, `PMPSystem.singular_channels`) are
+    left out.
     """
     pmp = pmp or PMPSystem(problem)
     channels = pmp.structure.affine_channels
     if not channels or traj.costate is None:
         return {}
     S = evaluate_on_grid(pmp.switching, traj.t, traj.x, traj.costate, problem.parameter_values)[0]
+    singular = pmp.singular_channels(traj.t, traj.x, traj.costate, tol=1e-6)
     out = {}
     for k, ch in enumerate(channels):
+        if ch in singular:  # S vanishes along the arc: its sign changes are round-off
+            continue
         s = S[k]
         scale = np.max(np.abs(s))
         if scale == 0:

@@ -19,7 +19,7 @@ from scipy.interpolate import CubicSpline
 
 from crosscheck import catalogue
 from crosscheck.certificate import Certificate, Check, certify
-from crosscheck.compare import relative_gap
+from crosscheck.compare import relative_gap, switching_times
 from crosscheck.costate import orders, recover_costate
 from guidance.direct import (
     HermiteSimpson,
@@ -226,6 +226,15 @@ def _compare(problem, kind, indirect: MethodRun, runs: dict[str, MethodRun], pre
             checks.append(Check(f"{prefix}final_time_gap", name,
                                 relative_gap(indirect.final_time, run.final_time), tol_tf,
                                 "|tf_direct - tf_indirect| / tf"))  # fmt: skip
+        if kind == "bang-bang":
+            # the switching structure, read off each side's own switching functions
+            sw_i = switching_times(problem, indirect.trajectory)
+            sw_d = switching_times(problem, run.trajectory)
+            same = {k: len(v) for k, v in sw_i.items()} == {k: len(v) for k, v in sw_d.items()}
+            gap = max((abs(a - b) for ch in sw_i for a, b in zip(sw_i[ch], sw_d[ch])), default=0.0)
+            checks.append(Check(f"{prefix}switch_times", name,
+                                gap / indirect.final_time if same else 1.0, tol_tf,
+                                f"switches {sw_i} vs {sw_d}: max |dt_s| / tf"))  # fmt: skip
         ref = _reference_costate(indirect, run.trajectory)
         if ref is not None:
             err = float(np.max(np.abs(run.trajectory.costate - ref)) / np.max(np.abs(ref)))

@@ -142,6 +142,12 @@ def test_installed_console_script_works_outside_the_source_tree(tmp_path):
     if not script.exists():
         pytest.skip("the package is not installed in this interpreter's environment")
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    where = subprocess.run([sys.executable, "-c", "import ocp; print(ocp.__file__)"],
+                           cwd=tmp_path, env=env, capture_output=True, text=True)  # fmt: skip
+    installed = Path(where.stdout.strip()).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
+    if (installed / "pyproject.toml").exists() and installed != root:
+        pytest.skip(f"the environment has an editable install of another checkout ({installed})")
     proc = subprocess.run([str(script), "list", "--json"], cwd=tmp_path, env=env,
                           capture_output=True, text=True)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
