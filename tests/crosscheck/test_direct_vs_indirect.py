@@ -1,0 +1,72 @@
+"""Direct transcriptions against the indirect (PMP) solvers, where those are importable.
+
+The LQ agreement tests never skip (they fall back on a Riccati sweep, see
+tests/guidance/direct/test_seed_problems.py); these compare with the shooting and collocation
+solvers of issue 3 and skip until those are merged.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+import pytest
+
+from crosscheck import catalogue
+from guidance.direct import HermiteSimpson, Radau, solve_direct
+from ocp.models.planar import IU
+
+
+def _indirect(name):
+    try:
+        fun = getattr(importlib.import_module("indirect"), name)
+    except (ImportError, AttributeError):
+        pytest.skip(f"indirect.{name} is not on this branch yet")
+    return fun
+
+
+# Issue 4, "Must show": 1e-6 on smooth problems, 1e-4 on the bang-bang ascent.
+SMOOTH_GAP = 1e-6
+BANG_BANG_GAP = 1e-4
+
+
+def test_ascent_agrees_with_indirect_shooting():
+    solve_shooting = _indirect("solve_shooting")
+    problem = catalogue.get("ascent")
+    pmp = solve_shooting(problem, starts=12, seed=0, singular_controls={int(IU.tau): 0.0})
+    assert pmp.success, pmp.message
+    for method in (HermiteSimpson(100), Radau(100)):
+        direct = solve_direct(problem, method)
+        np.testing.assert_allclose(direct.cost, pmp.cost, rtol=BANG_BANG_GAP)
+
+
+def test_nonlinear_hover_agrees_with_indirect_collocation_and_warm_starts_it():
+    solve_collocation = _indirect("solve_collocation")
+    problem = catalogue.get("nonlinear-hover")
+    pmp = solve_collocation(problem)
+    assert pmp.success, pmp.message
+    direct = solve_direct(problem, Radau(100))
+    np.testing.assert_allclose(direct.cost, pmp.cost, rtol=SMOOTH_GAP)
+    # The direct costate (from the NLP multipliers) is a valid warm start for the PMP BVP.
+    warm = solve_collocation(problem, initial_guess=direct.costate_trajectory())
+    assert warm.success, warm.message
+    np.testing.assert_allclose(warm.cost, pmp.cost, rtol=1e-8)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["mission-flat", "mission-platform"])
+def test_missions_agree_with_indirect_shooting(name):
+    solve_mission = _indirect("solve_mission")
+    mission = catalogue.get(name)
+    pmp = solve_mission(
+        mission,
+        phase_options=[
+            dict(starts=12, seed=0, singular_controls={int(IU.tau): 0.0}),
+            dict(starts=8, seed=0),
+        ],
+    )
+    assert pmp.success, pmp.message
+    direct = solve_direct(catalogue.get(name), Radau(100))
+    # Phase A is bang-bang, Phase B smooth: the mission cost at the bang-bang gap.
+    np.testing.assert_allclose(direct.cost, pmp.cost, rtol=BANG_BANG_GAP)
+    np.testing.assert_allclose(direct.phases[1].cost, pmp.phases[1].cost, rtol=SMOOTH_GAP)
