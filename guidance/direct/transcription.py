@@ -25,6 +25,7 @@ from __future__ import annotations
 import hashlib
 import time
 import weakref
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import casadi as ca
@@ -46,7 +47,10 @@ _METHODS = (Trapezoidal, HermiteSimpson, Radau, MultipleShooting)
 # (a local infeasibility certificate, the user's own limit) and are returned as they are.
 _RETRY = frozenset({Status.NUMERICAL_ERROR, Status.NOT_CONVERGED, Status.UNBOUNDED})
 
-_STRUCTURES: dict[tuple, _Structure] = {}
+# Built structures by structural key, least recently used first; bounded so a long sweep
+# over many meshes does not keep every compiled NLP alive.
+_CACHE_SIZE = 64
+_STRUCTURES: OrderedDict[tuple, _Structure] = OrderedDict()
 _KEYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -172,6 +176,13 @@ class DirectTranscription:
     created and never cross the public boundary: trajectories, costs and multipliers come back
     in the problem's units.
 
+    Build cost: constructing the object expands the NLP to SX and creates IPOPT with its exact
+    Hessian (``build_time``; ~0 on a cache hit). The first *warm-started* solve also creates a
+    second IPOPT instance with warm-start options (``warm_start_init_point``), once.
+
+    Costates: minimisation, ``H = L + p^T f``, ``p = dV/dx``; see `DirectResult.costate_estimate`
+    and `guidance.direct.result` for the multiplier-to-costate maps.
+
     Raises
     ------
     ProblemDefinitionError
@@ -196,8 +207,12 @@ class DirectTranscription:
         t0 = time.perf_counter()
         key = _structural_key(problem, method)
         self.cached = key in _STRUCTURES
-        if not self.cached:
+        if self.cached:
+            _STRUCTURES.move_to_end(key)
+        else:
             _STRUCTURES[key] = _Structure(problem, method)
+            while len(_STRUCTURES) > _CACHE_SIZE:
+                _STRUCTURES.popitem(last=False)
         self._s = _STRUCTURES[key]
         self._s.solver(self.options, False)  # IPOPT and its exact Hessian are part of the build
         self.build_time = time.perf_counter() - t0
