@@ -8,13 +8,26 @@ import numpy as np
 import pytest
 
 from crosscheck import catalogue
-from guidance.direct import HermiteSimpson, MultiPhaseResult, Radau, solve_direct
+from guidance.direct import (
+    HermiteSimpson,
+    MultiPhaseResult,
+    MultipleShooting,
+    Radau,
+    Trapezoidal,
+    solve_direct,
+)
 from ocp import ProblemDefinitionError
 from ocp.models.planar import IX
 from tests.ascent_reference import ascent_reference
 
-# Transcriptions of both phases; every mission check runs with both.
-METHODS = {"hermite-simpson": HermiteSimpson(100), "radau": Radau(100)}
+# Transcriptions of both phases. Trapezoidal is second order: 200 intervals to resolve the
+# ascent's switch to the bang-bang gap (1e-4) that the other three reach at 100.
+METHODS = {
+    "hermite-simpson": HermiteSimpson(100),
+    "radau": Radau(100),
+    "multiple-shooting": MultipleShooting(100),
+    "trapezoidal": Trapezoidal(200),
+}
 
 
 @functools.cache
@@ -53,7 +66,21 @@ def test_mission_phases_link_and_satisfy_their_constraints(name, method):
     np.testing.assert_allclose(a.final_time, t1, rtol=1e-4)
 
 
-@pytest.mark.parametrize("method", list(METHODS))
+@pytest.mark.parametrize("name", ["mission-flat", "mission-platform"])
+def test_mission_costs_agree_across_transcriptions(name):
+    # Hermite-Simpson and Radau agree to the smooth gap on Phase B (measured 7e-9); RK4
+    # multiple shooting to 1e-5 on the whole mission (measured 7e-7); the trapezoidal gap to
+    # them falls at second order (measured 5.3e-4 at 100 intervals, 1.4e-4 at 200).
+    hs, radau = _solve(name, "hermite-simpson"), _solve(name, "radau")
+    np.testing.assert_allclose(hs.phases[1].cost, radau.phases[1].cost, rtol=1e-6)
+    np.testing.assert_allclose(_solve(name, "multiple-shooting").cost, radau.cost, rtol=1e-5)
+    gap = [
+        abs(solve_direct(catalogue.get(name), Trapezoidal(n)).cost - radau.cost) for n in (100, 200)
+    ]
+    np.testing.assert_allclose(np.log2(gap[0] / gap[1]), 2.0, atol=0.5)
+
+
+@pytest.mark.parametrize("method", ["hermite-simpson", "radau"])
 def test_flat_mission_reproduces_the_report(method):
     mission = catalogue.get("mission-flat")
     result = _solve("mission-flat", method)
