@@ -118,3 +118,43 @@ class MinimumTimeDoubleIntegrator:
     @property
     def T(self) -> float:
         return 2 * np.sqrt(self.d / self.u_max)
+
+
+@dataclass(frozen=True)
+class FreeTimeEnergyDoubleIntegrator:
+    """``d2y/dt2 = u``, rest to rest over ``D``, ``J = int_0^tf (1 + u^2) dt``, free tf.
+
+    Closed form (the problem of issue 3's indirect tests, shared on purpose): with
+    ``H = 1 + u^2 + p1 v + p2 u``, ``u = -p2 / 2`` is linear in t; rest to rest gives
+    ``u = (6 D / T^2)(1 - 2 t / T)`` and ``J(T) = T + 12 D^2 / T^3``, minimal at
+    ``T = sqrt(6 D)`` (equivalently H(tf) = 0), ``J* = 4 T / 3``, and the terminal multipliers
+    ``nu = p(tf) = (-24 D / T^3, 12 D / T^2)``.
+    Source: A. E. Bryson, Y.-C. Ho, *Applied Optimal Control*, 1975, ch. 2-3 (derivation above).
+    """
+
+    D: float = 6.0
+
+    def problem(self) -> OptimalControlProblem:
+        x, u = ca.SX.sym("x", 2), ca.SX.sym("u")
+        return OptimalControlProblem(
+            name="double-integrator-free-time",
+            state=x,
+            control=u,
+            dynamics=ca.vertcat(x[1], u),
+            running_cost=1 + u**2,
+            initial_state=[0.0, 0.0],
+            final_time=FreeTime(guess=4.0, bounds=(1.0, 20.0)),
+            terminal=TargetState(indices=(0, 1), values=(self.D, 0.0)),
+        )
+
+    @property
+    def T(self) -> float:
+        return float(np.sqrt(6 * self.D))
+
+    @property
+    def cost(self) -> float:
+        return 4 * self.T / 3
+
+    @property
+    def nu(self) -> np.ndarray:
+        return np.array([-24 * self.D / self.T**3, 12 * self.D / self.T**2])

@@ -13,7 +13,7 @@ from guidance.direct import (
     Trapezoidal,
     solve_direct,
 )
-from tests.problems import MinimumTimeDoubleIntegrator, ScalarLQ
+from tests.problems import FreeTimeEnergyDoubleIntegrator, MinimumTimeDoubleIntegrator, ScalarLQ
 
 TIGHT = IpoptOptions(tol=1e-12)
 
@@ -141,3 +141,36 @@ def test_costate_trajectory_with_a_terminal_cost():
     tr = result.costate_trajectory()
     np.testing.assert_allclose(tr.costate[0], lq.costate(tr.t), rtol=0, atol=2e-3)
     np.testing.assert_allclose(tr.costate[0, -1], 2 * lq.s_f * tr.x[0, -1], rtol=1e-10)
+
+
+def test_issue3_scalar_lq_by_its_own_closed_form():
+    # The scalar LQ of issue 3's indirect tests: dx/dt = u, J = 2 x(T)^2 + int x^2 + u^2,
+    # T = 2, x0 = 1.5. Source: Bryson & Ho 1975 sec. 5.2: S(t) = coth(T - t + c),
+    # coth(c) = 2, so S(0) = coth(T + artanh(1/2)); J* = S(0) x0^2, p(0) = 2 S(0) x0.
+    lq = ScalarLQ(a=0.0, b=1.0, q=1.0, r=1.0, s_f=2.0, x0=1.5, T=2.0)
+    S0 = 1.0 / np.tanh(2.0 + np.arctanh(0.5))
+    np.testing.assert_allclose(lq.cost(), S0 * 1.5**2, rtol=1e-12)  # the two closed forms
+    for method in (HermiteSimpson(100), Radau(50)):
+        result = solve_direct(lq.problem(), method, options=TIGHT)
+        np.testing.assert_allclose(result.cost, S0 * 1.5**2, rtol=1e-7)
+        p0 = -result.multipliers["initial"].values[0, 0]
+        np.testing.assert_allclose(p0, 2 * S0 * 1.5, rtol=1e-5)
+
+
+@pytest.mark.parametrize(
+    "method",
+    [Trapezoidal(100), HermiteSimpson(100), Radau(50), MultipleShooting(100)],
+    ids=lambda m: m.name,
+)
+def test_issue3_free_final_time_double_integrator(method):
+    # Source: closed form in tests/problems.py (Bryson & Ho): T = 6 s, J = 8, nu = (-2/3, 2).
+    di = FreeTimeEnergyDoubleIntegrator()
+    result = solve_direct(di.problem(), method, options=TIGHT)
+    assert result.success, result.message
+    # u is linear in t: trapezoidal's quadrature is exact-ish to O(h^2) (measured 1e-5 at 100),
+    # the fourth- and fifth-order methods are exact for it to the NLP tolerance.
+    rtol = 1e-4 if method.name == "trapezoidal" else 1e-8
+    np.testing.assert_allclose(result.cost, di.cost, rtol=rtol)
+    np.testing.assert_allclose(result.final_time, di.T, rtol=10 * rtol)
+    # manifold multipliers: nu = lam_terminal (guidance.direct.result)
+    np.testing.assert_allclose(result.multipliers["terminal"].values[:, 0], di.nu, rtol=10 * rtol)
