@@ -4,7 +4,8 @@
 intervals (new initial state, 2 % off, warm-started from the previous solution's primal and
 dual values), our wall time divided by IPOPT's own reported time (CasADi ``t_wall_total``,
 which includes the NLP function evaluations). Target <= 1.2. Reported beside it: the first
-build time and the time of a second build of the same structure (a cache hit, ~0).
+build time, the time of a second build of the same structure (a cache hit, ~0), and the
+one-off cost of the first warm start (it creates IPOPT's warm-start instance).
 """
 
 from __future__ import annotations
@@ -28,6 +29,9 @@ def _resolve_overhead() -> Benchmark:
     rebuild = time.perf_counter() - t0
     base = tr.solve()
     x0 = tr.problem.initial_state
+    t0 = time.perf_counter()
+    tr.solve(initial_guess=base)  # the first warm start creates IPOPT's warm-start instance
+    first_warm = time.perf_counter() - t0
     state = {"k": 0}
 
     def measure() -> dict:
@@ -47,7 +51,7 @@ def _resolve_overhead() -> Benchmark:
         measure=measure,
         repeats=15,
         warmup=2,
-        info={"build_s": build, "rebuild_s": rebuild},
+        info={"build_s": build, "rebuild_s": rebuild, "first_warm_solve_s": first_warm},
     )
 
 

@@ -11,7 +11,13 @@ Costate convention of everything here: minimisation, ``H = L + p^T f``, ``p(t) =
 from __future__ import annotations
 
 from guidance.direct.joint import solve_joint
-from guidance.direct.methods import HermiteSimpson, MultipleShooting, Radau, Trapezoidal
+from guidance.direct.methods import (
+    HermiteSimpson,
+    MultipleShooting,
+    Radau,
+    TranscriptionMethod,
+    Trapezoidal,
+)
 from guidance.direct.multiphase import MultiPhaseResult, solve_phases
 from guidance.direct.options import IpoptOptions, ipopt_status
 from guidance.direct.result import DirectResult, MultiplierBlock, Multipliers
@@ -29,14 +35,24 @@ __all__ = [
     "MultiplierBlock",
     "Multipliers",
     "Radau",
+    "TranscriptionMethod",
     "Trapezoidal",
     "clear_cache",
     "ipopt_status",
     "solve_direct",
+    "solve_joint",
+    "solve_phases",
 ]
 
 
-def solve_direct(problem, method=None, *, initial_guess=None, options=None, phases="sequential"):
+def solve_direct(
+    problem: OptimalControlProblem | MultiPhaseProblem,
+    method: TranscriptionMethod | None = None,
+    *,
+    initial_guess=None,
+    options: IpoptOptions | None = None,
+    phases: str = "sequential",
+) -> DirectResult | MultiPhaseResult:
     """Solve an optimal control problem by direct transcription and IPOPT.
 
     Parameters

@@ -78,6 +78,10 @@ class _Method:
         """Controls at the state points (identity when both grids coincide)."""
         return U
 
+    def _defect_weights(self) -> np.ndarray:
+        """Quadrature weight (per unit interval) of each ``defects`` column: lam ~ -w p."""
+        return np.ones(self.intervals)
+
     def key(self) -> tuple:
         return (type(self).__name__, *(getattr(self, f) for f in self.__dataclass_fields__))
 
@@ -180,7 +184,9 @@ class Radau(_Method):
         sum_r D[j, r] x_{k, r} - h f(t_{k,j}, x_{k,j}, u_{k,j}) = 0,   j = 1..d
 
     cost ``h sum_k sum_j w_j L_{k,j}``. The cost converges at order 2d - 1 (Radau IIA
-    superconvergence at the mesh points).
+    superconvergence at the mesh points). Path constraints and control bounds hold at the
+    collocation points (x(0) is fixed, u(0) is not a variable: the trajectory reports the
+    first segment's control polynomial extrapolated to t = 0, clipped to the box).
     """
 
     intervals: int = 20
@@ -197,6 +203,9 @@ class Radau(_Method):
 
     def _tables(self):
         return _radau_tables(self.degree)
+
+    def _defect_weights(self) -> np.ndarray:
+        return np.tile(self._tables()[2], self.intervals)
 
     @property
     def state_grid(self) -> np.ndarray:

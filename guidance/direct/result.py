@@ -110,13 +110,9 @@ class DirectResult(SolveResult):
         per method is in the module docstring; its accuracy is measured against the analytic
         LQR costate in ``tests/guidance/direct/test_multipliers.py``.
         """
-        method = self.transcription.method
         block = self.multipliers["defects"]
-        lam = block.values
-        if type(method).__name__ == "Radau":
-            w = method._tables()[2]
-            lam = lam / np.tile(w, method.intervals)[None, :]
-        return block.t.copy(), -lam
+        weights = self.transcription.method._defect_weights()
+        return block.t.copy(), -block.values / weights[None, :]
 
     def costate_trajectory(self) -> Trajectory:
         """The trajectory with a costate on its own grid (for warm-starting indirect methods).
