@@ -1,0 +1,67 @@
+"""Properties: closed forms over random data, KKT complementarity, re-simulation of the control."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+
+from crosscheck import catalogue
+from guidance.direct import HermiteSimpson, IpoptOptions, Radau, solve_direct
+from ocp.models.planar import IX
+from tests.problems import ScalarLQ
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    a=st.floats(-1.0, 1.0),
+    q=st.floats(0.1, 5.0),
+    r=st.floats(0.1, 5.0),
+    s_f=st.floats(0.0, 5.0),
+    x0=st.floats(-3.0, 3.0).filter(lambda v: abs(v) > 0.1),
+)
+def test_scalar_lq_matches_its_closed_form_for_any_data(a, q, r, s_f, x0):
+    lq = ScalarLQ(a=a, q=q, r=r, s_f=s_f, x0=x0, T=1.5)
+    result = solve_direct(lq.problem(), Radau(30), options=IpoptOptions(tol=1e-12))
+    assert result.success, result.message
+    # Source: closed-form scalar Riccati cost (tests/problems.py). Radau-3 on 30 segments:
+    # discretization error < 1e-9 relative over this data range.
+    np.testing.assert_allclose(result.cost, lq.cost(), rtol=1e-7)
+
+
+def test_path_constraint_multipliers_are_complementary():
+    # Phase B of the flat mission touches the ground (p_z >= 0 active near touchdown):
+    # mu >= 0 everywhere, mu > 0 only where g = -p_z = 0 (KKT complementarity).
+    result = solve_direct(catalogue.get("mission-flat"), Radau(100))
+    landing = result.phases[1]
+    mu = landing.multipliers["path"].values[0]
+    t_mu = landing.multipliers["path"].t
+    pz = landing.trajectory(t_mu)[IX.pz]
+    assert np.all(mu >= -1e-8)
+    assert mu.max() > 1e-3  # the constraint is genuinely active somewhere
+    np.testing.assert_allclose(mu * pz, 0.0, atol=1e-6)
+
+
+def test_resimulated_control_reproduces_the_trajectory():
+    # The optimal open-loop control, held to its piecewise-linear interpolant on the
+    # Hermite-Simpson grid (h/2 = 0.02 s), re-simulated by solve_ivp on the problem's own f:
+    # the final state agrees to the interpolation error O(h^2) (measured 4.6e-6; bound 10x).
+    problem = catalogue.get("nonlinear-hover")
+    result = solve_direct(problem, HermiteSimpson(100))
+    tr = result.trajectory
+    f = problem.functions.f
+
+    def rhs(t, x):
+        return f(t, x, tr.control_at(t), []).full().ravel()
+
+    sim = solve_ivp(rhs, (0.0, tr.tf), tr.x[:, 0], rtol=1e-10, atol=1e-10, max_step=0.01)
+    np.testing.assert_allclose(sim.y[:, -1], tr.x[:, -1], rtol=0, atol=5e-5)
+
+    # a corrupted control (sign of the torque flipped) is detected by the same check
+    def rhs_bad(t, x):
+        u = tr.control_at(t) * np.array([1.0, -1.0])
+        return f(t, x, u, []).full().ravel()
+
+    bad = solve_ivp(rhs_bad, (0.0, tr.tf), tr.x[:, 0], rtol=1e-8, atol=1e-8, max_step=0.01)
+    assert np.max(np.abs(bad.y[:, -1] - tr.x[:, -1])) > 1e-2
