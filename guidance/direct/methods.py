@@ -10,7 +10,9 @@ into ``intervals`` equal intervals of normalized length ``1 / N`` (physical leng
 * ``_discretize`` -- the defect blocks and the quadrature of the running cost.
 
 Declared order ``order``: the rate at which the optimal cost of the transcribed problem converges
-to the continuous optimum on smooth problems, ``|J_N - J*| = O(N^-order)``. It is measured in
+to the continuous optimum on smooth problems, ``|J_N - J*| = O(N^-order)``; ``costate_order``:
+the rate of the costate recovered from the defect multipliers
+(`DirectResult.costate_trajectory`, max error on the grid). Both are measured in
 ``tests/guidance/direct/test_convergence.py``.
 
 References
@@ -100,6 +102,7 @@ class Trapezoidal(_Method):
     intervals: int = 100
     name: str = "trapezoidal"
     order: int = 2
+    costate_order: int = 2
 
     def _discretize(self, f, L, tf, X, U, P, tgrid):
         N = self.intervals
@@ -128,6 +131,7 @@ class HermiteSimpson(_Method):
     intervals: int = 100
     name: str = "hermite-simpson"
     order: int = 4
+    costate_order: int = 2
 
     @property
     def state_grid(self) -> np.ndarray:
@@ -201,6 +205,10 @@ class Radau(_Method):
     def order(self) -> int:  # type: ignore[override]
         return 2 * self.degree - 1
 
+    @property
+    def costate_order(self) -> int:  # type: ignore[override]
+        return self.degree
+
     def _tables(self):
         return _radau_tables(self.degree)
 
@@ -261,6 +269,7 @@ class MultipleShooting(_Method):
     substeps: int = 2
     name: str = "multiple-shooting"
     order: int = 4
+    costate_order: int = 4
 
     def __post_init__(self) -> None:
         super().__post_init__()

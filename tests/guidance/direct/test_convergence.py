@@ -53,3 +53,28 @@ def test_declared_orders():
     assert HermiteSimpson().order == 4
     assert MultipleShooting().order == 4
     assert [Radau(degree=d).order for d in (1, 2, 3, 4)] == [1, 3, 5, 7]
+
+
+COSTATE_CASES = [
+    (Trapezoidal, (20, 40, 80)),
+    (HermiteSimpson, (20, 40, 80)),
+    (MultipleShooting, (10, 20, 40)),
+    (lambda n: Radau(n, degree=2), (10, 20, 40)),
+    (lambda n: Radau(n, degree=3), (10, 20, 40)),
+]
+
+
+@pytest.mark.parametrize(
+    ("make", "intervals"), COSTATE_CASES, ids=["trap", "hs", "ms", "radau2", "radau3"]
+)
+def test_costate_converges_at_the_declared_order(make, intervals):
+    lq = ScalarLQ()
+    errors = []
+    for n in intervals:
+        result = solve_direct(lq.problem(), make(n), options=TIGHT)
+        tr = result.costate_trajectory()
+        # Source: p = 2 S(t) x(t), closed form (tests/problems.py)
+        errors.append(np.max(np.abs(tr.costate[0] - lq.costate(tr.t))))
+    slope = -np.polyfit(np.log(intervals), np.log(errors), 1)[0]
+    declared = make(intervals[0]).costate_order
+    np.testing.assert_allclose(slope, declared, rtol=0, atol=ORDER_TOLERANCE)
