@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -13,6 +14,7 @@ from guidance.direct import (
     Trapezoidal,
     solve_direct,
 )
+from ocp import FreeTime, OptimalControlProblem, TargetState
 from tests.problems import FreeTimeEnergyDoubleIntegrator, MinimumTimeDoubleIntegrator, ScalarLQ
 
 TIGHT = IpoptOptions(tol=1e-12)
@@ -174,3 +176,52 @@ def test_issue3_free_final_time_double_integrator(method):
     np.testing.assert_allclose(result.final_time, di.T, rtol=10 * rtol)
     # manifold multipliers: nu = lam_terminal (guidance.direct.result)
     np.testing.assert_allclose(result.multipliers["terminal"].values[:, 0], di.nu, rtol=10 * rtol)
+
+
+def _double_integrator(**kwargs):
+    x, u, t = ca.SX.sym("x", 2), ca.SX.sym("u"), ca.SX.sym("t")
+    base = dict(
+        name="double-integrator",
+        state=x,
+        control=u,
+        time=t,
+        dynamics=ca.vertcat(x[1], u),
+        initial_state=[1.0, 0.0],
+        final_time=FreeTime(guess=1.5, bounds=(0.5, 5.0)),
+        terminal=TargetState(indices=(0, 1), values=(0.0, 0.0)),
+        control_lower=[-1.0],
+        control_upper=[1.0],
+    )
+    base.update({k: (v(x, u, t) if callable(v) else v) for k, v in kwargs.items()})
+    return OptimalControlProblem(**base)
+
+
+def test_mayer_form_of_the_minimum_time_problem():
+    # J = phi(tf) = tf (a Mayer cost depending on the final time) instead of int 1 dt.
+    # Source: Kirk 2004 Sec. 5.4: T* = 2 s for d = 1, u_max = 1.
+    problem = _double_integrator(terminal_cost=lambda x, u, t: t)
+    result = solve_direct(problem, Radau(50))
+    assert result.success, result.message
+    np.testing.assert_allclose(result.cost, 2.0, rtol=1e-4)
+    np.testing.assert_allclose(result.final_time, 2.0, rtol=1e-4)
+
+
+def test_state_path_constraint_with_a_closed_form():
+    # Minimum time with a speed limit |v| <= v_max = 0.5 (a state constraint, g = v^2 - v_max^2
+    # <= 0): accelerate at full thrust to -v_max (v_max / u_max s, covering v_max^2 / (2 u_max)),
+    # cruise, and brake symmetrically, so T* = d / v_max + v_max / u_max = 2.5 s whenever
+    # v_max < sqrt(d u_max). Source: this bang-coast-bang derivation (state-constrained arcs:
+    # A. E. Bryson, Y.-C. Ho, Applied Optimal Control, 1975, sec. 3.11).
+    vmax = 0.5
+    problem = _double_integrator(
+        running_cost=1.0,
+        path_constraints=lambda x, u, t: x[1] ** 2 - vmax**2,
+        path_constraint_names=("speed",),
+    )
+    result = solve_direct(problem, Radau(60))
+    assert result.success, result.message
+    np.testing.assert_allclose(result.cost, 1.0 / vmax + vmax, rtol=1e-4)
+    v = result.trajectory.x[1]
+    assert v.min() >= -vmax - 1e-7
+    mu = result.multipliers["path"].values[0]
+    assert mu.max() > 0  # the speed limit is active on the cruise arc
