@@ -427,9 +427,11 @@ class DirectTranscription:
 
     def _attempt(self, opts, warm, z0, lam_g0, lam_x0, par, lbx, ubx, stage) -> dict:
         solver = self._s.solver(opts, warm)
-        args = dict(x0=z0, p=par, lbx=lbx, ubx=ubx, lbg=self._s.lbg, ubg=self._s.ubg)
+        # Python lists convert to DM ~1.6x faster than numpy arrays (CasADi 3.8); it matters
+        # for the overhead of warm re-solves (benchmarks/bench_direct.py).
+        args = dict(x0=_list(z0), p=_list(par), lbx=lbx, ubx=ubx, lbg=self._s.lbg, ubg=self._s.ubg)
         if warm:
-            args.update(lam_g0=lam_g0, lam_x0=lam_x0)
+            args.update(lam_g0=_list(lam_g0), lam_x0=_list(lam_x0))
         t0 = time.perf_counter()
         try:
             sol = solver(**args)
@@ -445,10 +447,10 @@ class DirectTranscription:
             "iterations": int(st.get("iter_count", 0)),
             "solver_time": float(st.get("t_wall_total", wall)),
             "wall_time": wall,
-            "z": sol["x"].full().ravel(),
+            "z": _array(sol["x"]),
             "f": float(sol["f"]),
-            "lam_g": sol["lam_g"].full().ravel(),
-            "lam_x": sol["lam_x"].full().ravel(),
+            "lam_g": _array(sol["lam_g"]),
+            "lam_x": _array(sol["lam_x"]),
         }
 
     def _result(self, run, attempts, x0, par, t_start) -> DirectResult:
@@ -531,6 +533,15 @@ class DirectTranscription:
             transcription=self,
             raw={"z": z, "lam_g": lam_g, "lam_x": lam_x},
         )
+
+
+def _list(values) -> list:
+    return np.asarray(values, dtype=float).tolist()
+
+
+def _array(dm: ca.DM) -> np.ndarray:
+    """A dense column DM as a 1-D array (fromiter over the elements: faster than ``full()``)."""
+    return np.fromiter(dm.elements(), dtype=float, count=dm.numel())
 
 
 def _vec(name: str, value, n: int) -> np.ndarray:
