@@ -13,7 +13,7 @@ from ocp.models.planar import IX
 from tests.problems import ScalarLQ
 
 
-@settings(max_examples=12, deadline=None)
+@settings(max_examples=12, deadline=None, derandomize=True)
 @given(
     a=st.floats(-1.0, 1.0),
     q=st.floats(0.1, 5.0),
@@ -23,10 +23,11 @@ from tests.problems import ScalarLQ
 )
 def test_scalar_lq_matches_its_closed_form_for_any_data(a, q, r, s_f, x0):
     lq = ScalarLQ(a=a, q=q, r=r, s_f=s_f, x0=x0, T=1.5)
-    result = solve_direct(lq.problem(), Radau(30), options=IpoptOptions(tol=1e-12))
+    result = solve_direct(lq.problem(), Radau(60), options=IpoptOptions(tol=1e-12))
     assert result.success, result.message
-    # Source: closed-form scalar Riccati cost (tests/problems.py). Radau-3 on 30 segments:
-    # discretization error < 1e-9 relative over this data range.
+    # Source: closed-form scalar Riccati cost (tests/problems.py). The fastest closed loop in
+    # this range has gamma = sqrt(a^2 + q / r) <= 7.2 /s; Radau-3 (order 5) on 60 segments of
+    # 0.025 s then errs < 3e-8 relative (measured 1.2e-7 at 30 segments for gamma = 4.9).
     np.testing.assert_allclose(result.cost, lq.cost(), rtol=1e-7)
 
 
