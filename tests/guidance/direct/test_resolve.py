@@ -133,3 +133,17 @@ def test_multipliers_are_labelled_with_their_time_grids():
     # bang-bang thrust: the upper bound is active early (> 0), the lower one late (< 0)
     lam_dT = m["control_bounds"].values[0]
     assert lam_dT[2] > 0 and lam_dT[-3] < 0
+
+
+def test_warm_start_from_an_lqr_rollout():
+    # An indirect solution as the initial guess: the Riccati sweep's closed-loop rollout.
+    from indirect import solve_riccati
+
+    problem = catalogue.get("regulate-hover")
+    lqr = solve_riccati(problem, hold=False)
+    tr = DirectTranscription(problem, HermiteSimpson(100))
+    cold = tr.solve()
+    seeded = tr.solve(initial_guess=lqr.trajectory)
+    assert seeded.success
+    assert seeded.stats.iterations <= cold.stats.iterations
+    np.testing.assert_allclose(seeded.cost, cold.cost, rtol=1e-9)
