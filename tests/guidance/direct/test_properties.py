@@ -66,3 +66,33 @@ def test_resimulated_control_reproduces_the_trajectory():
 
     bad = solve_ivp(rhs_bad, (0.0, tr.tf), tr.x[:, 0], rtol=1e-8, atol=1e-8, max_step=0.01)
     assert np.max(np.abs(bad.y[:, -1] - tr.x[:, -1])) > 1e-2
+
+
+def test_dry_mass_path_constraint_binds_and_transcriptions_agree():
+    # m >= m_dry as a path constraint g = m_dry - m <= 0 on the nonlinear lander. With the
+    # model's 5 kg it never binds in 4 s (the burn uses ~3.7 kg of 20); a 16.4 kg dry mass
+    # makes it active (at tf: the mass only decreases), so the optimum must change. No closed
+    # form: two transcriptions of
+    # different families must agree (measured 4e-10), and KKT complementarity must hold.
+    from dataclasses import replace
+
+    base = catalogue.get("nonlinear-hover")
+    m_dry = 16.4  # [kg]
+    wet = 20.0  # [kg] the model's m0 (x[m] is the deviation m - m0)
+    problem = replace(
+        base,
+        path_constraints=(m_dry - wet) - base.state[IX.m],
+        path_constraint_names=("dry mass",),
+    )
+    free = solve_direct(base, Radau(100))
+    hs = solve_direct(problem, HermiteSimpson(100))
+    radau = solve_direct(problem, Radau(100))
+    assert hs.success and radau.success
+    assert radau.cost > free.cost + 1.0  # the constraint genuinely binds
+    assert np.all(radau.trajectory.x[IX.m] + wet >= m_dry - 1e-7)
+    np.testing.assert_allclose(hs.cost, radau.cost, rtol=1e-8)
+    mu = radau.multipliers["path"].values[0]
+    slack = radau.trajectory.x[IX.m, 1:] + wet - m_dry  # Radau: path points = collocation points
+    assert np.all(mu >= -1e-8) and mu.max() > 1.0
+    # complementarity to IPOPT's feasibility (|slack| ~ 1e-8 where active) times mu's scale
+    np.testing.assert_allclose(mu * slack, 0.0, atol=10 * 1e-8 * mu.max())
