@@ -72,8 +72,8 @@ def test_dry_mass_path_constraint_binds_and_transcriptions_agree():
     # m >= m_dry as a path constraint g = m_dry - m <= 0 on the nonlinear lander. With the
     # model's 5 kg it never binds in 4 s (the burn uses ~3.7 kg of 20); a 16.4 kg dry mass
     # makes it active (at tf: the mass only decreases), so the optimum must change. No closed
-    # form: two transcriptions of
-    # different families must agree (measured 4e-10), and KKT complementarity must hold.
+    # form: two transcriptions of different families must agree (measured 4e-10), and KKT
+    # complementarity must hold.
     from dataclasses import replace
 
     base = catalogue.get("nonlinear-hover")
