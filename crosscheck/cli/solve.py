@@ -181,7 +181,16 @@ def run(args) -> int:
     else:
         print_table(
             f"lander solve {entry.name} --method {args.method}",
-            ["problem", "method", "status", "cost", "final time [s]", "iterations", "solve [s]"],
+            [
+                "problem",
+                "method",
+                "status",
+                "cost",
+                "final time [s]",
+                "iterations",
+                "solve [s]",
+                "build [s]",
+            ],
             [
                 [
                     info["problem"],
@@ -189,8 +198,9 @@ def run(args) -> int:
                     info["status"],
                     info["cost"] if info["cost"] is not None else "-",
                     info["final_time"] if info["final_time"] is not None else "-",
-                    info["iterations"],
+                    info["iterations"] if info["iterations"] is not None else "-",
                     info["solve_time"],
+                    info["build_time"] if info["build_time"] is not None else "-",
                 ]
             ],
             notes=[result.message],
