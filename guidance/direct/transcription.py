@@ -150,9 +150,15 @@ class _Structure:
     def solver(self, options: IpoptOptions, warm: bool) -> ca.Function:
         key = options.key(warm)
         if key not in self._solvers:
-            self._solvers[key] = ca.nlpsol(
-                "direct", "ipopt", self.nlp_dict, options.casadi(warm=warm)
-            )
+            try:
+                solver = ca.nlpsol("direct", "ipopt", self.nlp_dict, options.casadi(warm=warm))
+            except RuntimeError as err:
+                if "IPOPT option" in str(err) or "Invalid options" in str(err):
+                    raise ProblemDefinitionError(
+                        "options.extra", "option names and values IPOPT accepts", options.extra
+                    ) from None
+                raise SolverError("ipopt", str(err), "nlpsol could not be created") from err
+            self._solvers[key] = solver
         return self._solvers[key]
 
 
@@ -440,6 +446,12 @@ class DirectTranscription:
         wall = time.perf_counter() - t0
         st = solver.stats()
         raw = st.get("return_status", "")
+        if raw == "Invalid_Option":  # a value IPOPT rejects only when solving (e.g. ma97 absent)
+            raise ProblemDefinitionError(
+                "options.extra",
+                "option values IPOPT accepts (is that linear solver installed?)",
+                opts.extra,
+            )
         return {
             "stage": stage,
             "status": ipopt_status(raw),

@@ -148,3 +148,37 @@ def test_bad_solve_inputs():
     with pytest.raises(ProblemDefinitionError) as err:
         free.solve(final_time=2.0)
     assert err.value.field == "final_time"
+
+
+def test_unknown_ipopt_option_names_the_field():
+    with pytest.raises(ProblemDefinitionError) as err:
+        solve_direct(
+            ScalarLQ().problem(), Trapezoidal(10), options=IpoptOptions(extra={"no_such": 1})
+        )
+    assert err.value.field == "options.extra"
+
+
+def test_rejected_ipopt_option_value_names_the_field():
+    # A value IPOPT rejects when CasADi hands it the options.
+    with pytest.raises(ProblemDefinitionError) as err:
+        solve_direct(
+            ScalarLQ().problem(),
+            Trapezoidal(10),
+            options=IpoptOptions(extra={"linear_solver": "no_such_solver"}),
+        )
+    assert err.value.field == "options.extra"
+
+
+def test_linear_solver_rejected_at_solve_time_is_bad_input_not_a_crash():
+    # HSL's ma97 is absent from the IPOPT that CasADi's wheels ship; IPOPT then reports
+    # Invalid_Option from the solve. Where HSL is installed the solve simply succeeds.
+    try:
+        result = solve_direct(
+            ScalarLQ().problem(),
+            Trapezoidal(10),
+            options=IpoptOptions(extra={"linear_solver": "ma97"}),
+        )
+    except ProblemDefinitionError as err:
+        assert err.field == "options.extra"
+    else:
+        assert result.success
