@@ -126,6 +126,14 @@ class HermiteSimpson(_Method):
         Hermite:  x_m - (x_k + x_{k+1})/2 - h/8 (f_k - f_{k+1}) = 0
 
     cost by Simpson's rule ``h/6 sum (L_k + 4 L_m + L_{k+1})``. Fourth order.
+
+    Notes
+    -----
+    Known limitation: on the seed ascent (bang-bang thrust and a *singular* torque channel that
+    no cost term determines) IPOPT converges at 100-120 intervals but stalls from ~150 on
+    (MAX_ITERATIONS, heavy inertia regularization); with the torque fixed to zero it converges
+    at 200 in 22 iterations, and Radau, trapezoidal and multiple shooting are unaffected at
+    200-400 intervals. Prefer Radau for fine meshes of problems with singular arcs.
     """
 
     intervals: int = 100
