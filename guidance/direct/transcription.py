@@ -22,6 +22,7 @@ twice -- even from two separately constructed but identical problem objects -- c
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import time
 import weakref
@@ -160,6 +161,20 @@ class _Structure:
                 raise SolverError("ipopt", str(err), "nlpsol could not be created") from err
             self._solvers[key] = solver
         return self._solvers[key]
+
+    def quarantine(self, options: IpoptOptions, warm: bool) -> None:
+        """Drop a broken solver from the cache without ever destroying it (see _QUARANTINE)."""
+        solver = self._solvers.pop(options.key(warm), None)
+        if solver is not None:
+            _QUARANTINE.append(solver)
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(solver))
+
+
+# IPOPT solvers that returned Invalid_Option. CasADi 3.8 segfaults when such a solver is
+# destroyed (reproduced with a bare nlpsol and linear_solver="ma97"), so they are kept alive for
+# the life of the process -- an extra reference count that is never released -- and never
+# reused.
+_QUARANTINE: list[ca.Function] = []
 
 
 class DirectTranscription:
@@ -447,6 +462,7 @@ class DirectTranscription:
         st = solver.stats()
         raw = st.get("return_status", "")
         if raw == "Invalid_Option":  # a value IPOPT rejects only when solving (e.g. ma97 absent)
+            self._s.quarantine(opts, warm)
             raise ProblemDefinitionError(
                 "options.extra",
                 "option values IPOPT accepts (is that linear solver installed?)",
