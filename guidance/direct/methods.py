@@ -10,7 +10,9 @@ into ``intervals`` equal intervals of normalized length ``1 / N`` (physical leng
 * ``_discretize`` -- the defect blocks and the quadrature of the running cost.
 
 Declared order ``order``: the rate at which the optimal cost of the transcribed problem converges
-to the continuous optimum on smooth problems, ``|J_N - J*| = O(N^-order)``. It is measured in
+to the continuous optimum on smooth problems, ``|J_N - J*| = O(N^-order)``; ``costate_order``:
+the rate of the costate recovered from the defect multipliers
+(`DirectResult.costate_trajectory`, max error on the grid). Both are measured in
 ``tests/guidance/direct/test_convergence.py``.
 
 References
@@ -78,6 +80,10 @@ class _Method:
         """Controls at the state points (identity when both grids coincide)."""
         return U
 
+    def _defect_weights(self) -> np.ndarray:
+        """Quadrature weight (per unit interval) of each ``defects`` column: lam ~ -w p."""
+        return np.ones(self.intervals)
+
     def key(self) -> tuple:
         return (type(self).__name__, *(getattr(self, f) for f in self.__dataclass_fields__))
 
@@ -96,6 +102,7 @@ class Trapezoidal(_Method):
     intervals: int = 100
     name: str = "trapezoidal"
     order: int = 2
+    costate_order: int = 2
 
     def _discretize(self, f, L, tf, X, U, P, tgrid):
         N = self.intervals
@@ -119,11 +126,20 @@ class HermiteSimpson(_Method):
         Hermite:  x_m - (x_k + x_{k+1})/2 - h/8 (f_k - f_{k+1}) = 0
 
     cost by Simpson's rule ``h/6 sum (L_k + 4 L_m + L_{k+1})``. Fourth order.
+
+    Notes
+    -----
+    Known limitation: on the seed ascent (bang-bang thrust and a *singular* torque channel that
+    no cost term determines) IPOPT converges at 100-120 intervals but stalls from ~150 on
+    (MAX_ITERATIONS, heavy inertia regularization); with the torque fixed to zero it converges
+    at 200 in 22 iterations, and Radau, trapezoidal and multiple shooting are unaffected at
+    200-400 intervals. Prefer Radau for fine meshes of problems with singular arcs.
     """
 
     intervals: int = 100
     name: str = "hermite-simpson"
     order: int = 4
+    costate_order: int = 2
 
     @property
     def state_grid(self) -> np.ndarray:
@@ -180,7 +196,9 @@ class Radau(_Method):
         sum_r D[j, r] x_{k, r} - h f(t_{k,j}, x_{k,j}, u_{k,j}) = 0,   j = 1..d
 
     cost ``h sum_k sum_j w_j L_{k,j}``. The cost converges at order 2d - 1 (Radau IIA
-    superconvergence at the mesh points).
+    superconvergence at the mesh points). Path constraints and control bounds hold at the
+    collocation points (x(0) is fixed, u(0) is not a variable: the trajectory reports the
+    first segment's control polynomial extrapolated to t = 0, clipped to the box).
     """
 
     intervals: int = 20
@@ -195,8 +213,15 @@ class Radau(_Method):
     def order(self) -> int:  # type: ignore[override]
         return 2 * self.degree - 1
 
+    @property
+    def costate_order(self) -> int:  # type: ignore[override]
+        return self.degree
+
     def _tables(self):
         return _radau_tables(self.degree)
+
+    def _defect_weights(self) -> np.ndarray:
+        return np.tile(self._tables()[2], self.intervals)
 
     @property
     def state_grid(self) -> np.ndarray:
@@ -252,6 +277,7 @@ class MultipleShooting(_Method):
     substeps: int = 2
     name: str = "multiple-shooting"
     order: int = 4
+    costate_order: int = 4
 
     def __post_init__(self) -> None:
         super().__post_init__()

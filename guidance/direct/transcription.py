@@ -22,9 +22,11 @@ twice -- even from two separately constructed but identical problem objects -- c
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import time
 import weakref
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import casadi as ca
@@ -46,7 +48,10 @@ _METHODS = (Trapezoidal, HermiteSimpson, Radau, MultipleShooting)
 # (a local infeasibility certificate, the user's own limit) and are returned as they are.
 _RETRY = frozenset({Status.NUMERICAL_ERROR, Status.NOT_CONVERGED, Status.UNBOUNDED})
 
-_STRUCTURES: dict[tuple, _Structure] = {}
+# Built structures by structural key, least recently used first; bounded so a long sweep
+# over many meshes does not keep every compiled NLP alive.
+_CACHE_SIZE = 64
+_STRUCTURES: OrderedDict[tuple, _Structure] = OrderedDict()
 _KEYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -146,10 +151,30 @@ class _Structure:
     def solver(self, options: IpoptOptions, warm: bool) -> ca.Function:
         key = options.key(warm)
         if key not in self._solvers:
-            self._solvers[key] = ca.nlpsol(
-                "direct", "ipopt", self.nlp_dict, options.casadi(warm=warm)
-            )
+            try:
+                solver = ca.nlpsol("direct", "ipopt", self.nlp_dict, options.casadi(warm=warm))
+            except RuntimeError as err:
+                if "IPOPT option" in str(err) or "Invalid options" in str(err):
+                    raise ProblemDefinitionError(
+                        "options.extra", "option names and values IPOPT accepts", options.extra
+                    ) from None
+                raise SolverError("ipopt", str(err), "nlpsol could not be created") from err
+            self._solvers[key] = solver
         return self._solvers[key]
+
+    def quarantine(self, options: IpoptOptions, warm: bool) -> None:
+        """Drop a broken solver from the cache without ever destroying it (see _QUARANTINE)."""
+        solver = self._solvers.pop(options.key(warm), None)
+        if solver is not None:
+            _QUARANTINE.append(solver)
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(solver))
+
+
+# IPOPT solvers that returned Invalid_Option. CasADi 3.8 segfaults when such a solver is
+# destroyed (reproduced with a bare nlpsol and linear_solver="ma97"), so they are kept alive for
+# the life of the process -- an extra reference count that is never released -- and never
+# reused.
+_QUARANTINE: list[ca.Function] = []
 
 
 class DirectTranscription:
@@ -171,6 +196,13 @@ class DirectTranscription:
     max(1, |J(guess)|)`` for the default guess. They are fixed when the transcription is
     created and never cross the public boundary: trajectories, costs and multipliers come back
     in the problem's units.
+
+    Build cost: constructing the object expands the NLP to SX and creates IPOPT with its exact
+    Hessian (``build_time``; ~0 on a cache hit). The first *warm-started* solve also creates a
+    second IPOPT instance with warm-start options (``warm_start_init_point``), once.
+
+    Costates: minimisation, ``H = L + p^T f``, ``p = dV/dx``; see `DirectResult.costate_estimate`
+    and `guidance.direct.result` for the multiplier-to-costate maps.
 
     Raises
     ------
@@ -196,8 +228,12 @@ class DirectTranscription:
         t0 = time.perf_counter()
         key = _structural_key(problem, method)
         self.cached = key in _STRUCTURES
-        if not self.cached:
+        if self.cached:
+            _STRUCTURES.move_to_end(key)
+        else:
             _STRUCTURES[key] = _Structure(problem, method)
+            while len(_STRUCTURES) > _CACHE_SIZE:
+                _STRUCTURES.popitem(last=False)
         self._s = _STRUCTURES[key]
         self._s.solver(self.options, False)  # IPOPT and its exact Hessian are part of the build
         self.build_time = time.perf_counter() - t0
@@ -412,9 +448,11 @@ class DirectTranscription:
 
     def _attempt(self, opts, warm, z0, lam_g0, lam_x0, par, lbx, ubx, stage) -> dict:
         solver = self._s.solver(opts, warm)
-        args = dict(x0=z0, p=par, lbx=lbx, ubx=ubx, lbg=self._s.lbg, ubg=self._s.ubg)
+        # Python lists convert to DM ~1.6x faster than numpy arrays (CasADi 3.8); it matters
+        # for the overhead of warm re-solves (benchmarks/bench_direct.py).
+        args = dict(x0=_list(z0), p=_list(par), lbx=lbx, ubx=ubx, lbg=self._s.lbg, ubg=self._s.ubg)
         if warm:
-            args.update(lam_g0=lam_g0, lam_x0=lam_x0)
+            args.update(lam_g0=_list(lam_g0), lam_x0=_list(lam_x0))
         t0 = time.perf_counter()
         try:
             sol = solver(**args)
@@ -423,6 +461,13 @@ class DirectTranscription:
         wall = time.perf_counter() - t0
         st = solver.stats()
         raw = st.get("return_status", "")
+        if raw == "Invalid_Option":  # a value IPOPT rejects only when solving (e.g. ma97 absent)
+            self._s.quarantine(opts, warm)
+            raise ProblemDefinitionError(
+                "options.extra",
+                "option values IPOPT accepts (is that linear solver installed?)",
+                opts.extra,
+            )
         return {
             "stage": stage,
             "status": ipopt_status(raw),
@@ -430,10 +475,10 @@ class DirectTranscription:
             "iterations": int(st.get("iter_count", 0)),
             "solver_time": float(st.get("t_wall_total", wall)),
             "wall_time": wall,
-            "z": sol["x"].full().ravel(),
+            "z": _array(sol["x"]),
             "f": float(sol["f"]),
-            "lam_g": sol["lam_g"].full().ravel(),
-            "lam_x": sol["lam_x"].full().ravel(),
+            "lam_g": _array(sol["lam_g"]),
+            "lam_x": _array(sol["lam_x"]),
         }
 
     def _result(self, run, attempts, x0, par, t_start) -> DirectResult:
@@ -516,6 +561,15 @@ class DirectTranscription:
             transcription=self,
             raw={"z": z, "lam_g": lam_g, "lam_x": lam_x},
         )
+
+
+def _list(values) -> list:
+    return np.asarray(values, dtype=float).tolist()
+
+
+def _array(dm: ca.DM) -> np.ndarray:
+    """A dense column DM as a 1-D array (fromiter over the elements: faster than ``full()``)."""
+    return np.fromiter(dm.elements(), dtype=float, count=dm.numel())
 
 
 def _vec(name: str, value, n: int) -> np.ndarray:
