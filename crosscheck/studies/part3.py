@@ -9,6 +9,7 @@ with the data of seed-notes.md).
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -24,7 +25,9 @@ from indirect import (
     solve_shooting,
 )
 from ocp.models.planar import IU, IX
+from ocp.problem import FixedTime
 from ocp.seed import ascent_problem, mission_problem, seed_lander
+from ocp.status import Status
 
 PART = "part3"
 TITLE = "Part III: minimum-time ascent and the ascent -> landing mission (indirect shooting)"
@@ -42,6 +45,9 @@ REPORT_MISSION = {
 }
 REPORT_SENSITIVITY = {"flat": 51.0, "platform": 1.9e3}
 SENSITIVITY_STEP = 0.05
+# Continuation in a fixed Phase B duration (our diagnostic): step and end [s].
+BRANCH_STEP = 0.25
+BRANCH_END = 8.0
 
 # Solver settings of the study (our choices; the report gives only "12 random multi-starts").
 ASCENT_STARTS = 12
@@ -110,6 +116,73 @@ def _terminal_sensitivity(problem, result, step: float = SENSITIVITY_STEP) -> fl
     return worst
 
 
+def _phase_b_summary(prob_b, res, t1: float) -> dict:
+    tr = res.trajectory
+    H = _hamiltonian(prob_b, res)
+    return {
+        "status": res.status.name,
+        "phase_b_duration": res.final_time,
+        "mission_time": t1 + res.final_time,
+        "control_energy": _control_energy(tr, prob_b.meta["R"]),
+        "phase_b_cost": res.cost,
+        "hamiltonian_tf": float(H[-1]),
+        "min_altitude_phase_b": float(np.min(tr.x[IX.pz])),
+        "touchdown": [float(tr.x[IX.px, -1]), float(tr.x[IX.pz, -1])],
+        "residual_norm": res.residual_norm,
+    }
+
+
+def _duration_branch(prob_b, res, t1: float, step: float = BRANCH_STEP) -> tuple[list, list]:
+    """Follow the fixed-duration extremals from the free-time one out to `BRANCH_END`.
+
+    With the duration fixed at T the landing has an optimal cost J*(T), and dJ*/dT = H(T)
+    (our costate convention); a free-time extremal is a zero of H(T). Continuation in T
+    (each fixed-T shooting warm-started by the previous one) traces J*(T) and H(T), and
+    every sign change of H beyond the starting point is refined into a further free-time
+    extremal by free-time shooting from the bracketing fixed-T solution. Returns
+    (branch points, further extremals).
+    """
+    pmp = PMPSystem(prob_b)
+    lam, nu = res.initial_costate, res.nu
+    branch = []
+    T = np.ceil(res.final_time / step) * step
+    while T <= BRANCH_END + 1e-9:
+        fixed = replace(prob_b, final_time=FixedTime(float(T)))
+        r = solve_shooting(fixed, initial_costate=lam, nu=nu)
+        if r.status not in (Status.SOLVED, Status.CONSTRAINT_VIOLATED):
+            break
+        tr = r.trajectory
+        H_T = float(pmp.hamiltonian_along(tr.t[-1:], tr.x[:, -1:], tr.costate[:, -1:])[0])
+        branch.append(
+            {
+                "duration": float(T),
+                "cost": r.cost,
+                "hamiltonian_T": H_T,
+                "control_energy": _control_energy(tr, prob_b.meta["R"]),
+                "min_altitude": float(np.min(tr.x[IX.pz])),
+                "status": r.status.name,
+                "_guess": (r.initial_costate, r.nu),
+            }
+        )
+        lam, nu = r.initial_costate, r.nu
+        T += step
+    extra = []
+    for a, b in zip(branch, branch[1:]):
+        if a["hamiltonian_T"] * b["hamiltonian_T"] < 0:
+            # Linear interpolation of the zero of H(T) as the duration guess.
+            Ta, Tb, Ha, Hb = a["duration"], b["duration"], a["hamiltonian_T"], b["hamiltonian_T"]
+            guess = Ta - Ha * (Tb - Ta) / (Hb - Ha)
+            lam_a, nu_a = a["_guess"]
+            r = solve_shooting(prob_b, initial_costate=lam_a, nu=nu_a, tf=guess)
+            if r.trajectory is not None and r.status.success:
+                summary = _phase_b_summary(prob_b, r, t1)
+                summary["terminal_sensitivity"] = _terminal_sensitivity(prob_b, r)
+                extra.append((r, summary))
+    for pt in branch:
+        pt.pop("_guess")
+    return branch, extra
+
+
 def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s: None):
     """Run the Part III study; figures go to ``out`` when given."""
     ascent_rows, ascent_data, ascent_results = [], [], {}
@@ -153,7 +226,7 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
             ]
         )
 
-    landing, missions = {}, {}
+    landing, missions, branches = {}, {}, {}
     for manifold in ("flat", "platform"):
         progress(f"Mission on manifold {manifold}: ascent, then free-time landing")
         mp = mission_problem(manifold)
@@ -191,6 +264,11 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
                     "terminal_sensitivity": _terminal_sensitivity(prob_b, ph_b),
                 }
             )
+            progress(f"  following the fixed-duration extremals of manifold {manifold}")
+            branch, extra = _duration_branch(prob_b, ph_b, ph_a.final_time)
+            entry["duration_branch"] = branch
+            entry["other_free_time_extremals"] = [summary for _, summary in extra]
+            branches[manifold] = (branch, entry, extra)
         landing[manifold] = entry
 
     tables = [
@@ -235,6 +313,25 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
                 entry["status"],
             ]
         )
+    for manifold, (_b, _entry, extra) in branches.items():
+        rep = REPORT_MISSION[manifold]
+        for _, summ in extra:
+            rows_b.append(
+                [
+                    f"{manifold} (further extremal)",
+                    rep["mission_time"],
+                    summ["mission_time"],
+                    rep["control_energy"],
+                    summ["control_energy"],
+                    summ["hamiltonian_tf"],
+                    min(0.0, summ["min_altitude_phase_b"]),
+                    str(rep["touchdown"]),
+                    str(tuple(round(v, 4) for v in summ["touchdown"])),
+                    REPORT_SENSITIVITY[manifold],
+                    summ["terminal_sensitivity"],
+                    summ["status"],
+                ]
+            )
     notes_b = [
         "erratum (seed-notes.md): the report's '2.4x more energy on M2' compares Phase B runs "
         "with two different Q matrices (M2 replaces Q_px, Q_pz, Q_vz by 4, 15, 5)",
@@ -247,9 +344,11 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
     plat = landing.get("platform", {})
     if "mission_time" in plat and abs(plat["mission_time"] - 7.315) > 0.01:
         notes_b.append(
-            "M2 differs from the report: the report's 7.315 s extremal (Phase B 5.157 s) is not "
-            "the cheapest feasible extremal of the stated problem that our multi-start finds; "
-            "see 'extremals'"
+            "erratum: on M2 the report's extremal (t_f 7.315 s, Phase B 5.157 s) is a free-time "
+            "extremal but not a minimum: along the fixed-duration extremals J*(T) rises from "
+            "the cheapest one (our first platform row) to a maximum there (dJ*/dT = H(T) "
+            "changes sign from + to -); it is listed as the 'further extremal' row and in "
+            "--json under landing.platform.other_free_time_extremals"
         )
     tables.append(
         Table(
@@ -274,13 +373,13 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
     )
     figures = []
     if out is not None:
-        figures = _figures(out, ascent_results, missions)
+        figures = _figures(out, ascent_results, missions, branches)
     data = {"ascent": ascent_data, "landing": landing}
     return StudyResult(part=PART, title=TITLE, data=data, tables=tables, figures=figures)
 
 
 # ----------------------------------------------------------------------------------------
-def _figures(out: OutputDir, ascent_results, missions) -> list:
+def _figures(out: OutputDir, ascent_results, missions, branches) -> list:
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -375,4 +474,26 @@ def _figures(out: OutputDir, ascent_results, missions) -> list:
     ax.legend()
     ax.set_title("Hamiltonian along each phase (both free-time: H = 0)")
     paths.append(out.savefig(fig, "part3_hamiltonian.png"))
+
+    if branches:
+        fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+        for manifold, (branch, entry, extra) in branches.items():
+            if not branch:
+                continue
+            T = [p["duration"] for p in branch]
+            (line,) = axes[0].plot(T, [p["cost"] for p in branch], ".-", label=manifold)
+            axes[1].plot(T, [p["hamiltonian_T"] for p in branch], ".-", color=line.get_color())
+            pts = [(entry["phase_b_duration"], entry["phase_b_cost"])] + [
+                (sm["phase_b_duration"], sm["phase_b_cost"]) for _, sm in extra
+            ]
+            axes[0].plot(*zip(*pts), "o", mfc="none", ms=10, color=line.get_color())
+        axes[0].set_ylabel("J*(T) of the fixed-duration landing")
+        axes[1].set_ylabel("H(T)  (= dJ*/dT)")
+        axes[1].axhline(0.0, color="k", lw=0.8)
+        axes[1].set_xlabel("Phase B duration T [s] (circles: free-time extremals, H = 0)")
+        axes[0].legend()
+        axes[0].grid(alpha=0.3)
+        axes[1].grid(alpha=0.3)
+        fig.suptitle("Phase B: free-time extremals are the zeros of H(T)")
+        paths.append(out.savefig(fig, "part3_duration_branch.png"))
     return paths

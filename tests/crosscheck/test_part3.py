@@ -66,6 +66,25 @@ def test_platform_mission_is_a_feasible_free_time_extremal_on_the_sphere(study):
     assert plat["min_altitude_phase_b"] >= 0.0
 
 
+def test_platform_report_extremal_is_found_and_is_not_the_cheapest(study):
+    plat = study.data["landing"]["platform"]
+    others = plat["other_free_time_extremals"]
+    assert len(others) >= 1
+    rep = min(others, key=lambda e: abs(e["mission_time"] - 7.315))
+    # Source: seed report, Section VI, "Manifold Comparison": M2 t_f = 7.315 s, Phase B
+    # energy 526.2, H_B(t_f) = 0, touchdown (0, 5).
+    np.testing.assert_allclose(rep["mission_time"], 7.315, rtol=0, atol=0.002)
+    np.testing.assert_allclose(rep["control_energy"], 526.2, rtol=0, atol=0.5)
+    assert abs(rep["hamiltonian_tf"]) < 1e-6
+    assert rep["min_altitude_phase_b"] >= 0.0
+    np.testing.assert_allclose(rep["touchdown"], [0.0, 5.0], atol=1e-6)
+    # ... but it costs more than the extremal we return (it is a maximum of J*(T)).
+    assert rep["phase_b_cost"] > plat["phase_b_cost"] + 1.0
+    branch = plat["duration_branch"]
+    H = [p["hamiltonian_T"] for p in branch]
+    assert any(a > 0 > b for a, b in zip(H, H[1:]))  # H(T) = dJ*/dT goes from + to -
+
+
 def test_tables_and_figures(study):
     assert len(study.tables) == 2
     assert any("2.4x" in n for n in study.tables[1].notes)  # the erratum is shown
@@ -76,5 +95,6 @@ def test_tables_and_figures(study):
         "part3_mission_plane_platform.png",
         "part3_controls.png",
         "part3_hamiltonian.png",
+        "part3_duration_branch.png",
     } <= names
     assert all(p.stat().st_size > 10_000 for p in study.figures)
