@@ -12,6 +12,7 @@ from indirect.controllability import (
     minimum_energy,
     reachability_gramian,
 )
+from indirect.mission import MissionResult, solve_mission
 from indirect.pmp import ControlStructure, PMPSystem, evaluate_on_grid
 from indirect.riccati import (
     LQData,
@@ -23,13 +24,11 @@ from indirect.riccati import (
     solve_riccati,
 )
 from indirect.shooting import (
-    MissionResult,
     MultipleShooting,
     ShootingOptions,
     ShootingResult,
     SingleShooting,
     StartReport,
-    solve_mission,
     solve_shooting,
 )
 

@@ -14,7 +14,7 @@ from indirect import (
     solve_shooting,
 )
 from indirect._arcs import CanonicalArcs
-from indirect.shooting import _Shooter
+from indirect._shooter import Shooter
 from ocp.errors import ProblemDefinitionError
 from ocp.models.planar import IU, IX
 from ocp.problem import FixedTime, FreeTime, OptimalControlProblem, TargetState
@@ -75,7 +75,7 @@ def test_double_integrator_hamiltonian_vanishes_along_the_extremal():
 def test_shooting_jacobian_matches_central_differences_across_a_switch():
     # The exact Jacobian carries the switching-time jump; a test may use differences.
     prob = _double_integrator(1.0)
-    sh = _Shooter(prob, SingleShooting(), PMPSystem(prob))
+    sh = Shooter(prob, SingleShooting(), PMPSystem(prob))
     w = np.array([-0.9, -1.1, -0.8, 1.2, 1.8])  # lam0, nu, tf: one switch inside [0, tf]
     r, J = sh.evaluate(w)
     h = 1e-6

@@ -1,0 +1,318 @@
+"""The shooting residual, its exact Jacobian and the damped Newton iteration (private).
+
+Used by `indirect.shooting`; see there for the boundary-value problem and the unknowns.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from indirect._arcs import CanonicalArcs, PropagationError
+from indirect.pmp import PMPSystem, evaluate_on_grid
+from ocp.status import Status
+from ocp.trajectory import Trajectory
+
+
+class Shooter:
+    """Shooting residual and exact Jacobian of one problem for one method."""
+
+    def __init__(self, problem, method, pmp: PMPSystem):
+        self.problem, self.method, self.pmp = problem, method, pmp
+        self.opts = method.options  # ShootingOptions
+        self.arcs = CanonicalArcs(pmp)
+        self.n = problem.n_x
+        self.n_nu = pmp.n_nu
+        self.free = problem.final_time.is_free
+        self.K = method.segments
+        self.x0 = problem.initial_state
+        self.p = problem.parameter_values
+        sym = ca.SX
+        tf, x, lam = sym.sym("tf"), sym.sym("x", self.n), sym.sym("lam", self.n)
+        nu, p = sym.sym("nu", self.n_nu), sym.sym("p", problem.n_p)
+        R = pmp.terminal(tf, x, lam, nu, p)
+        z = ca.vertcat(x, lam)
+        self.terminal_jac = ca.Function(
+            "terminal_jac",
+            [tf, z, nu, p],
+            [R, ca.jacobian(R, tf), ca.jacobian(R, z), ca.jacobian(R, nu)],
+        )
+        self.g = problem.functions.g
+        self._cache = None
+        self.best = None  # (norm, w) of the best residual seen in the current start
+
+    # -- unknowns ------------------------------------------------------------------------
+    @property
+    def n_w(self) -> int:
+        return self.n + (self.K - 1) * 2 * self.n + self.n_nu + int(self.free)
+
+    def unpack(self, w):
+        n, K = self.n, self.K
+        lam0 = w[:n]
+        nodes = w[n : n + (K - 1) * 2 * n].reshape((K - 1, 2 * n))
+        nu = w[n + (K - 1) * 2 * n : n + (K - 1) * 2 * n + self.n_nu]
+        tf = float(w[-1]) if self.free else self.problem.final_time.tf
+        return lam0, nodes, nu, tf
+
+    def pack(self, lam0, nodes, nu, tf):
+        parts = [lam0, np.ravel(nodes), nu] + ([[tf]] if self.free else [])
+        return np.concatenate([np.ravel(p) for p in parts]).astype(float)
+
+    def grid(self, tf):
+        return np.linspace(0.0, tf, self.K + 1)
+
+    def prop_kwargs(self):
+        o = self.opts
+        return dict(method=o.integrator, rtol=o.rtol, atol=o.atol, max_switches=o.max_switches)
+
+    # -- residual and Jacobian -----------------------------------------------------------
+    def evaluate(self, w):
+        if self._cache is not None and np.array_equal(self._cache[0], w):
+            return self._cache[1], self._cache[2]
+        n, K, n2 = self.n, self.K, 2 * self.n
+        lam0, nodes, nu, tf = self.unpack(w)
+        tk = self.grid(tf)
+        s = tk / tf
+        res, rows = [], []
+        J = np.zeros((0, w.size))
+        col_tf = w.size - 1
+        for k in range(K):
+            if k == 0:
+                z_start = np.concatenate([self.x0, lam0])
+                seed = np.vstack([np.zeros((n, n)), np.eye(n)])
+            else:
+                z_start = nodes[k - 1]
+                seed = np.eye(n2)
+            pr = self.arcs.propagate(tk[k], z_start, tk[k + 1], seed=seed, **self.prop_kwargs())
+            Phi = pr.phi_end
+            F_end = self.arcs.field(tk[k + 1], pr.z_end, self.p, pr.v_end)
+            # d z_end / d w for this segment
+            D = np.zeros((n2, w.size))
+            if k == 0:
+                D[:, :n] = Phi
+            else:
+                c0 = n + (k - 1) * n2
+                D[:, c0 : c0 + n2] = Phi
+            if self.free:
+                dz_dtf = F_end * s[k + 1]
+                if k > 0:
+                    v0 = self.arcs.initial_values(tk[k], z_start)
+                    F_start = self.arcs.field(tk[k], z_start, self.p, v0)
+                    dz_dtf = dz_dtf - Phi @ F_start * s[k]
+                D[:, col_tf] = dz_dtf
+            if k < K - 1:
+                c1 = n + k * n2
+                block = D.copy()
+                block[:, c1 : c1 + n2] -= np.eye(n2)
+                res.append(pr.z_end - nodes[k])
+                rows.append(block)
+            else:
+                R, R_tf, R_z, R_nu = (
+                    np.array(a) for a in self.terminal_jac(tf, pr.z_end, nu, self.p)
+                )
+                block = R_z @ D
+                c_nu = n + (K - 1) * n2
+                block[:, c_nu : c_nu + self.n_nu] += R_nu
+                if self.free:
+                    block[:, col_tf] += R_tf.ravel()
+                res.append(R.ravel())
+                rows.append(block)
+        r = np.concatenate(res)
+        J = np.vstack(rows)
+        self._cache = (w.copy(), r, J)
+        norm = float(np.max(np.abs(r))) if r.size else 0.0
+        if self.best is None or norm < self.best[0]:
+            self.best = (norm, w.copy())
+        return r, J
+
+    # -- initial guesses -----------------------------------------------------------------
+    def initial_w(self, lam0, tf, nu=None):
+        """Complete a guess (lam0, tf[, nu]): nodes from one propagation, nu by least squares."""
+        n, K = self.n, self.K
+        tk = self.grid(tf)
+        z = np.concatenate([self.x0, lam0])
+        nodes = np.tile(z, (K - 1, 1))
+        z_end = None
+        try:
+            for k in range(K):
+                pr = self.arcs.propagate(tk[k], z, tk[k + 1], **self.prop_kwargs())
+                z = pr.z_end
+                if k < K - 1:
+                    nodes[k] = z
+            z_end = z
+        except PropagationError:
+            pass
+        if nu is None:
+            nu = np.zeros(self.n_nu)
+            if z_end is not None and self.n_nu:
+                # lam(tf) = dphi/dx + Jh^T nu is linear in nu: fit it to the propagated lam(tf).
+                R, _, _, R_nu = (np.array(a) for a in self.terminal_jac(tf, z_end, nu, self.p))
+                lam_rows = slice(self.n_nu, self.n_nu + n)
+                nu = np.linalg.lstsq(R_nu[lam_rows], -R[lam_rows].ravel(), rcond=None)[0]
+        return self.pack(lam0, nodes, np.asarray(nu, float), tf)
+
+    def bounds(self):
+        lo = -np.inf * np.ones(self.n_w)
+        hi = np.inf * np.ones(self.n_w)
+        if self.free:
+            lo[-1], hi[-1] = self.problem.final_time.bounds
+        return lo, hi
+
+    # -- one start -----------------------------------------------------------------------
+    def solve_start(self, w0):
+        """Damped Newton from w0; returns (w, r, status, detail, iterations, raw).
+
+        The step is the minimum-norm least-squares solution of ``J dw = -r`` (a rank-deficient
+        Jacobian, e.g. costates that only drive a held singular channel, leaves those
+        unknowns alone), halved until ``||r||_2`` decreases (Armijo); tf is clipped to its
+        bounds. Quadratic convergence near a regular extremal, unlike a trust-region method
+        that keeps rejecting full steps.
+        """
+        self._cache, self.best = None, None
+        lo, hi = self.bounds()
+        w = np.clip(w0, lo, hi)
+        detail, raw = "", "max-iterations"
+        it = 0
+        try:
+            r, J = self.evaluate(w)
+            norm2 = float(np.linalg.norm(r))
+            while it < self.opts.max_iterations:
+                if (float(np.max(np.abs(r))) if r.size else 0.0) <= self.opts.tolerance:
+                    raw = "converged"
+                    break
+                it += 1
+                dw = np.linalg.lstsq(J, -r, rcond=1e-13)[0]
+                alpha, accepted = 1.0, False
+                while alpha >= 1.0 / 1024:
+                    w_try = np.clip(w + alpha * dw, lo, hi)
+                    try:
+                        r_try, J_try = self.evaluate(w_try)
+                    except PropagationError:
+                        alpha *= 0.5
+                        continue
+                    n_try = float(np.linalg.norm(r_try))
+                    if n_try <= (1.0 - 1e-4 * alpha) * norm2:
+                        accepted = True
+                        break
+                    alpha *= 0.5
+                if not accepted:
+                    raw = "stagnated"
+                    detail = "the Newton step no longer decreases the residual"
+                    break
+                w, r, J, norm2 = w_try, r_try, J_try, n_try
+        except PropagationError as err:
+            detail, raw = f"propagation failed: {err}", "propagation-error"
+        except (ValueError, np.linalg.LinAlgError) as err:
+            detail, raw = f"linear algebra failed: {err}", "numerical-error"
+        if self.best is not None and self._norm_at(w) > self.best[0]:
+            w = self.best[1]
+        r = self._residual_at(w)
+        if r is None:
+            return w, None, Status.NUMERICAL_ERROR, detail or "propagation failed", it, raw
+        norm = float(np.max(np.abs(r))) if r.size else 0.0
+        if norm <= self.opts.tolerance:
+            w, r = self._minimum_norm(w, r)
+            return w, r, Status.SOLVED, "", it, "converged"
+        if raw == "max-iterations":
+            status = Status.MAX_ITERATIONS
+        elif raw in ("propagation-error", "numerical-error"):
+            status = Status.NUMERICAL_ERROR
+        else:
+            status = Status.NOT_CONVERGED
+        detail = detail or f"||residual||_inf = {norm:.3g} > tolerance {self.opts.tolerance:g}"
+        detail += f" (||residual||_inf = {norm:.3g})" if "residual" not in detail else ""
+        return w, r, status, detail, it, raw
+
+    def _residual_at(self, w):
+        try:
+            return self.evaluate(w)[0]
+        except PropagationError:
+            return None
+
+    def _norm_at(self, w):
+        r = self._residual_at(w)
+        return np.inf if r is None else (float(np.max(np.abs(r))) if r.size else 0.0)
+
+    def _minimum_norm(self, w, r):
+        """Among a continuum of extremals (rank-deficient Jacobian), the minimum-norm one.
+
+        A channel held at a fixed singular value leaves the costates that only drive it
+        undetermined; projecting w onto the orthogonal complement of null(J) removes that
+        arbitrary part (exactly, when the residual is affine along the null space) and the
+        projected point is kept only if it still satisfies the tolerance.
+        """
+        _, J = self.evaluate(w)
+        if J.size == 0:
+            return w, r
+        _, sv, Vt = np.linalg.svd(J)
+        rank = int(np.sum(sv > 1e-9 * sv[0])) if sv.size else 0
+        N = Vt[rank:].T
+        if N.shape[1] == 0:
+            return w, r
+        if self.free:
+            N = N[:, np.abs(N[-1]) < 1e-12]  # never move tf along a null direction
+            if N.shape[1] == 0:
+                return w, r
+        w_new = w - N @ (N.T @ w)
+        r_new = self._residual_at(w_new)
+        if r_new is not None and float(np.max(np.abs(r_new))) <= self.opts.tolerance:
+            return w_new, r_new
+        self.evaluate(w)
+        return w, r
+
+    # -- the returned trajectory ---------------------------------------------------------
+    def trajectory(self, w):
+        """Dense propagation of the iterate (segment by segment from its nodes)."""
+        lam0, nodes, nu, tf = self.unpack(w)
+        tk = self.grid(tf)
+        dense = np.linspace(0.0, tf, self.opts.samples)
+        arcs, switches, cost = [], [], 0.0
+        complete = True
+        z = np.concatenate([self.x0, lam0])
+        for k in range(self.K):
+            z_start = z if k == 0 else nodes[k - 1]
+            try:
+                pr = self.arcs.propagate(
+                    tk[k], z_start, tk[k + 1], dense=dense, with_cost=True, **self.prop_kwargs()
+                )
+            except PropagationError:
+                complete = False
+                break
+            arcs += pr.arcs
+            switches += pr.switch_times
+            cost += pr.cost
+        if not arcs:
+            return None, switches, None, complete
+        ts, zs, us = [], [], []
+        for a in arcs:
+            ts.append(a.t)
+            zs.append(a.z)
+            u = [
+                np.atleast_1d(self.arcs.control(t, a.z[:, j], self.p, a.v))
+                for j, t in enumerate(a.t)
+            ]
+            us.append(np.array(u).T)
+        t = np.concatenate(ts)
+        Z = np.hstack(zs)
+        U = np.hstack(us)
+        prob = self.problem
+        if complete:
+            x_f = Z[: self.n, -1]
+            cost += float(prob.functions.phi(tf, x_f, self.p))
+        traj = Trajectory(
+            t=t,
+            x=Z[: self.n],
+            u=U,
+            costate=Z[self.n :],
+            state_names=prob.state_names,
+            control_names=prob.control_names,
+            state_units=prob.state_units,
+            control_units=prob.control_units,
+        )
+        return traj, switches, (cost if complete else None), complete
+
+    def path_violation(self, traj) -> float:
+        if traj is None or self.problem.path_constraints.shape[0] == 0:
+            return 0.0
+        G = evaluate_on_grid(self.g, traj.t, traj.x, traj.u, self.p)[0]
+        return float(np.max(G)) if G.size else 0.0
