@@ -11,13 +11,20 @@ from indirect import (
     PMPSystem,
     ShootingOptions,
     SingleShooting,
+    solve_mission,
     solve_shooting,
 )
 from indirect._arcs import CanonicalArcs
 from indirect._shooter import Shooter
 from ocp.errors import ProblemDefinitionError
 from ocp.models.planar import IU, IX
-from ocp.problem import FixedTime, FreeTime, OptimalControlProblem, TargetState
+from ocp.problem import (
+    FixedTime,
+    FreeTime,
+    MultiPhaseProblem,
+    OptimalControlProblem,
+    TargetState,
+)
 from ocp.seed import ascent_problem, seed_lander
 from ocp.status import Status
 
@@ -215,3 +222,65 @@ def test_events_locate_switches_without_sign_in_the_rhs():
     z_b = np.array([0.1, 0.2, -1.0, +0.5])
     np.testing.assert_array_equal(arcs.field(0.0, z_a, [], [1.0])[:2], [0.2, 1.0])
     np.testing.assert_array_equal(arcs.field(0.0, z_b, [], [1.0])[:2], [0.2, 1.0])
+
+
+def _back_home(bounds=(0.1, 10.0)):
+    """Phase B of a user mission: from wherever phase A ended back to rest at 0."""
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u", 1)
+    return OptimalControlProblem(
+        name="back-home",
+        state=x,
+        control=u,
+        dynamics=ca.vertcat(x[1], u),
+        running_cost=1.0,
+        initial_state=[0.0, 0.0],  # placeholder: replaced by the handoff
+        final_time=FreeTime(guess=min(1.5, bounds[1]), bounds=bounds),
+        terminal=TargetState(indices=(0, 1), values=(0.0, 0.0)),
+        control_lower=[-1.0],
+        control_upper=[1.0],
+    )
+
+
+def test_mission_hands_the_state_over_and_concatenates_the_phases():
+    legs = (_double_integrator(1.0), _back_home())
+    mission = MultiPhaseProblem(name="there-and-back", phases=legs)
+    res = solve_mission(
+        mission,
+        phase_options=[
+            {"initial_costate": [-1.0, -1.0], "tf": 1.5},
+            {"initial_costate": [1.0, 1.0], "tf": 1.5},
+        ],
+    )
+    assert res.status is Status.SOLVED
+    # Source: closed form: each leg is a rest-to-rest minimum-time move over 1, T = 2 s.
+    np.testing.assert_allclose([p.final_time for p in res.phases], [2.0, 2.0], atol=TIME_TOL)
+    np.testing.assert_allclose(res.mission_time, 4.0, atol=2 * TIME_TOL)
+    np.testing.assert_allclose(res.phase_start_times, [0.0, res.phases[0].final_time])
+    a_end = res.phases[0].trajectory.x[:, -1]
+    np.testing.assert_allclose(res.phases[1].trajectory.x[:, 0], a_end, rtol=0, atol=0)
+    tr = res.trajectory
+    np.testing.assert_allclose(tr.t[-1], res.mission_time, atol=1e-12)
+    assert np.all(np.diff(tr.t) >= 0)
+    np.testing.assert_allclose(res.cost, 4.0, atol=2 * TIME_TOL)
+
+
+def test_mission_stops_at_a_failing_phase_and_keeps_its_result():
+    mission = MultiPhaseProblem(
+        name="no-way-back", phases=(_double_integrator(1.0), _back_home(bounds=(0.1, 1.0)))
+    )
+    res = solve_mission(
+        mission,
+        phase_options=[{"initial_costate": [-1.0, -1.0], "tf": 1.5}, {"tf": 0.9}],
+    )
+    assert not res.success
+    assert len(res.phases) == 2 and res.phases[0].success and not res.phases[1].success
+    assert "phase 1" in res.message
+    assert res.trajectory is not None
+
+
+def test_mission_rejects_unknown_phase_options():
+    mission = MultiPhaseProblem(name="m", phases=(_double_integrator(1.0),))
+    with pytest.raises(ProblemDefinitionError) as err:
+        solve_mission(mission, phase_options=[{"initial_costates": [0, 0]}])
+    assert err.value.field == "phase_options[0]"
