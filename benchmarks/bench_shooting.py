@@ -1,13 +1,13 @@
 """Shooting benchmarks.
 
 ``shooting-vs-seed``: Phase A of the seed report (minimum-time ascent, v_z,sky = 0) from 12
-seeded starts, our `solve_shooting` (switching times as integration events, exact
-sensitivities, damped Newton, one smoothing stage eps = 0.01) against the report's approach
-implemented here and only here: ``solve_ivp`` RK45 with ``np.sign`` of the switching
-function inside the right-hand side and `scipy.optimize.least_squares` with its default
-finite-difference Jacobian, on the report's 8 unknowns ``[p(0); t1]`` and 8 residuals
-(6 rendezvous states, ``p_m(t1) = 0``, ``H(t1) = 0``), converged when
-``||res||_inf < 1e-5`` (seed report, Section VI, "Implementation").
+seeded starts, our `solve_shooting` (switching times as integration events, exact sensitivities,
+damped Newton abandoning stalled starts, one smoothing stage eps = 0.01) against the report's
+approach implemented here and only here: ``solve_ivp`` RK45 with ``np.sign`` of the switching
+function inside the right-hand side and `scipy.optimize.least_squares` with its default finite-
+difference Jacobian, on the report's 8 unknowns ``[p(0); t1]`` and 8 residuals (6 rendezvous
+states, ``p_m(t1) = 0``, ``H(t1) = 0``), converged when ``||res||_inf < 1e-5`` (seed report,
+Section VI, "Implementation").
 
 ratio = baseline_time / subject_time (how many times faster ours is), target ">= 10".
 Both get the same 12 starts: ``lam(0) ~ N(0, 1)`` scaled by c > 0 so that H(0) = 0 (for
@@ -85,7 +85,7 @@ def _report_approach(lam0s, t1s):
 
 
 def _ours(prob, lam0s, t1s):
-    method = SingleShooting(options=ShootingOptions(homotopy=(0.01,)))
+    method = SingleShooting(options=ShootingOptions(homotopy=(0.01,), stall_iterations=10))
     res = solve_shooting(
         prob,
         method,

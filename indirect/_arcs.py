@@ -43,7 +43,8 @@ class FastFunction:
     functions are evaluated through `Function.buffer` on dense float64 arrays (~2 us).
     """
 
-    def __init__(self, fun: ca.Function) -> None:
+    def __init__(self, fun: ca.Function, *, matrices: bool = False) -> None:
+        self._matrices = matrices
         ins = fun.sx_in()
         self.fun = ca.Function(fun.name() + "_dense", ins, [ca.densify(o) for o in fun.call(ins)])
         self._buf, self._eval = self.fun.buffer()
@@ -55,14 +56,35 @@ class FastFunction:
         for i, o in enumerate(self._outs):
             self._buf.set_res(i, memoryview(o))
 
+    def bind(self, *fixed):
+        """A fast ``g(t, y)`` for a Function of ``(t, y, *fixed)`` with single column outputs:
+        the fixed arguments are copied into the buffers once (valid until the next call or
+        bind on this object)."""
+        a_t, a_y = self._args[0], self._args[1]
+        out, ev = self._outs[0], self._eval
+
+        def g(t, y):
+            a_t[0] = t
+            a_y[:] = y
+            for buf, a in zip(self._args[2:], fixed):
+                buf[:] = a
+            ev()
+            return out.copy()
+
+        return g
+
     def __call__(self, *args):
-        """Outputs as fresh arrays: vectors (n,) for column outputs, else (rows, cols)."""
+        """Outputs as fresh arrays: vectors (n,) for column outputs, else (rows, cols)
+        (always (rows, cols) with ``matrices=True``)."""
         for buf, a in zip(self._args, args):
             buf[:] = np.ravel(a) if np.ndim(a) else a
         self._eval()
         res = []
         for o, shape in zip(self._outs, self._shapes):
-            res.append(o.copy() if shape[1] == 1 else o.reshape(shape, order="F").copy())
+            if shape[1] == 1 and not self._matrices:
+                res.append(o.copy())
+            else:
+                res.append(o.reshape(shape, order="F").copy())
         return res[0] if len(res) == 1 else res
 
 
@@ -316,8 +338,5 @@ class CanonicalArcs:
         return events
 
 
-def _wrap(rhs: ca.Function, p, v):
-    def fun(t, y):
-        return rhs(t, y, p, v)
-
-    return fun
+def _wrap(rhs: FastFunction, p, v):
+    return rhs.bind(np.asarray(p, float), np.asarray(v, float))

@@ -8,7 +8,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from indirect._arcs import CanonicalArcs, PropagationError
+from indirect._arcs import CanonicalArcs, FastFunction, PropagationError
 from indirect.pmp import PMPSystem, evaluate_on_grid
 from ocp.status import Status
 from ocp.trajectory import Trajectory
@@ -32,10 +32,13 @@ class Shooter:
         nu, p = sym.sym("nu", self.n_nu), sym.sym("p", problem.n_p)
         R = pmp.terminal(tf, x, lam, nu, p)
         z = ca.vertcat(x, lam)
-        self.terminal_jac = ca.Function(
-            "terminal_jac",
-            [tf, z, nu, p],
-            [R, ca.jacobian(R, tf), ca.jacobian(R, z), ca.jacobian(R, nu)],
+        self.terminal_jac = FastFunction(
+            ca.Function(
+                "terminal_jac",
+                [tf, z, nu, p],
+                [R, ca.jacobian(R, tf), ca.jacobian(R, z), ca.jacobian(R, nu)],
+            ),
+            matrices=True,
         )
         self.g = problem.functions.g
         self._cache = None
@@ -176,6 +179,7 @@ class Shooter:
         try:
             r, J = self.evaluate(w)
             norm2 = float(np.linalg.norm(r))
+            history = [norm2]
             while it < self.opts.max_iterations:
                 if (float(np.max(np.abs(r))) if r.size else 0.0) <= self.opts.tolerance:
                     raw = "converged"
@@ -200,6 +204,16 @@ class Shooter:
                     detail = "the Newton step no longer decreases the residual"
                     break
                 w, r, J, norm2 = w_try, r_try, J_try, n_try
+                history.append(norm2)
+                # Slow progress: Newton near a regular root gains orders of magnitude in a few
+                # steps; less than a halving over the last `stall_iterations` steps means the
+                # start is wandering (typically: no switch inside [0, tf], so the exact law
+                # gives no sensitivity to the costate) and is abandoned.
+                k = self.opts.stall_iterations
+                if k and len(history) > k and norm2 > 0.5 * history[-1 - k]:
+                    raw = "stagnated"
+                    detail = f"less than a halving of the residual in {k} Newton steps"
+                    break
         except PropagationError as err:
             detail, raw = f"propagation failed: {err}", "propagation-error"
         except (ValueError, np.linalg.LinAlgError) as err:

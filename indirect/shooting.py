@@ -78,6 +78,10 @@ class ShootingOptions:
         A path constraint counts as violated when ``max g > path_tolerance``.
     samples : int
         Uniform samples of the returned trajectory (switching times are added).
+    stall_iterations : int
+        Abandon a start whose residual has not halved over this many Newton steps (0: never).
+        Saves time on hopeless starts; too small a value gives up on starts that need a long
+        globalisation phase.
     homotopy : tuple of float
         Decreasing smoothing parameters eps_1 > eps_2 > ... > 0 [units of the switching
         function]: each start is first solved with the smoothed law ``tanh(S / eps_k)`` for
@@ -97,6 +101,7 @@ class ShootingOptions:
     costate_scale: float = 1.0
     path_tolerance: float = 1e-6
     samples: int = 401
+    stall_iterations: int = 0
     homotopy: tuple = ()
 
     def __post_init__(self) -> None:
@@ -106,7 +111,12 @@ class ShootingOptions:
                 raise ProblemDefinitionError(f"options.{name}", "a finite number > 0", value)
         if not (np.isfinite(self.smoothing) and self.smoothing >= 0):
             raise ProblemDefinitionError("options.smoothing", "a finite eps >= 0", self.smoothing)
-        for name, low in (("max_iterations", 1), ("max_switches", 0), ("samples", 2)):
+        for name, low in (
+            ("max_iterations", 1),
+            ("max_switches", 0),
+            ("samples", 2),
+            ("stall_iterations", 0),
+        ):
             value = getattr(self, name)
             if not isinstance(value, int) or isinstance(value, bool) or value < low:
                 raise ProblemDefinitionError(f"options.{name}", f"an integer >= {low}", value)
@@ -350,9 +360,9 @@ def solve_shooting(
         method,
         options=replace(
             o,
-            tolerance=max(o.tolerance, 1e-6),
-            rtol=max(o.rtol, 1e-7),
-            atol=max(o.atol, 1e-9),
+            tolerance=max(o.tolerance, 1e-4),
+            rtol=max(o.rtol, 1e-6),
+            atol=max(o.atol, 1e-8),
             max_iterations=min(o.max_iterations, 30),
         ),
     )

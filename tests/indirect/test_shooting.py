@@ -144,7 +144,7 @@ def test_part3a_ascent_matches_the_report(vz, t1_report):
 
 
 def test_ascent_multistart_reports_how_many_starts_converged():
-    opts = ShootingOptions(homotopy=(0.01,))
+    opts = ShootingOptions(homotopy=(0.01,), stall_iterations=10)
     res = solve_shooting(
         ascent_problem(0.0),
         SingleShooting(options=opts),
