@@ -25,7 +25,9 @@ def main(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     # Phase A: bang-bang thrust found from 12 seeded starts with a smoothing homotopy; the
     # torque is singular in vertical ascent and held at 0.
-    method = SingleShooting(options=ShootingOptions(homotopy=(0.01,), stall_iterations=10))
+    method = SingleShooting(
+        options=ShootingOptions(homotopy=(0.01,), stall_iterations=10, integrator="cvodes")
+    )
     ascent = dict(method=method, starts=12, seed=0, singular_controls={int(IU.tau): 0.0})
     prob = ascent_problem(0.0)
     opts = dict(ascent)

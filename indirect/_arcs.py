@@ -236,6 +236,18 @@ class CanonicalArcs:
             [z0, np.zeros(0) if seed is None else seed.ravel(order="F"), [0.0] * with_cost]
         )
         out = Propagation(z_end=z0, phi_end=seed, v_end=v)
+        if method == "cvodes" and not self.switched and dense is None:
+            # No switching events on a smooth (or smoothed) law: the whole propagation, with
+            # its variational equations, runs inside CasADi's compiled CVODES in one call.
+            y_end = self._cvodes(t0, y, t1, m, with_cost, rtol, atol)
+            out.z_end = y_end[:n2]
+            if m:
+                out.phi_end = y_end[n2 : n2 + n2 * m].reshape((n2, m), order="F")
+            if with_cost:
+                out.cost = float(y_end[-1])
+            return out
+        if method == "cvodes":
+            method = "DOP853"
         t = t0
         band_mode = np.abs(np.atleast_1d(self.switching(t0, z0, self.p))) <= self._band(z0)
         n_switch = 0
@@ -301,6 +313,27 @@ class CanonicalArcs:
         if with_cost:
             out.cost = float(y[-1])
         return out
+
+    def _cvodes(self, t0, y0, t1, m, with_cost, rtol, atol) -> np.ndarray:
+        key = ("cvodes", m, with_cost, rtol, atol)
+        if key not in self._rhs:
+            rhs = self.rhs(m, with_cost).fun
+            y = ca.SX.sym("y", rhs.size1_in(1))
+            tau, ta, tb = ca.SX.sym("tau"), ca.SX.sym("ta"), ca.SX.sym("tb")
+            p = ca.SX.sym("p", rhs.size1_in(2))
+            # Time scaled to tau in [0, 1]: t = ta + (tb - ta) tau, one integrator for any span.
+            ode = (tb - ta) * rhs(ta + (tb - ta) * tau, y, p, ca.SX(0, 1))
+            dae = {"x": y, "t": tau, "p": ca.vertcat(ta, tb, p), "ode": ode}
+            opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000}
+            self._rhs[key] = ca.integrator("arc", "cvodes", dae, 0.0, 1.0, opts)
+        try:
+            res = self._rhs[key](x0=y0, p=np.concatenate([[t0, t1], self.p]))
+        except RuntimeError as err:
+            raise PropagationError(f"CVODES failed: {err}") from None
+        y_end = np.array(res["xf"]).ravel()
+        if not np.all(np.isfinite(y_end)):
+            raise PropagationError("CVODES produced non-finite values")
+        return y_end
 
     def _jump(self, t, z, v_old, v_new, k, phi_flat, m) -> np.ndarray:
         n2 = 2 * self.n

@@ -301,11 +301,12 @@ class Shooter:
         for a in arcs:
             ts.append(a.t)
             zs.append(a.z)
-            u = [
-                np.atleast_1d(self.arcs.control(t, a.z[:, j], self.p, a.v))
-                for j, t in enumerate(a.t)
-            ]
-            us.append(np.array(u).T)
+            ctrl = self.arcs.control
+            us.append(
+                np.array(
+                    [np.atleast_1d(ctrl(t, a.z[:, j], self.p, a.v)) for j, t in enumerate(a.t)]
+                ).T
+            )
         t = np.concatenate(ts)
         Z = np.hstack(zs)
         U = np.hstack(us)

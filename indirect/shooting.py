@@ -48,10 +48,11 @@ __all__ = [
     "MultipleShooting",
     "StartReport",
     "ShootingResult",
+    "ShootingSolver",
     "solve_shooting",
 ]
 
-_INTEGRATORS = ("DOP853", "RK45", "Radau", "LSODA", "BDF")
+_INTEGRATORS = ("DOP853", "RK45", "Radau", "LSODA", "BDF", "cvodes")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -65,7 +66,10 @@ class ShootingOptions:
     max_iterations : int
         Limit on residual evaluations of `least_squares` (``max_nfev``) per start.
     integrator : str
-        `scipy.integrate.solve_ivp` method.
+        `scipy.integrate.solve_ivp` method, or ``"cvodes"``: CasADi's CVODES (compiled) for
+        every propagation without switching events (smooth or smoothed laws, the homotopy
+        stages), DOP853 where switching events must be located and for the returned
+        trajectory.
     rtol, atol : float
         Integration tolerances (on states, costates and sensitivities).
     max_switches : int
@@ -297,6 +301,217 @@ def _validate(problem, method, initial_costate, nu, tf, starts, seed):
     return lam, tfs, nu
 
 
+class ShootingSolver:
+    """Build once, solve many: the shooting machinery of one problem and method.
+
+    Building (PMP system, canonical field, variational equations, CasADi buffers and
+    integrators) happens once in the constructor; `solve` then runs multi-start shooting
+    from any guesses. `solve_shooting` is ``ShootingSolver(...).solve(...)``.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+    method : SingleShooting or MultipleShooting, default SingleShooting()
+    singular_controls : dict[int, float], optional
+        Affine channels held at a value (a singular channel), passed to `PMPSystem`.
+    minimiser : callable, optional
+        Problem-supplied minimiser of H for non-box control sets, passed to `PMPSystem`.
+
+    Attributes
+    ----------
+    pmp : PMPSystem
+    build_time : float
+        Seconds spent in the constructor.
+    """
+
+    def __init__(
+        self,
+        problem: OptimalControlProblem,
+        method: SingleShooting | MultipleShooting | None = None,
+        *,
+        singular_controls: dict[int, float] | None = None,
+        minimiser=None,
+    ) -> None:
+        method = SingleShooting() if method is None else method
+        _validate(problem, method, None, None, None, 1, None)
+        self.problem, self.method = problem, method
+        t_build = _time.perf_counter()
+        pmp = PMPSystem(
+            problem,
+            smoothing=method.options.smoothing,
+            minimiser=minimiser,
+            singular_controls=singular_controls,
+        )
+        shooter = Shooter(problem, method, pmp)
+        # Homotopy stages only steer a start toward the right switching structure: they are
+        # solved loosely (residual 1e-4, integration rtol 1e-6, at most 30 Newton steps); the
+        # final exact stage alone decides convergence, at the method's own tolerances.
+        o = method.options
+        stage_method = replace(
+            method,
+            options=replace(
+                o,
+                tolerance=max(o.tolerance, 1e-4),
+                rtol=max(o.rtol, 1e-6),
+                atol=max(o.atol, 1e-8),
+                max_iterations=min(o.max_iterations, 30),
+            ),
+        )
+        stages = [
+            Shooter(
+                problem,
+                stage_method,
+                PMPSystem(
+                    problem, smoothing=eps, minimiser=minimiser, singular_controls=singular_controls
+                ),
+            )
+            for eps in method.options.homotopy
+        ]
+        build_time = _time.perf_counter() - t_build
+        self.pmp, self.shooter, self.stages = pmp, shooter, stages
+        self.build_time = build_time
+
+    def solve(
+        self,
+        *,
+        initial_costate=None,
+        nu=None,
+        tf=None,
+        starts: int = 1,
+        seed: int | None = 0,
+    ) -> ShootingResult:
+        """Multi-start shooting from the given guesses (see `solve_shooting`)."""
+        problem, method = self.problem, self.method
+        pmp, shooter, stages = self.pmp, self.shooter, self.stages
+        build_time = self.build_time
+        lam, tfs, nu = _validate(problem, method, initial_costate, nu, tf, starts, seed)
+        t_start = _time.perf_counter()
+        opts = method.options
+        guesses = [(lam[i], tfs[i]) for i in range(lam.shape[0])]
+        rng = np.random.default_rng(seed)
+        ft = problem.final_time
+        while len(guesses) < starts:
+            lam0 = rng.normal(0.0, opts.costate_scale, problem.n_x)
+            tfr = rng.uniform(*ft.bounds) if ft.is_free else ft.tf
+            guesses.append((_normalise_start(pmp, lam0), tfr))
+
+        outcomes = []
+        total_nfev = 0
+        for i, (lam0, tf0) in enumerate(guesses):
+            first = stages[0] if stages else shooter
+            w = first.initial_w(lam0, float(tf0), nu)
+            for stage in stages:
+                w, *_, nfev, _ = stage.solve_start(w)
+                total_nfev += nfev
+            w, r, status, detail, nfev, raw = shooter.solve_start(w)
+            total_nfev += nfev
+            if status is Status.SOLVED:
+                same = [
+                    o
+                    for o in outcomes
+                    if o["status"] is Status.SOLVED and np.allclose(o["w"], w, rtol=1e-9, atol=1e-9)
+                ]
+                if same:  # the same extremal again (typical of multi-start): sample it once
+                    o = same[0]
+                    traj, switches, cost, viol = o["traj"], o["switches"], o["cost"], o["viol"]
+                else:
+                    traj, switches, cost, _ = shooter.trajectory(w)
+                    viol = shooter.path_violation(traj)
+            else:  # sampled only if it ends up as the returned best iterate
+                traj, switches, cost, viol = None, [], None, np.inf
+            feasible = viol <= opts.path_tolerance
+            norm = (
+                float(np.max(np.abs(r)))
+                if r is not None and r.size
+                else (0.0 if r is not None else np.inf)
+            )
+            outcomes.append(
+                dict(
+                    index=i,
+                    w=w,
+                    r=r,
+                    status=status,
+                    detail=detail,
+                    raw=raw,
+                    traj=traj,
+                    switches=switches,
+                    cost=cost,
+                    viol=viol,
+                    feasible=feasible,
+                    norm=norm,
+                )
+            )
+        converged = [o for o in outcomes if o["status"] is Status.SOLVED]
+        feasible = [o for o in converged if o["feasible"]]
+        if feasible:
+            best = min(feasible, key=lambda o: o["cost"])
+            status, detail = Status.SOLVED, ""
+        elif converged:
+            best = min(converged, key=lambda o: o["cost"])
+            name = _worst_constraint(problem, shooter, best["traj"])
+            status = Status.CONSTRAINT_VIOLATED
+            detail = (
+                f"every converged extremal violates a path constraint; the cheapest one "
+                f"reaches {name} = {best['viol']:.3g} > 0"
+            )
+        else:
+            best = min(outcomes, key=lambda o: o["norm"])
+            status = best["status"] if best["status"] is not Status.SOLVED else Status.NOT_CONVERGED
+            detail = (
+                f"no start of {len(outcomes)} converged; best ||residual||_inf = {best['norm']:.3g}"
+                + (f" ({best['detail']})" if best["detail"] else "")
+            )
+        if best["traj"] is None and best["status"] is not Status.SOLVED:
+            best["traj"], best["switches"], best["cost"], _ = shooter.trajectory(best["w"])
+            best["viol"] = shooter.path_violation(best["traj"])
+        lam0, _, nu_b, tf_b = shooter.unpack(best["w"])
+        r = best["r"] if best["r"] is not None else np.zeros(0)
+        traj = best["traj"]
+        singular = ()
+        if traj is not None and status.success:
+            singular = pmp.singular_channels(traj.t, traj.x, traj.costate, tol=1e-7)
+        reports = tuple(
+            StartReport(
+                index=o["index"],
+                status=o["status"],
+                residual_norm=o["norm"],
+                cost=o["cost"],
+                final_time=shooter.unpack(o["w"])[3],
+                feasible=o["feasible"],
+                detail=o["detail"],
+            )
+            for o in outcomes
+        )
+        wall = _time.perf_counter() - t_start
+        return ShootingResult(
+            problem_name=problem.name,
+            method=method.name,
+            status=status,
+            trajectory=traj,
+            cost=best["cost"],
+            stats=SolverStats(
+                backend="scipy.least_squares+solve_ivp",
+                raw_status=best["raw"],
+                iterations=total_nfev,
+                wall_time=wall,
+                build_time=build_time,
+                extra={"integrator": opts.integrator, "unknowns": shooter.n_w},
+            ),
+            detail=detail,
+            nu=np.asarray(nu_b, float),
+            final_time=float(tf_b),
+            initial_costate=np.asarray(lam0, float),
+            switch_times=tuple(best["switches"]),
+            residual=r,
+            residual_norm=best["norm"],
+            starts_tried=len(outcomes),
+            starts_converged=len(converged),
+            starts=reports,
+            singular_channels=tuple(singular),
+            max_path_violation=best["viol"],
+        )
+
+
 def solve_shooting(
     problem: OptimalControlProblem,
     method: SingleShooting | MultipleShooting | None = None,
@@ -342,151 +557,9 @@ def solve_shooting(
     ProblemDefinitionError
         Bad input, before any solve.
     """
-    method = SingleShooting() if method is None else method
-    lam, tfs, nu = _validate(problem, method, initial_costate, nu, tf, starts, seed)
-    t_build = _time.perf_counter()
-    pmp = PMPSystem(
-        problem,
-        smoothing=method.options.smoothing,
-        minimiser=minimiser,
-        singular_controls=singular_controls,
-    )
-    shooter = Shooter(problem, method, pmp)
-    # Homotopy stages only steer a start toward the right switching structure: they are
-    # solved loosely (residual 1e-6, integration rtol 1e-7, at most 30 Newton steps); the
-    # final exact stage alone decides convergence, at the method's own tolerances.
-    o = method.options
-    stage_method = replace(
-        method,
-        options=replace(
-            o,
-            tolerance=max(o.tolerance, 1e-4),
-            rtol=max(o.rtol, 1e-6),
-            atol=max(o.atol, 1e-8),
-            max_iterations=min(o.max_iterations, 30),
-        ),
-    )
-    stages = [
-        Shooter(
-            problem,
-            stage_method,
-            PMPSystem(
-                problem, smoothing=eps, minimiser=minimiser, singular_controls=singular_controls
-            ),
-        )
-        for eps in method.options.homotopy
-    ]
-    build_time = _time.perf_counter() - t_build
-    t_start = _time.perf_counter()
-    opts = method.options
-    guesses = [(lam[i], tfs[i]) for i in range(lam.shape[0])]
-    rng = np.random.default_rng(seed)
-    ft = problem.final_time
-    while len(guesses) < starts:
-        lam0 = rng.normal(0.0, opts.costate_scale, problem.n_x)
-        tfr = rng.uniform(*ft.bounds) if ft.is_free else ft.tf
-        guesses.append((_normalise_start(pmp, lam0), tfr))
-
-    outcomes = []
-    total_nfev = 0
-    for i, (lam0, tf0) in enumerate(guesses):
-        first = stages[0] if stages else shooter
-        w = first.initial_w(lam0, float(tf0), nu)
-        for stage in stages:
-            w, *_, nfev, _ = stage.solve_start(w)
-            total_nfev += nfev
-        w, r, status, detail, nfev, raw = shooter.solve_start(w)
-        total_nfev += nfev
-        traj, switches, cost, complete = shooter.trajectory(w)
-        viol = shooter.path_violation(traj)
-        feasible = viol <= opts.path_tolerance
-        norm = (
-            float(np.max(np.abs(r)))
-            if r is not None and r.size
-            else (0.0 if r is not None else np.inf)
-        )
-        outcomes.append(
-            dict(
-                index=i,
-                w=w,
-                r=r,
-                status=status,
-                detail=detail,
-                raw=raw,
-                traj=traj,
-                switches=switches,
-                cost=cost,
-                viol=viol,
-                feasible=feasible,
-                norm=norm,
-            )
-        )
-    converged = [o for o in outcomes if o["status"] is Status.SOLVED]
-    feasible = [o for o in converged if o["feasible"]]
-    if feasible:
-        best = min(feasible, key=lambda o: o["cost"])
-        status, detail = Status.SOLVED, ""
-    elif converged:
-        best = min(converged, key=lambda o: o["cost"])
-        name = _worst_constraint(problem, shooter, best["traj"])
-        status = Status.CONSTRAINT_VIOLATED
-        detail = (
-            f"every converged extremal violates a path constraint; the cheapest one "
-            f"reaches {name} = {best['viol']:.3g} > 0"
-        )
-    else:
-        best = min(outcomes, key=lambda o: o["norm"])
-        status = best["status"] if best["status"] is not Status.SOLVED else Status.NOT_CONVERGED
-        detail = (
-            f"no start of {len(outcomes)} converged; best ||residual||_inf = {best['norm']:.3g}"
-            + (f" ({best['detail']})" if best["detail"] else "")
-        )
-    lam0, _, nu_b, tf_b = shooter.unpack(best["w"])
-    r = best["r"] if best["r"] is not None else np.zeros(0)
-    traj = best["traj"]
-    singular = ()
-    if traj is not None and status.success:
-        singular = pmp.singular_channels(traj.t, traj.x, traj.costate, tol=1e-7)
-    reports = tuple(
-        StartReport(
-            index=o["index"],
-            status=o["status"],
-            residual_norm=o["norm"],
-            cost=o["cost"],
-            final_time=shooter.unpack(o["w"])[3],
-            feasible=o["feasible"],
-            detail=o["detail"],
-        )
-        for o in outcomes
-    )
-    wall = _time.perf_counter() - t_start
-    return ShootingResult(
-        problem_name=problem.name,
-        method=method.name,
-        status=status,
-        trajectory=traj,
-        cost=best["cost"],
-        stats=SolverStats(
-            backend="scipy.least_squares+solve_ivp",
-            raw_status=best["raw"],
-            iterations=total_nfev,
-            wall_time=wall,
-            build_time=build_time,
-            extra={"integrator": opts.integrator, "unknowns": shooter.n_w},
-        ),
-        detail=detail,
-        nu=np.asarray(nu_b, float),
-        final_time=float(tf_b),
-        initial_costate=np.asarray(lam0, float),
-        switch_times=tuple(best["switches"]),
-        residual=r,
-        residual_norm=best["norm"],
-        starts_tried=len(outcomes),
-        starts_converged=len(converged),
-        starts=reports,
-        singular_channels=tuple(singular),
-        max_path_violation=best["viol"],
-    )
+    return ShootingSolver(
+        problem, method, singular_controls=singular_controls, minimiser=minimiser
+    ).solve(initial_costate=initial_costate, nu=nu, tf=tf, starts=starts, seed=seed)
 
 
 def _normalise_start(pmp: PMPSystem, lam0: np.ndarray) -> np.ndarray:

@@ -52,7 +52,9 @@ BRANCH_END = 8.0
 # Solver settings of the study (our choices; the report gives only "12 random multi-starts").
 ASCENT_STARTS = 12
 LANDING_STARTS = 8
-ASCENT_METHOD = SingleShooting(options=ShootingOptions(homotopy=(0.01,), stall_iterations=10))
+ASCENT_METHOD = SingleShooting(
+    options=ShootingOptions(homotopy=(0.01,), stall_iterations=10, integrator="cvodes")
+)
 # The torque is singular in vertical ascent (S_tau = lam_omega / I = 0): held at 0 as in the
 # report ("tau* = 0 throughout"); the solver then reports it among singular_channels.
 ASCENT_SINGULAR = {int(IU.tau): 0.0}
