@@ -10,6 +10,7 @@ from indirect import (
     MultipleShooting,
     PMPSystem,
     ShootingOptions,
+    ShootingSolver,
     SingleShooting,
     solve_mission,
     solve_shooting,
@@ -284,3 +285,44 @@ def test_mission_rejects_unknown_phase_options():
     with pytest.raises(ProblemDefinitionError) as err:
         solve_mission(mission, phase_options=[{"initial_costates": [0, 0]}])
     assert err.value.field == "phase_options[0]"
+
+
+def test_solver_built_once_gives_the_same_answer_on_every_solve():
+    solver = ShootingSolver(_double_integrator(1.0))
+    a = solver.solve(initial_costate=[-1.0, -1.0], tf=1.5)
+    b = solver.solve(initial_costate=[-0.8, -1.2], tf=1.7)
+    # Source: closed form, T = 2 sqrt(d) = 2 from either guess.
+    np.testing.assert_allclose([a.final_time, b.final_time], [2.0, 2.0], atol=TIME_TOL)
+
+
+def test_cvodes_and_dop853_agree_on_a_smooth_problem():
+    q, r, T, x0 = 2.0, 0.5, 1.5, 1.2
+    x = ca.SX.sym("x")
+    u = ca.SX.sym("u")
+    prob = OptimalControlProblem(
+        name="scalar-lq",
+        state=x,
+        control=u,
+        dynamics=u,
+        running_cost=q * x**2 + r * u**2,
+        initial_state=[x0],
+        final_time=FixedTime(T),
+    )
+    lam = []
+    for integ in ("DOP853", "cvodes"):
+        res = solve_shooting(prob, SingleShooting(options=ShootingOptions(integrator=integ)))
+        assert res.status is Status.SOLVED
+        lam.append(res.initial_costate[0])
+    # Source: closed form with s_f = 0: S(0) = k tanh(w T), lam(0) = 2 S(0) x0.
+    k, w = np.sqrt(q * r), np.sqrt(q / r)
+    np.testing.assert_allclose(lam, [2 * k * np.tanh(w * T) * x0] * 2, rtol=1e-8)
+
+
+def test_smoothed_extremal_tends_to_the_bang_bang_one():
+    errors = []
+    for eps in (0.1, 0.01):
+        method = SingleShooting(options=ShootingOptions(smoothing=eps))
+        res = solve_shooting(_double_integrator(1.0), method, initial_costate=[-1.0, -1.0])
+        assert res.status is Status.SOLVED and res.switch_times == ()  # no events when smooth
+        errors.append(res.final_time - 2.0)  # Source: closed form T = 2 for eps -> 0
+    assert errors[0] > errors[1] > 0  # a smoothed law is slower, less so as eps decreases
