@@ -375,13 +375,13 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
     )
     figures = []
     if out is not None:
-        figures = _figures(out, ascent_results, missions, branches)
+        figures = _figures(out, ascent_results, missions, branches, landing)
     data = {"ascent": ascent_data, "landing": landing}
     return StudyResult(part=PART, title=TITLE, data=data, tables=tables, figures=figures)
 
 
 # ----------------------------------------------------------------------------------------
-def _figures(out: OutputDir, ascent_results, missions, branches) -> list:
+def _figures(out: OutputDir, ascent_results, missions, branches, landing) -> list:
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -477,6 +477,32 @@ def _figures(out: OutputDir, ascent_results, missions, branches) -> list:
     ax.set_title("Hamiltonian along each phase (both free-time: H = 0)")
     paths.append(out.savefig(fig, "part3_hamiltonian.png"))
 
+    if landing:
+        metrics = (
+            ("mission_time", "mission time t_f [s]"),
+            ("phase_b_duration", "Phase B duration [s]"),
+            ("control_energy", "Phase B energy"),
+            ("terminal_sensitivity", "worst terminal residual\n(handoff +-0.05)"),
+        )
+        fig, axes = plt.subplots(1, 4, figsize=(13, 3.6))
+        for ax, (key, label) in zip(axes, metrics):
+            names = [m for m in ("flat", "platform") if key in landing.get(m, {})]
+            ours = [landing[m][key] for m in names]
+            xs = np.arange(len(names))
+            ax.bar(xs - 0.2, ours, 0.4, label="ours (cheapest feasible)")
+            rep_key = {"mission_time": "mission_time", "control_energy": "control_energy"}
+            if key in rep_key:
+                ax.bar(xs + 0.2, [REPORT_MISSION[m][key] for m in names], 0.4, label="report")
+            elif key == "terminal_sensitivity":
+                ax.bar(xs + 0.2, [REPORT_SENSITIVITY[m] for m in names], 0.4, label="report")
+                ax.set_yscale("log")
+            ax.set_xticks(xs, ["M1 flat", "M2 platform"][: len(names)])
+            ax.set_title(label, fontsize=10)
+        axes[0].legend(fontsize=8)
+        fig.suptitle("M1 vs M2 (the report's M2 is a costlier extremal; see the table notes)")
+        fig.tight_layout()
+        paths.append(out.savefig(fig, "part3_manifold_comparison.png"))
+
     if branches:
         fig, axes = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
         for manifold, (branch, entry, extra) in branches.items():
@@ -484,6 +510,15 @@ def _figures(out: OutputDir, ascent_results, missions, branches) -> list:
                 continue
             T = [p["duration"] for p in branch]
             (line,) = axes[0].plot(T, [p["cost"] for p in branch], ".-", label=manifold)
+            below = [p for p in branch if p["min_altitude"] < 0]
+            if below:
+                axes[0].plot(
+                    [p["duration"] for p in below],
+                    [p["cost"] for p in below],
+                    "x",
+                    color="k",
+                    label="goes below ground" if manifold == "flat" else None,
+                )
             axes[1].plot(T, [p["hamiltonian_T"] for p in branch], ".-", color=line.get_color())
             pts = [(entry["phase_b_duration"], entry["phase_b_cost"])] + [
                 (sm["phase_b_duration"], sm["phase_b_cost"]) for _, sm in extra

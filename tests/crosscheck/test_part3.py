@@ -96,5 +96,6 @@ def test_tables_and_figures(study):
         "part3_controls.png",
         "part3_hamiltonian.png",
         "part3_duration_branch.png",
+        "part3_manifold_comparison.png",
     } <= names
     assert all(p.stat().st_size > 10_000 for p in study.figures)

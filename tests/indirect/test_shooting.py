@@ -326,3 +326,30 @@ def test_smoothed_extremal_tends_to_the_bang_bang_one():
         assert res.status is Status.SOLVED and res.switch_times == ()  # no events when smooth
         errors.append(res.final_time - 2.0)  # Source: closed form T = 2 for eps -> 0
     assert errors[0] > errors[1] > 0  # a smoothed law is slower, less so as eps decreases
+
+
+def test_supplied_minimiser_for_a_disk_control_set():
+    # x' = u with |u| <= 1 (a disk, not a box), minimum time from 0 to (3, 4).
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u", 2)
+    prob = OptimalControlProblem(
+        name="disk-min-time",
+        state=x,
+        control=u,
+        dynamics=u,
+        running_cost=1.0,
+        initial_state=[0.0, 0.0],
+        final_time=FreeTime(guess=3.0, bounds=(0.5, 20.0)),
+        terminal=TargetState(indices=(0, 1), values=(3.0, 4.0)),
+    )
+    res = solve_shooting(
+        prob,
+        initial_costate=[-0.5, -0.5],
+        minimiser=lambda t, x, lam, p: -lam / ca.norm_2(lam),
+    )
+    assert res.status is Status.SOLVED
+    # Source: closed form: straight line at full speed, T = |(3, 4)| = 5, u = (3, 4)/5, and
+    # H = 1 - |lam| = 0 with lam constant along -u: lam = -(3, 4)/5.
+    np.testing.assert_allclose(res.final_time, 5.0, atol=TIME_TOL)
+    np.testing.assert_allclose(res.initial_costate, [-0.6, -0.8], atol=1e-7)
+    np.testing.assert_allclose(res.trajectory.u[:, 0], [0.6, 0.8], atol=1e-7)
