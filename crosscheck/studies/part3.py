@@ -341,7 +341,10 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
         "trajectory stays above ground (min p_z >= 0); all converged ones are listed in --json "
         "under 'extremals' as (duration, cost, above ground)",
         f"terminal sensitivity: worst ||terminal residual||_inf with the handoff state perturbed "
-        f"by +-{SENSITIVITY_STEP} per component and the nominal lam(0), nu, tf flown unchanged",
+        f"by +-{SENSITIVITY_STEP} per component and the nominal lam(0), nu, tf flown unchanged; "
+        "the report does not define its residual (its solver used the ratio trick instead of "
+        "nu), so only the orders of magnitude compare: the report's M2 extremal is ~10x more "
+        "sensitive than M1, the cheapest M2 extremal is not",
     ]
     plat = landing.get("platform", {})
     if "mission_time" in plat and abs(plat["mission_time"] - 7.315) > 0.01:
