@@ -255,16 +255,19 @@ class CanonicalArcs:
             events = self._events(v, band_mode, z0)
             fun = _wrap(rhs, self.p, v)
             if t1 - t > 0:
-                sol = solve_ivp(
-                    fun,
-                    (t, t1),
-                    y,
-                    method=method,
-                    rtol=rtol,
-                    atol=atol,
-                    events=events or None,
-                    dense_output=dense is not None,
-                )
+                try:
+                    sol = solve_ivp(
+                        fun,
+                        (t, t1),
+                        y,
+                        method=method,
+                        rtol=rtol,
+                        atol=atol,
+                        events=events or None,
+                        dense_output=dense is not None,
+                    )
+                except (ValueError, FloatingPointError, OverflowError) as err:
+                    raise PropagationError(f"integration failed at t = {t:.6g}: {err}") from None
                 if sol.status == -1 or not np.all(np.isfinite(sol.y[:, -1])):
                     raise PropagationError(
                         f"integration failed at t = {sol.t[-1]:.6g}: {sol.message}"
