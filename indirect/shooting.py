@@ -69,7 +69,10 @@ class ShootingOptions:
         `scipy.integrate.solve_ivp` method, or ``"cvodes"``: CasADi's CVODES (compiled) for
         every propagation without switching events (smooth or smoothed laws, the homotopy
         stages), DOP853 where switching events must be located and for the returned
-        trajectory.
+        trajectory. Caveat: on a problem without bang-bang channels the whole Newton
+        iteration then runs on CVODES while the returned trajectory is re-integrated by
+        DOP853, so H(tf) and the terminal residual evaluated on that trajectory agree with
+        ``residual`` only to the CVODES global error (~1e-7 at rtol = 1e-10 on Part III-B).
     rtol, atol : float
         Integration tolerances (on states, costates and sensitivities).
     max_switches : int
