@@ -26,7 +26,7 @@ from ocp.problem import (
     OptimalControlProblem,
     TargetState,
 )
-from ocp.seed import ascent_problem, seed_lander
+from ocp.seed import ascent_problem, landing_problem, seed_lander
 from ocp.status import Status
 
 TIME_TOL = 1e-7  # shooting tolerance 1e-8 on residuals of O(1): tf to ~1e-8, allow 10x
@@ -353,3 +353,36 @@ def test_supplied_minimiser_for_a_disk_control_set():
     np.testing.assert_allclose(res.final_time, 5.0, atol=TIME_TOL)
     np.testing.assert_allclose(res.initial_costate, [-0.6, -0.8], atol=1e-7)
     np.testing.assert_allclose(res.trajectory.u[:, 0], [0.6, 0.8], atol=1e-7)
+
+
+# Phase B starts from the rendezvous state; seed-notes.md: its mass deviation is +0.037 kg.
+HANDOFF = np.array([0.0, 8.0, 0.0, 0.0, 0.0, 0.0, 0.037])
+
+
+def test_landing_below_ground_is_reported_as_constraint_violated():
+    from dataclasses import replace
+
+    prob = landing_problem("platform", initial_state=HANDOFF)
+    fixed = solve_shooting(replace(prob, final_time=FixedTime(5.2)), starts=6, seed=0)
+    res = solve_shooting(prob, initial_costate=fixed.initial_costate, nu=fixed.nu, tf=5.2)
+    # This free-time extremal lands on the platform but dips below p_z = 0 on the way.
+    assert res.status is Status.CONSTRAINT_VIOLATED
+    assert "ground" in res.message
+    assert res.trajectory is not None and np.min(res.trajectory.x[IX.pz]) < 0
+    assert res.max_path_violation > 0 and res.residual_norm <= 1e-8  # kept, not discarded
+
+
+def test_multiple_shooting_reproduces_the_single_shooting_landing():
+    # M2's cheapest extremal is a regular root (H(T) crosses zero); M1's is not (H(T) only
+    # touches zero at 5.94 s, a double root), so M2 is the fair test of convergence.
+    prob = landing_problem("platform", initial_state=HANDOFF)
+    single = solve_shooting(prob, starts=8, seed=0)
+    assert single.status is Status.SOLVED
+    multi = solve_shooting(
+        prob, MultipleShooting(segments=4), initial_costate=single.initial_costate * 1.05,
+        nu=single.nu, tf=single.final_time * 1.02,
+    )  # fmt: skip
+    assert multi.status is Status.SOLVED
+    np.testing.assert_allclose(multi.final_time, single.final_time, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(multi.cost, single.cost, rtol=1e-8)
+    np.testing.assert_allclose(multi.trajectory.x[:, -1], single.trajectory.x[:, -1], atol=1e-7)
