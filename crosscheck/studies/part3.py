@@ -346,6 +346,14 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
         "nu), so only the orders of magnitude compare: the report's M2 extremal is ~10x more "
         "sensitive than M1, the cheapest M2 extremal is not",
     ]
+    notes_b.append(
+        "M1: H(T) has two roots 5 ms apart near 5.94 s (a local minimum of J*(T), then a "
+        "local maximum; found with a 0.02 s duration sweep), and every longer fixed-duration "
+        "extremal dips below ground while J*(T) keeps falling: the reported M1 extremal sits "
+        "at the onset of ground contact, which makes it a near-double root (ill-conditioned "
+        "shooting, few random starts converge). The optimum with p_z >= 0 enforced as a state "
+        "constraint is not an extremal of this unconstrained-PMP formulation"
+    )
     plat = landing.get("platform", {})
     if "mission_time" in plat and abs(plat["mission_time"] - 7.315) > 0.01:
         notes_b.append(
