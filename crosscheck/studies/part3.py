@@ -347,7 +347,7 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
         "sensitive than M1, the cheapest M2 extremal is not",
     ]
     notes_b.append(
-        "M1: H(T) has two roots 5 ms apart near 5.94 s (a local minimum of J*(T), then a "
+        "M1: H(T) has two roots a few ms apart near 5.94 s (a local minimum of J*(T), then a "
         "local maximum; found with a 0.02 s duration sweep), and every longer fixed-duration "
         "extremal dips below ground while J*(T) keeps falling: the reported M1 extremal sits "
         "at the onset of ground contact, which makes it a near-double root (ill-conditioned "
