@@ -386,3 +386,25 @@ def test_multiple_shooting_reproduces_the_single_shooting_landing():
     np.testing.assert_allclose(multi.final_time, single.final_time, rtol=0, atol=1e-7)
     np.testing.assert_allclose(multi.cost, single.cost, rtol=1e-8)
     np.testing.assert_allclose(multi.trajectory.x[:, -1], single.trajectory.x[:, -1], atol=1e-7)
+
+
+def test_finite_escape_time_gives_numerical_error_not_an_exception():
+    # x' = x^2 + u, |u| <= 0.1, x(0) = 1 escapes to infinity before t = 1 < tf = 2.
+    x = ca.SX.sym("x")
+    u = ca.SX.sym("u")
+    prob = OptimalControlProblem(
+        name="blow-up",
+        state=x,
+        control=u,
+        dynamics=x**2 + u,
+        running_cost=u**2,
+        terminal_cost=x**2,
+        initial_state=[1.0],
+        final_time=FixedTime(2.0),
+        control_lower=[-0.1],
+        control_upper=[0.1],
+    )
+    res = solve_shooting(prob)
+    assert res.status is Status.NUMERICAL_ERROR
+    assert "propagation failed" in res.message
+    assert res.starts_converged == 0 and res.cost is None
