@@ -135,7 +135,7 @@ def solve_mission(
         trajectory=traj,
         cost=float(sum(costs)) if ok and all(c is not None for c in costs) else None,
         stats=SolverStats(
-            backend="scipy.least_squares+solve_ivp",
+            backend="newton+solve_ivp (per phase)",
             raw_status=[r.stats.raw_status for r in results],
             iterations=sum(r.stats.iterations or 0 for r in results),
             wall_time=_time.perf_counter() - t0,

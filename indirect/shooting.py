@@ -9,7 +9,8 @@ The two-point boundary-value problem of `PMPSystem` (costate convention: minimis
 
 is solved for the unknowns ``w = [lam(0); nu; tf]`` (single shooting) or
 ``w = [lam(0); z_1; ...; z_{K-1}; nu; tf]`` with node states ``z_k = [x; lam](t_k)`` and
-continuity residuals (multiple shooting), by `scipy.optimize.least_squares` with the exact
+continuity residuals (multiple shooting), by a damped Newton iteration (minimum-norm
+least-squares steps, Armijo backtracking, tf kept in its bounds) with the exact
 Jacobian: variational equations of the canonical system (AD Jacobian) with the jump condition
 at switching events (see `indirect._arcs`), and AD Jacobians of the transversality residual.
 No finite differences are used.
@@ -64,7 +65,7 @@ class ShootingOptions:
     tolerance : float
         Convergence test on the shooting residual, ``||r||_inf <= tolerance``.
     max_iterations : int
-        Limit on residual evaluations of `least_squares` (``max_nfev``) per start.
+        Limit on Newton steps per start (and per homotopy stage, at most 30 there).
     integrator : str
         `scipy.integrate.solve_ivp` method, or ``"cvodes"``: CasADi's CVODES (compiled) for
         every propagation without switching events (smooth or smoothed laws, the homotopy
@@ -493,7 +494,7 @@ class ShootingSolver:
             trajectory=traj,
             cost=best["cost"],
             stats=SolverStats(
-                backend="scipy.least_squares+solve_ivp",
+                backend="newton+solve_ivp" + ("/cvodes" if opts.integrator == "cvodes" else ""),
                 raw_status=best["raw"],
                 iterations=total_nfev,
                 wall_time=wall,
@@ -543,7 +544,8 @@ def solve_shooting(
     starts : int
         Total number of starts: the given guess first, then random ones drawn from
         ``numpy.random.default_rng(seed)``: lam(0) ~ N(0, costate_scale^2), tf uniform in
-        its bounds.
+        its bounds; for a free-time autonomous problem each draw is scaled by c > 0 so that
+        H(0) = 0 (necessary there, and a positive scale keeps the bang-bang structure).
     seed : int or None
     singular_controls : dict[int, float], optional
         Affine channels held at a value (a singular channel), passed to `PMPSystem`.
