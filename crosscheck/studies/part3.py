@@ -464,6 +464,8 @@ def _figures(out: OutputDir, ascent_results, missions, branches, landing) -> lis
                 ax.axvline(res.phase_start_times[1], color="k", ls=":", lw=1)
     axes[0].set_ylabel("dT [N]")
     axes[1].set_ylabel("tau [N m]")
+    lo, hi = axes[1].get_ylim()
+    axes[1].set_ylim(min(lo, -1.0), max(hi, 1.0))  # tau = 0 to rounding: no magnified noise
     axes[1].set_xlabel("mission time [s] (dotted: Phase A/B handoff)")
     axes[0].legend()
     fig.suptitle("Part III: control histories")
