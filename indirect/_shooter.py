@@ -331,3 +331,33 @@ class Shooter:
             return 0.0
         G = evaluate_on_grid(self.g, traj.t, traj.x, traj.u, self.p)[0]
         return float(np.max(G)) if G.size else 0.0
+
+
+def normalise_start(pmp: PMPSystem, lam0: np.ndarray) -> np.ndarray:
+    """Scale a random lam(0) by c > 0 so that H(0) = 0 when that is necessary.
+
+    For a free final time and an autonomous problem H is constant along an extremal and
+    vanishes at tf, so H(0) = 0 too; a random draw is therefore moved onto that condition by
+    a positive scaling (which keeps the sign of every switching function, hence the arc
+    structure of a bang-bang start). Found on a log grid of c then refined by Brent's method;
+    a draw without a root is kept as drawn.
+    """
+    prob = pmp.problem
+    if not (prob.final_time.is_free and prob.is_autonomous) or ca.depends_on(
+        prob.terminal_cost, prob.time
+    ):
+        return lam0
+    from scipy.optimize import brentq
+
+    x0, pv = prob.initial_state, prob.parameter_values
+
+    def H(logc):
+        z = np.concatenate([x0, np.exp(logc) * lam0])
+        return float(pmp.hamiltonian(0.0, z, pv))
+
+    grid = np.linspace(np.log(1e-4), np.log(1e4), 33)
+    vals = [H(g) for g in grid]
+    for a, b, fa, fb in zip(grid, grid[1:], vals, vals[1:]):
+        if np.isfinite(fa) and np.isfinite(fb) and fa * fb <= 0:
+            return np.exp(brentq(H, a, b, xtol=1e-12)) * lam0
+    return lam0
