@@ -19,6 +19,10 @@ from indirect.controllability import (
     minimum_energy,
     reachability_gramian,
 )
+from indirect.mission import (
+    MissionResult,
+    solve_mission,
+)
 from indirect.pmp import (
     ControlStructure,
     PMPSystem,
@@ -34,13 +38,12 @@ from indirect.riccati import (
     solve_riccati,
 )
 from indirect.shooting import (
-    MissionResult,
     MultipleShooting,
     ShootingOptions,
     ShootingResult,
+    ShootingSolver,
     SingleShooting,
     StartReport,
-    solve_mission,
     solve_shooting,
 )
 
@@ -58,6 +61,7 @@ __all__ = [
     "RiccatiSweep",
     "ShootingOptions",
     "ShootingResult",
+    "ShootingSolver",
     "SingleShooting",
     "StartReport",
     "bvp_status",

@@ -43,7 +43,8 @@ class FastFunction:
     functions are evaluated through `Function.buffer` on dense float64 arrays (~2 us).
     """
 
-    def __init__(self, fun: ca.Function) -> None:
+    def __init__(self, fun: ca.Function, *, matrices: bool = False) -> None:
+        self._matrices = matrices
         ins = fun.sx_in()
         self.fun = ca.Function(fun.name() + "_dense", ins, [ca.densify(o) for o in fun.call(ins)])
         self._buf, self._eval = self.fun.buffer()
@@ -55,14 +56,35 @@ class FastFunction:
         for i, o in enumerate(self._outs):
             self._buf.set_res(i, memoryview(o))
 
+    def bind(self, *fixed):
+        """A fast ``g(t, y)`` for a Function of ``(t, y, *fixed)`` with single column outputs:
+        the fixed arguments are copied into the buffers once (valid until the next call or
+        bind on this object)."""
+        a_t, a_y = self._args[0], self._args[1]
+        out, ev = self._outs[0], self._eval
+
+        def g(t, y):
+            a_t[0] = t
+            a_y[:] = y
+            for buf, a in zip(self._args[2:], fixed):
+                buf[:] = a
+            ev()
+            return out.copy()
+
+        return g
+
     def __call__(self, *args):
-        """Outputs as fresh arrays: vectors (n,) for column outputs, else (rows, cols)."""
+        """Outputs as fresh arrays: vectors (n,) for column outputs, else (rows, cols)
+        (always (rows, cols) with ``matrices=True``)."""
         for buf, a in zip(self._args, args):
             buf[:] = np.ravel(a) if np.ndim(a) else a
         self._eval()
         res = []
         for o, shape in zip(self._outs, self._shapes):
-            res.append(o.copy() if shape[1] == 1 else o.reshape(shape, order="F").copy())
+            if shape[1] == 1 and not self._matrices:
+                res.append(o.copy())
+            else:
+                res.append(o.reshape(shape, order="F").copy())
         return res[0] if len(res) == 1 else res
 
 
@@ -214,6 +236,18 @@ class CanonicalArcs:
             [z0, np.zeros(0) if seed is None else seed.ravel(order="F"), [0.0] * with_cost]
         )
         out = Propagation(z_end=z0, phi_end=seed, v_end=v)
+        if method == "cvodes" and not self.switched and dense is None:
+            # No switching events on a smooth (or smoothed) law: the whole propagation, with
+            # its variational equations, runs inside CasADi's compiled CVODES in one call.
+            y_end = self._cvodes(t0, y, t1, m, with_cost, rtol, atol)
+            out.z_end = y_end[:n2]
+            if m:
+                out.phi_end = y_end[n2 : n2 + n2 * m].reshape((n2, m), order="F")
+            if with_cost:
+                out.cost = float(y_end[-1])
+            return out
+        if method == "cvodes":
+            method = "DOP853"
         t = t0
         band_mode = np.abs(np.atleast_1d(self.switching(t0, z0, self.p))) <= self._band(z0)
         n_switch = 0
@@ -221,16 +255,19 @@ class CanonicalArcs:
             events = self._events(v, band_mode, z0)
             fun = _wrap(rhs, self.p, v)
             if t1 - t > 0:
-                sol = solve_ivp(
-                    fun,
-                    (t, t1),
-                    y,
-                    method=method,
-                    rtol=rtol,
-                    atol=atol,
-                    events=events or None,
-                    dense_output=dense is not None,
-                )
+                try:
+                    sol = solve_ivp(
+                        fun,
+                        (t, t1),
+                        y,
+                        method=method,
+                        rtol=rtol,
+                        atol=atol,
+                        events=events or None,
+                        dense_output=dense is not None,
+                    )
+                except (ValueError, FloatingPointError, OverflowError) as err:
+                    raise PropagationError(f"integration failed at t = {t:.6g}: {err}") from None
                 if sol.status == -1 or not np.all(np.isfinite(sol.y[:, -1])):
                     raise PropagationError(
                         f"integration failed at t = {sol.t[-1]:.6g}: {sol.message}"
@@ -280,6 +317,27 @@ class CanonicalArcs:
             out.cost = float(y[-1])
         return out
 
+    def _cvodes(self, t0, y0, t1, m, with_cost, rtol, atol) -> np.ndarray:
+        key = ("cvodes", m, with_cost, rtol, atol)
+        if key not in self._rhs:
+            rhs = self.rhs(m, with_cost).fun
+            y = ca.SX.sym("y", rhs.size1_in(1))
+            tau, ta, tb = ca.SX.sym("tau"), ca.SX.sym("ta"), ca.SX.sym("tb")
+            p = ca.SX.sym("p", rhs.size1_in(2))
+            # Time scaled to tau in [0, 1]: t = ta + (tb - ta) tau, one integrator for any span.
+            ode = (tb - ta) * rhs(ta + (tb - ta) * tau, y, p, ca.SX(0, 1))
+            dae = {"x": y, "t": tau, "p": ca.vertcat(ta, tb, p), "ode": ode}
+            opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000}
+            self._rhs[key] = ca.integrator("arc", "cvodes", dae, 0.0, 1.0, opts)
+        try:
+            res = self._rhs[key](x0=y0, p=np.concatenate([[t0, t1], self.p]))
+        except RuntimeError as err:
+            raise PropagationError(f"CVODES failed: {err}") from None
+        y_end = np.array(res["xf"]).ravel()
+        if not np.all(np.isfinite(y_end)):
+            raise PropagationError("CVODES produced non-finite values")
+        return y_end
+
     def _jump(self, t, z, v_old, v_new, k, phi_flat, m) -> np.ndarray:
         n2 = 2 * self.n
         Phi = phi_flat.reshape((n2, m), order="F")
@@ -316,8 +374,5 @@ class CanonicalArcs:
         return events
 
 
-def _wrap(rhs: ca.Function, p, v):
-    def fun(t, y):
-        return rhs(t, y, p, v)
-
-    return fun
+def _wrap(rhs: FastFunction, p, v):
+    return rhs.bind(np.asarray(p, float), np.asarray(v, float))

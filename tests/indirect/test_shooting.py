@@ -10,15 +10,23 @@ from indirect import (
     MultipleShooting,
     PMPSystem,
     ShootingOptions,
+    ShootingSolver,
     SingleShooting,
+    solve_mission,
     solve_shooting,
 )
 from indirect._arcs import CanonicalArcs
-from indirect.shooting import _Shooter
+from indirect._shooter import Shooter
 from ocp.errors import ProblemDefinitionError
 from ocp.models.planar import IU, IX
-from ocp.problem import FixedTime, FreeTime, OptimalControlProblem, TargetState
-from ocp.seed import ascent_problem, seed_lander
+from ocp.problem import (
+    FixedTime,
+    FreeTime,
+    MultiPhaseProblem,
+    OptimalControlProblem,
+    TargetState,
+)
+from ocp.seed import ascent_problem, landing_problem, seed_lander
 from ocp.status import Status
 
 TIME_TOL = 1e-7  # shooting tolerance 1e-8 on residuals of O(1): tf to ~1e-8, allow 10x
@@ -75,7 +83,7 @@ def test_double_integrator_hamiltonian_vanishes_along_the_extremal():
 def test_shooting_jacobian_matches_central_differences_across_a_switch():
     # The exact Jacobian carries the switching-time jump; a test may use differences.
     prob = _double_integrator(1.0)
-    sh = _Shooter(prob, SingleShooting(), PMPSystem(prob))
+    sh = Shooter(prob, SingleShooting(), PMPSystem(prob))
     w = np.array([-0.9, -1.1, -0.8, 1.2, 1.8])  # lam0, nu, tf: one switch inside [0, tf]
     r, J = sh.evaluate(w)
     h = 1e-6
@@ -137,7 +145,7 @@ def test_part3a_ascent_matches_the_report(vz, t1_report):
 
 
 def test_ascent_multistart_reports_how_many_starts_converged():
-    opts = ShootingOptions(homotopy=(0.01,))
+    opts = ShootingOptions(homotopy=(0.01,), stall_iterations=10)
     res = solve_shooting(
         ascent_problem(0.0),
         SingleShooting(options=opts),
@@ -215,3 +223,188 @@ def test_events_locate_switches_without_sign_in_the_rhs():
     z_b = np.array([0.1, 0.2, -1.0, +0.5])
     np.testing.assert_array_equal(arcs.field(0.0, z_a, [], [1.0])[:2], [0.2, 1.0])
     np.testing.assert_array_equal(arcs.field(0.0, z_b, [], [1.0])[:2], [0.2, 1.0])
+
+
+def _back_home(bounds=(0.1, 10.0)):
+    """Phase B of a user mission: from wherever phase A ended back to rest at 0."""
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u", 1)
+    return OptimalControlProblem(
+        name="back-home",
+        state=x,
+        control=u,
+        dynamics=ca.vertcat(x[1], u),
+        running_cost=1.0,
+        initial_state=[0.0, 0.0],  # placeholder: replaced by the handoff
+        final_time=FreeTime(guess=min(1.5, bounds[1]), bounds=bounds),
+        terminal=TargetState(indices=(0, 1), values=(0.0, 0.0)),
+        control_lower=[-1.0],
+        control_upper=[1.0],
+    )
+
+
+def test_mission_hands_the_state_over_and_concatenates_the_phases():
+    legs = (_double_integrator(1.0), _back_home())
+    mission = MultiPhaseProblem(name="there-and-back", phases=legs)
+    res = solve_mission(
+        mission,
+        phase_options=[
+            {"initial_costate": [-1.0, -1.0], "tf": 1.5},
+            {"initial_costate": [1.0, 1.0], "tf": 1.5},
+        ],
+    )
+    assert res.status is Status.SOLVED
+    # Source: closed form: each leg is a rest-to-rest minimum-time move over 1, T = 2 s.
+    np.testing.assert_allclose([p.final_time for p in res.phases], [2.0, 2.0], atol=TIME_TOL)
+    np.testing.assert_allclose(res.mission_time, 4.0, atol=2 * TIME_TOL)
+    np.testing.assert_allclose(res.phase_start_times, [0.0, res.phases[0].final_time])
+    a_end = res.phases[0].trajectory.x[:, -1]
+    np.testing.assert_allclose(res.phases[1].trajectory.x[:, 0], a_end, rtol=0, atol=0)
+    tr = res.trajectory
+    np.testing.assert_allclose(tr.t[-1], res.mission_time, atol=1e-12)
+    assert np.all(np.diff(tr.t) >= 0)
+    np.testing.assert_allclose(res.cost, 4.0, atol=2 * TIME_TOL)
+
+
+def test_mission_stops_at_a_failing_phase_and_keeps_its_result():
+    mission = MultiPhaseProblem(
+        name="no-way-back", phases=(_double_integrator(1.0), _back_home(bounds=(0.1, 1.0)))
+    )
+    res = solve_mission(
+        mission,
+        phase_options=[{"initial_costate": [-1.0, -1.0], "tf": 1.5}, {"tf": 0.9}],
+    )
+    assert not res.success
+    assert len(res.phases) == 2 and res.phases[0].success and not res.phases[1].success
+    assert "phase 1" in res.message
+    assert res.trajectory is not None
+
+
+def test_mission_rejects_unknown_phase_options():
+    mission = MultiPhaseProblem(name="m", phases=(_double_integrator(1.0),))
+    with pytest.raises(ProblemDefinitionError) as err:
+        solve_mission(mission, phase_options=[{"initial_costates": [0, 0]}])
+    assert err.value.field == "phase_options[0]"
+
+
+def test_solver_built_once_gives_the_same_answer_on_every_solve():
+    solver = ShootingSolver(_double_integrator(1.0))
+    a = solver.solve(initial_costate=[-1.0, -1.0], tf=1.5)
+    b = solver.solve(initial_costate=[-0.8, -1.2], tf=1.7)
+    # Source: closed form, T = 2 sqrt(d) = 2 from either guess.
+    np.testing.assert_allclose([a.final_time, b.final_time], [2.0, 2.0], atol=TIME_TOL)
+
+
+def test_cvodes_and_dop853_agree_on_a_smooth_problem():
+    q, r, T, x0 = 2.0, 0.5, 1.5, 1.2
+    x = ca.SX.sym("x")
+    u = ca.SX.sym("u")
+    prob = OptimalControlProblem(
+        name="scalar-lq",
+        state=x,
+        control=u,
+        dynamics=u,
+        running_cost=q * x**2 + r * u**2,
+        initial_state=[x0],
+        final_time=FixedTime(T),
+    )
+    lam = []
+    for integ in ("DOP853", "cvodes"):
+        res = solve_shooting(prob, SingleShooting(options=ShootingOptions(integrator=integ)))
+        assert res.status is Status.SOLVED
+        lam.append(res.initial_costate[0])
+    # Source: closed form with s_f = 0: S(0) = k tanh(w T), lam(0) = 2 S(0) x0.
+    k, w = np.sqrt(q * r), np.sqrt(q / r)
+    np.testing.assert_allclose(lam, [2 * k * np.tanh(w * T) * x0] * 2, rtol=1e-8)
+
+
+def test_smoothed_extremal_tends_to_the_bang_bang_one():
+    errors = []
+    for eps in (0.1, 0.01):
+        method = SingleShooting(options=ShootingOptions(smoothing=eps))
+        res = solve_shooting(_double_integrator(1.0), method, initial_costate=[-1.0, -1.0])
+        assert res.status is Status.SOLVED and res.switch_times == ()  # no events when smooth
+        errors.append(res.final_time - 2.0)  # Source: closed form T = 2 for eps -> 0
+    assert errors[0] > errors[1] > 0  # a smoothed law is slower, less so as eps decreases
+
+
+def test_supplied_minimiser_for_a_disk_control_set():
+    # x' = u with |u| <= 1 (a disk, not a box), minimum time from 0 to (3, 4).
+    x = ca.SX.sym("x", 2)
+    u = ca.SX.sym("u", 2)
+    prob = OptimalControlProblem(
+        name="disk-min-time",
+        state=x,
+        control=u,
+        dynamics=u,
+        running_cost=1.0,
+        initial_state=[0.0, 0.0],
+        final_time=FreeTime(guess=3.0, bounds=(0.5, 20.0)),
+        terminal=TargetState(indices=(0, 1), values=(3.0, 4.0)),
+    )
+    res = solve_shooting(
+        prob,
+        initial_costate=[-0.5, -0.5],
+        minimiser=lambda t, x, lam, p: -lam / ca.norm_2(lam),
+    )
+    assert res.status is Status.SOLVED
+    # Source: closed form: straight line at full speed, T = |(3, 4)| = 5, u = (3, 4)/5, and
+    # H = 1 - |lam| = 0 with lam constant along -u: lam = -(3, 4)/5.
+    np.testing.assert_allclose(res.final_time, 5.0, atol=TIME_TOL)
+    np.testing.assert_allclose(res.initial_costate, [-0.6, -0.8], atol=1e-7)
+    np.testing.assert_allclose(res.trajectory.u[:, 0], [0.6, 0.8], atol=1e-7)
+
+
+# Phase B starts from the rendezvous state; seed-notes.md: its mass deviation is +0.037 kg.
+HANDOFF = np.array([0.0, 8.0, 0.0, 0.0, 0.0, 0.0, 0.037])
+
+
+def test_landing_below_ground_is_reported_as_constraint_violated():
+    from dataclasses import replace
+
+    prob = landing_problem("platform", initial_state=HANDOFF)
+    fixed = solve_shooting(replace(prob, final_time=FixedTime(5.2)), starts=6, seed=0)
+    res = solve_shooting(prob, initial_costate=fixed.initial_costate, nu=fixed.nu, tf=5.2)
+    # This free-time extremal lands on the platform but dips below p_z = 0 on the way.
+    assert res.status is Status.CONSTRAINT_VIOLATED
+    assert "ground" in res.message
+    assert res.trajectory is not None and np.min(res.trajectory.x[IX.pz]) < 0
+    assert res.max_path_violation > 0 and res.residual_norm <= 1e-8  # kept, not discarded
+
+
+def test_multiple_shooting_reproduces_the_single_shooting_landing():
+    # M2's cheapest extremal is a regular root (H(T) crosses zero); M1's is not (H(T) only
+    # touches zero at 5.94 s, a double root), so M2 is the fair test of convergence.
+    prob = landing_problem("platform", initial_state=HANDOFF)
+    single = solve_shooting(prob, starts=8, seed=0)
+    assert single.status is Status.SOLVED
+    multi = solve_shooting(
+        prob, MultipleShooting(segments=4), initial_costate=single.initial_costate * 1.05,
+        nu=single.nu, tf=single.final_time * 1.02,
+    )  # fmt: skip
+    assert multi.status is Status.SOLVED
+    np.testing.assert_allclose(multi.final_time, single.final_time, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(multi.cost, single.cost, rtol=1e-8)
+    np.testing.assert_allclose(multi.trajectory.x[:, -1], single.trajectory.x[:, -1], atol=1e-7)
+
+
+def test_finite_escape_time_gives_numerical_error_not_an_exception():
+    # x' = x^2 + u, |u| <= 0.1, x(0) = 1 escapes to infinity before t = 1 < tf = 2.
+    x = ca.SX.sym("x")
+    u = ca.SX.sym("u")
+    prob = OptimalControlProblem(
+        name="blow-up",
+        state=x,
+        control=u,
+        dynamics=x**2 + u,
+        running_cost=u**2,
+        terminal_cost=x**2,
+        initial_state=[1.0],
+        final_time=FixedTime(2.0),
+        control_lower=[-0.1],
+        control_upper=[0.1],
+    )
+    res = solve_shooting(prob)
+    assert res.status is Status.NUMERICAL_ERROR
+    assert "propagation failed" in res.message
+    assert res.starts_converged == 0 and res.cost is None
