@@ -33,7 +33,15 @@ from indirect import PMPSystem, solve_collocation, solve_riccati, solve_shooting
 from ocp.problem import MultiPhaseProblem, OptimalControlProblem
 from ocp.trajectory import Trajectory
 
-__all__ = ["MethodRun", "ProblemReport", "crosscheck_problem", "DIRECT_METHODS", "SAFETY"]
+__all__ = [
+    "DIRECT_METHODS",
+    "SAFETY",
+    "MethodRun",
+    "ProblemReport",
+    "crosscheck_problem",
+    "direct_run",
+    "indirect_from_direct",
+]
 
 SAFETY = 10.0
 INTERVALS = 100
@@ -137,6 +145,15 @@ def _direct_runs(problem, names, intervals, progress, guess=None):
     return runs
 
 
+def direct_run(problem, result, name: str, wall: float = 0.0) -> MethodRun:
+    """A `MethodRun` of a direct result with its costate recovered (a start for indirect)."""
+    run = MethodRun(name, result.status.name, result.success, result.cost, result.final_time,
+                    wall, result=result)  # fmt: skip
+    if result.success:
+        _recover(problem, run)
+    return run
+
+
 def _recover(problem, run: MethodRun, bang_bang: bool | None = None) -> None:
     """Fill in a direct run's costate trajectory and nu from its multipliers."""
     rec = recover_costate(problem, run.result, bang_bang=bang_bang)
@@ -165,7 +182,7 @@ def _certify(problem, run: MethodRun, singular_controls=None) -> None:
                                   order=np.inf, solver_tolerance=1e-7, pmp=pmp)  # fmt: skip
 
 
-def _indirect_run(problem, kind, direct: MethodRun | None, progress) -> tuple[MethodRun, dict]:
+def indirect_from_direct(problem, kind, direct: MethodRun | None, progress=lambda s: None):
     """The indirect solution, started from the direct one where a start is needed.
 
     Returns the run and the singular controls it was given (detected from the direct
@@ -195,7 +212,8 @@ def _indirect_run(problem, kind, direct: MethodRun | None, progress) -> tuple[Me
         singular = pmp.singular_channels(tr.t, tr.x, tr.costate, tol=1e-6)
         singular_controls = {ch: float(np.median(tr.u[ch])) for ch in singular}
         res, wall = _timed(lambda: solve_shooting(
-            problem, initial_costate=tr.costate[:, 0], nu=direct.nu, tf=direct.final_time,
+            problem, initial_costate=tr.costate[:, 0], nu=direct.nu,
+            tf=direct.final_time if problem.final_time.is_free else None,
             singular_controls=singular_controls or None, starts=1))  # fmt: skip
         run = MethodRun("shooting", res.status.name, res.success, res.cost, res.final_time,
                         wall, res.trajectory, res.nu, result=res)  # fmt: skip
@@ -297,7 +315,7 @@ def _solve_single(problem, kind, names, intervals, progress, prefix=""):
     start = next((r for r in direct.values() if r.success), None)
     if start is None and kind != "lq":
         return direct, [Check(prefix + "solved", "direct", 1.0, 0.0, "no direct solution")], 0.0
-    indirect, singular = _indirect_run(problem, kind, start, progress)
+    indirect, singular = indirect_from_direct(problem, kind, start, progress)
     runs = {indirect.name: indirect, **direct}
     t0 = time.perf_counter()
     for run in runs.values():

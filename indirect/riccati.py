@@ -457,7 +457,12 @@ def solve_riccati(
         status=status,
         detail=detail,
         trajectory=traj,
-        cost=trajectory_cost(problem, traj),
+        # held control: the cost of what was flown; continuous loop: the exact optimum V(0, x0)
+        cost=(
+            trajectory_cost(problem, traj)
+            if hold or saturated
+            else sweep.value(0.0, problem.initial_state)
+        ),  # fmt: skip
         stats=SolverStats(
             backend="riccati",
             raw_status="ok",

@@ -4,14 +4,14 @@ Solve one catalogue problem with one method, print a summary (or one JSON object
 the trajectory (CSV and NPZ) and a plot into DIR. Exit code 0 when the solve succeeded, 1 when
 it failed, 2 on bad arguments (unknown problem or method, a method not available here).
 
-Methods are a table name -> solver (`SOLVERS`); the indirect entries dispatch to
-``indirect.solve_riccati``, ``indirect.solve_shooting`` and ``indirect.solve_collocation``
-when those are importable, and ``lcvx`` to the convex solver once it is wired.
+Methods are a table name -> solver (`SOLVERS`): ``riccati`` (the continuous closed loop,
+cost = the exact optimum), ``shooting`` and ``collocation`` started from a Hermite-Simpson
+solution's recovered duals (no hand-set costate; a mission by phases), the four
+transcriptions (a convex landing problem gets its tf and start from LCVX), and ``lcvx``.
 """
 
 from __future__ import annotations
 
-import importlib
 import json
 import sys
 from collections.abc import Callable
@@ -29,6 +29,7 @@ from guidance.direct import (
     solve_direct,
 )
 from ocp.errors import ProblemDefinitionError
+from ocp.problem import MultiPhaseProblem
 
 COMMAND = "solve"
 HELP = "solve one catalogue problem with one method and write its trajectory"
@@ -50,47 +51,97 @@ JSON_KEYS = (
 
 def _direct(method_class) -> Callable:
     def solve(problem, args):
+        from ocp.landing import PoweredDescentProblem
+
         options = IpoptOptions() if args.max_iter is None else IpoptOptions(max_iter=args.max_iter)
-        return solve_direct(problem, method_class(args.intervals), options=options)
+        guess = None
+        if isinstance(problem, PoweredDescentProblem):  # tf and the start from the SOCP
+            from guidance.convex import solve_lcvx
+
+            convex = solve_lcvx(problem)
+            if not convex.success:
+                return convex
+            problem, guess = problem.to_ocp(convex.final_time), convex.trajectory
+        return solve_direct(problem, method_class(args.intervals), options=options,
+                            initial_guess=guess)  # fmt: skip
 
     return solve
+
+
+def _riccati(problem, args):
+    from indirect import solve_riccati
+
+    # the continuous closed loop: its cost is the exact LQ optimum V(0, x0)
+    return solve_riccati(problem, hold=False)
 
 
 def _indirect(name: str) -> Callable:
+    """Shooting or collocation, started from a Hermite-Simpson solution's recovered duals.
+
+    No costate is guessed by hand: the start (costate, nu, tf, singular channels) comes from
+    the NLP multipliers, as in ``lander crosscheck``.
+    """
+
     def solve(problem, args):
-        try:
-            fun = getattr(importlib.import_module("indirect"), name)
-        except (ImportError, AttributeError):
-            raise ProblemDefinitionError(
-                "--method",
-                f"a method available in this build (indirect.{name} is not)",
-                args.method,
-            ) from None
-        return fun(problem)
+        from crosscheck.runner import direct_run, indirect_from_direct
+        from indirect import PMPSystem, solve_mission
+
+        if isinstance(problem, MultiPhaseProblem):
+            if name != "shooting":
+                raise ProblemDefinitionError(
+                    "--method", "shooting for a multi-phase problem", args.method
+                )
+            start = solve_direct(problem, HermiteSimpson(args.intervals))
+            if not start.success:
+                return start
+            options = []
+            for k, (phase, res) in enumerate(zip(problem.phases, start.phases)):
+                x0 = (
+                    problem.phases[0].initial_state
+                    if k == 0
+                    else start.phases[k - 1].trajectory.x[:, -1]
+                )
+                phase = phase.with_initial_state(x0)
+                run = direct_run(phase, res, "hermite-simpson")
+                tr = run.trajectory
+                singular = PMPSystem(phase).singular_channels(tr.t, tr.x, tr.costate, tol=1e-6)
+                options.append(dict(
+                    initial_costate=tr.costate[:, 0], nu=run.nu, tf=run.final_time,
+                    singular_controls={ch: float(np.median(tr.u[ch])) for ch in singular} or None,
+                ))  # fmt: skip
+            return solve_mission(problem, phase_options=options)
+        kind = "nonlinear" if name == "collocation" else "shooting"
+        res = solve_direct(problem, HermiteSimpson(args.intervals))
+        if not res.success:
+            return res
+        run, _ = indirect_from_direct(problem, kind, direct_run(problem, res, "hermite-simpson"))
+        return run.result
 
     return solve
 
 
-def _unavailable(what: str) -> Callable:
-    def solve(problem, args):
+def _lcvx(problem, args):
+    from guidance.convex import solve_lcvx
+    from ocp.landing import PoweredDescentProblem
+
+    if not isinstance(problem, PoweredDescentProblem):
         raise ProblemDefinitionError(
-            "--method", f"a method available in this build ({what})", args.method
-        )
+            "--method", "lcvx for a convex landing problem (mars-min-fuel, mars-min-error)",
+            args.method,
+        )  # fmt: skip
+    return solve_lcvx(problem)
 
-    return solve
 
-
-# method name -> solve(problem, args) -> result. The lead wires `lcvx` (and any indirect
-# signature differences) here at merge time.
+# method name -> solve(problem, args) -> result
 SOLVERS: dict[str, Callable] = {
-    "riccati": _indirect("solve_riccati"),
-    "shooting": _indirect("solve_shooting"),
-    "collocation": _indirect("solve_collocation"),
+    "riccati": _riccati,
+    "shooting": _indirect("shooting"),
+    "collocation": _indirect("collocation"),
     "trapezoidal": _direct(Trapezoidal),
     "hermite-simpson": _direct(HermiteSimpson),
     "radau": _direct(Radau),
     "multiple-shooting": _direct(MultipleShooting),
-    "lcvx": _unavailable("the convex solver is not wired yet"),
+    "lcvx": _lcvx,
 }
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from crosscheck.certificate import certify
 from indirect import solve_riccati
-from ocp import FixedTime, OptimalControlProblem, TargetState, Trajectory
+from ocp import OptimalControlProblem, TargetState, Trajectory
 from ocp.seed import regulation_problem
 
 

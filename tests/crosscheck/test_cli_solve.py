@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib
 import json
 
 import numpy as np
@@ -85,13 +84,32 @@ def test_bad_arguments_exit_2(capsys):
     assert err.value.code == 2
 
 
-def test_indirect_methods_dispatch_when_available(capsys):
-    try:
-        available = hasattr(importlib.import_module("indirect"), "solve_riccati")
-    except ImportError:
-        available = False
-    rc = main(["solve", "regulate-hover", "--method", "riccati", "--json"])
-    assert rc == (0 if available else 2)
+def test_riccati_reports_the_exact_lq_optimum(capsys):
+    assert main(["solve", "regulate-hover", "--method", "riccati", "--json"]) == 0
+    info = _json(capsys)
+    # the value function V(0, x0) of the continuous loop, which the direct methods approach
+    # (cross-method: Radau at 100 intervals in test_seed_problems agrees to 2e-7)
+    direct = main(["solve", "regulate-hover", "--method", "radau", "--json"])
+    assert direct == 0
+    np.testing.assert_allclose(info["cost"], _json(capsys)["cost"], rtol=1e-6)
+
+
+@pytest.mark.parametrize("problem", ["ascent", "mission-flat"])
+def test_shooting_starts_from_the_duals(problem, capsys):
+    """`--method shooting` needs no costate from the user: it starts from the NLP duals."""
+    assert main(["solve", problem, "--method", "shooting", "--json"]) == 0
+    info = _json(capsys)
+    # Source: seed report, Section VI: t1 = 2.16 s, mission time 8.097 s on M1.
+    expected = {"ascent": 2.16, "mission-flat": 8.097}[problem]
+    np.testing.assert_allclose(info["final_time"], expected, rtol=2e-3)
+
+
+def test_lcvx_solves_the_convex_problems_and_refuses_others(capsys):
+    assert main(["solve", "mars-min-fuel", "--method", "lcvx", "--json"]) == 0
+    info = _json(capsys)
+    assert info["success"] and 390.0 < info["cost"] < 400.0  # fuel [kg], 400 kg on board
+    assert main(["solve", "regulate-hover", "--method", "lcvx"]) == 2
+    assert "convex landing problem" in capsys.readouterr().err
 
 
 def test_method_table_names():
