@@ -22,22 +22,35 @@ def _label(names, units, i, prefix):
     return f"{name} [{unit}]" if unit else name
 
 
-def states_figure(trajs: dict[str, Trajectory], title: str, *, reference: Trajectory | None = None):
-    """One panel per state, one line per labelled trajectory (and a dashed reference)."""
+def states_figure(
+    trajs: dict[str, Trajectory],
+    title: str,
+    *,
+    reference: Trajectory | None = None,
+    field: str = "x",
+    styles: dict[str, str] | None = None,
+):
+    """One panel per state, one line per labelled trajectory (and a dashed reference).
+
+    ``field="costate"`` plots the costates instead (panel titles ``p_<state>``); ``styles``
+    gives a matplotlib line style per label.
+    """
     first = next(iter(trajs.values()))
     n = first.n_x
     cols = 4 if n > 4 else n
     rows = int(np.ceil(n / cols))
+    styles = styles or {}
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.4 * rows), squeeze=False)
     for i, ax in enumerate(axes.flat):
         if i >= n:
             ax.axis("off")
             continue
         for label, tr in trajs.items():
-            ax.plot(tr.t, tr.x[i], label=label)
+            ax.plot(tr.t, getattr(tr, field)[i], styles.get(label, "-"), label=label)
         if reference is not None:
-            ax.plot(reference.t, reference.x[i], "k--", lw=1, label="reference")
-        ax.set_title(_label(first.state_names, first.state_units, i, "x"), fontsize=9)
+            ax.plot(reference.t, getattr(reference, field)[i], "k--", lw=1, label="reference")
+        name = _label(first.state_names, first.state_units, i, "x")
+        ax.set_title(name if field == "x" else f"p_{name.split(' ')[0]}", fontsize=9)
         ax.set_xlabel("t [s]", fontsize=8)
         ax.grid(alpha=0.3)
     axes.flat[0].legend(fontsize=7)

@@ -10,9 +10,9 @@ import matplotlib
 
 matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
 
 from crosscheck.compare import switching_times  # noqa: E402
+from crosscheck.plots import states_figure  # noqa: E402
 from indirect import PMPSystem, evaluate_on_grid  # noqa: E402
 
 __all__ = ["problem_figures", "html_page"]
@@ -40,25 +40,12 @@ def problem_figures(report) -> list[tuple[str, str]]:
         runs = _runs_with_costate(runs)
         if not runs:
             continue
-        first = next(iter(runs.values())).trajectory
-        n = problem.n_x
-        cols = 4 if n > 4 else n
-        rows = int(np.ceil(n / cols))
-        fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 2.3 * rows), squeeze=False)
-        for i, ax in enumerate(axes.flat):
-            if i >= n:
-                ax.axis("off")
-                continue
-            for label, run in runs.items():
-                tr = run.trajectory
-                style = "-" if run.recovered is None else "--"
-                ax.plot(tr.t, tr.costate[i], style, label=label, lw=1.2)
-            label = first.state_names[i] if first.state_names else f"x{i}"
-            ax.set_title(f"p_{label}", fontsize=9)
-            ax.grid(alpha=0.3)
-        axes.flat[0].legend(fontsize=7)
-        fig.suptitle(f"{name}: costates, indirect (solid) vs recovered from the NLP duals (dashed)")
-        fig.tight_layout()
+        trajs = {k: r.trajectory for k, r in runs.items()}
+        styles = {k: ("-" if r.recovered is None else "--") for k, r in runs.items()}
+        fig = states_figure(
+            trajs, f"{name}: costates, indirect (solid) vs recovered from the NLP duals (dashed)",
+            field="costate", styles=styles,
+        )  # fmt: skip
         out.append((f"{name}: costates", _png(fig)))
 
         fig, ax = plt.subplots(figsize=(6, 3))
@@ -96,19 +83,7 @@ def problem_figures(report) -> list[tuple[str, str]]:
             fig.tight_layout()
             out.append((f"{name}: switching functions", _png(fig)))
 
-        fig, axes = plt.subplots(rows, cols, figsize=(3.1 * cols, 2.3 * rows), squeeze=False)
-        for i, ax in enumerate(axes.flat):
-            if i >= n:
-                ax.axis("off")
-                continue
-            for label, run in runs.items():
-                ax.plot(run.trajectory.t, run.trajectory.x[i], label=label, lw=1.2)
-            label = first.state_names[i] if first.state_names else f"x{i}"
-            ax.set_title(label, fontsize=9)
-            ax.grid(alpha=0.3)
-        axes.flat[0].legend(fontsize=7)
-        fig.suptitle(f"{name}: states")
-        fig.tight_layout()
+        fig = states_figure(trajs, f"{name}: states")
         out.append((f"{name}: states", _png(fig)))
     return out
 
