@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-import casadi as ca
 import numpy as np
 import pytest
 
 from crosscheck.certificate import certify
 from indirect import solve_riccati
-from ocp import OptimalControlProblem, TargetState, Trajectory
+from ocp import Trajectory
 from ocp.seed import regulation_problem
+from tests.problems import MinimumTimeDoubleIntegrator
 
 
 @pytest.fixture(scope="module")
@@ -77,17 +77,7 @@ def test_hamiltonian_drift_is_detected(exact):
 
 def _min_time_double_integrator():
     """min tf, dx1 = x2, dx2 = u, |u| <= 1, from (1, 0) to rest at the origin."""
-    from ocp import FreeTime
-
-    x = ca.SX.sym("x", 2)
-    u = ca.SX.sym("u")
-    return OptimalControlProblem(
-        name="min-time-di", state=x, control=u, dynamics=ca.vertcat(x[1], u),
-        running_cost=1.0, initial_state=[1.0, 0.0],
-        final_time=FreeTime(guess=2.0, bounds=(0.5, 5.0)),
-        terminal=TargetState(indices=(0, 1), values=(0.0, 0.0)),
-        control_lower=[-1.0], control_upper=[1.0],
-    )  # fmt: skip
+    return MinimumTimeDoubleIntegrator(d=1.0).problem(bounds=(0.5, 5.0))
 
 
 def _min_time_extremal(n=401, switch_sign=1.0):

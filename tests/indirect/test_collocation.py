@@ -28,6 +28,7 @@ from ocp import (
     Trajectory,
     seed,
 )
+from tests.problems import FreeTimeEnergyDoubleIntegrator, MinimumTimeDoubleIntegrator
 
 # solve_bvp controls the relative RMS residual of each interval to tol = 1e-6; on these smooth
 # problems the error of its 4th-order solution is of the same order. SOLUTION_TOL is a decade
@@ -69,35 +70,13 @@ def scalar_lq_closed_form(t, T=2.0, x0=1.5, sf=2.0):
 
 
 def double_integrator_free_time(D=6.0):
-    """Rest-to-rest over D with J = integral (1 + u^2) dt and free tf (not the lander)."""
-    x, u = ca.SX.sym("x", 2), ca.SX.sym("u")
-    return OptimalControlProblem(
-        name="double-integrator-free-time",
-        state=x,
-        control=u,
-        dynamics=ca.vertcat(x[1], u),
-        running_cost=1 + u**2,
-        initial_state=[0.0, 0.0],
-        final_time=FreeTime(guess=4.0, bounds=(1.0, 20.0)),
-        terminal=TargetState(indices=(0, 1), values=(D, 0.0)),
-    )
+    """Rest-to-rest over D with J = integral (1 + u^2) dt and free tf (tests/problems.py)."""
+    return FreeTimeEnergyDoubleIntegrator(D).problem()
 
 
 def min_time_double_integrator(x0=4.0):
-    """Minimum time from (x0, 0) to the origin with |u| <= 1: bang-bang (not the lander)."""
-    x, u = ca.SX.sym("x", 2), ca.SX.sym("u")
-    return OptimalControlProblem(
-        name="min-time-double-integrator",
-        state=x,
-        control=u,
-        dynamics=ca.vertcat(x[1], u),
-        running_cost=1.0,
-        initial_state=[x0, 0.0],
-        final_time=FreeTime(guess=3.0, bounds=(0.5, 20.0)),
-        terminal=TargetState(indices=(0, 1), values=(0.0, 0.0)),
-        control_lower=[-1.0],
-        control_upper=[1.0],
-    )
+    """Minimum time from (x0, 0) to the origin with |u| <= 1 (tests/problems.py)."""
+    return MinimumTimeDoubleIntegrator(d=x0).problem(bounds=(0.5, 20.0))
 
 
 def linear_guess(problem, T, costate, n=21):
