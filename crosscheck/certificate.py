@@ -51,6 +51,10 @@ from ocp.trajectory import Trajectory
 __all__ = ["Check", "Certificate", "certify"]
 
 SAFETY = 10.0
+# A control within this fraction of its box's span of a bound counts as on it: an interior-point
+# NLP stopped at tol ~1e-8 leaves an active bound O(sqrt(tol)) away (1e-5 seen on a
+# saturating Van der Pol control).
+ACTIVE_BOUND = 1e-4
 
 
 @dataclass(frozen=True)
@@ -261,8 +265,8 @@ def certify(
     span = np.where(
         np.isfinite(hi - lo), hi - lo, np.maximum(np.abs(u).max(axis=1, keepdims=True), 1.0)
     )
-    at_hi = u >= hi - 1e-6 * span
-    at_lo = u <= lo + 1e-6 * span
+    at_hi = u >= hi - ACTIVE_BOUND * span
+    at_lo = u <= lo + ACTIVE_BOUND * span
     kkt = np.where(at_hi, np.maximum(Hu, 0.0), np.where(at_lo, np.maximum(-Hu, 0.0), np.abs(Hu)))
     affine = list(pmp.structure.affine_channels)
     if affine:

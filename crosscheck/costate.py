@@ -47,6 +47,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from crosscheck.certificate import ACTIVE_BOUND
 from indirect import PMPSystem
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
@@ -172,9 +173,20 @@ def recover_costate(
     if bang_bang is None:  # H affine in some control: a switch may fall inside an interval
         bang_bang = bool(PMPSystem(problem).structure.affine_channels)
     name = getattr(method, "name", kind)
-    return RecoveredCostate(
-        traj, nu, *orders(method, bang_bang=bang_bang), name, step, impulses=impulses
-    )
+    order, control_order = orders(method, bang_bang=bang_bang)
+    if _has_control_corner(problem, traj):
+        # a control that saturates on part of the horizon has a corner where it leaves the
+        # bound: the nodes around it resolve the control only to first order
+        control_order = min(control_order, 1.0)
+    return RecoveredCostate(traj, nu, order, control_order, name, step, impulses=impulses)
+
+
+def _has_control_corner(problem: OptimalControlProblem, traj: Trajectory) -> bool:
+    """True when some control sits on a bound at some nodes and inside the box at others."""
+    lo, hi = problem.control_lower[:, None], problem.control_upper[:, None]
+    span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
+    on = (traj.u <= lo + ACTIVE_BOUND * span) | (traj.u >= hi - ACTIVE_BOUND * span)
+    return bool(np.any(on.any(axis=1) & ~on.all(axis=1)))
 
 
 def _path_impulses(problem: OptimalControlProblem, result):
