@@ -48,7 +48,7 @@ from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 
-__all__ = ["Check", "Certificate", "certify"]
+__all__ = ["Check", "Certificate", "certify", "error_model", "extremal_rate"]
 
 SAFETY = 10.0
 # A control within this fraction of its box's span of a bound counts as on it: an interior-point
@@ -126,6 +126,29 @@ def _cumulative(t: np.ndarray, y: np.ndarray) -> np.ndarray:
     return out
 
 
+def extremal_rate(problem: OptimalControlProblem, traj: Trajectory, pmp: PMPSystem) -> float:
+    """The extremal's fastest rate [1/s]: the largest eigenvalue modulus of the canonical
+    system's Jacobian at 11 samples, and at least 1/T, since a nilpotent system (a chain of
+    integrators) has no eigenvalue to speak of yet still varies on the horizon's scale."""
+    t = traj.t
+    sample = np.unique(np.linspace(0, t.size - 1, min(t.size, 11)).astype(int))
+    z = np.vstack([traj.x[:, sample], traj.costate[:, sample]])
+    jac = evaluate_on_grid(pmp.canonical_jacobian, t[sample], z, problem.parameter_values)[0]
+    n2 = 2 * problem.n_x
+    eig = (
+        float(np.max(np.abs(np.linalg.eigvals(jac[:, k * n2 : (k + 1) * n2]))))
+        for k in range(sample.size)
+    )
+    return max(1.0 / max(t[-1] - t[0], np.finfo(float).tiny), *eig)
+
+
+def error_model(h: float, rho: float, q: float) -> float:
+    """``(h rho)^q / (q + 1)!``: the local error model of an order-q method (0 for q = inf)."""
+    if not np.isfinite(q):
+        return 0.0
+    return float((h * rho) ** q / math.gamma(q + 2.0))
+
+
 def certify(
     problem: OptimalControlProblem,
     trajectory: Trajectory,
@@ -180,24 +203,10 @@ def certify(
     t, x, u, lam = trajectory.t, trajectory.x, trajectory.u, trajectory.costate
     pv = problem.parameter_values
     h = float(np.max(np.diff(t))) if step is None else float(step)
-    sample = np.unique(np.linspace(0, t.size - 1, min(t.size, 11)).astype(int))
-    z = np.vstack([x[:, sample], lam[:, sample]])
-    jac = evaluate_on_grid(pmp.canonical_jacobian, t[sample], z, pv)[0]
-    n2 = 2 * problem.n_x
-    # the extremal's fastest rate; at least 1/T, since a nilpotent system (a chain of
-    # integrators) has no eigenvalue to speak of yet still varies on the horizon's scale
-    rho = max(
-        1.0 / max(t[-1] - t[0], np.finfo(float).tiny),
-        *(
-            float(np.max(np.abs(np.linalg.eigvals(jac[:, k * n2 : (k + 1) * n2]))))
-            for k in range(sample.size)
-        ),
-    )
+    rho = extremal_rate(problem, trajectory, pmp)
 
     def err_model(q: float) -> float:
-        if not np.isfinite(q):
-            return 0.0
-        return float((h * rho) ** q / math.gamma(q + 2.0))
+        return error_model(h, rho, q)
 
     err_state = err_model(order)
     err_control = err_model(order if control_order is None else control_order)

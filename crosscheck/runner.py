@@ -18,7 +18,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from crosscheck import catalogue
-from crosscheck.certificate import Certificate, Check, certify
+from crosscheck.certificate import Certificate, Check, certify, error_model, extremal_rate
 from crosscheck.compare import relative_gap, switching_times
 from crosscheck.costate import orders, recover_costate
 from guidance.direct import (
@@ -108,23 +108,6 @@ class ProblemReport:
             "methods": {k: m.summary() for k, m in self.methods.items()},
             "checks": [c.as_dict() for c in self.checks],
         }
-
-
-def _err_model(h: float, rho: float, q: float) -> float:
-    """(h rho)^q / (q + 1)!: the local error model of an order-q method (as the certificate)."""
-    return (h * rho) ** q / math.gamma(q + 2.0)
-
-
-def _rate(problem: OptimalControlProblem, traj: Trajectory, pmp: PMPSystem | None = None) -> float:
-    """Largest eigenvalue modulus of the canonical Jacobian over samples, at least 1/T."""
-    pmp = pmp or PMPSystem(problem)
-    idx = np.unique(np.linspace(0, traj.t.size - 1, 11).astype(int))
-    rho = 1.0 / (traj.tf - traj.t[0])
-    for k in idx:
-        z = np.concatenate([traj.x[:, k], traj.costate[:, k]])
-        J = np.array(pmp.canonical_jacobian(traj.t[k], z, problem.parameter_values))
-        rho = max(rho, float(np.max(np.abs(np.linalg.eigvals(J)))))
-    return rho
 
 
 def _timed(fn):
@@ -229,10 +212,10 @@ def _compare(problem, kind, indirect: MethodRun, runs: dict[str, MethodRun], pre
             continue
         method = run.result.transcription.method
         h = run.final_time / method.intervals
-        rho = _rate(problem, run.trajectory)
+        rho = extremal_rate(problem, run.trajectory, PMPSystem(problem))
         # bang-bang: the cost of a transcription with a switch inside an interval is first order
         q_cost = 1.0 if kind == "bang-bang" else float(method.order)
-        tol_cost = SAFETY * _err_model(h, rho, q_cost) + 1e-8
+        tol_cost = SAFETY * error_model(h, rho, q_cost) + 1e-8
         checks.append(Check(f"{prefix}cost_gap", name, relative_gap(indirect.cost, run.cost),
                             tol_cost, f"|J_{name} - J_{indirect.name}| / |J|"))  # fmt: skip
         tol_tf = 0.0
@@ -258,7 +241,7 @@ def _compare(problem, kind, indirect: MethodRun, runs: dict[str, MethodRun], pre
             err = float(np.max(np.abs(run.trajectory.costate - ref)) / np.max(np.abs(ref)))
             q = orders(method, bang_bang=kind == "bang-bang")[0]
             # compared on normalised time, a tf error shifts p by rho * tf * (relative tf gap)
-            tol = SAFETY * _err_model(h, rho, q) + rho * run.final_time * tol_tf + 1e-7
+            tol = SAFETY * error_model(h, rho, q) + rho * run.final_time * tol_tf + 1e-7
             checks.append(Check(f"{prefix}costate_error", name, err, tol,
                                 f"max|p_{name} - p_{indirect.name}| / max|p|"))  # fmt: skip
     return checks
@@ -430,13 +413,13 @@ def _crosscheck_convex(name, problem, methods, intervals, progress) -> ProblemRe
     lc_run.trajectory = socp
     n_socp = socp.t.size - 1
     h_socp = lc.final_time / n_socp
-    rho = _rate(ocp, socp, pmp)
+    rho = extremal_rate(ocp, socp, pmp)
     # the SOCP holds its control (first order with the switches) and its costate comes from
     # the discrete duals: order 1 throughout
     lc_run.certificate = certify(ocp, socp, method="lcvx", order=1, control_order=1,
                                  solver_tolerance=1e-7, pmp=pmp, step=h_socp)  # fmt: skip
     checks = list(_certificate_checks({"lcvx": lc_run}))
-    tol_fuel = SAFETY * _err_model(h_socp, rho, 1.0) + 1e-8
+    tol_fuel = SAFETY * error_model(h_socp, rho, 1.0) + 1e-8
     times_socp, pattern_socp = thrust_switches(problem, socp)
     checks.append(Check("thrust_structure", "lcvx", 0.0 if pattern_socp == "max-min-max" else 1.0,
                         0.5, f"{pattern_socp} (A&P: max-min-max)"))  # fmt: skip
@@ -460,7 +443,7 @@ def _crosscheck_convex(name, problem, methods, intervals, progress) -> ProblemRe
                 "costate_error",
                 run.name,
                 err,
-                SAFETY * _err_model(h_socp, rho, 1.0) + 1e-7,
+                SAFETY * error_model(h_socp, rho, 1.0) + 1e-7,
                 f"max|p_lcvx - p_{run.name}| / max|p| (SOCP duals vs NLP duals)",
             )
         )
@@ -476,7 +459,7 @@ def _crosscheck_convex(name, problem, methods, intervals, progress) -> ProblemRe
                     "cost_gap",
                     shot.name,
                     relative_gap(lc2.fuel, shot.cost),
-                    SAFETY * _err_model(lc2.final_time / n_socp, rho, 1.0) + 1e-8,
+                    SAFETY * error_model(lc2.final_time / n_socp, rho, 1.0) + 1e-8,
                     "|fuel_shooting - fuel_lcvx| / fuel, without glide slope",
                 )
             )
@@ -487,7 +470,7 @@ def _crosscheck_convex(name, problem, methods, intervals, progress) -> ProblemRe
                     "costate_error",
                     shot.name,
                     err,
-                    SAFETY * _err_model(lc2.final_time / n_socp, rho, 1.0) + 1e-7,
+                    SAFETY * error_model(lc2.final_time / n_socp, rho, 1.0) + 1e-7,
                     "max|p_lcvx - p_shooting| / max|p|, without glide slope",
                 )
             )
