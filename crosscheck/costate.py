@@ -169,6 +169,18 @@ def recover_costate(
                              [ca.jacobian(problem.terminal_expression, problem.state)])  # fmt: skip
             Hx = np.array(hx(tr.tf, tr.x[:, -1], pv))
             nu = np.linalg.lstsq(Hx.T, Hx.T @ nu + terminal_push, rcond=None)[0]
+        if kind == "MultipleShooting":
+            # -lam_k is the costate just before node k+1's path impulse; the certificate
+            # reads node values as just after it (p+ = p- - J), as the collocation maps give
+            t_j, J_j = impulses
+            k = np.searchsorted(traj.t, t_j)
+            P = traj.costate.copy()
+            np.subtract.at(P.T, k, J_j.T)
+            traj = Trajectory(
+                t=t, x=x, u=u, costate=P, state_names=tr.state_names,
+                control_names=tr.control_names, state_units=tr.state_units,
+                control_units=tr.control_units,
+            )  # fmt: skip
     step = float(result.final_time) / method.intervals
     if bang_bang is None:  # H affine in some control: a switch may fall inside an interval
         bang_bang = bool(PMPSystem(problem).structure.affine_channels)

@@ -32,7 +32,7 @@ from ocp.landing import PoweredDescentProblem
 from ocp.models.point_mass import PointMassParameters
 
 COMMAND = "land"
-HELP = "convex (lossless-convexification) landing guidance on the Mars examples"
+HELP = "Convex (lossless-convexification) landing guidance on the Mars examples."
 ORDER = 40
 
 PROBLEMS = {"min-fuel": "mars-min-fuel", "min-error": "mars-min-error"}

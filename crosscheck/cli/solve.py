@@ -32,7 +32,7 @@ from ocp.errors import ProblemDefinitionError
 from ocp.problem import MultiPhaseProblem
 
 COMMAND = "solve"
-HELP = "solve one catalogue problem with one method and write its trajectory"
+HELP = "Solve one catalogue problem with one method and write its trajectory."
 ORDER = 20
 
 DEFAULT_INTERVALS = 100
