@@ -97,3 +97,12 @@ def test_cli_report_writes_a_self_contained_page(tmp_path):
     page = (tmp_path / "report.html").read_text()
     assert page.count("data:image/png;base64,") >= 4 and "switching functions" in page
     assert "ascent" in proc.stdout and "pass" in proc.stdout
+
+
+def test_every_transcription_passes_on_the_path_constrained_mission():
+    """mission-flat touches the ground at touchdown: path impulses in all four costate maps."""
+    rep = crosscheck_problem(
+        "mission-flat",
+        methods=("trapezoidal", "hermite-simpson", "radau", "multiple-shooting"),
+    )
+    assert rep.passed, [c.as_dict() for c in rep.checks if not c.passed]
