@@ -19,7 +19,7 @@ import time
 import casadi as ca
 import numpy as np
 
-from guidance.direct.multiphase import MultiPhaseResult, _concatenate, solve_phases
+from guidance.direct.multiphase import MultiPhaseResult, _from_phases, solve_phases
 from guidance.direct.options import IpoptOptions, ipopt_status
 from ocp.problem import MultiPhaseProblem
 from ocp.result import SolverStats
@@ -128,15 +128,5 @@ def solve_joint(
             "sequential_iterations": sequential.stats.iterations,
         },
     )
-    return MultiPhaseResult(
-        problem_name=problem.name,
-        method=results[0].method,
-        status=status,
-        trajectory=_concatenate(results),
-        cost=None if any(c is None for c in costs) else float(sum(costs)),
-        stats=stats,
-        detail=f"joint NLP from the sequential solution: IPOPT {st['return_status']}",
-        phases=tuple(results),
-        final_time=float(sum(r.final_time for r in results)),
-        phase_times=tuple(r.final_time for r in results),
-    )
+    detail = f"joint NLP from the sequential solution: IPOPT {st['return_status']}"
+    return _from_phases(problem, results, status, stats, detail)

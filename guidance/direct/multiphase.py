@@ -101,6 +101,12 @@ def solve_phases(problem: MultiPhaseProblem, transcribe, guesses=None) -> MultiP
         build_time=sum(r.stats.build_time or 0.0 for r in results),
         extra={"phases_solved": len(results), "phase_costs": costs},
     )
+    return _from_phases(problem, results, status, stats, detail)
+
+
+def _from_phases(problem, results, status, stats, detail) -> MultiPhaseResult:
+    """The mission result of per-phase results: concatenated trajectory, summed cost and time."""
+    costs = [r.cost for r in results]
     return MultiPhaseResult(
         problem_name=problem.name,
         method=results[0].method,
