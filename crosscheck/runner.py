@@ -238,7 +238,7 @@ def _compare(problem, kind, indirect: MethodRun, runs: dict[str, MethodRun], pre
                                 f"switches {sw_i} vs {sw_d}: max |dt_s| / tf"))  # fmt: skip
         ref = _reference_costate(indirect, run.trajectory)
         if ref is not None:
-            err = float(np.max(np.abs(run.trajectory.costate - ref)) / np.max(np.abs(ref)))
+            err = _costate_gap(run.trajectory.costate, ref)
             q = orders(method, bang_bang=kind == "bang-bang")[0]
             # compared on normalised time, a tf error shifts p by rho * tf * (relative tf gap)
             tol = SAFETY * error_model(h, rho, q) + rho * run.final_time * tol_tf + 1e-7
@@ -257,6 +257,11 @@ def _reference_costate(indirect: MethodRun, traj: Trajectory) -> np.ndarray | No
         return None
     s = (traj.t - traj.t[0]) / (traj.tf - traj.t[0])
     return _cubic(ind.t, ind.costate, ind.t[0] + s * (ind.tf - ind.t[0]))
+
+
+def _costate_gap(costate: np.ndarray, reference: np.ndarray) -> float:
+    """max |p - p_ref| / max |p_ref| on one grid."""
+    return float(np.max(np.abs(costate - reference)) / np.max(np.abs(reference)))
 
 
 def _cubic(t: np.ndarray, y: np.ndarray, tq: np.ndarray) -> np.ndarray:
@@ -436,8 +441,7 @@ def _crosscheck_convex(name, problem, methods, intervals, progress) -> ProblemRe
         checks += _certificate_checks({run.name: run})
         checks.append(Check("cost_gap", run.name, relative_gap(lc.fuel, run.cost), tol_fuel,
                             "|fuel_direct - fuel_lcvx| / fuel"))  # fmt: skip
-        ref = _cubic(rec.trajectory.t, rec.trajectory.costate, socp.t)
-        err = float(np.max(np.abs(socp.costate - ref)) / np.max(np.abs(ref)))
+        err = _costate_gap(socp.costate, _cubic(rec.trajectory.t, rec.trajectory.costate, socp.t))
         checks.append(
             Check(
                 "costate_error",
@@ -464,7 +468,7 @@ def _crosscheck_convex(name, problem, methods, intervals, progress) -> ProblemRe
                 )
             )
             ref = _cubic(shot.trajectory.t, shot.trajectory.costate, socp2.t)
-            err = float(np.max(np.abs(socp2.costate - ref)) / np.max(np.abs(ref)))
+            err = _costate_gap(socp2.costate, ref)
             checks.append(
                 Check(
                     "costate_error",
