@@ -42,7 +42,7 @@ from indirect import (
     solve_collocation,
     solve_riccati,
 )
-from ocp import Trajectory, lq_problem, seed
+from ocp import Trajectory, seed
 from ocp.evaluation import integrate, trajectory_cost
 
 __all__ = ["PART", "TITLE", "REPORT", "run", "compute", "Scenario", "Part4Data"]
@@ -100,31 +100,14 @@ class Part4Data:
 
 
 def _lq_problem(linearization: str, x0, tf: float):
-    """The LQ design problem of scenario 1 for one linearization (weights: preset balanced)."""
-    if linearization == "published":
-        return seed.regulation_problem(
-            trim="hover", linearization="published", initial_state=x0, tf=tf
-        )
-    cp = seed.COST_PRESETS["balanced"]
-    lander = seed.seed_lander()
-    prm = lander.params
-    return lq_problem(
-        seed.seed_plant("hover", "derived"),
-        name="regulate-hover-derived",
-        Q=cp.Q,
-        R=cp.R,
-        Qf=cp.Qf,
-        initial_state=x0,
-        tf=tf,
-        drift=True,  # the hover burn -alpha m0 g: hover is not an equilibrium
-        control_lower=prm.control_lower,
-        control_upper=prm.control_upper,
-        state_names=lander.state_names,
-        control_names=lander.control_names,
-        state_units=lander.state_units,
-        control_units=lander.control_units,
-        description="hover plant derived by AD, with the hover-burn drift",
-    )
+    """The LQ design problem of scenario 1 for one linearization (weights: preset balanced).
+
+    The derived plant keeps its drift, the hover burn -alpha m0 g: hover is not an equilibrium.
+    """
+    return seed.regulation_problem(
+        trim="hover", linearization=linearization, initial_state=x0, tf=tf,
+        drift=linearization == "derived",
+    )  # fmt: skip
 
 
 def _effort(traj: Trajectory, R: np.ndarray) -> float:

@@ -108,8 +108,12 @@ def regulation_problem(
     linearization: str = "published",
     initial_state=REGULATION_X0,
     tf: float = SEED_HORIZON,
+    drift: bool = False,
 ) -> OptimalControlProblem:
     """Part I: fixed-time LQ regulation of the linearized lander to the trim.
+
+    ``drift`` keeps the plant's affine term c(t) (the hover burn -alpha m0 g of the derived
+    hover plant; zero for the printed matrices and for the descent trim).
 
     The control box is the actuator range in deviation form (dT in [-m0 g, 300 - m0 g],
     tau in [-30, 30]); the Riccati sweep ignores it and its forward simulation clips to it.
@@ -127,6 +131,7 @@ def regulation_problem(
         Qf=cp.Qf,
         initial_state=initial_state,
         tf=tf,
+        drift=drift,
         description=f"Part I LQ regulation about the {trim} trim ({plant.name}, preset {preset})",
         **lander.problem_fields(),
     )
