@@ -61,11 +61,9 @@ def socp_costate(problem: PoweredDescentProblem, result) -> Trajectory:
         [[0.0], np.cumsum(0.5 * np.diff(tr.t)[::-1] * (rate[1:] + rate[:-1])[::-1])]
     )
     lam[IX3.m] = -1.0 - tail[::-1]
-    return Trajectory(
-        t=tr.t, x=tr.x, u=tr.u, costate=lam, state_names=tr.state_names,
-        control_names=tr.control_names, state_units=tr.state_units,
-        control_units=tr.control_units, meta={"p_m_from_duals": from_duals},
-    )  # fmt: skip
+    return Trajectory.labelled(
+        tr, t=tr.t, x=tr.x, u=tr.u, costate=lam, meta={"p_m_from_duals": from_duals}
+    )
 
 
 def thrust_switches(problem: PoweredDescentProblem, traj: Trajectory) -> tuple[list[float], str]:

@@ -153,10 +153,7 @@ def recover_costate(
         P = np.column_stack([p0, -lam])
     else:
         raise ProblemDefinitionError("result.transcription.method", "a known transcription", kind)
-    traj = Trajectory(
-        t=t, x=x, u=u, costate=P, state_names=tr.state_names, control_names=tr.control_names,
-        state_units=tr.state_units, control_units=tr.control_units,
-    )  # fmt: skip
+    traj = Trajectory.labelled(tr, t=t, x=x, u=u, costate=P)
     nu = mult["terminal"].values[:, 0] if "terminal" in mult else np.zeros(0)
     impulses = None
     if "path" in mult and problem.path_constraints.shape[0]:
@@ -176,11 +173,7 @@ def recover_costate(
             k = np.searchsorted(traj.t, t_j)
             P = traj.costate.copy()
             np.subtract.at(P.T, k, J_j.T)
-            traj = Trajectory(
-                t=t, x=x, u=u, costate=P, state_names=tr.state_names,
-                control_names=tr.control_names, state_units=tr.state_units,
-                control_units=tr.control_units,
-            )  # fmt: skip
+            traj = Trajectory.labelled(tr, t=t, x=x, u=u, costate=P)
     step = float(result.final_time) / method.intervals
     if bang_bang is None:  # H affine in some control: a switch may fall inside an interval
         bang_bang = bool(PMPSystem(problem).structure.affine_channels)

@@ -314,16 +314,7 @@ class Shooter:
         if complete:
             x_f = Z[: self.n, -1]
             cost += float(prob.functions.phi(tf, x_f, self.p))
-        traj = Trajectory(
-            t=t,
-            x=Z[: self.n],
-            u=U,
-            costate=Z[self.n :],
-            state_names=prob.state_names,
-            control_names=prob.control_names,
-            state_units=prob.state_units,
-            control_units=prob.control_units,
-        )
+        traj = Trajectory.labelled(prob, t=t, x=Z[: self.n], u=U, costate=Z[self.n :])
         return traj, switches, (cost if complete else None), complete
 
     def path_violation(self, traj) -> float:

@@ -529,17 +529,10 @@ class CollocationSolver:
             violation = self._violation(t, x, u, T)
             if violation:
                 status, detail = Status.CONSTRAINT_VIOLATED, violation
-        traj = Trajectory(
-            t=t,
-            x=x,
-            u=u,
-            costate=lam,
-            state_names=prob.state_names,
-            control_names=prob.control_names,
-            state_units=prob.state_units,
-            control_units=prob.control_units,
+        traj = Trajectory.labelled(
+            prob, t=t, x=x, u=u, costate=lam,
             meta={"method": "collocation", "smoothing": pmp.smoothing},
-        )
+        )  # fmt: skip
         extra = {"rms_residuals": np.asarray(sol.rms_residuals), "_warm": (sol.x, sol.y, sol.p)}
         return CollocationResult(
             problem_name=prob.name,

@@ -371,11 +371,7 @@ def _closed_loop_trajectory(problem, t, X, U, costate) -> Trajectory:
     lam = None
     if costate is not None:
         lam = np.column_stack([costate(tk, X[:, k]) for k, tk in enumerate(t)])
-    return Trajectory(
-        t=t, x=X, u=U, costate=lam,
-        state_names=problem.state_names, control_names=problem.control_names,
-        state_units=problem.state_units, control_units=problem.control_units,
-    )  # fmt: skip
+    return Trajectory.labelled(problem, t=t, x=X, u=U, costate=lam)
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)

@@ -78,6 +78,25 @@ class Trajectory:
             if names and len(names) != arr.shape[0]:
                 raise ProblemDefinitionError(label, f"{arr.shape[0]} labels", names)
 
+    @classmethod
+    def labelled(cls, source, *, t, x, u, costate=None, meta=None) -> Trajectory:
+        """A trajectory carrying the state/control names and units of ``source``.
+
+        ``source`` is anything with ``state_names``, ``control_names``, ``state_units`` and
+        ``control_units`` (a problem, a model, another trajectory).
+        """
+        return cls(
+            t=t,
+            x=x,
+            u=u,
+            costate=costate,
+            state_names=source.state_names,
+            control_names=source.control_names,
+            state_units=source.state_units,
+            control_units=source.control_units,
+            meta={} if meta is None else dict(meta),
+        )
+
     # -- shape ---------------------------------------------------------------------------
     @property
     def n_x(self) -> int:
@@ -118,16 +137,9 @@ class Trajectory:
 
     def resample(self, t: np.ndarray) -> Trajectory:
         """The same trajectory linearly interpolated onto the grid ``t``."""
-        return Trajectory(
-            t=t,
-            x=self(t),
-            u=self.control_at(t),
-            costate=None if self.costate is None else self.costate_at(t),
-            state_names=self.state_names,
-            control_names=self.control_names,
-            state_units=self.state_units,
-            control_units=self.control_units,
-            meta=dict(self.meta),
+        costate = None if self.costate is None else self.costate_at(t)
+        return Trajectory.labelled(
+            self, t=t, x=self(t), u=self.control_at(t), costate=costate, meta=self.meta
         )
 
     def to_dict(self) -> dict[str, np.ndarray]:

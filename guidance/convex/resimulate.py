@@ -87,16 +87,7 @@ def resimulate(
         x = sol.y[:, -1]
         xs.append(x.copy())
     X = np.array(xs).T
-    traj = Trajectory(
-        t=t,
-        x=X,
-        u=U,
-        state_names=plan.state_names,
-        control_names=plan.control_names,
-        state_units=plan.state_units,
-        control_units=plan.control_units,
-        meta={"resimulated": True, "hold": hold},
-    )
+    traj = Trajectory.labelled(plan, t=t, x=X, u=U, meta={"resimulated": True, "hold": hold})
     return Resimulation(
         trajectory=traj,
         position_miss=float(np.linalg.norm(X[0:3, -1] - plan.x[0:3, -1])),

@@ -52,16 +52,10 @@ def _concatenate(results) -> Trajectory | None:
         u.append(tr.u)
         offset += tr.tf
     first = results[0].trajectory
-    return Trajectory(
-        t=np.concatenate(t),
-        x=np.hstack(x),
-        u=np.hstack(u),
-        state_names=first.state_names,
-        control_names=first.control_names,
-        state_units=first.state_units,
-        control_units=first.control_units,
+    return Trajectory.labelled(
+        first, t=np.concatenate(t), x=np.hstack(x), u=np.hstack(u),
         meta={"phase_ends": np.cumsum([r.final_time for r in results]).tolist()},
-    )
+    )  # fmt: skip
 
 
 def solve_phases(problem: MultiPhaseProblem, transcribe, guesses=None) -> MultiPhaseResult:

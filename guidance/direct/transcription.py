@@ -513,15 +513,8 @@ class DirectTranscription:
             U = np.clip(U, pb.control_lower[:, None], pb.control_upper[:, None])
         finite = np.all(np.isfinite(X)) and np.all(np.isfinite(U)) and np.isfinite(tf)
         traj = (
-            Trajectory(
-                t=t,
-                x=X,
-                u=U,
-                state_names=pb.state_names,
-                control_names=pb.control_names,
-                state_units=pb.state_units,
-                control_units=pb.control_units,
-                meta={"method": method.name, "intervals": method.intervals},
+            Trajectory.labelled(
+                pb, t=t, x=X, u=U, meta={"method": method.name, "intervals": method.intervals}
             )
             if finite
             else None
