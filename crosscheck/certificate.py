@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import cumulative_simpson
 
-from indirect import PMPSystem, evaluate_on_grid
+from indirect import PMPSystem, evaluate_on_grid, pmp_system
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
@@ -199,7 +199,7 @@ def certify(
             f"{problem.n_x} states and {problem.n_u} controls",
             (trajectory.n_x, trajectory.n_u),
         )
-    pmp = pmp or PMPSystem(problem)
+    pmp = pmp or pmp_system(problem)
     t, x, u, lam = trajectory.t, trajectory.x, trajectory.u, trajectory.costate
     pv = problem.parameter_values
     h = float(np.max(np.diff(t))) if step is None else float(step)

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from indirect import PMPSystem, evaluate_on_grid
+from indirect import PMPSystem, evaluate_on_grid, pmp_system
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 
@@ -31,7 +31,7 @@ def switching_times(problem: OptimalControlProblem, traj: Trajectory, pmp: PMPSy
     singular channels (S identically zero along the arc, `PMPSystem.singular_channels`) are
     left out.
     """
-    pmp = pmp or PMPSystem(problem)
+    pmp = pmp or pmp_system(problem)
     channels = pmp.structure.affine_channels
     if not channels or traj.costate is None:
         return {}
@@ -108,7 +108,7 @@ def compare_trajectories(
     ta, tb = a.t[0] + s * (a.tf - a.t[0]), b.t[0] + s * (b.tf - b.t[0])
     xa, xb = a(ta), b(tb)
     ua, ub = a.control_at(ta), b.control_at(tb)
-    pmp = PMPSystem(problem)
+    pmp = pmp_system(problem)
     switches_a = switching_times(problem, a, pmp)
     switches_b = switching_times(problem, b, pmp)
     keep = np.ones(points, bool)

@@ -48,7 +48,7 @@ import casadi as ca
 import numpy as np
 
 from crosscheck.certificate import ACTIVE_BOUND
-from indirect import PMPSystem
+from indirect import pmp_system
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
@@ -176,7 +176,7 @@ def recover_costate(
             traj = Trajectory.labelled(tr, t=t, x=x, u=u, costate=P)
     step = float(result.final_time) / method.intervals
     if bang_bang is None:  # H affine in some control: a switch may fall inside an interval
-        bang_bang = bool(PMPSystem(problem).structure.affine_channels)
+        bang_bang = bool(pmp_system(problem).structure.affine_channels)
     name = getattr(method, "name", kind)
     order, control_order = orders(method, bang_bang=bang_bang)
     if _has_control_corner(problem, traj):

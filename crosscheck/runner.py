@@ -29,7 +29,7 @@ from guidance.direct import (
     Trapezoidal,
     solve_direct,
 )
-from indirect import PMPSystem, solve_collocation, solve_riccati, solve_shooting
+from indirect import PMPSystem, pmp_system, solve_collocation, solve_riccati, solve_shooting
 from ocp.problem import MultiPhaseProblem, OptimalControlProblem
 from ocp.trajectory import Trajectory
 
@@ -190,7 +190,7 @@ def indirect_from_direct(problem, kind, direct: MethodRun | None, progress=lambd
         run = MethodRun("collocation", res.status.name, res.success, res.cost, res.final_time,
                         wall, res.trajectory, res.nu, result=res)  # fmt: skip
     else:  # bang-bang or a free-time phase: shooting from the direct duals
-        pmp = PMPSystem(problem)
+        pmp = pmp_system(problem)
         tr = direct.trajectory
         singular = pmp.singular_channels(tr.t, tr.x, tr.costate, tol=1e-6)
         singular_controls = {ch: float(np.median(tr.u[ch])) for ch in singular}
@@ -212,7 +212,7 @@ def _compare(problem, kind, indirect: MethodRun, runs: dict[str, MethodRun], pre
             continue
         method = run.result.transcription.method
         h = run.final_time / method.intervals
-        rho = extremal_rate(problem, run.trajectory, PMPSystem(problem))
+        rho = extremal_rate(problem, run.trajectory, pmp_system(problem))
         # bang-bang: the cost of a transcription with a switch inside an interval is first order
         q_cost = 1.0 if kind == "bang-bang" else float(method.order)
         tol_cost = SAFETY * error_model(h, rho, q_cost) + 1e-8
@@ -332,7 +332,7 @@ def crosscheck_problem(
         total = {}
         for k, phase in enumerate(problem.phases):
             phase = phase.with_initial_state(x0)
-            kind = "bang-bang" if PMPSystem(phase).structure.affine_channels else "free-time"
+            kind = "bang-bang" if pmp_system(phase).structure.affine_channels else "free-time"
             progress(f" phase {k} ({phase.name})")
             runs, checks, spent = _solve_single(phase, kind, methods, intervals, progress,
                                                 f"phase{k}.")  # fmt: skip

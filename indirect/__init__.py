@@ -27,6 +27,7 @@ from indirect.pmp import (
     ControlStructure,
     PMPSystem,
     evaluate_on_grid,
+    pmp_system,
 )
 from indirect.riccati import (
     LQData,
@@ -70,6 +71,7 @@ __all__ = [
     "evaluate_on_grid",
     "lq_data",
     "minimum_energy",
+    "pmp_system",
     "reachability_gramian",
     "riccati_sweep",
     "simulate_closed_loop",

@@ -30,6 +30,7 @@ A. E. Bryson, Y.-C. Ho, *Applied Optimal Control*, 1975, ch. 2-3.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -39,7 +40,7 @@ import numpy as np
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
 
-__all__ = ["PMPSystem", "ControlStructure", "evaluate_on_grid"]
+__all__ = ["PMPSystem", "ControlStructure", "evaluate_on_grid", "pmp_system"]
 
 
 @dataclass(frozen=True)
@@ -291,3 +292,19 @@ def _is_zero(expr) -> bool:
         return bool(ca.DM(ca.evalf(expr)).is_zero()) if not expr.is_symbolic() else False
     except RuntimeError:
         return False
+
+
+_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def pmp_system(problem: OptimalControlProblem) -> PMPSystem:
+    """The default-option `PMPSystem` of ``problem``, built once per problem object.
+
+    Problems are immutable, so certificates, comparisons and costate maps of one problem can
+    share its AD-derived functions instead of rebuilding them.
+    """
+    try:
+        return _CACHE[problem]
+    except KeyError:
+        system = _CACHE[problem] = PMPSystem(problem)
+        return system
