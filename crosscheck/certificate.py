@@ -48,7 +48,7 @@ from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 
-__all__ = ["Check", "Certificate", "certify", "error_model", "extremal_rate"]
+__all__ = ["Check", "Certificate", "certify", "error_model", "extremal_rate", "on_bounds"]
 
 SAFETY = 10.0
 # A control within this fraction of its box's span of a bound counts as on it: an interior-point
@@ -140,6 +140,18 @@ def extremal_rate(problem: OptimalControlProblem, traj: Trajectory, pmp: PMPSyst
         for k in range(sample.size)
     )
     return max(1.0 / max(t[-1] - t[0], np.finfo(float).tiny), *eig)
+
+
+def on_bounds(problem: OptimalControlProblem, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(at lower, at upper) masks of controls u (n_u, N), within ACTIVE_BOUND of the span.
+
+    An infinite side never binds (the mask is False there whatever the tolerance).
+    """
+    lo, hi = problem.control_lower[:, None], problem.control_upper[:, None]
+    span = np.where(
+        np.isfinite(hi - lo), hi - lo, np.maximum(np.abs(u).max(axis=1, keepdims=True), 1.0)
+    )
+    return u <= lo + ACTIVE_BOUND * span, u >= hi - ACTIVE_BOUND * span
 
 
 def error_model(h: float, rho: float, q: float) -> float:
@@ -270,12 +282,7 @@ def certify(
     )
 
     # -- box-KKT sign conditions of dH/du --------------------------------------------------
-    lo, hi = problem.control_lower[:, None], problem.control_upper[:, None]
-    span = np.where(
-        np.isfinite(hi - lo), hi - lo, np.maximum(np.abs(u).max(axis=1, keepdims=True), 1.0)
-    )
-    at_hi = u >= hi - ACTIVE_BOUND * span
-    at_lo = u <= lo + ACTIVE_BOUND * span
+    at_lo, at_hi = on_bounds(problem, u)
     kkt = np.where(at_hi, np.maximum(Hu, 0.0), np.where(at_lo, np.maximum(-Hu, 0.0), np.abs(Hu)))
     affine = list(pmp.structure.affine_channels)
     if affine:

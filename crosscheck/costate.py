@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from crosscheck.certificate import ACTIVE_BOUND
+from crosscheck.certificate import on_bounds
 from indirect import pmp_system
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
@@ -188,9 +188,8 @@ def recover_costate(
 
 def _has_control_corner(problem: OptimalControlProblem, traj: Trajectory) -> bool:
     """True when some control sits on a bound at some nodes and inside the box at others."""
-    lo, hi = problem.control_lower[:, None], problem.control_upper[:, None]
-    span = np.where(np.isfinite(hi - lo), hi - lo, 1.0)
-    on = (traj.u <= lo + ACTIVE_BOUND * span) | (traj.u >= hi - ACTIVE_BOUND * span)
+    at_lo, at_hi = on_bounds(problem, traj.u)
+    on = at_lo | at_hi
     return bool(np.any(on.any(axis=1) & ~on.all(axis=1)))
 
 
