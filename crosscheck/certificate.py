@@ -275,7 +275,7 @@ def certify(
         pmp = PMPSystem(problem, minimiser=minimiser) if minimiser else pmp_system(problem)
     nu = nu0 if nu is None else nu
     impulses = imp0 if impulses is None else impulses
-    fine = pmp_residuals(problem, traj, pmp, nu=nu, impulses=impulses)
+    fine = pmp_residuals(problem, traj, pmp, nu=nu, impulses=impulses, step=acc.step or None)
     if reference is None and direct is not None and not acc.adaptive:
         reference = _direct_reference(problem, direct, pmp)
     label = method or acc.method
@@ -295,7 +295,8 @@ def _direct_reference(problem, direct, pmp) -> Reference | None:
     if coarse is None or not coarse.success:
         return None
     rec = recover_costate(problem, coarse, bang_bang=False, pmp=pmp)
-    res = pmp_residuals(problem, rec.trajectory, pmp, nu=rec.nu, impulses=rec.impulses)
+    res = pmp_residuals(problem, rec.trajectory, pmp, nu=rec.nu, impulses=rec.impulses,
+                        step=coarse.accuracy.step)  # fmt: skip
     n = coarse.transcription.method.intervals
     rate = extremal_rate(problem, rec.trajectory, pmp)
     return Reference(res, coarse.accuracy.step, f"N/2 = {n} intervals", rate)

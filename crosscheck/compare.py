@@ -21,6 +21,7 @@ from scipy.interpolate import CubicSpline
 
 from crosscheck.certificate import ASYMPTOTIC, SAFETY, Check
 from crosscheck.measure import MARGIN, coarse_direct, extremal_rate, richardson
+from crosscheck.residuals import outside
 from indirect import PMPSystem, evaluate_on_grid, pmp_system
 from ocp.accuracy import Accuracy
 from ocp.problem import OptimalControlProblem
@@ -152,33 +153,75 @@ def compare_trajectories(
     )
 
 
-def cubic(t: np.ndarray, y: np.ndarray, tq: np.ndarray) -> np.ndarray:
+def cubic(t: np.ndarray, y: np.ndarray, tq: np.ndarray, gaps=()) -> np.ndarray:
     """Cubic-spline interpolation of rows of y, piece by piece between repeated instants.
 
     Linear interpolation of one solution onto another's grid would add an O(h^2) error of its
-    own to a comparison; a switch stored twice splits the pieces.
+    own to a comparison; a switch stored twice splits the pieces. ``gaps`` are closed time
+    intervals (a costate's jumps, `jump_windows`) whose data are left out and which split the
+    pieces too, so no spline rings across a jump; queries inside a gap give NaN.
     """
-    cuts = np.concatenate([[0], np.nonzero(np.diff(t) == 0)[0] + 1, [t.size]])
-    out = np.zeros((y.shape[0], tq.size))
+    t = np.asarray(t, float)
+    keep = outside(t, gaps)
+    t, y = t[keep], y[:, keep]
+    breaks = np.diff(t) == 0
+    for a, _ in gaps:
+        breaks |= (t[:-1] < a) & (t[1:] > a)
+    cuts = np.concatenate([[0], np.nonzero(breaks)[0] + 1, [t.size]])
+    out = np.full((y.shape[0], tq.size), np.nan)
     for a, b in zip(cuts[:-1], cuts[1:]):
         sel = (tq >= t[a]) & (tq <= t[b - 1])
         if b - a >= 4:
             out[:, sel] = CubicSpline(t[a:b], y[:, a:b], axis=1)(tq[sel])
         elif b - a >= 2:
             out[:, sel] = np.vstack([np.interp(tq[sel], t[a:b], row) for row in y[:, a:b]])
+    out[:, ~outside(tq, gaps)] = np.nan
     return out
 
 
-def _on_normalised(src: Trajectory, values: np.ndarray, dst: Trajectory) -> np.ndarray:
-    """``values`` (rows on src's grid) at dst's grid, both on normalised time t / tf."""
-    s = (dst.t - dst.t[0]) / (dst.tf - dst.t[0])
-    return cubic(src.t, values, src.t[0] + s * (src.tf - src.t[0]))
+def _normalised(traj: Trajectory, t: np.ndarray) -> np.ndarray:
+    return (np.asarray(t, float) - traj.t[0]) / (traj.tf - traj.t[0])
 
 
-def costate_gap(a: Trajectory, b: Trajectory) -> float:
-    """max |p_b - p_a| / max |p_a| on b's grid (a interpolated on normalised time)."""
-    ref = _on_normalised(a, a.costate, b)
-    return float(np.max(np.abs(b.costate - ref)) / np.max(np.abs(ref)))
+def _on_normalised(src: Trajectory, values: np.ndarray, dst: Trajectory, gaps=()) -> np.ndarray:
+    """``values`` (rows on src's grid) at dst's grid, both on normalised time t / tf.
+
+    ``gaps`` are windows in normalised time (NaN inside them)."""
+    span = src.tf - src.t[0]
+    src_gaps = [(src.t[0] + a * span, src.t[0] + b * span) for a, b in gaps]
+    return cubic(src.t, values, src.t[0] + _normalised(dst, dst.t) * span, src_gaps)
+
+
+def solution_jumps(problem, solution, pmp) -> list[tuple[float, float]]:
+    """Windows (normalised time) around the isolated costate jumps of a solution.
+
+    The jumps are a recovered costate's path impulses, or, for a bare trajectory with a
+    costate (the SOCP's), the impulses its state constraints' contacts imply
+    (`crosscheck.residuals`); each window spans one mesh interval either side (`jump_windows`).
+    Two solutions are compared outside the union of both one's windows: the position of a
+    touch point is known to a mesh interval, and inside that interval the two nodal costates
+    sit on different sides of the jump. The jump's size still counts: every node after the
+    window carries it.
+    """
+    from crosscheck.residuals import _contact_impulses, jump_windows
+
+    traj = solution.trajectory
+    if traj.costate is None:
+        return []
+    impulses = getattr(solution, "impulses", None)
+    if impulses is None:
+        impulses = _contact_impulses(problem, traj, pmp)
+    acc = getattr(solution, "accuracy", None)
+    step = acc.step if acc is not None and acc.step else float(np.max(np.diff(traj.t)))
+    windows = jump_windows(traj.t, impulses, float(np.max(np.abs(traj.costate))), step)
+    return [tuple(_normalised(traj, np.array(w))) for w in windows]
+
+
+def costate_gap(a: Trajectory, b: Trajectory, gaps=()) -> float:
+    """max |p_b - p_a| / max |p_a| on b's grid (a interpolated on normalised time), outside
+    the windows ``gaps`` (normalised time; see `solution_jumps`)."""
+    ref = _on_normalised(a, a.costate, b, gaps)
+    return float(np.nanmax(np.abs(b.costate - ref)) / np.nanmax(np.abs(ref)))
 
 
 @dataclass(frozen=True)
@@ -220,11 +263,10 @@ def solution_errors(problem, solution, pmp: PMPSystem | None = None) -> Solution
     if not coarse.accuracy.step * extremal_rate(problem, rec_c.trajectory, pmp) <= ASYMPTOTIC:
         q_x = q_p = 0.0  # the coarse mesh is not asymptotic: its difference is the estimate
     fine_t, coarse_t = solution.trajectory, rec_c.trajectory
+    gaps = solution_jumps(problem, solution, pmp) + solution_jumps(problem, rec_c, pmp)
     cost = richardson(direct.cost, coarse.cost, 2.0, q_x) / max(abs(direct.cost), 1e-300)
     tf = richardson(direct.final_time, coarse.final_time, 2.0, q_x) / direct.final_time
-    ref = _on_normalised(fine_t, fine_t.costate, coarse_t)
-    diff = float(np.max(np.abs(coarse_t.costate - ref)) / np.max(np.abs(ref)))
-    costate = diff / max(2.0**q_p - 1.0, 1.0)
+    costate = costate_gap(fine_t, coarse_t, gaps) / max(2.0**q_p - 1.0, 1.0)
     sw_f = switching_times(problem, fine_t, pmp)
     sw_c = switching_times(problem, coarse_t, pmp)
     if {k: len(v) for k, v in sw_f.items()} != {k: len(v) for k, v in sw_c.items()}:
@@ -312,6 +354,10 @@ def compare(
         out.append(check("switch_times", gap / tfa if same else 1.0, "switch_times",
                          f"switches {sw_a} vs {sw_b}: max |dt_s| / tf"))  # fmt: skip
     if ta.costate is not None and tb.costate is not None:
-        out.append(check("costate_error", costate_gap(ta, tb), "costate",
-                         f"max|p_{name_b} - p_{name_a}| / max|p|"))  # fmt: skip
+        gaps = solution_jumps(problem, sa, pmp) + solution_jumps(problem, sb, pmp)
+        detail = f"max|p_{name_b} - p_{name_a}| / max|p|"
+        if gaps:
+            spans = ", ".join(f"[{x:.4f}, {y:.4f}]" for x, y in gaps)
+            detail += f", outside the jump windows t/tf in {spans}"
+        out.append(check("costate_error", costate_gap(ta, tb, gaps), "costate", detail))
     return out

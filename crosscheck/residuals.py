@@ -8,7 +8,11 @@ tolerances measured from the solution's accuracy.
 ``costate_equation``
     ``p(t) - p(0) + integral_0^t dH/dx ds + sum_{t_j <= t} J_j = 0`` (the adjoint equation in
     integral form; composite Simpson on the trajectory's grid, so no derivative of sampled data
-    is taken; ``J_j`` the path-constraint impulses), max over t, relative to max |p|.
+    is taken; ``J_j`` the path-constraint impulses), max over t, relative to max |p|, except
+    at the nodes within one mesh interval of an isolated jump (`jump_windows`): a touch point
+    lies somewhere inside an interval, and a nodal costate there is neither the value before
+    the jump nor the one after. The integral form carries any error of the jump itself (a
+    wrong size, a wrong direction) into every node after the window, where it is counted.
 ``control_minimality``
     ``H(t, x, u, p) - min_{v in U} H(t, x, v, p)`` at sampled nodes, relative to the scale of H,
     with the minimum found by `crosscheck.minimality` (dense sampling of U and a local NLP),
@@ -42,12 +46,17 @@ from indirect import PMPSystem, evaluate_on_grid
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 
-__all__ = ["ACTIVE_BOUND", "Residuals", "on_bounds", "pmp_residuals"]
+__all__ = ["ACTIVE_BOUND", "JUMP_FLOOR", "Residuals", "jump_windows", "on_bounds", "pmp_residuals"]
 
 # A control within this fraction of its box's span of a bound counts as on it: an interior-point
 # NLP stopped at tol ~1e-8 leaves an active bound O(sqrt(tol)) away (1e-5 seen on a
 # saturating Van der Pol control).
 ACTIVE_BOUND = 1e-4
+# An impulse below this fraction of max |p| gets no window: mislocated by a mesh step it moves a
+# nodal costate by less than the certificate's costate floor (10 sqrt(tol) = 1e-4 at IPOPT's
+# tol 1e-10), while the multipliers an interior-point method leaves on inactive constraints are
+# ~1e-6 of it (1.5e-6 on the Mars landing, against 2e-2 at its glide-slope touch).
+JUMP_FLOOR = 1e-4
 # Smallest scale of a relative constraint violation, in the constraint's SI unit.
 SCALE_FLOOR = 1.0
 
@@ -121,6 +130,39 @@ def _impulse_sum(t: np.ndarray, impulses, n_x: int) -> np.ndarray:
     cum = np.cumsum(J_j[:, order], axis=1)
     k = np.searchsorted(t_j[order] - 1e-12 * max(1.0, abs(t[-1])), t, side="right")
     return np.where(k > 0, cum[:, np.maximum(k - 1, 0)], np.zeros((n_x, 1)))
+
+
+def jump_windows(t: np.ndarray, impulses, scale_p: float, step: float) -> list[tuple[float, float]]:
+    """Time intervals around the costate's isolated jumps, where a nodal costate is mid-jump.
+
+    Impulses above ``JUMP_FLOOR * scale_p`` at consecutive nodes form a cluster: one or two
+    nodes are a touch point whose instant lies between them, a longer run a boundary arc
+    (the multiplier is a measure spread along it, which the integral form follows) with its
+    junctions at both ends. Each touch point, and each end of an arc, gets the window
+    ``[t_first - step, t_last + step]`` (one mesh interval, ``step``, either side).
+    """
+    if impulses is None or not np.size(impulses[0]):
+        return []
+    t_j = np.asarray(impulses[0], float)
+    big = np.max(np.abs(np.asarray(impulses[1], float)), axis=0) > JUMP_FLOOR * scale_p
+    if not big.any():
+        return []
+    tol = 1e-9 * max(1.0, abs(t[-1]))
+    k = np.unique(np.searchsorted(t, t_j[big] - tol))
+    runs = np.split(k, np.nonzero(np.diff(k) > 1)[0] + 1)
+    windows = []
+    for run in runs:
+        ends = [run] if run.size <= 2 else [run[:1], run[-1:]]
+        windows += [(t[e[0]] - step, t[e[-1]] + step) for e in ends]
+    return windows
+
+
+def outside(t: np.ndarray, windows) -> np.ndarray:
+    """Mask of the instants of ``t`` outside every window (closed intervals)."""
+    keep = np.ones(t.size, bool)
+    for a, b in windows:
+        keep &= ~((t >= a) & (t <= b))
+    return keep
 
 
 def _costate_residual(problem, traj, pmp, Hx, impulses):
@@ -226,8 +268,13 @@ def pmp_residuals(
     *,
     nu=None,
     impulses: tuple[np.ndarray, np.ndarray] | None = None,
+    step: float | None = None,
 ) -> Residuals:
-    """Every PMP residual of ``trajectory`` (see the module docstring)."""
+    """Every PMP residual of ``trajectory`` (see the module docstring).
+
+    ``step`` is the mesh interval [s] that sizes the windows around costate jumps (default:
+    the largest node spacing of the trajectory's grid).
+    """
     t, x, u, lam = trajectory.t, trajectory.x, trajectory.u, trajectory.costate
     pv = problem.parameter_values
     Hx = evaluate_on_grid(pmp.Hx, t, x, u, lam, pv)[0]
@@ -247,13 +294,20 @@ def pmp_residuals(
     if impulses is None or not np.size(impulses[0]):
         impulses = _contact_impulses(problem, trajectory, pmp)
     residual, integral, grid, Hx_grid = _costate_residual(problem, trajectory, pmp, Hx, impulses)
-    out["costate_equation"] = float(np.max(np.abs(residual))) / scale_p
+    details: dict[str, str] = {}
+    step = float(np.max(np.diff(t))) if step is None else step
+    windows = jump_windows(t, impulses, scale_p, step)
+    keep = outside(t, windows)
+    out["costate_equation"] = float(np.max(np.abs(residual[:, keep]), initial=0.0)) / scale_p
+    if windows:
+        spans = ", ".join(f"[{a:.6g}, {b:.6g}]" for a, b in windows)
+        details["costate_equation"] = (f"{np.count_nonzero(~keep)} nodes mid-jump left out, "
+                                       f"t in {spans} s")  # fmt: skip
     err_q = 0.0
     if grid.size >= 7:
         idx = np.arange(0, grid.size, 2)  # Richardson: Simpson's error on h is (S_2h - S_h) / 15
         err_q = float(np.max(np.abs(integral[:, idx] - _cumulative(grid[idx], Hx_grid[:, idx]))))
         err_q /= 15.0 * scale_p
-    details: dict[str, str] = {}
     mini = minimality(problem, trajectory)
     out["control_minimality"] = max(mini.gap, 0.0)
     details["control_minimality"] = mini.detail
@@ -267,7 +321,8 @@ def pmp_residuals(
         interior = ~(at_hi | at_lo)
         kkt[affine] = np.where(interior[affine], 0.0, kkt[affine])
     if "supplied" not in pmp.structure.kinds:  # not a box: control_minimality says it all
-        out["stationarity"] = float(np.max(kkt)) / scale_Hu
+        # the nodes mid-jump are left out here too: their costate is on neither side of it
+        out["stationarity"] = float(np.max(kkt[:, keep], initial=0.0)) / scale_Hu
 
     tf, xf, pf = float(t[-1]), x[:, -1], lam[:, -1]
     n_h = pmp.n_nu

@@ -44,9 +44,15 @@ __all__ = [
 ]
 
 INTERVALS = 100
-# Mesh of the LCVX solve that is certified (at the tf the problem's own mesh found): the SOCP
-# is first order and its costate equation residual at N/2 = 200 is 0.9 %, under the ceiling.
-LCVX_CERT_INTERVALS = 400
+# Mesh of the LCVX solve that is certified and compared (at the tf the problem's own mesh
+# found). The SOCP is first order, and at the glide slope's touch point its costate is first
+# order with a constant that depends on where the touch falls between two nodes: against N/2,
+# the mars-min-fuel costate differs by 4.4e-3 at 400 intervals and by 1.3e-3 at 800 (and a
+# 400-interval SOCP is within 4e-5 of Hermite-Simpson on 200, which shares its nodes). At 400 the
+# comparison's measured tolerance was 2.04e-2, above the ceiling; at 800 it is 1.4e-2.
+LCVX_CERT_INTERVALS = 800
+# The glide-slope-free variant (compared with shooting only, tolerances ~2e-3 at 400) keeps 400.
+LCVX_VARIANT_INTERVALS = 400
 DIRECT_METHODS: dict[str, Callable[[int], object]] = {
     "hermite-simpson": lambda n: HermiteSimpson(intervals=n),
     "radau": lambda n: Radau(intervals=n, degree=3),
@@ -355,7 +361,7 @@ def _socp_solution(problem, lc, socp, pmp, ocp):
     from dataclasses import replace
 
     from crosscheck.certificate import Reference
-    from crosscheck.compare import SolutionErrors, costate_gap, switching_times
+    from crosscheck.compare import SolutionErrors, costate_gap, solution_jumps, switching_times
     from crosscheck.convex import p4_bound_restriction, socp_costate
     from crosscheck.measure import richardson
     from crosscheck.residuals import pmp_residuals
@@ -372,6 +378,8 @@ def _socp_solution(problem, lc, socp, pmp, ocp):
         why = f"lcvx: the N/2 solve failed ({lc_c.status.name})"
         return solution, SolutionErrors(inf, inf, inf, inf, why), None
     socp_c = socp_costate(coarse_pb, lc_c)
+    coarse = SimpleNamespace(trajectory=socp_c, accuracy=lc_c.accuracy)
+    jumps = solution_jumps(ocp, solution, pmp) + solution_jumps(ocp, coarse, pmp)
     q = acc.state_order
     sw_f, sw_c = switching_times(ocp, socp, pmp), switching_times(ocp, socp_c, pmp)
     gaps = [abs(a - b) for ch in sw_f for a, b in zip(sw_f[ch], sw_c[ch])]
@@ -381,12 +389,12 @@ def _socp_solution(problem, lc, socp, pmp, ocp):
     errors = SolutionErrors(
         cost=richardson(lc.fuel - wet, lc_c.fuel - wet, 2.0, q) / abs(lc.fuel - wet) + model,
         final_time=0.0,
-        costate=costate_gap(socp, socp_c) / max(2.0**acc.costate_order - 1.0, 1.0) + model,
+        costate=costate_gap(socp, socp_c, jumps) / max(2.0**acc.costate_order - 1.0, 1.0) + model,
         switch_times=max(gaps, default=0.0) / lc.final_time + model,
         source=f"lcvx: Richardson against N/2 = {coarse_pb.intervals} intervals + P4's "
         f"thrust-bound model error {model:.1e}",
     )
-    ref = Reference(pmp_residuals(ocp, socp_c, pmp), lc_c.accuracy.step,
+    ref = Reference(pmp_residuals(ocp, socp_c, pmp, step=lc_c.accuracy.step), lc_c.accuracy.step,
                     f"N/2 = {coarse_pb.intervals} intervals")  # fmt: skip
     return solution, errors, ref
 
@@ -485,7 +493,7 @@ def _crosscheck_convex(name, problem, methods, intervals, progress) -> ProblemRe
     if shot is not None:
         if shot.success:
             pmp2 = PMPSystem(ocp2, minimiser=variant.thrust_minimiser())
-            fine2 = replace(variant, intervals=LCVX_CERT_INTERVALS, final_time=lc2.final_time)
+            fine2 = replace(variant, intervals=LCVX_VARIANT_INTERVALS, final_time=lc2.final_time)
             lc2_fine = solve_lcvx(fine2)
             socp2_fine = socp_costate(fine2, lc2_fine) if lc2_fine.success else socp2
             lcvx2, errors2, _ = _socp_solution(fine2, lc2_fine if lc2_fine.success else lc2,

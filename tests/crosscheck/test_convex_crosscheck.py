@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -71,22 +73,27 @@ def test_thrust_is_max_min_max_from_both_costates(mars):
     assert np.all(mag[(t > t1 + 2) & (t < t2 - 2)] < 1.03 * veh.thrust_min)
 
 
-# Issue 9, open: at the default mesh (200 NLP intervals) the NLP-vs-LCVX costate comparisons
-# and Radau's costate equation measure tolerances above the ceiling (a first-order bang-bang
-# NLP's Richardson estimate), so they are INCONCLUSIVE; nothing may FAIL, and these are the
-# only checks allowed to be inconclusive.
-OPEN_CONVEX_CHECKS = {
-    ("costate_error", "hermite-simpson"),
-    ("costate_error", "radau"),
-    ("costate_equation", "radau"),
-}
+@functools.cache
+def _report(name):
+    return crosscheck_problem(name)
 
 
-def test_mars_min_fuel_crosscheck_fails_nothing():
-    rep = crosscheck_problem("mars-min-fuel")
-    assert rep.verdict is not Verdict.FAIL, [c.as_dict() for c in rep.checks if not c.passed]
-    unsettled = {(c.name, c.method) for c in rep.checks if c.verdict is not Verdict.PASS}
-    assert unsettled <= OPEN_CONVEX_CHECKS, unsettled
+@pytest.mark.parametrize("name", ["mars-min-fuel", "mars-min-error"])
+def test_mars_crosscheck_passes_every_check(name):
+    # At the default meshes (NLP on 200 intervals, LCVX certified on 800 against 400) every
+    # check of both landings passes with a tolerance under the ceiling: the costates are
+    # compared outside one mesh interval around the glide slope's touch point (where the two
+    # nodal costates sit on different sides of the jump), and the jump itself is carried by
+    # every later node.
+    rep = _report(name)
+    assert rep.verdict is Verdict.PASS, [c.as_dict() for c in rep.checks if not c.passed]
+    direct = {"hermite-simpson", "radau"}
+    costate = [c for c in rep.checks if c.name == "costate_error" and c.method in direct]
+    assert len(costate) == 2 and all("jump windows" in c.detail for c in costate)
+
+
+def test_mars_min_fuel_legs_agree():
+    rep = _report("mars-min-fuel")
     # shooting on the exact problem against LCVX: passes once P4's own model error (its Taylor
     # thrust bounds, crosscheck.convex.p4_bound_restriction) is part of LCVX's measured error
     shot = {c.name: c for c in rep.checks if c.method == "shooting (no glide slope)"}
