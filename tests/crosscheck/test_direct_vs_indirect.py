@@ -1,29 +1,15 @@
-"""Direct transcriptions against the indirect (PMP) solvers, where those are importable.
-
-The LQ agreement tests never skip (they fall back on a Riccati sweep, see
-tests/guidance/direct/test_seed_problems.py); these compare with the shooting and collocation
-solvers of issue 3 and skip until those are merged.
-"""
+"""Direct transcriptions against the indirect (PMP) shooting, collocation and mission solvers
+(the LQ agreement is in tests/guidance/direct/test_seed_problems.py)."""
 
 from __future__ import annotations
-
-import importlib
 
 import numpy as np
 import pytest
 
 from crosscheck import catalogue
 from guidance.direct import HermiteSimpson, Radau, solve_direct
+from indirect import solve_collocation, solve_mission, solve_shooting
 from ocp.models.planar import IU
-
-
-def _indirect(name):
-    try:
-        fun = getattr(importlib.import_module("indirect"), name)
-    except (ImportError, AttributeError):
-        pytest.skip(f"indirect.{name} is not on this branch yet")
-    return fun
-
 
 # Issue 4, "Must show": 1e-6 on smooth problems, 1e-4 on the bang-bang ascent.
 SMOOTH_GAP = 1e-6
@@ -31,7 +17,6 @@ BANG_BANG_GAP = 1e-4
 
 
 def test_ascent_agrees_with_indirect_shooting():
-    solve_shooting = _indirect("solve_shooting")
     problem = catalogue.get("ascent")
     pmp = solve_shooting(problem, starts=12, seed=0, singular_controls={int(IU.tau): 0.0})
     assert pmp.success, pmp.message
@@ -41,7 +26,6 @@ def test_ascent_agrees_with_indirect_shooting():
 
 
 def test_nonlinear_hover_agrees_with_indirect_collocation_and_warm_starts_it():
-    solve_collocation = _indirect("solve_collocation")
     problem = catalogue.get("nonlinear-hover")
     pmp = solve_collocation(problem)
     assert pmp.success, pmp.message
@@ -56,7 +40,6 @@ def test_nonlinear_hover_agrees_with_indirect_collocation_and_warm_starts_it():
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["mission-flat", "mission-platform"])
 def test_missions_agree_with_indirect_shooting(name):
-    solve_mission = _indirect("solve_mission")
     mission = catalogue.get(name)
     pmp = solve_mission(
         mission,

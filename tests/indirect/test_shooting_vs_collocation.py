@@ -8,12 +8,9 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
-import pytest
 
-from indirect import Collocation, solve_collocation
+from indirect import Collocation, shooting, solve_collocation
 from ocp import FixedTime, FreeTime, OptimalControlProblem, Status, TargetState, Trajectory
-
-shooting = pytest.importorskip("indirect.shooting")
 
 # Both methods solve to ~1e-6 relative (solve_bvp tol; shooting's Newton on the residual);
 # a decade above that, and far below the O(1) error of any wrong condition.

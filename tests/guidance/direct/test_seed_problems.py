@@ -6,16 +6,14 @@ References (none is the code under test):
   on the Riccati ODE) -- both independent of the NLP.
 * ascent: the one-switch bang-bang solution of PMP computed with exact matrix exponentials
   (`tests/ascent_reference.py`), checked itself against the seed report's t1 values.
-* nonlinear-hover: ``indirect.solve_collocation`` when it is importable, otherwise the most
-  accurate transcription available (Radau, degree 4, 200 segments, order 7), plus the report's
-  PMP control effort and Hamiltonian.
+* nonlinear-hover: ``indirect.solve_collocation`` (the PMP boundary-value problem), plus the
+  report's PMP control effort and Hamiltonian.
 * missions: `test_multiphase.py`.
 """
 
 from __future__ import annotations
 
 import functools
-import importlib
 
 import numpy as np
 import pytest
@@ -23,12 +21,12 @@ import pytest
 from crosscheck import catalogue
 from guidance.direct import (
     HermiteSimpson,
-    IpoptOptions,
     MultipleShooting,
     Radau,
     Trapezoidal,
     solve_direct,
 )
+from indirect import solve_collocation, solve_riccati
 from ocp import seed
 from tests.ascent_reference import ascent_reference
 from tests.lq_reference import riccati_reference
@@ -44,13 +42,6 @@ MS_GAP = 1e-5
 TRAPEZOIDAL_GAP = 2e-2
 
 
-def _indirect(name):
-    try:
-        return getattr(importlib.import_module("indirect"), name)
-    except (ImportError, AttributeError):
-        return None
-
-
 @functools.cache
 def _problem(name):
     return catalogue.get(name)
@@ -60,22 +51,15 @@ def _problem(name):
 def _lq_cost(name):
     """V(0, x0) of the LQ problem: indirect.solve_riccati where available, else scipy's sweep."""
     problem = _problem(name)
-    solve_riccati = _indirect("solve_riccati")
-    if solve_riccati is not None:
-        return float(solve_riccati(problem).predicted_cost)
-    # rtol 1e-9: the reference cost is then good to ~1e-8 relative (measured against 1e-10)
-    return riccati_reference(problem, rtol=1e-9, atol=1e-9)[0]
+    return float(solve_riccati(problem).predicted_cost)
 
 
 @functools.cache
 def _nonlinear_hover_cost():
     problem = _problem("nonlinear-hover")
-    solve_collocation = _indirect("solve_collocation")
-    if solve_collocation is not None:
-        result = solve_collocation(problem)
-        if result.success:
-            return float(result.cost)
-    return solve_direct(problem, Radau(200, degree=4), options=IpoptOptions(tol=1e-12)).cost
+    result = solve_collocation(problem)
+    assert result.success, result.message  # the indirect reference; no direct fall-back
+    return float(result.cost)
 
 
 def _gap(cost, ref):
@@ -104,8 +88,6 @@ def test_smooth_problems_agree_with_the_reference(name, method):
 def test_the_two_lq_references_agree(name):
     # Two independent Riccati sweeps (indirect.solve_riccati and scipy's DOP853 on the ODE of
     # tests/lq_reference.py); 1e-8 is far below every gap asserted in this file.
-    if _indirect("solve_riccati") is None:
-        pytest.skip("only one LQ reference available on this branch")
     scipy_cost = riccati_reference(_problem(name), rtol=1e-9, atol=1e-9)[0]
     np.testing.assert_allclose(scipy_cost, _lq_cost(name), rtol=1e-8)
 
