@@ -40,6 +40,7 @@ _EXPORTS = {
     "certify_multiarc": "crosscheck.arcs",
     "compare_jumps": "crosscheck.arcs",
     "junction_impulses": "crosscheck.arcs",
+    "solve_direct_on_arcs": "crosscheck.arcs",
     "solve_indirect_from_direct": "crosscheck.arcs",
 }
 
@@ -49,6 +50,7 @@ __all__ = [
     "certify_multiarc",
     "compare_jumps",
     "junction_impulses",
+    "solve_direct_on_arcs",
     "solve_indirect_from_direct",
     "CEILING",
     "Certificate",

@@ -22,13 +22,18 @@ from indirect import pmp_system
 from indirect.arcs_structure import ArcStructure, detect_arc_structure
 from indirect.multiarc import MultiArcOptions, MultiArcResult, solve_multiarc
 from ocp.problem import OptimalControlProblem
+from ocp.trajectory import Trajectory
 
 __all__ = [
     "JumpComparison",
     "arc_structure",
     "certify_multiarc",
     "compare_jumps",
+    "compare_multiarc",
+    "costate_gap_by_arcs",
+    "jump_check",
     "junction_impulses",
+    "solve_direct_on_arcs",
     "solve_indirect_from_direct",
 ]
 
@@ -168,3 +173,138 @@ def certify_multiarc(problem: OptimalControlProblem, result: MultiArcResult, **k
     kwargs.setdefault("method", "multi-arc")
     return certify(problem, traj, nu=result.nu, impulses=(t_j, J) if t_j.size else None,
                    accuracy=result.accuracy, **kwargs)  # fmt: skip
+
+
+def solve_direct_on_arcs(
+    problem: OptimalControlProblem,
+    direct_result,
+    *,
+    structure: ArcStructure | None = None,
+    options=None,
+):
+    """Re-solve ``direct_result`` on a mesh with a node at every junction of its arcs.
+
+    Mesh refinement as part of the direct method (Betts 2010, Sec. 4.7): the same
+    transcription with the same number of intervals, its mesh cut at the junction times read
+    off the first solve (``structure``, default `arc_structure`) as normalized breakpoints
+    ``t_j / tf`` (`guidance.direct.mesh_nodes`), warm-started from the first solve. No
+    interval then straddles a switch or the entry or exit of a boundary arc, so the
+    transcription's measured errors (its N/2 solve keeps the breakpoints) are not capped by
+    a discontinuity inside an interval. Touch points are cut too. Returns the first result
+    unchanged when it has no interior junction or failed.
+    """
+    from dataclasses import replace
+
+    from guidance.direct import solve_direct
+
+    if not direct_result.success:
+        return direct_result
+    if structure is None:
+        structure = arc_structure(problem, direct_result)
+    tf = float(direct_result.final_time)
+    times = (*structure.junction_times, *(tp.t for tp in structure.touch_points))
+    bp = tuple(sorted({round(t / tf, 12) for t in times if 0 < t < tf}))
+    bp = tuple(float(b) for b in bp if 1e-9 < b < 1 - 1e-9)
+    method = direct_result.transcription.method
+    if not bp or "breakpoints" not in getattr(method, "__dataclass_fields__", {}):
+        return direct_result
+    aligned = replace(method, breakpoints=bp)
+    return solve_direct(problem, aligned, initial_guess=direct_result, options=options)
+
+
+def _piecewise(ref: Trajectory, cuts, tq: np.ndarray) -> np.ndarray:
+    """``ref.costate`` at ``tq``, a cubic spline on each arc between the ``cuts`` (never across
+    a junction, where the costate may jump or have a corner)."""
+    from crosscheck.compare import cubic
+
+    edges = np.concatenate([[ref.t[0]], np.sort(np.asarray(cuts, float)), [ref.t[-1]]])
+    out = np.zeros((ref.costate.shape[0], tq.size))
+    for a, b in zip(edges[:-1], edges[1:]):
+        on = (ref.t >= a) & (ref.t <= b)
+        sel = (tq >= a) & (tq <= b)
+        if on.sum() >= 2 and sel.any():
+            out[:, sel] = cubic(ref.t[on], ref.costate[:, on], tq[sel])
+    return out
+
+
+def costate_gap_by_arcs(result: MultiArcResult, trajectory: Trajectory, window: float) -> float:
+    """``max |p - p_ref| / max |p_ref|`` on ``trajectory``'s grid, arc by arc.
+
+    ``p_ref`` is the multi-arc costate interpolated within each of its arcs (normalised
+    time); points within ``window`` [s] of a junction are left out: there the costate jumps
+    (boundary junctions) or turns a corner (singular junctions), and a junction the direct
+    solution places a fraction of a step away would compare one side with the other.
+    """
+    ref = result.trajectory
+    scale = (ref.tf - ref.t[0]) / (trajectory.tf - trajectory.t[0])
+    tq = ref.t[0] + (trajectory.t - trajectory.t[0]) * scale
+    cuts = result.structure.junction_times + tuple(tp.t for tp in result.structure.touch_points)
+    keep = np.ones(tq.size, bool)
+    for tc in cuts:
+        keep &= np.abs(tq - tc) > window
+    p_ref = _piecewise(ref, cuts, tq[keep])
+    return float(np.max(np.abs(trajectory.costate[:, keep] - p_ref)) / np.max(np.abs(p_ref)))
+
+
+def compare_multiarc(problem, result: MultiArcResult, recovered: RecoveredCostate, *, pmp=None,
+                     prefix: str = "", label: str | None = None) -> list:  # fmt: skip
+    """`crosscheck.compare` of a direct solution against a multi-arc one, arc by arc.
+
+    ``cost_gap`` and ``final_time_gap`` are `compare`'s. ``costate_error`` keeps `compare`'s
+    tolerance (the measured errors of both solutions) and is measured by
+    `costate_gap_by_arcs`, two direct steps around each junction left out (as the control
+    comparison leaves out a switch). `compare`'s ``switch_times`` is left out: it reads
+    isolated sign changes of the switching function, which vanishes on a singular arc and
+    does not describe a boundary arc; the junctions are checked by the jump multipliers and
+    by the costate on either side of them.
+    """
+    from crosscheck.certificate import Check
+    from crosscheck.compare import compare
+
+    out = []
+    window = 2.0 * float(np.max(np.diff(recovered.trajectory.t)))
+    for c in compare(problem, result, recovered, pmp=pmp, prefix=prefix, label=label):
+        if c.name == prefix + "switch_times":
+            continue
+        if c.name == prefix + "costate_error":
+            gap = costate_gap_by_arcs(result, recovered.trajectory, window)
+            what = f", arc by arc (+-{window:.3g} s around junctions left out)"
+            c = Check(c.name, c.method, gap, c.tolerance, c.tolerance_source, c.detail + what)
+        out.append(c)
+    return out
+
+
+def jump_check(problem, result: MultiArcResult, direct_result, *, prefix: str = "",
+               label: str = "direct"):  # fmt: skip
+    """The multi-arc jump multipliers against the direct impulses summed around them.
+
+    Value: ``max_j |eta_j - D_j| / |eta_j|`` with ``D_j`` the impulses of ``direct_result``
+    near junction j (`compare_jumps`). Give it a solve on a mesh the junctions cut through
+    (a uniform one, the first solve of `solve_direct_on_arcs`): there the impulse is spread
+    over the interval holding the junction, a first-order error that the same sum on the
+    N/2 solve (`crosscheck.measure.coarse_direct`) measures, ``|D_j - D_j'|`` (Richardson,
+    ratio 2, order 1). On a junction-aligned mesh the sum is not first order in h (it
+    carries the junction's placement and the interior-point slack, which N/2 does not
+    change), so that measurement would not hold. Tolerance: ``MARGIN`` x (that error + the
+    multi-arc solution's own).
+    """
+    from crosscheck.certificate import SAFETY, Check
+    from crosscheck.measure import MARGIN, coarse_direct, richardson
+
+    comps = compare_jumps(problem, result, recover_costate(problem, direct_result))
+    gap = max((c.relative_gap for c in comps), default=0.0)
+    detail = ", ".join(f"{c.kind} t={c.t:.4g}: eta {c.eta:.6g} vs {c.direct:.6g}" for c in comps)
+    coarse = coarse_direct(problem, direct_result)
+    acc = result.accuracy
+    own = SAFETY * (acc.solver_tolerance + (acc.error_estimate or 0.0))
+    if coarse is None or not coarse.success:
+        return Check(f"{prefix}jump_multipliers", label, gap, float("inf"),
+                     "no N/2 solve to measure the direct impulses' error", detail)  # fmt: skip
+    comps_c = compare_jumps(problem, result, recover_costate(problem, coarse))
+    err = max((richardson(c.direct, k.direct, 2.0, 1.0) / max(abs(c.eta), 1e-300)
+               for c, k in zip(comps, comps_c)), default=0.0)  # fmt: skip
+    tol = MARGIN * (err + own) + 1e-12
+    n = direct_result.transcription.method.intervals
+    source = (f"{MARGIN:g} x (direct impulses' change from {n} to N/2 = {n // 2} intervals, "
+              f"first order, {err:.2e} + multi-arc solution's errors)")  # fmt: skip
+    return Check(f"{prefix}jump_multipliers", label, gap, tol, source, detail)

@@ -17,7 +17,13 @@ from types import SimpleNamespace
 import numpy as np
 
 from crosscheck import catalogue
-from crosscheck.arcs import certify_multiarc, compare_jumps, solve_indirect_from_direct
+from crosscheck.arcs import (
+    certify_multiarc,
+    compare_multiarc,
+    jump_check,
+    solve_direct_on_arcs,
+    solve_indirect_from_direct,
+)
 from crosscheck.certificate import Certificate, Check, Verdict, certify, verdict_of
 from crosscheck.compare import compare
 from crosscheck.costate import recover_costate
@@ -71,6 +77,8 @@ class MethodRun:
     certificate: Certificate | None = None
     result: object = None
     recovered: object = None
+    # the first (uniform-mesh) solve a junction-aligned run was re-solved from
+    first: object = None
 
     def summary(self) -> dict:
         return {
@@ -222,30 +230,37 @@ def direct_checks(problem, run: MethodRun, indirect: MethodRun, pmp=None, prefix
     cert = certify(problem, run.recovered, pmp=pmp, method=run.name)
     run.certificate = cert
     checks = [c.renamed(prefix) for c in cert.checks]
-    if indirect.success:
+    if indirect.success and indirect.name == "multi-arc":  # a costate with jumps, by arcs
+        checks += compare_multiarc(problem, indirect.result, run.recovered, pmp=pmp,
+                                   prefix=prefix, label=run.name)  # fmt: skip
+    elif indirect.success:
         checks += compare(problem, indirect.result, run.recovered, pmp=pmp, prefix=prefix,
                           label=run.name)  # fmt: skip
+    if indirect.success:
         if getattr(indirect.result, "junctions", ()):
-            checks.append(_jump_check(problem, indirect, run, prefix))
+            first = run.first if run.first is not None else run.result
+            checks.append(jump_check(problem, indirect.result, first, prefix=prefix,
+                                     label=run.name))  # fmt: skip
     return checks
 
 
-def _jump_check(problem, indirect: MethodRun, run: MethodRun, prefix) -> Check:
-    """The multi-arc jump multipliers against the direct impulses summed around them.
+def _on_junctions(problem, runs: dict[str, MethodRun], progress) -> dict[str, MethodRun]:
+    """Each direct run re-solved with a mesh node at every junction it shows (same N).
 
-    A direct solution spreads a costate jump over the nodes of the interval that holds the
-    junction, so its summed impulse is a first-order estimate: the tolerance is the
-    relative step, ``MARGIN * h / tf``.
+    Arcs with a singular or boundary control meet at junctions the uniform mesh cuts through;
+    the re-solve (`crosscheck.arcs.solve_direct_on_arcs`) is the direct method's own mesh
+    refinement, from its own first solve: nothing indirect enters it.
     """
-    from crosscheck.measure import MARGIN
-
-    comps = compare_jumps(problem, indirect.result, run.recovered)
-    gap = max((c.relative_gap for c in comps), default=0.0)
-    acc = run.recovered.accuracy
-    tol = MARGIN * acc.step / max(run.final_time, 1e-300)
-    detail = ", ".join(f"{c.kind} t={c.t:.4g}: eta {c.eta:.6g} vs {c.direct:.6g}" for c in comps)
-    return Check(f"{prefix}jump_multipliers", run.name, gap, tol,
-                 "|eta - sum of direct impulses| / |eta| (first order in h)", detail)  # fmt: skip
+    out = {}
+    for name, run in runs.items():
+        res, wall = _timed(lambda r=run: solve_direct_on_arcs(
+            problem, r.result, options=IpoptOptions(tol=1e-10)))  # fmt: skip
+        out[name] = MethodRun(name, res.status.name, res.success, res.cost, res.final_time,
+                              run.solve_time + wall, result=res, first=run.result)  # fmt: skip
+        bp = getattr(res.transcription.method, "breakpoints", ()) if res.transcription else ()
+        progress(f"  {name} on its junctions {tuple(round(b, 4) for b in bp)}: "
+                 f"{res.status.name}, J = {_fmt(res.cost)}, {wall:.2f} s")  # fmt: skip
+    return out
 
 
 def _certificate_checks(runs: dict[str, MethodRun], prefix="") -> list[Check]:
@@ -262,6 +277,8 @@ def _certificate_checks(runs: dict[str, MethodRun], prefix="") -> list[Check]:
 def _solve_single(problem, kind, names, intervals, progress, prefix=""):
     """Solve one phase every way; returns (runs, checks, time spent checking, pmp)."""
     direct = _direct_runs(problem, names, intervals, progress)
+    if kind == "multi-arc":
+        direct = _on_junctions(problem, direct, progress)
     t0 = time.perf_counter()
     for run in direct.values():
         if run.success:

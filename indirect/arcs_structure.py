@@ -23,9 +23,10 @@ nodes (direct solutions chatter there, so the control value cannot tell), bang w
 at a bound with S of the matching sign; a path constraint is on a boundary arc where
 ``g >= -active_tol * (max g - min g)`` over at least ``min_nodes`` nodes spanning
 ``min_nodes - 1`` of the longest grid steps, touched where it is active over less. Junction
-times are placed where S crosses zero (linear interpolation) for bang-bang switches and at the
-first/last active node otherwise; a touch time is the impulse-weighted mean of its active
-nodes.
+times are placed where S crosses zero (linear interpolation) for bang-bang switches, at the
+impulse-weighted mean of the path impulses near the entry/exit of a boundary arc (at the
+first/last active node without impulses), and at the first/last node of a label otherwise; a
+touch time is the impulse-weighted mean of its active nodes.
 """
 
 from __future__ import annotations
@@ -222,7 +223,7 @@ def detect_arc_structure(
     edges = [0, *cuts, t.size]
     times = [t[0]]
     for k in cuts:
-        times.append(_junction_time(pmp, labels, S_all, t, k))
+        times.append(_junction_time(pmp, labels, S_all, t, k, impulses))
     times.append(t[-1])
     arcs = []
     for a in range(len(edges) - 1):
@@ -336,7 +337,7 @@ def _constraint_moves(prob, c, channel) -> bool:
     return channel in order.channels
 
 
-def _junction_time(pmp, labels, S_all, t, k) -> float:
+def _junction_time(pmp, labels, S_all, t, k, impulses=None) -> float:
     """Time of the label change between nodes k-1 and k."""
     changed = [i for i, lab in enumerate(labels) if lab[k] != lab[k - 1]]
     for i in changed:
@@ -348,7 +349,31 @@ def _junction_time(pmp, labels, S_all, t, k) -> float:
                 return float(t[k - 1] + (t[k] - t[k - 1]) * s0 / (s0 - s1))
     for i in changed:
         if labels[i][k] == "boundary":  # entry at the first active node
-            return float(t[k])
+            return _impulse_time(t, float(t[k]), impulses)
         if labels[i][k - 1] == "boundary":  # exit at the last active node
-            return float(t[k - 1])
+            return _impulse_time(t, float(t[k - 1]), impulses)
     return float(0.5 * (t[k - 1] + t[k]))
+
+
+def _impulse_time(t, guess: float, impulses) -> float:
+    """A boundary junction refined to the impulse-weighted mean of the impulses near it.
+
+    The costate jump ``eta dg/dx`` of an entry or exit is one impulse of the state
+    constraint's measure; a direct solution spreads it over the few points of the interval
+    that holds the junction, while the first (last) active node can sit a barrier-sized
+    slack and a step or two away. The mean of the impulses within 1.5 of the longest steps
+    of the largest one near ``guess`` (within 3 steps) locates it within the interval (on
+    the multiplier's own distributed part on the arc, O(h) weight against eta, the bias is
+    O(h^2)). No impulses: ``guess``.
+    """
+    if impulses is None or not impulses[0].size:
+        return guess
+    t_j, J_j = impulses
+    step = float(np.max(np.diff(t)))
+    w = np.linalg.norm(J_j, axis=0)
+    near = np.abs(t_j - guess) <= 3.0 * step
+    if not near.any() or w[near].max() <= 0:
+        return guess
+    peak = t_j[near][np.argmax(w[near])]
+    sel = np.abs(t_j - peak) <= 1.5 * step
+    return float(np.sum(w[sel] * t_j[sel]) / w[sel].sum())

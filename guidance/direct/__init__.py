@@ -18,6 +18,7 @@ from guidance.direct.methods import (
     Radau,
     TranscriptionMethod,
     Trapezoidal,
+    mesh_nodes,
 )
 from guidance.direct.multiphase import MultiPhaseResult, solve_phases
 from guidance.direct.options import IpoptOptions, ipopt_status
@@ -40,6 +41,7 @@ __all__ = [
     "Trapezoidal",
     "clear_cache",
     "ipopt_status",
+    "mesh_nodes",
     "solve_direct",
     "solve_joint",
     "solve_phases",

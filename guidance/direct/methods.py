@@ -1,8 +1,11 @@
 """Transcription methods: small immutable objects that declare what they are and discretize.
 
 Every method maps the horizon ``[0, tf]`` onto the normalized time ``s = t / tf in [0, 1]`` cut
-into ``intervals`` equal intervals of normalized length ``1 / N`` (physical length
-``h = tf / N``) and provides
+into ``intervals`` intervals: equal ones of normalized length ``1 / N`` (physical length
+``h = tf / N``) by default, or, with ``breakpoints = (s_1, ..., s_K)``, a mesh that has a node
+at each ``s_j`` and is uniform between them (`mesh_nodes`; e.g. the junction times of a
+bang-singular-bang control read off a first solve, so that no interval straddles a switch:
+mesh refinement as part of the direct method, Betts 2010, Sec. 4.7). Each method provides
 
 * ``state_grid`` -- normalized times of the state points (first 0, last 1),
 * ``control_grid`` -- normalized times of the control points,
@@ -39,7 +42,14 @@ import numpy as np
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 
-__all__ = ["Trapezoidal", "HermiteSimpson", "Radau", "MultipleShooting", "TranscriptionMethod"]
+__all__ = [
+    "HermiteSimpson",
+    "MultipleShooting",
+    "Radau",
+    "TranscriptionMethod",
+    "Trapezoidal",
+    "mesh_nodes",
+]
 
 
 def _check_int(name: str, value, lo: int, hi: int | None = None) -> int:
@@ -49,6 +59,56 @@ def _check_int(name: str, value, lo: int, hi: int | None = None) -> int:
         rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
         raise ProblemDefinitionError(name, f"an integer {rng}", value)
     return int(value)
+
+
+def mesh_nodes(intervals: int, breakpoints=(), density=()) -> np.ndarray:
+    """Normalized mesh nodes (N + 1,) with a node at every breakpoint, uniform in between.
+
+    The ``intervals`` intervals are shared among the ``K + 1`` pieces ``[s_j, s_{j+1}]`` in
+    proportion to their lengths (largest remainder, at least one each), so the steps of
+    neighbouring pieces differ by no more than rounding. No breakpoints: ``linspace(0, 1, N+1)``.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        Breakpoints not strictly increasing inside (0, 1), or more pieces than intervals.
+    """
+    bp = np.asarray(breakpoints, dtype=float).ravel()
+    if bp.size == 0:
+        return np.linspace(0.0, 1.0, intervals + 1)
+    edges = np.concatenate([[0.0], bp, [1.0]])
+    if not (np.all(np.isfinite(bp)) and np.all(np.diff(edges) > 0)):
+        raise ProblemDefinitionError(
+            "breakpoints", "strictly increasing normalized times in (0, 1)", tuple(bp)
+        )
+    if bp.size + 1 > intervals:
+        raise ProblemDefinitionError(
+            "breakpoints", f"at most intervals - 1 = {intervals - 1} breakpoints", bp.size
+        )
+    w = np.ones(bp.size + 1) if len(density) == 0 else np.asarray(density, dtype=float)
+    if w.shape != (bp.size + 1,) or not np.all(np.isfinite(w) & (w > 0)):
+        raise ProblemDefinitionError(
+            "density", f"{bp.size + 1} positive weights (one per piece)", tuple(np.ravel(w))
+        )
+    share = np.diff(edges) * w / np.dot(np.diff(edges), w) * intervals
+    n = np.maximum(1, np.floor(share).astype(int))
+    while n.sum() < intervals:  # largest remainder first
+        n[np.argmax(share - n)] += 1
+    while n.sum() > intervals:  # pieces forced up to one interval push the others down
+        k = np.argmax(np.where(n > 1, n - share, -np.inf))
+        n[k] -= 1
+    pieces = [np.linspace(a, b, m + 1)[:-1] for a, b, m in zip(edges[:-1], edges[1:], n)]
+    return np.concatenate([*pieces, [1.0]])
+
+
+def _steps(tf, mesh: np.ndarray):
+    """Physical interval lengths ``tf * diff(mesh)`` as a (1, N) CasADi row."""
+    return tf * ca.DM(np.diff(mesh)).T
+
+
+def _cols(expr, row):
+    """``expr`` (n, N) with column k scaled by ``row[k]`` (CasADi does not broadcast)."""
+    return expr * ca.repmat(row, expr.shape[0], 1)
 
 
 def _node_jacobians(problem, t, x, u):
@@ -122,7 +182,8 @@ class TranscriptionMethod(ABC):
     It implements `discretize` (defect blocks and cost quadrature) and `costate_map` (the
     NLP multipliers to the PMP costate, with the derivation in its docstring). Grids are
     normalized times ``s = t / tf`` in [0, 1]; defaults put states and controls at the
-    ``intervals + 1`` mesh nodes.
+    ``intervals + 1`` mesh nodes (`mesh`: uniform, or with a node at each of the method's
+    ``breakpoints`` when it has that field).
     """
 
     intervals: int
@@ -133,11 +194,24 @@ class TranscriptionMethod(ABC):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "intervals", _check_int("intervals", self.intervals, 1))
+        if "breakpoints" in getattr(self, "__dataclass_fields__", {}):
+            bp = tuple(float(b) for b in np.asarray(self.breakpoints, dtype=float).ravel())
+            dn = tuple(float(w) for w in np.asarray(self.density, dtype=float).ravel())
+            object.__setattr__(self, "breakpoints", bp)
+            object.__setattr__(self, "density", dn)
+            mesh_nodes(self.intervals, bp, dn)  # validates
 
     # grids --------------------------------------------------------------------------------
     @property
+    def mesh(self) -> np.ndarray:
+        """Normalized interval boundaries (N + 1,): `mesh_nodes` of ``breakpoints``."""
+        return mesh_nodes(
+            self.intervals, getattr(self, "breakpoints", ()), getattr(self, "density", ())
+        )
+
+    @property
     def state_grid(self) -> np.ndarray:
-        return np.linspace(0.0, 1.0, self.intervals + 1)
+        return self.mesh
 
     @property
     def control_grid(self) -> np.ndarray:
@@ -167,7 +241,7 @@ class TranscriptionMethod(ABC):
             state_order=self.order,
             costate_order=self.costate_order,
             control_order=self.control_order,
-            step=float(final_time) / self.intervals,
+            step=float(final_time) * float(np.max(np.diff(self.mesh))),
             solver_tolerance=solver_tolerance,
         )
 
@@ -194,10 +268,13 @@ class Trapezoidal(TranscriptionMethod):
 
         x_{k+1} - x_k - h/2 (f_k + f_{k+1}) = 0
 
-    cost ``h/2 sum (L_k + L_{k+1})``. Second order.
+    cost ``h/2 sum (L_k + L_{k+1})``. Second order. ``h = h_k`` is the interval's own length
+    on a mesh with ``breakpoints`` (`mesh_nodes`).
     """
 
     intervals: int = 100
+    breakpoints: tuple[float, ...] = ()
+    density: tuple[float, ...] = ()
     name: ClassVar[str] = "trapezoidal"
     order: ClassVar[int] = 2
     costate_order: ClassVar[int] = 2
@@ -207,12 +284,11 @@ class Trapezoidal(TranscriptionMethod):
     control_order: ClassVar[int] = 1
 
     def discretize(self, f, L, tf, X, U, P, tgrid):
-        N = self.intervals
-        h = tf / N
+        h = _steps(tf, self.mesh)
         F = _on(f, tgrid, X, U, P)
         Lv = _on(L, tgrid, X, U, P)
-        d = X[:, 1:] - X[:, :-1] - h / 2 * (F[:, :-1] + F[:, 1:])
-        quad = h / 2 * ca.sum2(Lv[:, :-1] + Lv[:, 1:])
+        d = X[:, 1:] - X[:, :-1] - _cols(F[:, :-1] + F[:, 1:], h / 2)
+        quad = ca.sum2(h / 2 * (Lv[:, :-1] + Lv[:, 1:]))
         mid = (self.state_grid[:-1] + self.state_grid[1:]) / 2
         return [("defects", d, mid)], quad
 
@@ -237,7 +313,8 @@ class HermiteSimpson(TranscriptionMethod):
         Simpson:  x_{k+1} - x_k - h/6 (f_k + 4 f_m + f_{k+1}) = 0
         Hermite:  x_m - (x_k + x_{k+1})/2 - h/8 (f_k - f_{k+1}) = 0
 
-    cost by Simpson's rule ``h/6 sum (L_k + 4 L_m + L_{k+1})``. Fourth order.
+    cost by Simpson's rule ``h/6 sum (L_k + 4 L_m + L_{k+1})``. Fourth order. ``h = h_k`` is
+    the interval's own length on a mesh with ``breakpoints`` (`mesh_nodes`).
 
     Notes
     -----
@@ -249,6 +326,8 @@ class HermiteSimpson(TranscriptionMethod):
     """
 
     intervals: int = 100
+    breakpoints: tuple[float, ...] = ()
+    density: tuple[float, ...] = ()
     name: ClassVar[str] = "hermite-simpson"
     order: ClassVar[int] = 4
     costate_order: ClassVar[int] = 4
@@ -258,18 +337,20 @@ class HermiteSimpson(TranscriptionMethod):
 
     @property
     def state_grid(self) -> np.ndarray:
-        return np.linspace(0.0, 1.0, 2 * self.intervals + 1)
+        m = self.mesh
+        grid = np.empty(2 * m.size - 1)
+        grid[0::2], grid[1::2] = m, (m[:-1] + m[1:]) / 2
+        return grid
 
     def discretize(self, f, L, tf, X, U, P, tgrid):
-        N = self.intervals
-        h = tf / N
+        h = _steps(tf, self.mesh)
         F = _on(f, tgrid, X, U, P)
         Lv = _on(L, tgrid, X, U, P)
-        n = 2 * N + 1
+        n = 2 * self.intervals + 1
         k0, km, k1 = slice(0, n - 1, 2), slice(1, n, 2), slice(2, n, 2)
-        simpson = X[:, k1] - X[:, k0] - h / 6 * (F[:, k0] + 4 * F[:, km] + F[:, k1])
-        hermite = X[:, km] - (X[:, k0] + X[:, k1]) / 2 - h / 8 * (F[:, k0] - F[:, k1])
-        quad = h / 6 * ca.sum2(Lv[:, k0] + 4 * Lv[:, km] + Lv[:, k1])
+        simpson = X[:, k1] - X[:, k0] - _cols(F[:, k0] + 4 * F[:, km] + F[:, k1], h / 6)
+        hermite = X[:, km] - (X[:, k0] + X[:, k1]) / 2 - _cols(F[:, k0] - F[:, k1], h / 8)
+        quad = ca.sum2(h / 6 * (Lv[:, k0] + 4 * Lv[:, km] + Lv[:, k1]))
         mid = self.state_grid[1::2]
         return [("defects", simpson, mid), ("defects_hermite", hermite, mid)], quad
 
@@ -327,11 +408,14 @@ class Radau(TranscriptionMethod):
     cost ``h sum_k sum_j w_j L_{k,j}``. The cost converges at order 2d - 1 (Radau IIA
     superconvergence at the mesh points). Path constraints and control bounds hold at the
     collocation points (x(0) is fixed, u(0) is not a variable: the trajectory reports the
-    first segment's control polynomial extrapolated to t = 0, clipped to the box).
+    first segment's control polynomial extrapolated to t = 0, clipped to the box). On a mesh
+    with ``breakpoints`` (`mesh_nodes`) segment k has its own length ``h = h_k``.
     """
 
     intervals: int = 20
     degree: int = 3
+    breakpoints: tuple[float, ...] = ()
+    density: tuple[float, ...] = ()
     name: ClassVar[str] = "radau"
 
     def __post_init__(self) -> None:
@@ -359,8 +443,8 @@ class Radau(TranscriptionMethod):
     @property
     def state_grid(self) -> np.ndarray:
         c = self._tables()[0]
-        k = np.arange(self.intervals)[:, None]
-        return np.concatenate([[0.0], ((k + c[None, :]) / self.intervals).ravel()])
+        m = self.mesh
+        return np.concatenate([[0.0], (m[:-1, None] + np.diff(m)[:, None] * c[None, :]).ravel()])
 
     @property
     def control_grid(self) -> np.ndarray:
@@ -380,16 +464,16 @@ class Radau(TranscriptionMethod):
     def discretize(self, f, L, tf, X, U, P, tgrid):
         N, d = self.intervals, self.degree
         _, D, w, _ = self._tables()
-        h = tf / N
+        dm = np.diff(self.mesh)
         Xc = X[:, 1:]
         F = _on(f, tgrid[:, 1:], Xc, U, P)
         Lv = _on(L, tgrid[:, 1:], Xc, U, P)
         blocks = []
         for k in range(N):
             seg = X[:, k * d : k * d + d + 1]
-            blocks.append(ca.mtimes(seg, ca.DM(D.T)) - h * F[:, k * d : (k + 1) * d])
+            blocks.append(ca.mtimes(seg, ca.DM(D.T)) - tf * dm[k] * F[:, k * d : (k + 1) * d])
         defects = ca.horzcat(*blocks)
-        quad = h * ca.mtimes(Lv, ca.DM(np.tile(w, N)))
+        quad = tf * ca.mtimes(Lv, ca.DM(np.repeat(dm, d) * np.tile(w, N)))
         return [("defects", defects, self.state_grid[1:])], quad
 
     def costate_map(self, problem, result):
@@ -423,11 +507,14 @@ class MultipleShooting(TranscriptionMethod):
 
         x_{k+1} - Phi_h(t_k, x_k; u_k, u_{k+1}) = 0
 
-    with ``Phi_h`` the RK4 flow over h = tf/N. Fourth order.
+    with ``Phi_h`` the RK4 flow over h = tf/N (the interval's own length on a mesh with
+    ``breakpoints``, `mesh_nodes`). Fourth order.
     """
 
     intervals: int = 50
     substeps: int = 2
+    breakpoints: tuple[float, ...] = ()
+    density: tuple[float, ...] = ()
     name: ClassVar[str] = "multiple-shooting"
     order: ClassVar[int] = 4
     costate_order: ClassVar[int] = 4
@@ -465,7 +552,7 @@ class MultipleShooting(TranscriptionMethod):
 
     def discretize(self, f, L, tf, X, U, P, tgrid):
         N = self.intervals
-        h = tf / N
+        h = _steps(tf, self.mesh)
         step = self._step_function(f, L).map(N)
         Xn, Q = step(tgrid[:, :-1], h, X[:, :-1], U[:, :-1], U[:, 1:], P)
         return [("defects", X[:, 1:] - Xn, self.state_grid[1:])], ca.sum2(Q)

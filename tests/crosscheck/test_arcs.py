@@ -110,13 +110,14 @@ def test_structure_of_goddard(method):
 
 
 def test_multiarc_certificate_passes_and_catches_dropped_jumps(bryson_denham):
-    """The certificate's costate equation, with the jumps as impulses, holds to rounding; the
-    same extremal with its jump multipliers zeroed fails it."""
+    """The certificate's costate equation, with the jumps as impulses, holds to the Newton
+    tolerance (1e-10: the exact laws leave only it and rounding); the same extremal with its
+    jump multipliers zeroed fails it."""
     limit, prob, direct = bryson_denham
     _, res = solve_indirect_from_direct(prob, direct)
     cert = certify_multiarc(prob, res)
     assert cert.passed, [c for c in cert.checks if not c.passed]
-    assert cert.check("costate_equation").value < 1e-12
+    assert cert.check("costate_equation").value < 1e-10
     zeroed = replace(res, junctions=tuple(replace(j, eta=0.0) for j in res.junctions))
     bad = certify_multiarc(prob, zeroed)
     assert not bad.check("costate_equation").passed
