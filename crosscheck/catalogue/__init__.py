@@ -43,6 +43,9 @@ class CatalogueEntry:
         The transcription mesh the crosscheck uses when none is asked for (None: the runner's
         default): a problem whose measured errors need a finer mesh than the default says so
         here, with its reason at the registration.
+    default : bool
+        Whether ``lander crosscheck`` without problem names runs it (False: opt-in, run when
+        named, the reason at the registration).
     """
 
     name: str
@@ -51,19 +54,21 @@ class CatalogueEntry:
     source: str
     build: Callable[[], Any]
     intervals: int | None = None
+    default: bool = True
 
 
 _REGISTRY: dict[str, CatalogueEntry] = {}
 _LOADED = False
 
 
-def register(name: str, *, summary: str, kind: str, source: str, intervals: int | None = None):
-    """Decorator registering ``build()`` under ``name``."""
+def register(name: str, *, summary: str, kind: str, source: str, intervals: int | None = None,
+             default: bool = True):  # fmt: skip
+    """Decorator registering ``build()`` under ``name`` (fields: `CatalogueEntry`)."""
 
     def deco(build: Callable[[], Any]) -> Callable[[], Any]:
         if name in _REGISTRY:
             raise RuntimeError(f"catalogue name {name!r} registered twice")
-        _REGISTRY[name] = CatalogueEntry(name, summary, kind, source, build, intervals)
+        _REGISTRY[name] = CatalogueEntry(name, summary, kind, source, build, intervals, default)
         return build
 
     return deco

@@ -44,7 +44,8 @@ def add_arguments(parser) -> None:
         "problems",
         nargs="*",
         metavar="PROBLEM",
-        help="catalogue problems (default: every supported one; see lander list)",
+        help="catalogue problems (default: every supported one not marked opt-in; see "
+        "lander list)",
     )
     parser.add_argument(
         "--method",
@@ -109,7 +110,7 @@ def run(args) -> int:
     from crosscheck.runner import DIRECT_METHODS, crosscheck_problem
 
     available = _problems()
-    names = args.problems or available
+    names = args.problems or [n for n in available if catalogue.entry(n).default]
     unknown = [n for n in names if n not in catalogue.names()]
     unsupported = [n for n in names if n in catalogue.names() and n not in available]
     bad_methods = [m for m in args.methods if m not in DIRECT_METHODS]

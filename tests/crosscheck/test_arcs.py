@@ -52,8 +52,11 @@ def test_structure_of_bryson_denham(bryson_denham):
     if limit < 1 / 6:
         assert [a.controls for a in s.arcs] == [("interior",), ("boundary",), ("interior",)]
         assert s.arcs[1].constraint == 0 and not s.touch_points
-        # Source: Bryson & Ho 1975, Sec. 3.11: boundary arc on [3 l, 1 - 3 l]
-        np.testing.assert_allclose(s.junction_times, [3 * limit, 1 - 3 * limit], atol=2 * h)
+        # Source: Bryson & Ho 1975, Sec. 3.11: boundary arc on [3 l, 1 - 3 l]. Read off the
+        # impulses around each junction, within a fraction of a step (measured at IPOPT's
+        # default tolerance: 0.004 h for HS, 0.016 h for Radau; the first/last active node
+        # alone was 1-2 h off)
+        np.testing.assert_allclose(s.junction_times, [3 * limit, 1 - 3 * limit], atol=0.05 * h)
     else:
         assert len(s.arcs) == 1 and len(s.touch_points) == 1
         np.testing.assert_allclose(s.touch_points[0].t, 0.5, atol=h)
