@@ -44,8 +44,7 @@ def add_arguments(parser) -> None:
         "problems",
         nargs="*",
         metavar="PROBLEM",
-        help="catalogue problems (default: every supported one not marked opt-in; see "
-        "lander list)",
+        help="catalogue problems (default: every supported one not marked opt-in; see lander list)",
     )
     parser.add_argument(
         "--method",
