@@ -24,6 +24,7 @@ from crosscheck import (  # noqa: E402
     certify_multiarc,
     compare_jumps,
     recover_costate,
+    solve_direct_on_arcs,
     solve_indirect_from_direct,
 )
 from crosscheck.plots import arcs_figure  # noqa: E402
@@ -51,8 +52,13 @@ print(f"certificate {'passes' if cert.passed else 'FAILS'}; "
 # 2. Bryson-Denham: a boundary arc of a second-order state constraint.
 bd = bryson_denham_problem(1.0 / 9.0)
 direct_bd = solve_direct(bd, HermiteSimpson(intervals=100)).raise_if_failed()
+# the same 100 intervals, re-cut so that the junctions read off this solve are mesh nodes
+aligned_bd = solve_direct_on_arcs(bd, direct_bd).raise_if_failed()
+cuts = aligned_bd.transcription.method.breakpoints
+print(f"\nBryson-Denham direct: J = {direct_bd.cost:.9f} (uniform mesh), "
+      f"{aligned_bd.cost:.9f} (nodes at {cuts})")  # fmt: skip
 structure_bd, exact_bd = solve_indirect_from_direct(bd, direct_bd)
-print(f"\nBryson-Denham: J = {exact_bd.cost:.12f} (closed form 4), junctions "
+print(f"Bryson-Denham multi-arc: J = {exact_bd.cost:.12f} (closed form 4), junctions "
       f"{[round(t, 10) for t in exact_bd.structure.junction_times]}")  # fmt: skip
 for c in compare_jumps(bd, exact_bd, recover_costate(bd, direct_bd)):
     print(f"  {c.kind} at t = {c.t:.6f}: eta = {c.eta:.9f}, direct impulse {c.direct:.6f}")
