@@ -64,17 +64,30 @@ def _check_int(name: str, value, lo: int, hi: int | None = None) -> int:
 def mesh_nodes(intervals: int, breakpoints=(), density=()) -> np.ndarray:
     """Normalized mesh nodes (N + 1,) with a node at every breakpoint, uniform in between.
 
-    The ``intervals`` intervals are shared among the ``K + 1`` pieces ``[s_j, s_{j+1}]`` in
-    proportion to their lengths (largest remainder, at least one each), so the steps of
-    neighbouring pieces differ by no more than rounding. No breakpoints: ``linspace(0, 1, N+1)``.
+    Parameters
+    ----------
+    intervals : int
+        N, the number of intervals.
+    breakpoints : sequence of float, shape (K,)
+        Normalized times in (0, 1), strictly increasing, that must be nodes.
+    density : sequence of float, shape (K + 1,), optional
+        Relative node density of each piece ``[s_j, s_{j+1}]`` (default: equal).
+
+    The N intervals are shared among the K + 1 pieces in proportion to ``length x density``
+    (largest remainder, at least one each), so with equal densities the steps of
+    neighbouring pieces differ by no more than rounding. No breakpoints:
+    ``linspace(0, 1, N + 1)``.
 
     Raises
     ------
     ProblemDefinitionError
-        Breakpoints not strictly increasing inside (0, 1), or more pieces than intervals.
+        Breakpoints not strictly increasing inside (0, 1), more pieces than intervals, or
+        densities not K + 1 positive numbers.
     """
     bp = np.asarray(breakpoints, dtype=float).ravel()
-    if bp.size == 0:
+    if bp.size == 0 and len(density) in (0, 1):
+        if len(density) and not (np.isfinite(density[0]) and density[0] > 0):
+            raise ProblemDefinitionError("density", "1 positive weight (one piece)", density)
         return np.linspace(0.0, 1.0, intervals + 1)
     edges = np.concatenate([[0.0], bp, [1.0]])
     if not (np.all(np.isfinite(bp)) and np.all(np.diff(edges) > 0)):

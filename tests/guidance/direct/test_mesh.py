@@ -53,7 +53,8 @@ def test_mesh_density_weights_the_pieces():
 @pytest.mark.parametrize(
     ("breakpoints", "density", "intervals"),
     [((0.6, 0.3), (), 10), ((0.0, 0.5), (), 10), ((0.5, 1.0), (), 10), ((np.nan,), (), 10),
-     ((0.2, 0.4, 0.6), (), 3), ((0.5,), (1.0,), 10), ((0.5,), (1.0, -1.0), 10)],
+     ((0.2, 0.4, 0.6), (), 3), ((0.5,), (1.0,), 10), ((0.5,), (1.0, -1.0), 10),
+     ((), (1.0, 2.0), 10), ((), (0.0,), 10)],
 )  # fmt: skip
 def test_bad_breakpoints_raise_before_any_solve(breakpoints, density, intervals):
     with pytest.raises(ProblemDefinitionError, match="breakpoints|density"):
