@@ -39,7 +39,11 @@ _EXPORTS = {
     "arc_structure": "crosscheck.arcs",
     "certify_multiarc": "crosscheck.arcs",
     "compare_jumps": "crosscheck.arcs",
+    "compare_multiarc": "crosscheck.arcs",
+    "costate_gap_by_arcs": "crosscheck.arcs",
+    "jump_check": "crosscheck.arcs",
     "junction_impulses": "crosscheck.arcs",
+    "solve_direct_on_arcs": "crosscheck.arcs",
     "solve_indirect_from_direct": "crosscheck.arcs",
 }
 
@@ -48,7 +52,11 @@ __all__ = [
     "arc_structure",
     "certify_multiarc",
     "compare_jumps",
+    "compare_multiarc",
+    "costate_gap_by_arcs",
+    "jump_check",
     "junction_impulses",
+    "solve_direct_on_arcs",
     "solve_indirect_from_direct",
     "CEILING",
     "Certificate",

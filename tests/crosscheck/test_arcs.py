@@ -52,8 +52,11 @@ def test_structure_of_bryson_denham(bryson_denham):
     if limit < 1 / 6:
         assert [a.controls for a in s.arcs] == [("interior",), ("boundary",), ("interior",)]
         assert s.arcs[1].constraint == 0 and not s.touch_points
-        # Source: Bryson & Ho 1975, Sec. 3.11: boundary arc on [3 l, 1 - 3 l]
-        np.testing.assert_allclose(s.junction_times, [3 * limit, 1 - 3 * limit], atol=2 * h)
+        # Source: Bryson & Ho 1975, Sec. 3.11: boundary arc on [3 l, 1 - 3 l]. Read off the
+        # impulses around each junction, within a fraction of a step (measured at IPOPT's
+        # default tolerance: 0.004 h for HS, 0.016 h for Radau; the first/last active node
+        # alone was 1-2 h off)
+        np.testing.assert_allclose(s.junction_times, [3 * limit, 1 - 3 * limit], atol=0.05 * h)
     else:
         assert len(s.arcs) == 1 and len(s.touch_points) == 1
         np.testing.assert_allclose(s.touch_points[0].t, 0.5, atol=h)
@@ -110,13 +113,14 @@ def test_structure_of_goddard(method):
 
 
 def test_multiarc_certificate_passes_and_catches_dropped_jumps(bryson_denham):
-    """The certificate's costate equation, with the jumps as impulses, holds to rounding; the
-    same extremal with its jump multipliers zeroed fails it."""
+    """The certificate's costate equation, with the jumps as impulses, holds to the Newton
+    tolerance (1e-10: the exact laws leave only it and rounding); the same extremal with its
+    jump multipliers zeroed fails it."""
     limit, prob, direct = bryson_denham
     _, res = solve_indirect_from_direct(prob, direct)
     cert = certify_multiarc(prob, res)
     assert cert.passed, [c for c in cert.checks if not c.passed]
-    assert cert.check("costate_equation").value < 1e-12
+    assert cert.check("costate_equation").value < 1e-10
     zeroed = replace(res, junctions=tuple(replace(j, eta=0.0) for j in res.junctions))
     bad = certify_multiarc(prob, zeroed)
     assert not bad.check("costate_equation").passed
