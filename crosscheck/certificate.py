@@ -2,12 +2,14 @@
 
 ``certify(problem, result)`` takes any solver result that carries a costate (a Riccati sweep,
 shooting, collocation, a `guidance.direct` result whose costate it recovers from the duals, a
-`RecoveredCostate`) or a `Trajectory` with an explicit ``accuracy=``. Each condition's residual
-(`crosscheck.residuals`) is compared with a tolerance that comes from a *measured* error:
+`guidance.convex.ScpResult` with its subproblem's dual costate, a `RecoveredCostate`) or a
+`Trajectory` with an explicit ``accuracy=``. Each condition's residual (`crosscheck.residuals`)
+is compared with a tolerance that comes from a *measured* error:
 
-* a direct solution is solved again on half the intervals (`crosscheck.measure`): the coarse
-  solution's residual, scaled by ``2^-q`` (q the solution's order for that condition, from its
-  `Accuracy`) and by ``MARGIN``, is the tolerance of the fine one;
+* a direct (or SCP, `crosscheck.scp`) solution is solved again on half the intervals
+  (`crosscheck.measure`): the coarse solution's residual, scaled by ``2^-q`` (q the
+  solution's order for that condition, from its `Accuracy`) and by ``MARGIN``, is the
+  tolerance of the fine one;
 * a solution whose method reports an a-posteriori error (solve_bvp's collocation residual) or
   that is exact up to its integrator tolerance (shooting, Riccati) gets
   ``SAFETY * (estimate + quadrature error + solver tolerance)``, the quadrature error being a
@@ -215,9 +217,12 @@ def _tolerance(name: str, acc: Accuracy, fine: Residuals, ref: Reference | None)
 def _unpack(problem, result, pmp, minimiser):
     """(trajectory, nu, impulses, accuracy, direct result or None) of any supported result."""
     from crosscheck.costate import RecoveredCostate, recover_costate
+    from crosscheck.scp import is_scp, scp_costate
 
     if isinstance(result, Trajectory):
         return result, None, None, None, None
+    if is_scp(result):  # its costate from the last subproblem's duals
+        result = scp_costate(problem, result, pmp=pmp, minimiser=minimiser)
     if hasattr(result, "multipliers") and hasattr(result, "transcription"):
         result = recover_costate(problem, result, pmp=pmp, minimiser=minimiser)
     if isinstance(result, RecoveredCostate):
@@ -277,7 +282,10 @@ def certify(
     impulses = imp0 if impulses is None else impulses
     fine = pmp_residuals(problem, traj, pmp, nu=nu, impulses=impulses)
     if reference is None and direct is not None and not acc.adaptive:
-        reference = _direct_reference(problem, direct, pmp)
+        from crosscheck.scp import is_scp, scp_reference
+
+        measure = scp_reference if is_scp(direct) else _direct_reference
+        reference = measure(problem, direct, pmp)
     label = method or acc.method
     checks = []
     for name, value in fine.values.items():

@@ -5,8 +5,9 @@ s = t / tf, on a common uniform grid, relative to the larger of the two signals'
 component (so a state in metres and one in kilograms weigh alike).
 
 `compare(problem, a, b)` turns the differences of two solver results into `Check`s whose
-tolerances are the two results' *measured* errors (`SolutionErrors`): a direct result is
-solved again on half the intervals and each quantity's error is its Richardson estimate
+tolerances are the two results' *measured* errors (`SolutionErrors`): a direct (or SCP,
+`crosscheck.scp.scp_errors`) result is solved again on half the intervals and each quantity's
+error is its Richardson estimate
 ``|y_N - y_{N/2}| / (2^q - 1)``; an adaptive or a-posteriori-estimated result contributes
 ``SAFETY x (solver tolerance + estimate)``. A tolerance above `CEILING` is inconclusive.
 """
@@ -202,9 +203,12 @@ def _adaptive_errors(acc: Accuracy) -> SolutionErrors:
 def solution_errors(problem, solution, pmp: PMPSystem | None = None) -> SolutionErrors:
     """The measured errors of ``solution`` (a `RecoveredCostate` or a solver result)."""
     from crosscheck.costate import RecoveredCostate, recover_costate
+    from crosscheck.scp import is_scp, scp_errors
 
     acc = solution.accuracy
     direct = solution.result if isinstance(solution, RecoveredCostate) else None
+    if is_scp(direct) and not acc.adaptive:
+        return scp_errors(problem, solution, pmp)
     if direct is None or acc.adaptive:
         if acc.adaptive or acc.error_estimate is not None:
             return _adaptive_errors(acc)
@@ -261,9 +265,12 @@ def _free_time(problem, e: SolutionErrors) -> SolutionErrors:
 def _unpack(problem, x, pmp):
     """(solution for solution_errors, trajectory with costate, cost, final time)."""
     from crosscheck.costate import RecoveredCostate, recover_costate
+    from crosscheck.scp import is_scp, scp_costate
 
     if hasattr(x, "multipliers") and hasattr(x, "transcription"):
         x = recover_costate(problem, x, pmp=pmp)
+    elif is_scp(x):
+        x = scp_costate(problem, x, pmp=pmp)
     if isinstance(x, RecoveredCostate):
         return x, x.trajectory, x.result.cost, x.result.final_time
     tf = getattr(x, "final_time", None) or x.trajectory.tf

@@ -63,6 +63,7 @@ from guidance.convex._scp_discretize import Discretization
 from guidance.convex._scp_subproblem import Subproblem
 from guidance.convex._status import status_from_cvxpy
 from guidance.convex.scp_result import PTROptions, ScpIteration, ScpResult, SCvxOptions
+from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem, TargetState
 from ocp.result import SolveResult, SolverStats
@@ -266,6 +267,7 @@ class SuccessiveConvexification:
         traj = Trajectory.labelled(
             pr, t=run.sigma * disc.s, x=run.X, u=run.U, costate=self._costate(run)
         )
+        nu = self._nu(run)
         solver_time = float(sum(it.solver_time for it in run.history))
         stats = SolverStats(
             backend="clarabel", raw_status=run.status.name, iterations=len(run.history),
@@ -277,7 +279,8 @@ class SuccessiveConvexification:
             problem_name=pr.name, method=self.algorithm, status=run.status, trajectory=traj,
             cost=run.ev["cost"], stats=stats, detail=run.detail, final_time=float(run.sigma),
             history=tuple(run.history), defect=run.worst, algorithm=self.algorithm,
-            options=opt, duals=run.duals, dcost_dtf=run.dcost_dtf,
+            options=opt, duals=run.duals, dcost_dtf=run.dcost_dtf, nu=nu,
+            accuracy=self._accuracy(run),
         )  # fmt: skip
 
     def _iterate(self, run: _Run, tf: float | None = None) -> None:
@@ -344,6 +347,12 @@ class SuccessiveConvexification:
                 run.dcost_dtf = self._dcost_dtf(sc) if self.free else None
             trust = new_trust
             if converged:
+                if not accept:
+                    # a null step from a reference that is already the fixed point (a warm
+                    # start at a converged solution): this subproblem, linearised about it,
+                    # holds its duals (the costate), which no accepted step has set
+                    run.duals = self._duals()
+                    run.dcost_dtf = self._dcost_dtf(sc) if self.free else None
                 if worst <= opt.feasibility_tol:
                     run.status = Status.SOLVED
                     run.detail = f"converged in {k + 1} iterations"
@@ -454,6 +463,40 @@ class SuccessiveConvexification:
         p0 = -run.sc.cost * np.asarray(d["initial"]).ravel() / run.sc.x
         out = np.column_stack([p0, y])
         return out if np.all(np.isfinite(out)) else None
+
+    def _nu(self, run: _Run) -> np.ndarray:
+        """Terminal multipliers nu (n_h,) in ``p(tf) = dphi/dx + (dh/dx)^T nu``.
+
+        CVXPY's Lagrangian term of the terminal row is ``yh~^T (h / s_h + ... - nu_h)``, so in
+        the physical Lagrangian ``J + y^T (F - x_+) + nu^T h`` (`ScpResult`) ``nu = s_J yh~ /
+        s_h``; stationarity in x_N, ``dphi/dx - y_{N-1} + (dh/dx)^T nu = 0``, is then the
+        transversality condition with ``p(tf) = y_{N-1}``. Empty without a terminal set.
+        """
+        d = run.duals.get("terminal")
+        if d is None or not self.disc.n_h:
+            return np.zeros(0)
+        nu = run.sc.cost * np.asarray(d, dtype=float).ravel() / run.sc.h
+        return nu if np.all(np.isfinite(nu)) else np.zeros(0)
+
+    def _accuracy(self, run: _Run) -> Accuracy:
+        """What the returned iterate means (`ocp.Accuracy`).
+
+        Orders: an FOH control is piecewise linear, so it approximates a smooth optimal
+        control to O(h^2) and the states, the dual costate and the controls at the nodes are
+        second order (the cost, stationary in the control, is fourth: the measured rate of
+        `test_scvx`; superconvergence of the costate, measured 3.8 on the scalar LQ, is not
+        claimed); ZOH is piecewise constant, first order. Solver tolerance: the largest of
+        Clarabel's gap and feasibility tolerances and the iterate's measured scaled violation
+        of the nonlinear constraints (its distance from the discrete problem's feasible set).
+        """
+        q = 2.0 if self.options.hold == "foh" else 1.0
+        cl = self.options.clarabel
+        violation = run.worst if np.isfinite(run.worst) else 1.0
+        return Accuracy(
+            method=self.algorithm, state_order=q, costate_order=q, control_order=q,
+            step=float(run.sigma) / self.options.intervals,
+            solver_tolerance=float(max(cl.tol_gap_rel, cl.tol_feas, violation)),
+        )  # fmt: skip
 
     def _duals(self) -> dict:
         return {

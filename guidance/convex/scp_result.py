@@ -198,6 +198,14 @@ class ScpResult(SolveResult):
     options : SCvxOptions or PTROptions
     duals : dict of str -> ndarray
         Multipliers of the last accepted subproblem (CVXPY convention, scaled problem).
+    nu : ndarray, shape (n_h,)
+        Terminal-manifold multipliers from the terminal row's dual, in the library's
+        ``p(tf) = dphi/dx + (dh/dx)^T nu`` (a `TargetState` is ``h = x_i - value_i``); empty
+        without a terminal set. Derivation: `SuccessiveConvexification._nu`.
+    accuracy : ocp.Accuracy
+        Orders (FOH 2, ZOH 1), step tf / N, and the solver tolerance (Clarabel's tolerances
+        and the iterate's measured violation); read by `crosscheck.certify` and
+        `crosscheck.compare`, which measure the error by the same solve on N/2 intervals.
     dcost_dtf : float or None
         Free tf: dJ*/dtf of the discrete problem at the returned tf (envelope theorem; ~0 at
         an interior optimum) [cost units / s]; ``stats.extra["tf_search"]`` lists the
@@ -211,6 +219,7 @@ class ScpResult(SolveResult):
     options: object = None
     duals: dict = field(default_factory=dict)
     dcost_dtf: float | None = None
+    nu: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def iterations(self) -> int:

@@ -1,0 +1,164 @@
+"""Successive convexification in the crosscheck: its costate, its measured error, its reference.
+
+An `guidance.convex.ScpResult` carries the costate of its last accepted convex subproblem
+(the method owns that map: `guidance.convex.ScpResult`, derivation in its docstring). Shortly:
+the subproblem linearises the RK4 discrete map ``x_{k+1} = F_k(x_k, u_k, u_{k+1}, sigma)``
+about the reference, ``xi_{k+1} = A_k xi_k + Bm_k mu_k + Bp_k mu_{k+1} + d_k + nu_k``; at a
+converged iterate the step, the defect d_k and the virtual control nu_k vanish, so the
+subproblem's KKT system is the discrete problem's, and its dynamics duals are the discrete
+adjoint ``y_k = A_{k+1}^T y_{k+1} + dl_{k+1}/dx`` of the order-q map. With the physical
+Lagrangian ``J + sum_k y_k^T (F_k - x_{k+1}) + nu^T h(x_N)`` the envelope theorem gives
+``p(t_{k+1}) = dJ*/dx_{k+1} = y_k``, ``p(0) = dJ*/dx0`` and ``p(tf) = dphi/dx + (dh/dx)^T nu``:
+the library's convention (minimisation, ``H = L + p^T f``, ``p = dV/dx``). CVXPY scales these
+(the subproblem is written in ``xi = Dx^-1 (x - xb)`` and ``J / s_J``), which the result undoes:
+``p(t_{k+1}) = -s_J y~_k / Dx``, ``p(0) = -s_J y~_0 / Dx``, ``nu = s_J yh~ / s_h``.
+
+This is the SOCP map of `crosscheck.convex.socp_costate` extended to the linearised dynamics:
+LCVX's dynamics are already linear (``A_k``, ``B_k`` exact, no defect), so its duals are the
+discrete costate directly; here the same map holds only at the fixed point of the iteration,
+which is why the costate is read from the *last accepted* subproblem and is exact for the
+discrete problem once the step and the virtual control vanish.
+
+Measured errors. As for a direct transcription (`crosscheck.measure`), the same algorithm
+solves the same problem on N/2 intervals, warm-started from the fine solution (cached per
+result): its PMP residuals are the certificate's reference (`scp_reference`), and the
+differences of cost, final time and costate are Richardson error estimates (`scp_errors`,
+used by `crosscheck.compare`).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import weakref
+from dataclasses import replace
+
+import numpy as np
+
+__all__ = ["coarse_scp", "is_scp", "scp_costate", "scp_errors", "scp_reference"]
+
+_COARSE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def is_scp(result) -> bool:
+    """Whether ``result`` is a `guidance.convex.ScpResult` (without importing CVXPY: a result
+    of that type exists only once its module is loaded)."""
+    mod = sys.modules.get("guidance.convex.scp_result")
+    return mod is not None and isinstance(result, mod.ScpResult)
+
+
+def scp_costate(problem, result, *, bang_bang: bool | None = None, pmp=None, minimiser=None):
+    """An SCP result as a `crosscheck.RecoveredCostate` (its nodes, its dual costate and nu).
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem ``result`` solved.
+    result : guidance.convex.ScpResult
+        With a costate (a subproblem was accepted).
+    bang_bang : bool, optional
+        Whether a control switches inside intervals, which makes every order 1 (default:
+        whether H is affine in some control channel, read from ``pmp``), as for a direct
+        solution (`crosscheck.recover_costate`).
+    pmp, minimiser : optional
+        The PMP system, or the control law to build it with, when the control set is not a box.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        When ``result`` has no trajectory or no costate.
+    """
+    from crosscheck.costate import RecoveredCostate, _has_control_corner
+    from indirect import PMPSystem, pmp_system
+    from ocp.errors import ProblemDefinitionError
+
+    tr = result.trajectory
+    if tr is None or tr.costate is None:
+        raise ProblemDefinitionError(
+            "result", "an ScpResult with a costate (an accepted subproblem)", result.message
+        )
+    if bang_bang is None:
+        if pmp is None:
+            pmp = PMPSystem(problem, minimiser=minimiser) if minimiser else pmp_system(problem)
+        bang_bang = bool(pmp.structure.affine_channels)
+    acc = result.accuracy
+    if bang_bang:
+        acc = replace(acc, state_order=1.0, costate_order=1.0, control_order=1.0)
+    elif _has_control_corner(problem, tr):
+        acc = replace(acc, control_order=min(acc.control_order, 1.0))
+    return RecoveredCostate(tr, np.asarray(result.nu, dtype=float), acc, result=result)
+
+
+def coarse_scp(problem, result):
+    """The same SCP algorithm on half the intervals, warm-started from ``result`` (cached).
+
+    Returns None when the mesh cannot be halved (fewer than 4 intervals).
+    """
+    if result in _COARSE:
+        return _COARSE[result]
+    from guidance.convex import SuccessiveConvexification
+
+    opt = result.options
+    if opt.intervals < 4:
+        return None
+    coarse = SuccessiveConvexification(problem, replace(opt, intervals=opt.intervals // 2))
+    out = coarse.solve(result.trajectory)
+    _COARSE[result] = out
+    return out
+
+
+def scp_reference(problem, result, pmp):
+    """The certificate's `Reference`: the PMP residuals of the N/2 solve (None if it fails)."""
+    from crosscheck.certificate import Reference
+    from crosscheck.measure import extremal_rate
+    from crosscheck.residuals import pmp_residuals
+
+    coarse = coarse_scp(problem, result)
+    if coarse is None or not coarse.success or coarse.trajectory.costate is None:
+        return None
+    rec = scp_costate(problem, coarse, bang_bang=False, pmp=pmp)
+    res = pmp_residuals(problem, rec.trajectory, pmp, nu=rec.nu if rec.nu.size else None)
+    rate = extremal_rate(problem, rec.trajectory, pmp)
+    label = f"N/2 = {coarse.options.intervals} intervals ({result.algorithm})"
+    return Reference(res, coarse.accuracy.step, label, rate)
+
+
+def scp_errors(problem, solution, pmp):
+    """Measured relative errors (`crosscheck.compare.SolutionErrors`) of an SCP solution.
+
+    ``solution`` is the `RecoveredCostate` of `scp_costate`. Richardson against the N/2
+    solve, ``|y_N - y_{N/2}| / (2^q - 1)`` (q from the solution's `Accuracy`; 0 when the
+    coarse mesh does not resolve the extremal's fastest rate), plus the solver's floors: the
+    cost to ``SAFETY x solver tolerance`` (Clarabel's tolerances and the iterate's measured
+    violation), the costate and the switch times to ``SAFETY x sqrt(solver tolerance)`` (an
+    interior-point dual stopped at tol).
+    """
+    from crosscheck.certificate import ASYMPTOTIC, SAFETY
+    from crosscheck.compare import SolutionErrors, costate_gap, switching_times
+    from crosscheck.measure import extremal_rate, richardson
+
+    acc, res = solution.accuracy, solution.result
+    coarse = coarse_scp(problem, res)
+    inf = float("inf")
+    if coarse is None or not coarse.success or coarse.trajectory.costate is None:
+        why = "cannot halve the mesh" if coarse is None else coarse.status.name
+        return SolutionErrors(inf, inf, inf, inf, f"{acc.method}: coarse solve failed ({why})")
+    coarse_t = scp_costate(problem, coarse, bang_bang=False, pmp=pmp).trajectory
+    q_x, q_p = acc.state_order, acc.costate_order
+    if not coarse.accuracy.step * extremal_rate(problem, coarse_t, pmp) <= ASYMPTOTIC:
+        q_x = q_p = 0.0  # not asymptotic: the difference itself is the estimate
+    cost = richardson(res.cost, coarse.cost, 2.0, q_x) / max(abs(res.cost), 1e-300)
+    tf = richardson(res.final_time, coarse.final_time, 2.0, q_x) / res.final_time
+    costate = costate_gap(solution.trajectory, coarse_t) / max(2.0**q_p - 1.0, 1.0)
+    sw_f = switching_times(problem, solution.trajectory, pmp)
+    sw_c = switching_times(problem, coarse_t, pmp)
+    if {k: len(v) for k, v in sw_f.items()} != {k: len(v) for k, v in sw_c.items()}:
+        switch = inf
+    else:
+        gaps = [abs(a - b) for ch in sw_f for a, b in zip(sw_f[ch], sw_c[ch])]
+        switch = max(gaps, default=0.0) / res.final_time / max(2.0**q_x - 1.0, 1.0)
+    f_cost = SAFETY * acc.solver_tolerance
+    f_p = SAFETY * math.sqrt(acc.solver_tolerance)
+    return SolutionErrors(cost + f_cost, tf + f_cost, costate + f_p, switch + f_p,
+                          f"{acc.method}: Richardson against N/2 = {coarse.options.intervals} "
+                          "intervals + solver floors")  # fmt: skip
