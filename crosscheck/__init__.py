@@ -1,8 +1,8 @@
 """crosscheck: certify each answer by the other.
 
-Costates recovered from NLP and SOCP multipliers (`recover_costate`, `socp_costate`), the PMP
-certificate (`certify`), comparisons (`compare_trajectories`, `switching_times`), feasibility
-(`feasibility`) and an independent minimum-of-H check (`minimality`), the problem
+Costates recovered from NLP, SOCP and SCP multipliers (`recover_costate`, `socp_costate`,
+`scp_costate`), the PMP certificate (`certify`), comparisons (`compare_trajectories`,
+`switching_times`), feasibility (`feasibility`) and an independent minimum-of-H check (`minimality`), the problem
 catalogue, and the crosscheck of a catalogue problem (`crosscheck_problem`, the engine of
 ``lander crosscheck``). Costate convention: minimisation, ``H = L + p^T f``, ``p = dV/dx``.
 """
@@ -21,6 +21,7 @@ _EXPORTS = {
     "relative_gap": "crosscheck.compare",
     "switching_times": "crosscheck.compare",
     "socp_costate": "crosscheck.convex",
+    "scp_costate": "crosscheck.scp",
     "thrust_switches": "crosscheck.convex",
     "RecoveredCostate": "crosscheck.costate",
     "recover_costate": "crosscheck.costate",
@@ -69,6 +70,7 @@ __all__ = [
     "minimality",
     "recover_costate",
     "relative_gap",
+    "scp_costate",
     "socp_costate",
     "switching_times",
     "thrust_switches",

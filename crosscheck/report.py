@@ -47,15 +47,24 @@ def _runs_with_costate(runs):
 
 
 def problem_figures(report) -> list[tuple[str, str]]:
-    """(caption, base64 PNG) for each phase: costates, H(t), switching functions, states.
+    """(caption, base64 PNG) for each phase: costates, H(t), switching functions, states, and
+    the convergence of any SCP run (cost, violation, trust region per iteration).
 
     The state-panel figure is drawn once per call and redrawn in place for the states and
     every later phase with as many states (`states_figure(reuse=...)`).
     """
+    from crosscheck.scp import is_scp
+
     out = []
     panels = None
-    for name, problem, runs in report.phases:
-        runs = _runs_with_costate(runs)
+    for name, problem, all_runs in report.phases:
+        runs = _runs_with_costate(all_runs)
+        scp = {k: r.result for k, r in all_runs.items() if is_scp(r.result) and r.result.history}
+        if scp:  # a failed SCP solve has no costate, yet its history says why it failed
+            from crosscheck.scp_plots import scp_convergence_figure
+
+            fig = scp_convergence_figure(scp, f"{name}: successive convexification")
+            out.append((f"{name}: SCP convergence", _png(fig)))
         if not runs:
             continue
         trajs = {k: r.trajectory for k, r in runs.items()}

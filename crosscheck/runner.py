@@ -35,6 +35,7 @@ from ocp.trajectory import Trajectory
 
 __all__ = [
     "DIRECT_METHODS",
+    "SCP_METHODS",
     "MethodRun",
     "ProblemReport",
     "crosscheck_problem",
@@ -54,6 +55,25 @@ DIRECT_METHODS: dict[str, Callable[[int], object]] = {
     "multiple-shooting": lambda n: MultipleShooting(intervals=n),
 }
 DEFAULT_DIRECT = ("hermite-simpson", "radau")
+
+
+def _scp_options(algorithm: str) -> Callable[[int], object]:
+    def options(n: int):
+        from guidance.convex import PTROptions, SCvxOptions  # CVXPY only when asked for
+
+        return (SCvxOptions if algorithm == "scvx" else PTROptions)(intervals=n)
+
+    return options
+
+
+# Successive convexification (opt-in, `--method scvx` / `ptr`): FOH on the same mesh, from the
+# straight line (`guidance.convex.straight_line_guess`) or, for a convex landing, from the
+# LCVX trajectory as the transcriptions are; certified and compared like a direct method, its
+# costate from the last subproblem's duals (`crosscheck.scp`).
+SCP_METHODS: dict[str, Callable[[int], object]] = {
+    "scvx": _scp_options("scvx"),
+    "ptr": _scp_options("ptr"),
+}
 
 
 @dataclass
@@ -139,13 +159,23 @@ def _fmt(value: float | None, spec: str = ".8g") -> str:
 def _direct_runs(problem, names, intervals, progress, guess=None):
     runs = {}
     for name in names:
-        method = DIRECT_METHODS[name](intervals)
-        res, wall = _timed(lambda m=method: solve_direct(
-            problem, m, initial_guess=guess, options=IpoptOptions(tol=1e-10)))  # fmt: skip
+        if name in SCP_METHODS:
+            res, wall = _timed(lambda n=name: _solve_scp(problem, n, intervals, guess))
+        else:
+            method = DIRECT_METHODS[name](intervals)
+            res, wall = _timed(lambda m=method: solve_direct(
+                problem, m, initial_guess=guess, options=IpoptOptions(tol=1e-10)))  # fmt: skip
         runs[name] = MethodRun(name, res.status.name, res.success, res.cost, res.final_time,
                                wall, result=res)  # fmt: skip
-        progress(f"  {name}: {res.status.name}, J = {_fmt(res.cost)}, {wall:.2f} s")
+        extra = f", {res.stats.iterations} iterations" if name in SCP_METHODS else ""
+        progress(f"  {name}: {res.status.name}, J = {_fmt(res.cost)}, {wall:.2f} s{extra}")
     return runs
+
+
+def _solve_scp(problem, name, intervals, guess):
+    from guidance.convex import SuccessiveConvexification
+
+    return SuccessiveConvexification(problem, SCP_METHODS[name](intervals)).solve(guess)
 
 
 def direct_run(problem, result, name: str, wall: float = 0.0) -> MethodRun:
@@ -158,8 +188,11 @@ def direct_run(problem, result, name: str, wall: float = 0.0) -> MethodRun:
 
 
 def _recover(problem, run: MethodRun, bang_bang: bool | None = None, pmp=None) -> None:
-    """Fill in a direct run's costate trajectory and nu from its multipliers."""
-    rec = recover_costate(problem, run.result, bang_bang=bang_bang, pmp=pmp)
+    """Fill in a direct (or SCP) run's costate trajectory and nu from its multipliers."""
+    from crosscheck.scp import is_scp, scp_costate
+
+    recover = scp_costate if is_scp(run.result) else recover_costate
+    rec = recover(problem, run.result, bang_bang=bang_bang, pmp=pmp)
     run.trajectory, run.nu, run.recovered = rec.trajectory, rec.nu, rec
 
 

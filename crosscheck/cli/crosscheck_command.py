@@ -38,7 +38,7 @@ SUPPORTED_KINDS = {"lq", "nonlinear", "bang-bang", "mission", "convex", "multi-a
 
 
 def add_arguments(parser) -> None:
-    from crosscheck.runner import DEFAULT_DIRECT, DIRECT_METHODS, INTERVALS
+    from crosscheck.runner import DEFAULT_DIRECT, DIRECT_METHODS, INTERVALS, SCP_METHODS
 
     parser.add_argument(
         "problems",
@@ -52,8 +52,8 @@ def add_arguments(parser) -> None:
         dest="methods",
         metavar="NAME",
         default=list(DEFAULT_DIRECT),
-        help=f"direct methods, any of: {', '.join(DIRECT_METHODS)} "
-        f"(default: {' '.join(DEFAULT_DIRECT)})",
+        help=f"direct methods, any of: {', '.join(DIRECT_METHODS)}, or successive "
+        f"convexification: {', '.join(SCP_METHODS)} (default: {' '.join(DEFAULT_DIRECT)})",
     )
     parser.add_argument(
         "--intervals",
@@ -106,13 +106,13 @@ def _row(rep) -> list:
 
 
 def run(args) -> int:
-    from crosscheck.runner import DIRECT_METHODS, crosscheck_problem
+    from crosscheck.runner import DIRECT_METHODS, SCP_METHODS, crosscheck_problem
 
     available = _problems()
     names = args.problems or available
     unknown = [n for n in names if n not in catalogue.names()]
     unsupported = [n for n in names if n in catalogue.names() and n not in available]
-    bad_methods = [m for m in args.methods if m not in DIRECT_METHODS]
+    bad_methods = [m for m in args.methods if m not in DIRECT_METHODS and m not in SCP_METHODS]
     for label, bad in (("unknown problem(s)", unknown), ("no crosscheck yet for", unsupported),
                        ("unknown method(s)", bad_methods)):  # fmt: skip
         if bad:

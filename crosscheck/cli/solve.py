@@ -8,7 +8,8 @@ too large for memory, an unwritable DIR), always checked before solving.
 Methods are a table name -> solver (`SOLVERS`): ``riccati`` (the continuous closed loop,
 cost = the exact optimum), ``shooting`` and ``collocation`` started from a Hermite-Simpson
 solution's recovered duals (no hand-set costate; a mission by phases), the four
-transcriptions (a convex landing problem gets its tf and start from LCVX), and ``lcvx``.
+transcriptions (a convex landing problem gets its tf and start from LCVX), ``lcvx``, and
+successive convexification ``scvx`` / ``ptr`` (from a straight line; single-phase problems).
 """
 
 from __future__ import annotations
@@ -151,6 +152,35 @@ def _lcvx(problem, args):
     return solve_lcvx(problem)
 
 
+def _scp(algorithm: str) -> Callable:
+    """SCvx or PTR (`guidance.convex.SuccessiveConvexification`, FOH) on ``--intervals``.
+
+    Started from the straight line (`guidance.convex.straight_line_guess`); a convex landing
+    problem goes through `to_ocp` at LCVX's tf, started from the LCVX trajectory, as the
+    transcriptions do. ``--max-iter`` bounds the subproblems.
+    """
+
+    def solve(problem, args):
+        from guidance.convex import PTROptions, SCvxOptions, SuccessiveConvexification
+        from ocp.landing import PoweredDescentProblem
+
+        limit = {} if args.max_iter is None else {"max_iterations": args.max_iter}
+        options = (SCvxOptions if algorithm == "scvx" else PTROptions)(
+            intervals=_intervals(args), **limit
+        )
+        guess = None
+        if isinstance(problem, PoweredDescentProblem):
+            from guidance.convex import solve_lcvx
+
+            convex = solve_lcvx(problem)
+            if not convex.success:
+                return convex
+            problem, guess = problem.to_ocp(convex.final_time), convex.trajectory
+        return SuccessiveConvexification(problem, options).solve(guess)
+
+    return solve
+
+
 # method name -> solve(problem, args) -> result
 SOLVERS: dict[str, Callable] = {
     "riccati": _riccati,
@@ -161,6 +191,8 @@ SOLVERS: dict[str, Callable] = {
     "radau": _direct("Radau"),
     "multiple-shooting": _direct("MultipleShooting"),
     "lcvx": _lcvx,
+    "scvx": _scp("scvx"),
+    "ptr": _scp("ptr"),
 }
 
 
@@ -182,7 +214,11 @@ def add_arguments(parser) -> None:
         "the LCVX SOCP (default: the problem's), the Riccati output grid (default 400)",
     )
     parser.add_argument(
-        "--max-iter", type=nonnegative_int, default=None, metavar="K", help="IPOPT max_iter"
+        "--max-iter",
+        type=nonnegative_int,
+        default=None,
+        metavar="K",
+        help="IPOPT max_iter; for scvx / ptr the subproblems solved at most",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--out", metavar="DIR", help="write trajectory CSV/NPZ and a plot here")
@@ -250,6 +286,16 @@ def _check_before_solving(problem, args) -> None:
         _lcvx(problem, args)  # raises the one-line error
     if args.method == "riccati":
         return  # the Riccati sweep has no mesh
+    if args.method in ("scvx", "ptr"):
+        if isinstance(problem, MultiPhaseProblem):
+            raise ProblemDefinitionError(
+                "--method",
+                f"a single-phase problem for {args.method} (a mission's phases: "
+                f"lander crosscheck {args.problem} --method {args.method})",
+                f"{args.method} for the multi-phase {args.problem}",
+            )
+        if args.max_iter == 0:
+            raise ProblemDefinitionError("--max-iter", f"K >= 1 for {args.method}", 0)
     phases = problem.phases if isinstance(problem, MultiPhaseProblem) else (problem,)
     if isinstance(problem, PoweredDescentProblem):
         n_x, n_u = 7, 3

@@ -115,7 +115,7 @@ def test_lcvx_solves_the_convex_problems_and_refuses_others(capsys):
 
 
 def test_method_table_names():
-    # Source: issue 4, item 5: the method names.
+    # Source: issue 4, item 5: the method names; issue 15, Build 3: scvx (and its PTR variant).
     assert set(SOLVERS) == {
         "riccati",
         "shooting",
@@ -125,6 +125,8 @@ def test_method_table_names():
         "radau",
         "multiple-shooting",
         "lcvx",
+        "scvx",
+        "ptr",
     }
 
 

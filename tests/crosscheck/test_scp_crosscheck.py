@@ -87,3 +87,60 @@ def test_compare_with_hermite_simpson_on_the_same_mesh(hover):
     assert all(c.verdict is Verdict.PASS for c in checks.values()), checks
     assert checks["cost_gap"].value < 1e-6
     assert "scvx: Richardson against N/2 = 25" in checks["cost_gap"].tolerance_source
+
+
+# -- the commands --------------------------------------------------------------------------
+def _json(capsys):
+    import json
+
+    return json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+
+
+def test_lander_solve_method_scvx(capsys):
+    from crosscheck.cli import main
+
+    rc = main(["solve", "nonlinear-hover", "--method", "scvx", "--intervals", "20", "--json"])
+    info = _json(capsys)
+    assert rc == 0 and info["method"] == "scvx" and info["status"] == "SOLVED"
+    # Source: seed report Sec. VII (t_f = 4 s); the converged cost 54.372 (HS at 100
+    # intervals, 54.372154 in the crosscheck table), FOH at 20 intervals within 1e-4
+    assert info["final_time"] == 4.0
+    np.testing.assert_allclose(info["cost"], 54.372154, rtol=1e-4)
+    assert info["iterations"] >= 2  # the straight line is not the solution
+
+
+def test_lander_solve_scvx_refuses_a_mission_before_solving(capsys):
+    from crosscheck.cli import main
+
+    assert main(["solve", "mission-flat", "--method", "scvx"]) == 2
+    assert "single-phase" in capsys.readouterr().err
+
+
+def test_crosscheck_method_scvx_certifies_and_reports_convergence(tmp_path, capsys):
+    """``lander crosscheck nonlinear-hover --method scvx``: collocation started from the
+    SCvx duals, SCvx certified and compared with it (PASS), the report has its convergence
+    figure; the JSON keeps the method's name."""
+    from crosscheck.cli import main
+
+    rc = main(["crosscheck", "nonlinear-hover", "--method", "scvx", "--intervals", "30",
+               "--json", "--report", str(tmp_path)])  # fmt: skip
+    out = capsys.readouterr().out
+    import json
+
+    (rep,) = json.loads(out)
+    assert rc == 0 and rep["verdict"] == "pass", [c for c in rep["checks"] if not c["verdict"]]
+    assert set(rep["methods"]) == {"collocation", "scvx"}
+    names = {c["name"] for c in rep["checks"] if c["method"] == "scvx"}
+    assert {"costate_equation", "transversality", "cost_gap", "costate_error"} <= names
+    page = (tmp_path / "report.html").read_text()
+    assert "nonlinear-hover: SCP convergence" in page
+
+
+def test_convergence_figure_marks_every_iteration(hover):
+    from crosscheck.scp_plots import scp_convergence_figure
+
+    _, res = hover
+    fig = scp_convergence_figure({"scvx": res}, "hover")
+    cost_axes = fig.axes[0]
+    xs = np.concatenate([ln.get_xdata() for ln in cost_axes.lines[1:3]])
+    assert sorted(xs) == list(range(res.iterations))  # accepted + rejected = all
