@@ -2,9 +2,10 @@
 
 Costates recovered from NLP, SOCP and SCP multipliers (`recover_costate`, `socp_costate`,
 `scp_costate`), the PMP certificate (`certify`), comparisons (`compare_trajectories`,
-`switching_times`), feasibility (`feasibility`) and an independent minimum-of-H check (`minimality`), the problem
-catalogue, and the crosscheck of a catalogue problem (`crosscheck_problem`, the engine of
-``lander crosscheck``). Costate convention: minimisation, ``H = L + p^T f``, ``p = dV/dx``.
+`switching_times`), feasibility (`feasibility`) and an independent minimum-of-H check
+(`minimality`), the problem catalogue, and the crosscheck of a catalogue problem
+(`crosscheck_problem`, the engine of ``lander crosscheck``). Costate convention:
+minimisation, ``H = L + p^T f``, ``p = dV/dx``.
 """
 
 from __future__ import annotations
