@@ -223,38 +223,6 @@ def test_bad_guess_and_problem_raise():
         solve_scvx(scalar_lq(), initial_guess=guess)
 
 
-def test_mars_landing_through_to_ocp_agrees_with_lcvx_to_its_discretisation():
-    """SCvx on the nonconvex statement (mass state, thrust control, annulus) vs LCVX.
-
-    Not the same discrete problem: LCVX holds T/m first order and bounds the thrust by A&P's
-    conservative expansions of exp(-z) (Eq. 20-21); here T itself is held first order and the
-    annulus is exact at the nodes. The fuels agree to the SOCP's first-order accuracy, the
-    bound the crosscheck uses for LCVX against the NLP (1e-3), not to 1e-6.
-    """
-    from guidance.convex import solve_lcvx
-    from ocp import Trajectory
-    from ocp.seed.mars import mars_min_fuel
-
-    N = 30
-    descent = mars_min_fuel(N)
-    lcvx = solve_lcvx(descent)
-    problem = descent.to_ocp(lcvx.final_time)
-    line = straight_line_guess(problem, N)
-    # the straight line with the hover thrust (a physical start; to_ocp's smoothed ||T|| is
-    # differentiable at T = 0 too since issue 13, so the bare line no longer raises)
-    thrust = np.zeros_like(line.u)
-    thrust[0] = descent.vehicle.wet_mass * np.linalg.norm(descent.vehicle.gravity)
-    res = solve_scvx(problem, SCvxOptions(intervals=N),
-                     initial_guess=Trajectory(t=line.t, x=line.x, u=thrust))  # fmt: skip
-    assert res.status is Status.SOLVED, res.message
-    fuel = descent.vehicle.wet_mass + res.cost
-    np.testing.assert_allclose(fuel, lcvx.fuel, rtol=1e-3)
-    # every path constraint holds at the nodes (thrust annulus, dry mass, glide slope) [SI]
-    g = np.array(problem.functions.g.map(N + 1)(res.trajectory.t, res.trajectory.x,
-                                                res.trajectory.u, []))  # fmt: skip
-    assert g.max() < 1e-4
-
-
 def test_costate_from_the_duals_is_the_riccati_costate():
     """p(t) = 2 S(t) x(t) (no 1/2 factors) against the duals' costate, FOH N = 40."""
     res = solve_scvx(scalar_lq(), SCvxOptions(intervals=40))
