@@ -101,7 +101,9 @@ def coarse_scp(problem, result):
     opt = result.options
     if opt.intervals < 4:
         return None
-    coarse = SuccessiveConvexification(problem, replace(opt, intervals=opt.intervals // 2))
+    # from the fine solution: no tf scan (`SCvxOptions.tf_scan`), its local search alone
+    coarse_opt = replace(opt, intervals=opt.intervals // 2, tf_scan=0)
+    coarse = SuccessiveConvexification(problem, coarse_opt)
     out = coarse.solve(result.trajectory)
     _COARSE[result] = out
     return out

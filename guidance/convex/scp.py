@@ -73,6 +73,10 @@ from ocp.trajectory import Trajectory
 __all__ = ["SuccessiveConvexification", "solve_scvx", "solve_ptr", "straight_line_guess"]
 
 
+# Failed fixed-tf solves the tf search steps around before it gives up (and reports the failure).
+_TF_RETRIES = 3
+
+
 @dataclass
 class _Run:
     """The state of one solve: reference, its evaluation, history, last duals."""
@@ -260,8 +264,11 @@ class SuccessiveConvexification:
         X, U, sigma = self._reference(initial_guess)
         X[:, 0] = x0
         sc = self._scaling(X, U, sigma)
-        run = _Run(X=X, U=U, sigma=sigma, x0=x0, sc=sc)
-        self._iterate(run)
+        if self.free and opt.tf_scan:
+            run = self._scan_final_time(X, U, sigma, x0, sc)
+        else:
+            run = _Run(X=X, U=U, sigma=sigma, x0=x0, sc=sc)
+            self._iterate(run)
         if self.free and run.status is Status.SOLVED:
             self._search_final_time(run)
         traj = Trajectory.labelled(
@@ -347,7 +354,7 @@ class SuccessiveConvexification:
                 run.dcost_dtf = self._dcost_dtf(sc) if self.free else None
             trust = new_trust
             if converged:
-                if not accept:
+                if not accept and not run.duals:
                     # a null step from a reference that is already the fixed point (a warm
                     # start at a converged solution): this subproblem, linearised about it,
                     # holds its duals (the costate), which no accepted step has set
@@ -390,6 +397,28 @@ class SuccessiveConvexification:
         y = float(C["final_time_lower"].dual_value) - float(C["final_time_upper"].dual_value)
         return y * sc.cost / sc.sigma
 
+    def _scan_final_time(self, X, U, sigma, x0, sc) -> _Run:
+        """Fixed-tf solves from the guess at its tf and ``tf_scan`` log-spaced final times
+        (`SCvxOptions.tf_scan`); returns the cheapest converged one (else the guess's own),
+        carrying every scan iteration in its history and each solve in ``tf_search``."""
+        lo, hi = self.problem.final_time.bounds
+        grid = np.geomspace(lo, hi, self.options.tf_scan) if self.options.tf_scan > 1 else [lo]
+        history: list = []
+        scans: list = []
+        best = None
+        for tf in [sigma, *grid]:
+            r = _Run(X=X.copy(), U=U.copy(), sigma=float(tf), x0=x0, sc=sc, history=history)
+            self._iterate(r)
+            scans.append((float(tf), r.dcost_dtf, r.ev["cost"], r.status.name))
+            ok = r.status is Status.SOLVED
+            if best is None or (ok and (best.status is not Status.SOLVED
+                                        or r.ev["cost"] < best.ev["cost"])):  # fmt: skip
+                best = r
+            if len(history) >= self.options.max_iterations:
+                break
+        best.tf_search = scans
+        return best
+
     def _search_final_time(self, run: _Run) -> None:
         """Free tf: a safeguarded secant search for dJ*/dtf = 0 over fixed-tf solves.
 
@@ -405,6 +434,7 @@ class SuccessiveConvexification:
         best = (run.X, run.U, run.sigma, run.ev, run.worst, run.duals, run.dcost_dtf)
         bracket = [lo, hi]
         width = max(hi - lo, 1e-12)
+        failures = 0
         for _ in range(60):
             tf, g = pts[-1]
             if g is None or not np.isfinite(g):
@@ -433,9 +463,20 @@ class SuccessiveConvexification:
                 break
             self._iterate(run, tf_new)
             run.tf_search.append((tf_new, run.dcost_dtf, run.ev["cost"], run.status.name))
-            if run.status is not Status.SOLVED:  # keep the failure's status, not its iterate
+            if run.status is not Status.SOLVED:
                 run.X, run.U, run.sigma, run.ev, run.worst, run.duals, run.dcost_dtf = best
-                run.detail = (
+                failures += 1
+                if failures <= _TF_RETRIES:
+                    # a trial tf whose fixed-tf solve fails (a subproblem Clarabel cannot
+                    # solve, a collapsed trust region) is excluded like a point beyond the
+                    # optimum: the bracket shrinks to the best solve's side of it, and the
+                    # secant restarts from the best solve
+                    side = 1 if tf_new > run.sigma else 0
+                    bracket[side] = tf_new
+                    pts = [(run.sigma, run.dcost_dtf)]
+                    run.status = Status.SOLVED
+                    continue
+                run.detail = (  # keep the failure's status, not its iterate
                     f"tf search stopped at tf = {tf_new:.6g} s ({run.detail}); returned: the "
                     f"best converged fixed-tf solve, tf = {run.sigma:.6g} s, not stationary in tf"
                 )

@@ -39,6 +39,7 @@ class _ScpOptions:
     tol_step: float = 1e-6
     feasibility_tol: float = 1e-7
     curvature: str = "lagrangian"
+    tf_scan: int = 0
     clarabel: ClarabelOptions = field(default_factory=ClarabelOptions)
 
     def __post_init__(self) -> None:
@@ -55,6 +56,8 @@ class _ScpOptions:
                     raise ProblemDefinitionError("options.clarabel", "ClarabelOptions", v)
             elif f.name in ("intervals", "rk4_steps", "max_iterations"):
                 _positive(f.name, v, integer=True)
+            elif f.name == "tf_scan":
+                _positive(f.name, v, integer=True, allow_zero=True)
             else:
                 _positive(f.name, v, allow_zero=f.name.startswith("rho"))
         if self.intervals < 2:
@@ -93,6 +96,14 @@ class SCvxOptions(_ScpOptions):
         ... or the scaled step's inf-norm is <= tol_step, and the iterate is feasible.
     feasibility_tol : float
         Largest scaled defect / path / terminal violation of a feasible iterate.
+    tf_scan : int
+        Free final time only: before the local tf search, solve the fixed-tf problem from
+        the initial guess (time-scaled) at the guess's tf and at ``tf_scan`` log-spaced final
+        times across the bounds, and start the search from the cheapest converged one (0:
+        search from the guess's tf alone). J*(tf) need not be unimodal: on the seed's platform
+        landing (M2) dJ*/dtf < 0 at the guess's 6 s, the secant descends towards 9.6 s and
+        beyond, while the optimum is at 1.81 s (J = 1558 against 2172). The iterations of
+        the scan count towards ``max_iterations``.
     curvature : {"lagrangian", "cost"}
         The quadratic term of the model: the PSD part of the Hessian of the Hamiltonian
         ``L + lam^T f`` and of ``yg^T g``, ``phi + yh^T h`` with the previous subproblem's

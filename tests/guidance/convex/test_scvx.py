@@ -235,3 +235,21 @@ def test_costate_from_the_duals_is_the_riccati_costate():
     np.testing.assert_allclose(tr.costate[0], exact, rtol=0, atol=1e-5 * np.abs(exact).max())
     # a sign or scale error of the map fails by O(1)
     assert np.max(np.abs(-tr.costate[0] - exact)) > 1.0
+
+
+def test_landing_platform_free_time_from_a_straight_line_agrees_with_the_direct_methods():
+    """M2 (platform), minimum energy: J*(tf) is not unimodal (dJ*/dtf < 0 at the guess's 6 s,
+    a local descent ends near 9.6 s or beyond at J ~ 2172), so the scan of `tf_scan` starts
+    the local search on the right branch; the optimum is at tf ~ 1.81 s, J ~ 1558.06
+    (Hermite-Simpson from its own default guess finds the same)."""
+    pr = seed.landing_problem("platform", initial_state=HANDOFF)
+    res = solve_scvx(pr, SCvxOptions(intervals=50, tf_scan=6, max_iterations=200))
+    assert res.status is Status.SOLVED, res.message
+    hs = solve_direct(pr, HermiteSimpson(50), initial_guess=res.trajectory)
+    ra = solve_direct(pr, Radau(50), initial_guess=res.trajectory)
+    # measured: 5e-10 (HS) and 1.7e-9 (Radau); the issue's bound is 1e-6
+    np.testing.assert_allclose(res.cost, hs.cost, rtol=1e-6)
+    np.testing.assert_allclose(res.cost, ra.cost, rtol=1e-6)
+    np.testing.assert_allclose(res.final_time, hs.final_time, rtol=1e-4)
+    # the guess's own branch is the worse local optimum: without the scan it is not reached
+    assert min(c for tf, _, c, s in res.stats.extra["tf_search"] if tf > 5) > 1.3 * res.cost
