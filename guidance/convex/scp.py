@@ -175,6 +175,11 @@ class SuccessiveConvexification:
             n_h=self.disc.n_h, free=self.free, hold=options.hold, lower=problem.control_lower,
             upper=problem.control_upper, algorithm=self.algorithm, lam=options.penalty,
         )  # fmt: skip
+        st, ctl, prm = problem.state, problem.control, problem.parameters
+        self._gx = ca.Function("scp_gx", [problem.time, st, ctl, prm],
+                               [ca.jacobian(problem.path_constraints, st)])  # fmt: skip
+        self._hx = ca.Function("scp_hx", [problem.time, st, prm],
+                               [ca.jacobian(problem.terminal_expression, st)])  # fmt: skip
         self.build_time = time.perf_counter() - t0
 
     # -- setup -----------------------------------------------------------------------------
@@ -201,7 +206,10 @@ class SuccessiveConvexification:
         pr = self.problem
 
         def unit(v):
-            return np.where(v > 0, v, 1.0)
+            # a range at rounding level (a warm start whose symmetric states are 1e-20, not 0)
+            # is no scale: it would make the unit 1e-20 and the dual costate p = s_J y~ / Dx
+            # 1e13 in those states; such rows get the unit 1, as an exactly zero range does
+            return np.where(v > 1e-9 * max(float(np.max(v, initial=0.0)), 1.0), v, 1.0)
 
         # State units: the larger of the guess's range and that of the guess's controls flown
         # from x0 (capped at 10 max(line, 1), as an unstable flow may diverge); the straight
@@ -511,12 +519,25 @@ class SuccessiveConvexification:
         CVXPY's Lagrangian term of the terminal row is ``yh~^T (h / s_h + ... - nu_h)``, so in
         the physical Lagrangian ``J + y^T (F - x_+) + nu^T h`` (`ScpResult`) ``nu = s_J yh~ /
         s_h``; stationarity in x_N, ``dphi/dx - y_{N-1} + (dh/dx)^T nu = 0``, is then the
-        transversality condition with ``p(tf) = y_{N-1}``. Empty without a terminal set.
+        transversality condition with ``p(tf) = y_{N-1}`` (plus ``Gx_N^T yg_N`` of a path
+        constraint active at tf, folded into nu). Empty without a terminal set.
         """
         d = run.duals.get("terminal")
         if d is None or not self.disc.n_h:
             return np.zeros(0)
         nu = run.sc.cost * np.asarray(d, dtype=float).ravel() / run.sc.h
+        if self.disc.n_g and "path" in run.duals:
+            # a path constraint active at tf (the ground at touchdown) adds Gx_N^T yg_N to
+            # the stationarity in x_N; where it duplicates a terminal row, the split between
+            # the two multipliers is arbitrary: fold it into nu (least squares), as the
+            # direct methods' `crosscheck.recover_costate` does
+            pr, tf = self.problem, float(run.sigma)
+            yg = run.sc.cost * np.asarray(run.duals["path"])[:, -1] / run.sc.g
+            args = (tf, run.X[:, -1], run.U[:, -1], pr.parameter_values)
+            push = np.array(self._gx(*args)).T @ yg
+            if np.any(push):
+                Hx = np.array(self._hx(tf, run.X[:, -1], pr.parameter_values))
+                nu = np.linalg.lstsq(Hx.T, Hx.T @ nu + push, rcond=None)[0]
         return nu if np.all(np.isfinite(nu)) else np.zeros(0)
 
     def _accuracy(self, run: _Run) -> Accuracy:

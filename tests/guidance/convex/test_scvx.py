@@ -165,6 +165,7 @@ def test_landing_flat_free_time_agrees_with_the_direct_methods():
     lo, hi = pr.final_time.bounds
     assert lo <= res.final_time <= hi
     assert res.cost <= min(c for _, _, c, _ in res.stats.extra["tf_search"]) + 1e-9
+    _assert_certified(pr, res)
 
 
 # -- statuses and failure paths ---------------------------------------------------------
@@ -253,3 +254,14 @@ def test_landing_platform_free_time_from_a_straight_line_agrees_with_the_direct_
     np.testing.assert_allclose(res.final_time, hs.final_time, rtol=1e-4)
     # the guess's own branch is the worse local optimum: without the scan it is not reached
     assert min(c for tf, _, c, s in res.stats.extra["tf_search"] if tf > 5) > 1.3 * res.cost
+    _assert_certified(pr, res)
+
+
+def _assert_certified(problem, res):
+    """The PMP certificate of the SCvx solution (dual costate, nu), tolerances measured by
+    SCvx on N/2 intervals, passes."""
+    from crosscheck import certify
+    from crosscheck.certificate import Verdict
+
+    cert = certify(problem, res)
+    assert cert.verdict is Verdict.PASS, [c.as_dict() for c in cert.checks if not c.passed]
