@@ -57,11 +57,18 @@ DIRECT_METHODS: dict[str, Callable[[int], object]] = {
 DEFAULT_DIRECT = ("hermite-simpson", "radau")
 
 
+SCP_TF_SCAN = 6
+SCP_MAX_ITERATIONS = 200
+
+
 def _scp_options(algorithm: str) -> Callable[[int], object]:
     def options(n: int):
         from guidance.convex import PTROptions, SCvxOptions  # CVXPY only when asked for
 
-        return (SCvxOptions if algorithm == "scvx" else PTROptions)(intervals=n)
+        # a free final time is scanned across its bounds first (`SCvxOptions.tf_scan`: J*(tf)
+        # has two branches on the platform landing); the scan's solves count as iterations
+        cls = SCvxOptions if algorithm == "scvx" else PTROptions
+        return cls(intervals=n, tf_scan=SCP_TF_SCAN, max_iterations=SCP_MAX_ITERATIONS)
 
     return options
 

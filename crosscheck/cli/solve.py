@@ -155,18 +155,20 @@ def _lcvx(problem, args):
 def _scp(algorithm: str) -> Callable:
     """SCvx or PTR (`guidance.convex.SuccessiveConvexification`, FOH) on ``--intervals``.
 
-    Started from the straight line (`guidance.convex.straight_line_guess`); a convex landing
-    problem goes through `to_ocp` at LCVX's tf, started from the LCVX trajectory, as the
-    transcriptions do. ``--max-iter`` bounds the subproblems.
+    Started from the straight line (`guidance.convex.straight_line_guess`), a free final time
+    scanned first as in ``lander crosscheck`` (`crosscheck.runner.SCP_TF_SCAN`); a convex
+    landing problem goes through `to_ocp` at LCVX's tf, started from the LCVX trajectory, as
+    the transcriptions do. ``--max-iter`` bounds the subproblems (default 200).
     """
 
     def solve(problem, args):
+        from crosscheck.runner import SCP_MAX_ITERATIONS, SCP_TF_SCAN
         from guidance.convex import PTROptions, SCvxOptions, SuccessiveConvexification
         from ocp.landing import PoweredDescentProblem
 
-        limit = {} if args.max_iter is None else {"max_iterations": args.max_iter}
+        limit = SCP_MAX_ITERATIONS if args.max_iter is None else args.max_iter
         options = (SCvxOptions if algorithm == "scvx" else PTROptions)(
-            intervals=_intervals(args), **limit
+            intervals=_intervals(args), max_iterations=limit, tf_scan=SCP_TF_SCAN
         )
         guess = None
         if isinstance(problem, PoweredDescentProblem):
