@@ -260,8 +260,7 @@ def test_landing_platform_free_time_from_a_straight_line_agrees_with_the_direct_
 def _assert_certified(problem, res):
     """The PMP certificate of the SCvx solution (dual costate, nu), tolerances measured by
     SCvx on N/2 intervals, passes."""
-    from crosscheck import certify
-    from crosscheck.certificate import Verdict
+    from crosscheck.certificate import Verdict, certify
 
     cert = certify(problem, res)
     assert cert.verdict is Verdict.PASS, [c.as_dict() for c in cert.checks if not c.passed]
