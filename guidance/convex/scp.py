@@ -63,6 +63,7 @@ from guidance.convex._scp_discretize import Discretization
 from guidance.convex._scp_subproblem import Subproblem
 from guidance.convex._status import status_from_cvxpy
 from guidance.convex.scp_result import PTROptions, ScpIteration, ScpResult, SCvxOptions
+from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem, TargetState
 from ocp.result import SolveResult, SolverStats
@@ -70,6 +71,10 @@ from ocp.status import Status
 from ocp.trajectory import Trajectory
 
 __all__ = ["SuccessiveConvexification", "solve_scvx", "solve_ptr", "straight_line_guess"]
+
+
+# Failed fixed-tf solves the tf search steps around before it gives up (and reports the failure).
+_TF_RETRIES = 3
 
 
 @dataclass
@@ -170,6 +175,11 @@ class SuccessiveConvexification:
             n_h=self.disc.n_h, free=self.free, hold=options.hold, lower=problem.control_lower,
             upper=problem.control_upper, algorithm=self.algorithm, lam=options.penalty,
         )  # fmt: skip
+        st, ctl, prm = problem.state, problem.control, problem.parameters
+        self._gx = ca.Function("scp_gx", [problem.time, st, ctl, prm],
+                               [ca.jacobian(problem.path_constraints, st)])  # fmt: skip
+        self._hx = ca.Function("scp_hx", [problem.time, st, prm],
+                               [ca.jacobian(problem.terminal_expression, st)])  # fmt: skip
         self.build_time = time.perf_counter() - t0
 
     # -- setup -----------------------------------------------------------------------------
@@ -196,7 +206,10 @@ class SuccessiveConvexification:
         pr = self.problem
 
         def unit(v):
-            return np.where(v > 0, v, 1.0)
+            # a range at rounding level (a warm start whose symmetric states are 1e-20, not 0)
+            # is no scale: it would make the unit 1e-20 and the dual costate p = s_J y~ / Dx
+            # 1e13 in those states; such rows get the unit 1, as an exactly zero range does
+            return np.where(v > 1e-9 * max(float(np.max(v, initial=0.0)), 1.0), v, 1.0)
 
         # State units: the larger of the guess's range and that of the guess's controls flown
         # from x0 (capped at 10 max(line, 1), as an unstable flow may diverge); the straight
@@ -259,13 +272,17 @@ class SuccessiveConvexification:
         X, U, sigma = self._reference(initial_guess)
         X[:, 0] = x0
         sc = self._scaling(X, U, sigma)
-        run = _Run(X=X, U=U, sigma=sigma, x0=x0, sc=sc)
-        self._iterate(run)
+        if self.free and opt.tf_scan:
+            run = self._scan_final_time(X, U, sigma, x0, sc)
+        else:
+            run = _Run(X=X, U=U, sigma=sigma, x0=x0, sc=sc)
+            self._iterate(run)
         if self.free and run.status is Status.SOLVED:
             self._search_final_time(run)
         traj = Trajectory.labelled(
             pr, t=run.sigma * disc.s, x=run.X, u=run.U, costate=self._costate(run)
         )
+        nu = self._nu(run)
         solver_time = float(sum(it.solver_time for it in run.history))
         stats = SolverStats(
             backend="clarabel", raw_status=run.status.name, iterations=len(run.history),
@@ -277,7 +294,8 @@ class SuccessiveConvexification:
             problem_name=pr.name, method=self.algorithm, status=run.status, trajectory=traj,
             cost=run.ev["cost"], stats=stats, detail=run.detail, final_time=float(run.sigma),
             history=tuple(run.history), defect=run.worst, algorithm=self.algorithm,
-            options=opt, duals=run.duals, dcost_dtf=run.dcost_dtf,
+            options=opt, duals=run.duals, dcost_dtf=run.dcost_dtf, nu=nu,
+            accuracy=self._accuracy(run),
         )  # fmt: skip
 
     def _iterate(self, run: _Run, tf: float | None = None) -> None:
@@ -344,6 +362,12 @@ class SuccessiveConvexification:
                 run.dcost_dtf = self._dcost_dtf(sc) if self.free else None
             trust = new_trust
             if converged:
+                if not accept and not run.duals:
+                    # a null step from a reference that is already the fixed point (a warm
+                    # start at a converged solution): this subproblem, linearised about it,
+                    # holds its duals (the costate), which no accepted step has set
+                    run.duals = self._duals()
+                    run.dcost_dtf = self._dcost_dtf(sc) if self.free else None
                 if worst <= opt.feasibility_tol:
                     run.status = Status.SOLVED
                     run.detail = f"converged in {k + 1} iterations"
@@ -381,6 +405,28 @@ class SuccessiveConvexification:
         y = float(C["final_time_lower"].dual_value) - float(C["final_time_upper"].dual_value)
         return y * sc.cost / sc.sigma
 
+    def _scan_final_time(self, X, U, sigma, x0, sc) -> _Run:
+        """Fixed-tf solves from the guess at its tf and ``tf_scan`` log-spaced final times
+        (`SCvxOptions.tf_scan`); returns the cheapest converged one (else the guess's own),
+        carrying every scan iteration in its history and each solve in ``tf_search``."""
+        lo, hi = self.problem.final_time.bounds
+        grid = np.geomspace(lo, hi, self.options.tf_scan) if self.options.tf_scan > 1 else [lo]
+        history: list = []
+        scans: list = []
+        best = None
+        for tf in [sigma, *grid]:
+            r = _Run(X=X.copy(), U=U.copy(), sigma=float(tf), x0=x0, sc=sc, history=history)
+            self._iterate(r)
+            scans.append((float(tf), r.dcost_dtf, r.ev["cost"], r.status.name))
+            ok = r.status is Status.SOLVED
+            if best is None or (ok and (best.status is not Status.SOLVED
+                                        or r.ev["cost"] < best.ev["cost"])):  # fmt: skip
+                best = r
+            if len(history) >= self.options.max_iterations:
+                break
+        best.tf_search = scans
+        return best
+
     def _search_final_time(self, run: _Run) -> None:
         """Free tf: a safeguarded secant search for dJ*/dtf = 0 over fixed-tf solves.
 
@@ -396,6 +442,7 @@ class SuccessiveConvexification:
         best = (run.X, run.U, run.sigma, run.ev, run.worst, run.duals, run.dcost_dtf)
         bracket = [lo, hi]
         width = max(hi - lo, 1e-12)
+        failures = 0
         for _ in range(60):
             tf, g = pts[-1]
             if g is None or not np.isfinite(g):
@@ -424,9 +471,20 @@ class SuccessiveConvexification:
                 break
             self._iterate(run, tf_new)
             run.tf_search.append((tf_new, run.dcost_dtf, run.ev["cost"], run.status.name))
-            if run.status is not Status.SOLVED:  # keep the failure's status, not its iterate
+            if run.status is not Status.SOLVED:
                 run.X, run.U, run.sigma, run.ev, run.worst, run.duals, run.dcost_dtf = best
-                run.detail = (
+                failures += 1
+                if failures <= _TF_RETRIES:
+                    # a trial tf whose fixed-tf solve fails (a subproblem Clarabel cannot
+                    # solve, a collapsed trust region) is excluded like a point beyond the
+                    # optimum: the bracket shrinks to the best solve's side of it, and the
+                    # secant restarts from the best solve
+                    side = 1 if tf_new > run.sigma else 0
+                    bracket[side] = tf_new
+                    pts = [(run.sigma, run.dcost_dtf)]
+                    run.status = Status.SOLVED
+                    continue
+                run.detail = (  # keep the failure's status, not its iterate
                     f"tf search stopped at tf = {tf_new:.6g} s ({run.detail}); returned: the "
                     f"best converged fixed-tf solve, tf = {run.sigma:.6g} s, not stationary in tf"
                 )
@@ -454,6 +512,53 @@ class SuccessiveConvexification:
         p0 = -run.sc.cost * np.asarray(d["initial"]).ravel() / run.sc.x
         out = np.column_stack([p0, y])
         return out if np.all(np.isfinite(out)) else None
+
+    def _nu(self, run: _Run) -> np.ndarray:
+        """Terminal multipliers nu (n_h,) in ``p(tf) = dphi/dx + (dh/dx)^T nu``.
+
+        CVXPY's Lagrangian term of the terminal row is ``yh~^T (h / s_h + ... - nu_h)``, so in
+        the physical Lagrangian ``J + y^T (F - x_+) + nu^T h`` (`ScpResult`) ``nu = s_J yh~ /
+        s_h``; stationarity in x_N, ``dphi/dx - y_{N-1} + (dh/dx)^T nu = 0``, is then the
+        transversality condition with ``p(tf) = y_{N-1}`` (plus ``Gx_N^T yg_N`` of a path
+        constraint active at tf, folded into nu). Empty without a terminal set.
+        """
+        d = run.duals.get("terminal")
+        if d is None or not self.disc.n_h:
+            return np.zeros(0)
+        nu = run.sc.cost * np.asarray(d, dtype=float).ravel() / run.sc.h
+        if self.disc.n_g and "path" in run.duals:
+            # a path constraint active at tf (the ground at touchdown) adds Gx_N^T yg_N to
+            # the stationarity in x_N; where it duplicates a terminal row, the split between
+            # the two multipliers is arbitrary: fold it into nu (least squares), as the
+            # direct methods' `crosscheck.recover_costate` does
+            pr, tf = self.problem, float(run.sigma)
+            yg = run.sc.cost * np.asarray(run.duals["path"])[:, -1] / run.sc.g
+            args = (tf, run.X[:, -1], run.U[:, -1], pr.parameter_values)
+            push = np.array(self._gx(*args)).T @ yg
+            if np.any(push):
+                Hx = np.array(self._hx(tf, run.X[:, -1], pr.parameter_values))
+                nu = np.linalg.lstsq(Hx.T, Hx.T @ nu + push, rcond=None)[0]
+        return nu if np.all(np.isfinite(nu)) else np.zeros(0)
+
+    def _accuracy(self, run: _Run) -> Accuracy:
+        """What the returned iterate means (`ocp.Accuracy`).
+
+        Orders: an FOH control is piecewise linear, so it approximates a smooth optimal
+        control to O(h^2) and the states, the dual costate and the controls at the nodes are
+        second order (the cost, stationary in the control, is fourth: the measured rate of
+        `test_scvx`; superconvergence of the costate, measured 3.8 on the scalar LQ, is not
+        claimed); ZOH is piecewise constant, first order. Solver tolerance: the largest of
+        Clarabel's gap and feasibility tolerances and the iterate's measured scaled violation
+        of the nonlinear constraints (its distance from the discrete problem's feasible set).
+        """
+        q = 2.0 if self.options.hold == "foh" else 1.0
+        cl = self.options.clarabel
+        violation = run.worst if np.isfinite(run.worst) else 1.0
+        return Accuracy(
+            method=self.algorithm, state_order=q, costate_order=q, control_order=q,
+            step=float(run.sigma) / self.options.intervals,
+            solver_tolerance=float(max(cl.tol_gap_rel, cl.tol_feas, violation)),
+        )  # fmt: skip
 
     def _duals(self) -> dict:
         return {

@@ -39,6 +39,7 @@ class _ScpOptions:
     tol_step: float = 1e-6
     feasibility_tol: float = 1e-7
     curvature: str = "lagrangian"
+    tf_scan: int = 0
     clarabel: ClarabelOptions = field(default_factory=ClarabelOptions)
 
     def __post_init__(self) -> None:
@@ -55,6 +56,8 @@ class _ScpOptions:
                     raise ProblemDefinitionError("options.clarabel", "ClarabelOptions", v)
             elif f.name in ("intervals", "rk4_steps", "max_iterations"):
                 _positive(f.name, v, integer=True)
+            elif f.name == "tf_scan":
+                _positive(f.name, v, integer=True, allow_zero=True)
             else:
                 _positive(f.name, v, allow_zero=f.name.startswith("rho"))
         if self.intervals < 2:
@@ -93,6 +96,14 @@ class SCvxOptions(_ScpOptions):
         ... or the scaled step's inf-norm is <= tol_step, and the iterate is feasible.
     feasibility_tol : float
         Largest scaled defect / path / terminal violation of a feasible iterate.
+    tf_scan : int
+        Free final time only: before the local tf search, solve the fixed-tf problem from
+        the initial guess (time-scaled) at the guess's tf and at ``tf_scan`` log-spaced final
+        times across the bounds, and start the search from the cheapest converged one (0:
+        search from the guess's tf alone). J*(tf) need not be unimodal: on the seed's platform
+        landing (M2) dJ*/dtf < 0 at the guess's 6 s, the secant descends towards 9.6 s and
+        beyond, while the optimum is at 1.81 s (J = 1558 against 2172). The iterations of
+        the scan count towards ``max_iterations``.
     curvature : {"lagrangian", "cost"}
         The quadratic term of the model: the PSD part of the Hessian of the Hamiltonian
         ``L + lam^T f`` and of ``yg^T g``, ``phi + yh^T h`` with the previous subproblem's
@@ -198,6 +209,14 @@ class ScpResult(SolveResult):
     options : SCvxOptions or PTROptions
     duals : dict of str -> ndarray
         Multipliers of the last accepted subproblem (CVXPY convention, scaled problem).
+    nu : ndarray, shape (n_h,)
+        Terminal-manifold multipliers from the terminal row's dual, in the library's
+        ``p(tf) = dphi/dx + (dh/dx)^T nu`` (a `TargetState` is ``h = x_i - value_i``); empty
+        without a terminal set. Derivation: `SuccessiveConvexification._nu`.
+    accuracy : ocp.Accuracy
+        Orders (FOH 2, ZOH 1), step tf / N, and the solver tolerance (Clarabel's tolerances
+        and the iterate's measured violation); read by `crosscheck.certify` and
+        `crosscheck.compare`, which measure the error by the same solve on N/2 intervals.
     dcost_dtf : float or None
         Free tf: dJ*/dtf of the discrete problem at the returned tf (envelope theorem; ~0 at
         an interior optimum) [cost units / s]; ``stats.extra["tf_search"]`` lists the
@@ -211,6 +230,7 @@ class ScpResult(SolveResult):
     options: object = None
     duals: dict = field(default_factory=dict)
     dcost_dtf: float | None = None
+    nu: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def iterations(self) -> int:

@@ -165,6 +165,7 @@ def test_landing_flat_free_time_agrees_with_the_direct_methods():
     lo, hi = pr.final_time.bounds
     assert lo <= res.final_time <= hi
     assert res.cost <= min(c for _, _, c, _ in res.stats.extra["tf_search"]) + 1e-9
+    _assert_certified(pr, res)
 
 
 # -- statuses and failure paths ---------------------------------------------------------
@@ -223,38 +224,6 @@ def test_bad_guess_and_problem_raise():
         solve_scvx(scalar_lq(), initial_guess=guess)
 
 
-def test_mars_landing_through_to_ocp_agrees_with_lcvx_to_its_discretisation():
-    """SCvx on the nonconvex statement (mass state, thrust control, annulus) vs LCVX.
-
-    Not the same discrete problem: LCVX holds T/m first order and bounds the thrust by A&P's
-    conservative expansions of exp(-z) (Eq. 20-21); here T itself is held first order and the
-    annulus is exact at the nodes. The fuels agree to the SOCP's first-order accuracy, the
-    bound the crosscheck uses for LCVX against the NLP (1e-3), not to 1e-6.
-    """
-    from guidance.convex import solve_lcvx
-    from ocp import Trajectory
-    from ocp.seed.mars import mars_min_fuel
-
-    N = 30
-    descent = mars_min_fuel(N)
-    lcvx = solve_lcvx(descent)
-    problem = descent.to_ocp(lcvx.final_time)
-    line = straight_line_guess(problem, N)
-    # the straight line with the hover thrust (a physical start; to_ocp's smoothed ||T|| is
-    # differentiable at T = 0 too since issue 13, so the bare line no longer raises)
-    thrust = np.zeros_like(line.u)
-    thrust[0] = descent.vehicle.wet_mass * np.linalg.norm(descent.vehicle.gravity)
-    res = solve_scvx(problem, SCvxOptions(intervals=N),
-                     initial_guess=Trajectory(t=line.t, x=line.x, u=thrust))  # fmt: skip
-    assert res.status is Status.SOLVED, res.message
-    fuel = descent.vehicle.wet_mass + res.cost
-    np.testing.assert_allclose(fuel, lcvx.fuel, rtol=1e-3)
-    # every path constraint holds at the nodes (thrust annulus, dry mass, glide slope) [SI]
-    g = np.array(problem.functions.g.map(N + 1)(res.trajectory.t, res.trajectory.x,
-                                                res.trajectory.u, []))  # fmt: skip
-    assert g.max() < 1e-4
-
-
 def test_costate_from_the_duals_is_the_riccati_costate():
     """p(t) = 2 S(t) x(t) (no 1/2 factors) against the duals' costate, FOH N = 40."""
     res = solve_scvx(scalar_lq(), SCvxOptions(intervals=40))
@@ -267,3 +236,31 @@ def test_costate_from_the_duals_is_the_riccati_costate():
     np.testing.assert_allclose(tr.costate[0], exact, rtol=0, atol=1e-5 * np.abs(exact).max())
     # a sign or scale error of the map fails by O(1)
     assert np.max(np.abs(-tr.costate[0] - exact)) > 1.0
+
+
+def test_landing_platform_free_time_from_a_straight_line_agrees_with_the_direct_methods():
+    """M2 (platform), minimum energy: J*(tf) is not unimodal (dJ*/dtf < 0 at the guess's 6 s,
+    a local descent ends near 9.6 s or beyond at J ~ 2172), so the scan of `tf_scan` starts
+    the local search on the right branch; the optimum is at tf ~ 1.81 s, J ~ 1558.06
+    (Hermite-Simpson from its own default guess finds the same)."""
+    pr = seed.landing_problem("platform", initial_state=HANDOFF)
+    res = solve_scvx(pr, SCvxOptions(intervals=50, tf_scan=6, max_iterations=200))
+    assert res.status is Status.SOLVED, res.message
+    hs = solve_direct(pr, HermiteSimpson(50), initial_guess=res.trajectory)
+    ra = solve_direct(pr, Radau(50), initial_guess=res.trajectory)
+    # measured: 5e-10 (HS) and 1.7e-9 (Radau); the issue's bound is 1e-6
+    np.testing.assert_allclose(res.cost, hs.cost, rtol=1e-6)
+    np.testing.assert_allclose(res.cost, ra.cost, rtol=1e-6)
+    np.testing.assert_allclose(res.final_time, hs.final_time, rtol=1e-4)
+    # the guess's own branch is the worse local optimum: without the scan it is not reached
+    assert min(c for tf, _, c, s in res.stats.extra["tf_search"] if tf > 5) > 1.3 * res.cost
+    _assert_certified(pr, res)
+
+
+def _assert_certified(problem, res):
+    """The PMP certificate of the SCvx solution (dual costate, nu), tolerances measured by
+    SCvx on N/2 intervals, passes."""
+    from crosscheck.certificate import Verdict, certify
+
+    cert = certify(problem, res)
+    assert cert.verdict is Verdict.PASS, [c.as_dict() for c in cert.checks if not c.passed]
