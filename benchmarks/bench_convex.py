@@ -10,9 +10,13 @@ reports inside the re-solve flattered: it exceeds a fresh solve of the same data
 47 ms at N = 100.) ``scratch_ratio`` is the wall time of `solve_lcvx` on a new problem over
 the same floor.
 
-``convex-build-growth``: the DPP build (CVXPY canonicalisation of the fuel SOCP, the first
-``get_problem_data``) at N = 800 intervals divided by the same at N = 100. Linear growth gives
-8; target at most 10.
+``convex-build-growth``: the whole build (`ConvexLandingGuidance` with its CasADi
+discretization and tf-derivative, then the DPP canonicalisation of the fuel SOCP, the first
+``get_problem_data``) at N = 800 intervals divided by the same at N = 100, after one warm-up
+pair (imports and first-call caches out of the timing). Linear growth gives at most 8 (less
+where a fixed cost remains); target at most 10. Before issue 12's second session it was
+N^1.9: CVXPY's SOC row formatting on the parametrised tensor (``_clarabel``) and an SX graph
+of the whole Lagrangian for the tf-derivative.
 
 ``convex-tf-search-solves``: the number of SOCPs the tf search solves to locate the optimal tf
 to 0.01 s (secant iteration on the envelope-theorem derivative from the duals).
@@ -74,11 +78,12 @@ def _resolve_overhead() -> Benchmark:
 def _fresh_clarabel(socp, options) -> tuple[float, float]:
     """Wall time [s] of a fresh Clarabel solve of ``socp``'s conic data, and its objective."""
     import clarabel
-    import cvxpy as cp
     import scipy.sparse as sp
     from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import dims_to_solver_cones
 
-    data, _, _ = socp.problem.get_problem_data(cp.CLARABEL)
+    from guidance.convex._clarabel import SOLVER
+
+    data, _, _ = socp.problem.get_problem_data(SOLVER)  # the re-solve's own cached chain
     q, A, b = data["c"], data["A"], data["b"]
     P = sp.triu(data["P"]).tocsc() if "P" in data else sp.csc_matrix((q.size, q.size))
     cones = dims_to_solver_cones(data["dims"])
@@ -114,7 +119,7 @@ def _build_growth() -> Benchmark:
         small, large = build(100), build(800)
         return {"ratio": large / small, "subject_s": large, "baseline_s": small}
 
-    return Benchmark(target="<= 10", measure=measure, repeats=1, warmup=0)
+    return Benchmark(target="<= 10", measure=measure, repeats=3, warmup=1)
 
 
 BENCHMARKS = {

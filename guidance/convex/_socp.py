@@ -22,6 +22,7 @@ from dataclasses import dataclass, field, fields
 import cvxpy as cp
 import numpy as np
 
+from guidance.convex._clarabel import SOLVER
 from ocp.errors import ProblemDefinitionError
 from ocp.limits import check_time_limit
 from ocp.models.point_mass import IZ3
@@ -176,6 +177,6 @@ class _Socp:
         # Canonicalise now (with placeholder values) so that the first solve is a re-solve.
         for p in P.values():
             p.value = np.zeros(p.shape) if p.shape else 0.0
-        self.problem.get_problem_data(cp.CLARABEL)
+        self.problem.get_problem_data(SOLVER)
         self.tf: float | None = None  # the tf whose coefficients the Parameters hold
         self.build_time = time.perf_counter() - t0

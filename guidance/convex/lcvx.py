@@ -37,6 +37,7 @@ import casadi as ca
 import cvxpy as cp
 import numpy as np
 
+from guidance.convex._clarabel import SOLVER
 from guidance.convex._discretize import (
     PARAM_NAMES,
     Scaling,
@@ -112,24 +113,30 @@ class ConvexLandingGuidance:
         if problem.final_time is not None:
             hi = max(hi, problem.final_time)
         self._tf_max = 4.0 * hi
-        self._disc, tf_sym = discretization_function(problem, self.scaling, hold, self._tf_max)
-        self._dLdtf = self._lagrangian_derivative(tf_sym)
+        self._disc, _ = discretization_function(problem, self.scaling, hold, self._tf_max)
+        self._dLdtf = self._lagrangian_derivative()
         self._socps: dict[str, _Socp] = {}
         # every SOCP solved by the current `solve` call, in order (LcvxResult.stats.extra)
         self._trace: list[dict] = []
         self.build_time = time.perf_counter() - t0
 
     # -- construction helpers -------------------------------------------------------------
-    def _lagrangian_derivative(self, tf: ca.SX) -> ca.Function:
+    def _lagrangian_derivative(self) -> ca.Function:
         """``dL/dtf`` of the tf-dependent constraint terms, by AD (the envelope theorem:
-        ``dJ*/dtf = dL/dtf`` at a primal-dual optimum, with ``L = J + sum y (lhs - rhs)``)."""
+        ``dJ*/dtf = dL/dtf`` at a primal-dual optimum, with ``L = J + sum y (lhs - rhs)``).
+
+        Written with matrix (MX) symbols around one call of the discretization function, so
+        the graph has a fixed number of nodes whatever N and AD differentiates the call
+        through the discretization's own forward derivative: the build is linear in N (an
+        SX graph of the whole Lagrangian took 1.4 s to build at N = 800, 0.1 s at N = 100).
+        """
         N, n_w = self.problem.intervals, self.n_w
-        z_init = ca.SX.sym("z_init")
+        tf, z_init = ca.MX.sym("tf"), ca.MX.sym("z_init")
         th = dict(zip(PARAM_NAMES, self._disc(tf, z_init)))
-        X, W = ca.SX.sym("X", 7, N + 1), ca.SX.sym("W", 4, n_w)
-        Yd = ca.SX.sym("Yd", 7, N)
-        Ylo, Yhi = ca.SX.sym("Ylo", n_w), ca.SX.sym("Yhi", n_w)
-        Yzl, Yzh = ca.SX.sym("Yzl", N + 1), ca.SX.sym("Yzh", N + 1)
+        X, W = ca.MX.sym("X", 7, N + 1), ca.MX.sym("W", 4, n_w)
+        Yd = ca.MX.sym("Yd", 7, N)
+        Ylo, Yhi = ca.MX.sym("Ylo", n_w), ca.MX.sym("Yhi", n_w)
+        Yzl, Yzh = ca.MX.sym("Yzl", N + 1), ca.MX.sym("Yzh", N + 1)
         ones = ca.DM.ones(1, N)
         rhs = ca.mtimes(th["Phi"], X[:, :N]) + ca.mtimes(th["cd"], ones)
         if self.hold == "zoh":
@@ -148,10 +155,7 @@ class ConvexLandingGuidance:
             + ca.dot(Yzh, z - th["zhi"])
         )
         return ca.Function(
-            "dLdtf",
-            [tf, z_init, X, W, Yd, Ylo, Yhi, Yzl, Yzh],
-            [ca.jacobian(L, tf)],
-            {"cse": True},
+            "dLdtf", [tf, z_init, X, W, Yd, Ylo, Yhi, Yzl, Yzh], [ca.jacobian(L, tf)]
         )
 
     def _socp(self, mode: str) -> _Socp:
@@ -191,7 +195,7 @@ class ConvexLandingGuidance:
             with warnings.catch_warnings():
                 # "Solution may be inaccurate": the status (SOLVED_INACCURATE) says so.
                 warnings.simplefilter("ignore", UserWarning)
-                socp.problem.solve(solver=cp.CLARABEL, warm_start=True, **self.options.as_kwargs())
+                socp.problem.solve(solver=SOLVER, warm_start=True, **self.options.as_kwargs())
             raw = socp.problem.status
         except cp.error.SolverError:
             raw = SOLVER_ERROR
