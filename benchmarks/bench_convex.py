@@ -104,8 +104,9 @@ def _tf_search_solves() -> Benchmark:
         search = guidance.search_tf(tol=0.01)
         return {"ratio": float(search.solves), "tf": search.tf, "last_step_s": search.step}
 
-    # issue 12's target; 9 today (the default first tf, 40 % into the bracket, and the second
-    # step both land outside the landing window, where only the derivative's sign is usable)
+    # issue 12's target; 9 before its second session (the default first tf, 40 % into the
+    # bracket, and a fixed 10 % second step both landed outside the landing window); the
+    # Newton step on the elastic penalty now lands inside from the first one
     return Benchmark(target="<= 8", measure=measure, repeats=3)
 
 

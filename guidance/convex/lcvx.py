@@ -257,13 +257,17 @@ class ConvexLandingGuidance:
         tf is within ``tol`` of the minimiser of a unimodal objective). An infeasible elastic
         SOCP can only come from the mass bounds (too long a burn) or the path cones; it shrinks
         the bracket from above. ``guess`` [s] is the first tf tried (default 40 % into the
-        bracket).
+        bracket). From a solve outside the landing window (the target missed, the propellant
+        spent) the derivative is the exact penalty's, so the next tf is a Newton step on
+        ``penalty(tf) = 0`` (times `_EDGE_OVERSHOOT`), which lands inside the window rather
+        than across it (mars-min-fuel, N = 100: 7 solves, 9 with the fixed 10 % step before).
         """
         x0, q = self._state_and_target(x0, q)
         lo, hi = self.problem.bracket
         if guess is not None and not np.isfinite(guess):
             raise ProblemDefinitionError("guess", "a finite time [s]", guess)
         evals: list[TfEvaluation] = []
+        penalty: list[float | None] = []
         a, b = lo, hi
         pts: list[tuple[float, float]] = []  # (tf, derivative) of feasible solves
 
@@ -274,6 +278,8 @@ class ConvexLandingGuidance:
                 rN, vN = o.X[0:3, -1] * self.scaling.L, o.X[3:6, -1] * self.scaling.V
                 miss = float(np.linalg.norm(rN - q) + np.linalg.norm(vN))
             evals.append(TfEvaluation(t, o.value, o.derivative, miss, o.status, o.solver_time))
+            # the penalty part of the elastic objective J~ = -z~_N + penalty
+            penalty.append(None if o.X is None else float(o.value + o.X[IZ3.z, -1]))
             return o
 
         # A step inside the landing window (no terminal miss) has a smooth derivative; one
@@ -302,7 +308,9 @@ class ConvexLandingGuidance:
                     if last_side == "b" and da is not None:
                         da *= 0.5
                 last_side = side
-            margin = 1e-3 * (b - a)
+            # Keeps a step off a bracket end; bounded by tol so a wide, one-sided bracket does
+            # not turn a good secant step next to its known end into a bisection.
+            margin = min(1e-3 * (b - a), 0.25 * tol)
             cand = None
             if len(inside) >= 2:
                 (t1, d1), (t2, d2) = inside[-2], inside[-1]
@@ -316,6 +324,11 @@ class ConvexLandingGuidance:
             elif pts:
                 t1, d1 = pts[-1]
                 cand = t1 - np.sign(d1) * 0.1 * (hi - lo)
+                if penalty[-1] is not None and penalty[-1] > 0 and d1 != 0:
+                    # Outside the window the propellant is spent (-z~_N at its bound), so the
+                    # derivative is the penalty's: a Newton step towards penalty = 0, pushed
+                    # past it because the penalty is convex there and Newton falls short.
+                    cand = t1 - _EDGE_OVERSHOOT * penalty[-1] / d1
             inside_ab = cand is not None and a <= cand <= b
             if da is not None and db is not None and b - a <= tol:
                 # Solves on both sides of the root within tol: any point between is within tol.
@@ -680,6 +693,10 @@ class ConvexLandingGuidance:
         )
 
 
+#: Factor on the tf search's Newton step from outside the landing window to its edge (the
+#: penalty is convex in tf there, so the plain step stops short of the edge; on mars-min-fuel
+#: it lands 0.5-0.8 s outside from either side, and 1.5 puts the next solve inside).
+_EDGE_OVERSHOOT = 1.5
 #: Relative violation above which a trajectory is withheld (Clarabel solves the scaled problem
 #: to ~1e-9; the conservative thrust bounds add no violation).
 _VIOLATION_TOL = 1e-6

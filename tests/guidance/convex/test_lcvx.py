@@ -320,6 +320,20 @@ def test_a_tf_guess_finds_the_same_optimum(optimum, mars50):
         mars50.solve(tf_guess=float("nan"))
 
 
+def test_search_finds_the_previous_searchs_optimum(optimum):
+    # Source: tf* of mars-min-fuel at N = 50 from the secant search before issue 12's second
+    # session (commit 38ac2f4: 9 solves, final bracket 0.0058 s). Both brackets are <= 0.01 s.
+    np.testing.assert_allclose(optimum.final_time, 77.52175, atol=0.01)
+
+
+def test_search_steps_from_outside_the_window_into_it(optimum):
+    # The default first tf (40 % into A&P's bracket) misses the target; the Newton step on the
+    # elastic penalty must land inside the landing window (zero miss), not across it.
+    first, second = optimum.tf_search.evaluations[:2]
+    assert first.miss > 1.0  # m
+    assert second.miss < 1e-6 and second.tf > first.tf
+
+
 def test_stats_report_every_socp_of_the_solve(optimum):
     # issue 12: stats.solver_time used to be the last SOCP's only (23 of 306 ms)
     stats = optimum.stats
