@@ -35,6 +35,7 @@ D. Liberzon, *Calculus of Variations and Optimal Control Theory*, Princeton, 201
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import casadi as ca
@@ -159,8 +160,7 @@ def minimality(
     t = trajectory.t[idx]
     x, u, lam = trajectory.x[:, idx], trajectory.u[:, idx], trajectory.costate[:, idx]
     pv = problem.parameter_values
-    H, rows, names = _functions(problem)
-    G = _control_constraints(problem, rows)
+    H, G, names = _functions(problem)
 
     H_sol = evaluate_on_grid(H, t, x, u, lam, pv)[0].ravel()
     candidates = _candidates(problem, trajectory.u, samples, seed)
@@ -171,9 +171,9 @@ def minimality(
             best_v,
             np.clip(u, problem.control_lower[:, None], problem.control_upper[:, None]),
         ]
-        solver = _RefinementNLP(problem, H, G, t.size, scale)
+        solver = _refinement_nlp(problem, H, G, t.size)
         for start in starts:
-            v = solver.solve(start, t, x, lam)
+            v = solver.solve(start, t, x, lam, scale)
             if v is None:
                 continue
             v = np.clip(v, problem.control_lower[:, None], problem.control_upper[:, None])
@@ -228,18 +228,31 @@ def _sampled_nodes(n: int, max_times: int) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n - 1, max_times)).astype(int))
 
 
+# Per problem (weakly, as `indirect.pmp_system`): H and g_u, and the refinement NLP per
+# number of sampled times. One main-job run certifies each problem's solutions from every
+# method (and their coarse re-solves), so without the cache each certificate rebuilt the same
+# NLP (59 IPOPT builds of 0.3 s in `lander crosscheck`).
+_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def _functions(problem):
-    """H(t, x, u, lam, p) from the problem's own expressions, and the u-dependent g rows."""
-    sym = type(problem.state)
-    lam = sym.sym("lam", problem.n_x)
-    t, x, u, p = problem.time, problem.state, problem.control, problem.parameters
-    H = ca.Function(
-        "H_independent", [t, x, u, lam, p], [problem.running_cost + ca.dot(lam, problem.dynamics)]
-    )
-    g = problem.path_constraints
-    rows = [j for j in range(g.shape[0]) if ca.depends_on(g[j], u)]
-    all_names = problem.path_constraint_names or tuple(f"g{j}" for j in range(g.shape[0]))
-    return H, rows, tuple(all_names[j] for j in rows)
+    """H(t, x, u, lam, p), the u-dependent g rows as a Function (or None) and their names."""
+    entry = _CACHE.setdefault(problem, {})
+    if "functions" not in entry:
+        sym = type(problem.state)
+        lam = sym.sym("lam", problem.n_x)
+        t, x, u, p = problem.time, problem.state, problem.control, problem.parameters
+        H = ca.Function(
+            "H_independent",
+            [t, x, u, lam, p],
+            [problem.running_cost + ca.dot(lam, problem.dynamics)],
+        )
+        g = problem.path_constraints
+        rows = [j for j in range(g.shape[0]) if ca.depends_on(g[j], u)]
+        all_names = problem.path_constraint_names or tuple(f"g{j}" for j in range(g.shape[0]))
+        names = tuple(all_names[j] for j in rows)
+        entry["functions"] = (H, _control_constraints(problem, rows), names)
+    return entry["functions"]
 
 
 def _control_constraints(problem, rows) -> ca.Function | None:
@@ -247,6 +260,13 @@ def _control_constraints(problem, rows) -> ca.Function | None:
         return None
     t, x, u, p = problem.time, problem.state, problem.control, problem.parameters
     return ca.Function("g_control", [t, x, u, p], [problem.path_constraints[rows]])
+
+
+def _refinement_nlp(problem, H, G, K: int) -> _RefinementNLP:
+    nlps = _CACHE.setdefault(problem, {}).setdefault("nlp", {})
+    if K not in nlps:
+        nlps[K] = _RefinementNLP(problem, H, G, K)
+    return nlps[K]
 
 
 def _candidates(problem, u_traj: np.ndarray, samples: int, seed: int) -> np.ndarray:
@@ -331,17 +351,18 @@ class _RefinementNLP:
     them together; IPOPT's stopping tests are max-norms, hence per time point.
     """
 
-    def __init__(self, problem, H, G, K: int, scale: float) -> None:
+    def __init__(self, problem, H, G, K: int) -> None:
         n_u, n_x = problem.n_u, problem.n_x
         self.problem, self.K = problem, K
         V = ca.MX.sym("v", n_u, K)
         P = ca.MX.sym("par", 1 + 2 * n_x, K)
+        scale = ca.MX.sym("scale")  # a parameter, so that one build serves every trajectory
         t, x, lam = P[0, :], P[1 : 1 + n_x, :], P[1 + n_x :, :]
         pv = ca.repmat(ca.DM(problem.parameter_values), 1, K)
         obj = ca.sum2(H.map(K)(t, x, V, lam, pv)) / scale
         g = G.map(K)(t, x, V, pv) if G is not None else ca.MX(0, K)
         self.n_g = g.shape[0]
-        nlp = {"x": ca.vec(V), "p": ca.vec(P), "f": obj, "g": ca.vec(g)}
+        nlp = {"x": ca.vec(V), "p": ca.vertcat(ca.vec(P), scale), "f": obj, "g": ca.vec(g)}
         opts = {
             "expand": True,
             "print_time": False,
@@ -361,8 +382,8 @@ class _RefinementNLP:
         hi = np.repeat(problem.control_upper[:, None], K, axis=1)
         self.lbx, self.ubx = lo.ravel(order="F"), hi.ravel(order="F")
 
-    def solve(self, start: np.ndarray, t, x, lam) -> np.ndarray | None:
-        par = np.vstack([t[None, :], x, lam]).ravel(order="F")
+    def solve(self, start: np.ndarray, t, x, lam, scale: float) -> np.ndarray | None:
+        par = np.append(np.vstack([t[None, :], x, lam]).ravel(order="F"), scale)
         n = self.n_g * self.K
         try:
             sol = self.solver(

@@ -195,3 +195,22 @@ def test_long_grid_is_subsampled():
     m = minimality(lq.problem(), traj, max_times=50)
     assert m.times.size == 50 and m.times[0] == 0.0 and m.times[-1] == lq.T
     np.testing.assert_allclose(m.gap_absolute, np.max(lq.r * traj.u[0] ** 2), rtol=1e-6)
+
+
+def test_one_refinement_nlp_per_problem_serves_every_trajectory():
+    # The refinement NLP is built once per problem and grid size; the H scale is a parameter.
+    # A reused NLP must still give each trajectory its own closed-form gap: extremal (0), then
+    # doubled costate (r u^2, a different H scale), then the extremal again.
+    from crosscheck import minimality as module
+
+    lq = ScalarLQ()
+    problem = lq.problem()
+    good, bad = lq_trajectory(lq), lq_trajectory(lq, costate_factor=2.0)
+    first = minimality(problem, good)
+    nlp = module._CACHE[problem]["nlp"][good.t.size]
+    doubled = minimality(problem, bad)
+    again = minimality(problem, good)
+    assert module._CACHE[problem]["nlp"] == {good.t.size: nlp}
+    np.testing.assert_allclose(doubled.gaps, lq.r * bad.u[0] ** 2, rtol=1e-8, atol=1e-12)
+    assert abs(first.gap) <= ROUNDING and abs(again.gap) <= ROUNDING
+    np.testing.assert_allclose(again.minimisers, first.minimisers, rtol=0, atol=1e-12)
