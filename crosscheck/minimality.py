@@ -364,7 +364,10 @@ class _RefinementNLP:
         self.n_g = g.shape[0]
         nlp = {"x": ca.vec(V), "p": ca.vertcat(ca.vec(P), scale), "f": obj, "g": ca.vec(g)}
         opts = {
-            "expand": True,
+            # Not expanded to SX: the expanded NLP is K copies of H, and deriving its Hessian
+            # grew with K (0.2 s at K = 51, 0.7 s at 200 on regulate-descent), while the MX
+            # graph of the mapped H builds in 0.09 s for any K and solves in 0.1-0.13 s.
+            "expand": False,
             "print_time": False,
             "error_on_fail": False,
             "ipopt": {
