@@ -86,9 +86,9 @@ def _expm(M: ca.SX, terms: int = 14, squarings: int = 0) -> ca.SX:
 
 def discretization_function(
     problem: PoweredDescentProblem, scaling: Scaling, hold: str, tf_max: float
-) -> tuple[ca.Function, ca.SX]:
-    """``(tf, z_init) -> (Phi, Gm, Gp, cd, mu1, a, b, c1, mu2, c2, zlo, zhi)``, all scaled;
-    plus the tf symbol (for building the Lagrangian's tf-derivative). ``z_init = ln m0 -
+) -> ca.Function:
+    """``(tf, z_init) -> (Phi, Gm, Gp, cd, mu1, a, b, c1, mu2, c2, zlo, zhi)``, all scaled.
+    ``z_init = ln m0 -
     ln m_wet`` is the scaled log of the initial mass (0 for a plan from the wet mass).
 
     Shapes: Phi (7, 7); Gm, Gp (7, 4) (Gp = 0 for ZOH); cd (7, 1); the thrust-bound
@@ -149,11 +149,10 @@ def discretization_function(
     mu1 = veh.thrust_min * e0
     mu2 = veh.thrust_max * e0
     a = ca.sqrt(mu1 / 2)
-    fun = ca.Function(
+    return ca.Function(
         "discretize",
         [tf, z_init],
         [Phi, Gm, Gp, cd, mu1, a, a * z0w, mu1 * (1 + z0w), mu2, mu2 * (1 + z0w), z0, zhi],
         ["tf", "z_init"],
         list(PARAM_NAMES),
     )
-    return fun, tf

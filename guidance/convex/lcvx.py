@@ -113,7 +113,7 @@ class ConvexLandingGuidance:
         if problem.final_time is not None:
             hi = max(hi, problem.final_time)
         self._tf_max = 4.0 * hi
-        self._disc, _ = discretization_function(problem, self.scaling, hold, self._tf_max)
+        self._disc = discretization_function(problem, self.scaling, hold, self._tf_max)
         self._dLdtf = self._lagrangian_derivative()
         self._socps: dict[str, _Socp] = {}
         # every SOCP solved by the current `solve` call, in order (LcvxResult.stats.extra)
