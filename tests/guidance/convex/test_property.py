@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from guidance.convex import ConvexLandingGuidance
@@ -53,13 +53,18 @@ def test_the_property_saw_feasible_states():
     down=st.floats(1200.0, 2400.0),
     vdown=st.floats(60.0, 110.0),
 )
+# tf* - tf = +0.005 s here: tf + 0.01 is nearer the minimiser than tf and burns 2e-5 kg less,
+# which a "no neighbour burns less" assertion wrongly failed (on 38ac2f4 as after it)
+@example(altitude=1694.875, down=2155.0, vdown=86.0)
 def test_the_tf_search_locates_the_optimum_to_a_hundredth(altitude, down, vdown):
     r0, v0 = [altitude, 0.0, down], [-75.0, 0.0, vdown]
     res = GUIDANCE.solve(initial_position=r0, initial_velocity=v0)
     if not res.success:
         return
     assert res.tf_search.step <= 0.01
-    for t in (res.final_time - 0.01, res.final_time + 0.01):
-        other = GUIDANCE.solve(t, initial_position=r0, initial_velocity=v0)
-        # Neighbours within 0.01 s are infeasible or use no less fuel (Clarabel: ~2e-6 kg).
-        assert not other.success or other.fuel >= res.fuel - 2e-6
+    # The minimiser lies within 0.01 s: the fuel's envelope derivative changes sign across
+    # tf -+ 0.01 (a neighbour outside the landing window is infeasible, which bounds it too).
+    left, right = (GUIDANCE.solve(t, initial_position=r0, initial_velocity=v0)
+                   for t in (res.final_time - 0.01, res.final_time + 0.01))  # fmt: skip
+    assert not left.success or left.dfuel_dtf < 0
+    assert not right.success or right.dfuel_dtf > 0
