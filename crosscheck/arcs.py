@@ -228,7 +228,7 @@ def solve_direct_on_arcs(
 def _piecewise(ref: Trajectory, cuts, tq: np.ndarray) -> np.ndarray:
     """``ref.costate`` at ``tq``, a cubic spline on each arc between the ``cuts`` (never across
     a junction, where the costate may jump or have a corner)."""
-    from crosscheck.compare import cubic
+    from crosscheck.comparison import cubic
 
     edges = np.concatenate([[ref.t[0]], np.sort(np.asarray(cuts, float)), [ref.t[-1]]])
     out = np.zeros((ref.costate.shape[0], tq.size))
@@ -274,7 +274,7 @@ def _costate_error_by_arcs(problem, result: MultiArcResult, recovered, pmp):
     import math
 
     from crosscheck.certificate import SAFETY
-    from crosscheck.compare import ASYMPTOTIC
+    from crosscheck.comparison import ASYMPTOTIC
     from crosscheck.measure import coarse_direct, extremal_rate, richardson
 
     coarse = coarse_direct(problem, recovered.result)
@@ -307,7 +307,7 @@ def compare_multiarc(problem, result: MultiArcResult, recovered: RecoveredCostat
     arc; the junctions are checked by the jump multipliers and the costate on either side.
     """
     from crosscheck.certificate import SAFETY, Check
-    from crosscheck.compare import compare
+    from crosscheck.comparison import compare
     from crosscheck.measure import MARGIN
 
     pmp = pmp or pmp_system(problem)

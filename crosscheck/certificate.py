@@ -28,8 +28,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from crosscheck.hamiltonian_minimum import check_costate_trajectory
 from crosscheck.measure import MARGIN, coarse_direct, extremal_rate
-from crosscheck.minimality import check_costate_trajectory
 from crosscheck.residuals import DESCRIPTIONS, Residuals, on_bounds, pmp_residuals
 from crosscheck.verdict import CEILING, Verdict
 from indirect import PMPSystem, pmp_system

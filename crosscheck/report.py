@@ -11,7 +11,7 @@ import matplotlib
 matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 
-from crosscheck.compare import switching_times  # noqa: E402
+from crosscheck.comparison import switching_times  # noqa: E402
 from crosscheck.plots import arcs_figure, panel_grid, panel_title, states_figure  # noqa: E402
 from indirect import evaluate_on_grid  # noqa: E402
 

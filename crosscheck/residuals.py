@@ -40,8 +40,8 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import cumulative_simpson
 
-from crosscheck.feasibility import feasibility
-from crosscheck.minimality import minimality
+from crosscheck.hamiltonian_minimum import minimality
+from crosscheck.violations import feasibility
 from indirect import PMPSystem, evaluate_on_grid
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory

@@ -25,7 +25,7 @@ from crosscheck.arcs import (
     solve_indirect_from_direct,
 )
 from crosscheck.certificate import Certificate, Check, Verdict, certify, verdict_of
-from crosscheck.compare import compare
+from crosscheck.comparison import compare
 from crosscheck.costate import recover_costate
 from guidance.direct import (
     HermiteSimpson,
@@ -418,7 +418,7 @@ def _socp_solution(problem, lc, socp, pmp, ocp):
     from dataclasses import replace
 
     from crosscheck.certificate import Reference
-    from crosscheck.compare import SolutionErrors, costate_gap, solution_jumps, switching_times
+    from crosscheck.comparison import SolutionErrors, costate_gap, solution_jumps, switching_times
     from crosscheck.convex import p4_bound_restriction, socp_costate
     from crosscheck.measure import richardson
     from crosscheck.residuals import pmp_residuals
@@ -588,7 +588,7 @@ def _smoothing_errors(last, previous):
     plus the change over the last smoothing step (the smoothing is O(eps), eps cut 3x a step,
     so the change bounds what the last eps leaves)."""
     from crosscheck.certificate import SAFETY
-    from crosscheck.compare import SolutionErrors, costate_gap, relative_gap
+    from crosscheck.comparison import SolutionErrors, costate_gap, relative_gap
 
     acc = last.accuracy
     base = SAFETY * (acc.solver_tolerance + (acc.error_estimate or 0.0))

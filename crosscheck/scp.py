@@ -126,7 +126,7 @@ def scp_reference(problem, result, pmp):
 
 
 def scp_errors(problem, solution, pmp):
-    """Measured relative errors (`crosscheck.compare.SolutionErrors`) of an SCP solution.
+    """Measured relative errors (`crosscheck.comparison.SolutionErrors`) of an SCP solution.
 
     ``solution`` is the `RecoveredCostate` of `scp_costate`. Richardson against the N/2
     solve, ``|y_N - y_{N/2}| / (2^q - 1)`` (q from the solution's `Accuracy`; 0 when the
@@ -136,7 +136,7 @@ def scp_errors(problem, solution, pmp):
     interior-point dual stopped at tol).
     """
     from crosscheck.certificate import ASYMPTOTIC, SAFETY
-    from crosscheck.compare import SolutionErrors, costate_gap, switching_times
+    from crosscheck.comparison import SolutionErrors, costate_gap, switching_times
     from crosscheck.measure import extremal_rate, richardson
 
     acc, res = solution.accuracy, solution.result

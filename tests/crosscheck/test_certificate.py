@@ -151,7 +151,7 @@ def test_wrong_final_time_fails_the_free_time_condition():
 
 
 def test_switching_times_and_comparison_of_two_samplings():
-    from crosscheck.compare import compare_trajectories, switching_times
+    from crosscheck.comparison import compare_trajectories, switching_times
 
     problem = _min_time_double_integrator()
     fine, coarse = _min_time_extremal(401), _min_time_extremal(41)

@@ -60,3 +60,21 @@ def test_lazy_packages_keep_their_public_names():
         "    raise SystemExit('no AttributeError')\n"
     )
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)
+
+
+def test_no_public_name_is_shadowed_by_a_submodule():
+    # Importing a submodule binds it as an attribute of its package: a submodule named like a
+    # public function (crosscheck/compare.py beside crosscheck.compare) replaced the function
+    # with the module once anything had imported it.
+    code = (
+        "import importlib, pkgutil, types\n"
+        "import crosscheck, indirect, ocp, guidance.convex, guidance.direct\n"
+        "for pkg in (crosscheck, indirect, ocp, guidance.convex, guidance.direct):\n"
+        "    subs = {m.name for m in pkgutil.iter_modules(pkg.__path__)}\n"
+        "    for name in subs:\n"
+        "        importlib.import_module(f'{pkg.__name__}.{name}')\n"
+        "    bad = [n for n in pkg.__all__ if isinstance(getattr(pkg, n), types.ModuleType)]\n"
+        "    assert not bad, (pkg.__name__, bad)\n"
+        "assert callable(crosscheck.compare) and callable(crosscheck.certify)\n"
+    )
+    subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)

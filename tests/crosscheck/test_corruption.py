@@ -25,7 +25,7 @@ import pytest
 from crosscheck import runner
 from crosscheck.certificate import Verdict, certify, verdict_of
 from crosscheck.costate import recover_costate
-from crosscheck.feasibility import feasibility
+from crosscheck.violations import feasibility
 from guidance.direct import HermiteSimpson, IpoptOptions, solve_direct
 from ocp import Accuracy, FixedTime, OptimalControlProblem, Trajectory
 from tests.problems import BrysonDenham
@@ -172,7 +172,7 @@ def test_issue_reproducer_doubled_costate_fails():
     never PASS. The crosscheck against the Riccati solution decides: the doubled costate is
     100 % off, far outside the measured error of the transcription, and FAILS.
     """
-    from crosscheck.compare import compare
+    from crosscheck.comparison import compare
     from indirect import solve_riccati
 
     x, u = ca.SX.sym("x"), ca.SX.sym("u")

@@ -8,7 +8,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from crosscheck.feasibility import feasibility
+from crosscheck.violations import feasibility
 from guidance.direct import HermiteSimpson, solve_direct
 from ocp import FixedTime, FreeTime, OptimalControlProblem, TargetState, Trajectory
 from ocp.classics import bryson_denham_problem

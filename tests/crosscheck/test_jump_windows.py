@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from crosscheck.certificate import Verdict, certify
-from crosscheck.compare import costate_gap, solution_jumps
+from crosscheck.comparison import costate_gap, solution_jumps
 from crosscheck.costate import recover_costate
 from crosscheck.residuals import JUMP_FLOOR, jump_windows
 from guidance.direct import HermiteSimpson, IpoptOptions, solve_direct

@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from crosscheck.minimality import minimality
+from crosscheck.hamiltonian_minimum import minimality
 from ocp import FixedTime, FreeTime, OptimalControlProblem, TargetState, Trajectory
 from ocp.errors import ProblemDefinitionError
 from ocp.landing import THRUST_NORM_SMOOTHING, PoweredDescentProblem

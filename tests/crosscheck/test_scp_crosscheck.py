@@ -10,10 +10,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-# by module: once `crosscheck.compare` (the module) is imported, the package attribute
-# `crosscheck.compare` is that module, not the function
 from crosscheck.certificate import Verdict, certify
-from crosscheck.compare import compare
+from crosscheck.comparison import compare
 from crosscheck.scp import coarse_scp, is_scp, scp_costate
 from guidance.convex import SCvxOptions, solve_scvx
 from guidance.direct import HermiteSimpson, IpoptOptions, solve_direct

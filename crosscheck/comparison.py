@@ -282,7 +282,7 @@ def solution_errors(problem, solution, pmp: PMPSystem | None = None) -> Solution
     # solver floors: the cost is exact up to the solver tolerance and the constraint violation
     # it left at the nodes (measured); the multipliers, hence the costate, only to about
     # sqrt(tol) (an interior-point method stopped at tol: the certificate's floor)
-    from crosscheck.feasibility import feasibility
+    from crosscheck.violations import feasibility
 
     violation = max((e.relative_nodes for e in feasibility(problem, direct.trajectory).entries),
                     default=0.0)  # fmt: skip
