@@ -201,7 +201,7 @@ def test_one_refinement_nlp_per_problem_serves_every_trajectory():
     # The refinement NLP is built once per problem and grid size; the H scale is a parameter.
     # A reused NLP must still give each trajectory its own closed-form gap: extremal (0), then
     # doubled costate (r u^2, a different H scale), then the extremal again.
-    from crosscheck import minimality as module
+    from crosscheck import hamiltonian_minimum as module
 
     lq = ScalarLQ()
     problem = lq.problem()
