@@ -17,6 +17,12 @@
     tf_policy = "previous"
     hold = "zoh"
 
+    thrust_margin = 0.05          # plan at rho2 (1 - 0.05): authority for the loop
+    propellant_reserve = 0.0      # kg the plans keep
+
+    [problem.vehicle]             # optional overrides of the catalogue problem (lander land keys)
+    wet_mass = 1965.0
+
     [dispersions]                 # 1-sigma (normal) or bounds (uniform), SI units
     position_sigma = [20.0, 20.0, 20.0]     # m, per axis
     ...
@@ -45,6 +51,7 @@ __all__ = [
     "DispersionSpec",
     "GuidanceSpec",
     "load_config",
+    "nominal_problem",
     "parse_config",
 ]
 
@@ -113,15 +120,24 @@ DEFAULT_DISPERSIONS = DispersionSpec()
 
 @dataclass(frozen=True, kw_only=True)
 class GuidanceSpec:
-    """Closed-loop guidance settings: mesh ``intervals`` and `ClosedLoopOptions` fields."""
+    """Closed-loop guidance settings: mesh ``intervals`` and `ClosedLoopOptions` fields
+    (``thrust_margin``: plan at ``rho2 (1 - margin)``; ``propellant_reserve`` [kg]: plan to
+    land with that much left; see `guidance.convex.planning_problem`)."""
 
     intervals: int = 30
     period: float = 4.0
     min_horizon: float = 4.0
     tf_policy: str = "previous"
     hold: str = "zoh"
+    thrust_margin: float = 0.0
+    propellant_reserve: float = 0.0
 
     def __post_init__(self) -> None:
+        for name in ("thrust_margin", "propellant_reserve"):
+            v = _number(f"guidance.{name}", getattr(self, name), lo=0.0)
+            if name == "thrust_margin" and v >= 1:
+                raise ProblemDefinitionError("guidance.thrust_margin", "a fraction in [0, 1)", v)
+            object.__setattr__(self, name, v)
         if isinstance(self.intervals, bool) or not isinstance(self.intervals, int):
             raise ProblemDefinitionError("guidance.intervals", "an integer >= 2", self.intervals)
         if self.intervals < 2:
@@ -151,6 +167,7 @@ class CampaignConfig:
     crosscheck_intervals: int = 100  # the runner's default: coarser meshes measure inconclusive
     guidance: GuidanceSpec = field(default_factory=GuidanceSpec)
     dispersions: DispersionSpec = field(default_factory=DispersionSpec)
+    problem_overrides: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -165,6 +182,10 @@ class CampaignConfig:
         from crosscheck import catalogue
 
         catalogue.entry(self.problem)  # raises naming the problem when unknown
+        if not isinstance(self.problem_overrides, dict):
+            raise ProblemDefinitionError("problem", "a [problem] table", self.problem_overrides)
+        if self.problem_overrides:
+            nominal_problem(self)  # every override checked now, not on a worker
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -176,14 +197,43 @@ class CampaignConfig:
         if self.sampling != "latin-hypercube":
             d.pop("samples")
         d.pop("chunk_size")
+        # Fields added after the first campaigns, at their defaults, are left out so that a
+        # campaign written before them still resumes (its samples are the same).
+        if not d["problem_overrides"]:
+            d.pop("problem_overrides")
+        for name in ("thrust_margin", "propellant_reserve"):
+            if d["guidance"][name] == 0.0:
+                d["guidance"].pop(name)
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def nominal_problem(config: CampaignConfig):
+    """The campaign's problem: the catalogue entry with the ``[problem]`` overrides applied.
+
+    ``[problem]`` takes the keys of ``lander land --config`` (`crosscheck.cli.land.apply_config`:
+    problem fields and a ``[problem.vehicle]`` table), for landing problems only, e.g. a larger
+    propellant load ``[problem.vehicle] wet_mass = 1965.0``.
+    """
+    from crosscheck import catalogue
+    from ocp.landing import PoweredDescentProblem
+
+    problem = catalogue.get(config.problem)
+    if not config.problem_overrides:
+        return problem
+    if not isinstance(problem, PoweredDescentProblem):
+        raise ProblemDefinitionError(
+            "problem", "no [problem] table unless campaign.problem is a landing problem", problem
+        )
+    from crosscheck.cli.land import apply_config  # the one parser of landing overrides
+
+    return apply_config(problem, config.problem_overrides)
 
 
 def _table(cfg: dict, name: str, cls) -> dict:
     sub = cfg.get(name, {})
     if not isinstance(sub, dict):
         raise ProblemDefinitionError(name, f"a [{name}] table", sub)
-    known = {f.name for f in fields(cls)} - {"guidance", "dispersions"}
+    known = {f.name for f in fields(cls)} - {"guidance", "dispersions", "problem_overrides"}
     unknown = sorted(set(sub) - known)
     if unknown:
         raise ProblemDefinitionError(
@@ -196,15 +246,23 @@ def _table(cfg: dict, name: str, cls) -> dict:
 
 def parse_config(cfg: dict) -> CampaignConfig:
     """A `CampaignConfig` from the dict of a parsed TOML file (unknown keys rejected)."""
-    unknown = sorted(set(cfg) - {"campaign", "guidance", "dispersions"})
+    unknown = sorted(set(cfg) - {"campaign", "guidance", "dispersions", "problem"})
     if unknown:
         raise ProblemDefinitionError(
-            unknown[0], "tables [campaign], [guidance], [dispersions]", "an unknown table or key"
+            unknown[0],
+            "tables [campaign], [guidance], [dispersions], [problem]",
+            "an unknown table or key",
         )
     camp = _table(cfg, "campaign", CampaignConfig)
     guid = _table(cfg, "guidance", GuidanceSpec)
     disp = _table(cfg, "dispersions", DispersionSpec)
-    return CampaignConfig(**camp, guidance=GuidanceSpec(**guid), dispersions=DispersionSpec(**disp))
+    prob = cfg.get("problem", {})
+    return CampaignConfig(
+        **camp,
+        guidance=GuidanceSpec(**guid),
+        dispersions=DispersionSpec(**disp),
+        problem_overrides=prob,
+    )
 
 
 def load_config(path: str | Path) -> CampaignConfig:

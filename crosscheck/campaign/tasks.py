@@ -17,8 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from crosscheck import catalogue
-from crosscheck.campaign.config import CampaignConfig, config_from_dict
+from crosscheck.campaign.config import CampaignConfig, config_from_dict, nominal_problem
 from crosscheck.campaign.sampling import dispersion
 from guidance.convex.closed_loop import ClosedLoopLanding, ClosedLoopOptions
 from ocp.landing import PoweredDescentProblem
@@ -33,13 +32,18 @@ _CACHE: dict[str, ClosedLoopLanding] = {}
 def _landing(config: CampaignConfig) -> ClosedLoopLanding:
     key = config.fingerprint()
     if key not in _CACHE:
-        problem = catalogue.get(config.problem)
+        problem = nominal_problem(config)
         if not isinstance(problem, PoweredDescentProblem):
             raise TypeError(f"{config.problem} is not a landing problem (kind closed-loop)")
         g = config.guidance
         problem = replace(problem, intervals=g.intervals)
         opts = ClosedLoopOptions(
-            period=g.period, min_horizon=g.min_horizon, tf_policy=g.tf_policy, hold=g.hold
+            period=g.period,
+            min_horizon=g.min_horizon,
+            tf_policy=g.tf_policy,
+            hold=g.hold,
+            thrust_margin=g.thrust_margin,
+            propellant_reserve=g.propellant_reserve,
         )
         _CACHE.clear()
         _CACHE[key] = ClosedLoopLanding(problem, opts)
@@ -73,6 +77,7 @@ def _closed_loop(config: CampaignConfig, values: dict) -> dict:
         "max_violation": res.max_violation,
         "replans": len(res.plans),
         "fallbacks": res.fallbacks,
+        "margin_releases": res.margin_releases,
         "socp_solves": res.socp_solves,
         "solver_time": res.solver_time,
         "message": res.message[:500],

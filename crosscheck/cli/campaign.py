@@ -45,8 +45,8 @@ def _interrupt(signum, frame):  # SIGTERM -> the engine's finally flushes the ro
 
 def run(args) -> int:
     # Imported here: pandas, pyarrow, tqdm and dask stay out of `lander --help`'s start-up.
-    from crosscheck import catalogue
     from crosscheck.campaign import load_config, run_campaign, summarize, write_report
+    from crosscheck.campaign.config import nominal_problem
 
     config = load_config(args.config)
     if args.samples is not None and args.samples < 1:
@@ -68,7 +68,7 @@ def run(args) -> int:
         return 1
     finally:
         signal.signal(signal.SIGTERM, previous)
-    problem = catalogue.get(config.problem)
+    problem = nominal_problem(config)
     vehicle = getattr(problem, "vehicle", None)
     target = getattr(problem, "target", (0.0, 0.0, 0.0))
     title = f"Campaign: {config.kind} {config.problem}, {len(frame)} samples (seed {config.seed})"

@@ -48,6 +48,7 @@ __all__ = [
     "ClosedLoopResult",
     "ClosedLoopStatus",
     "PlanRecord",
+    "planning_problem",
     "simulate_closed_loop",
 ]
 
@@ -86,6 +87,16 @@ class ClosedLoopOptions:
         `solve_ivp` (DOP853) tolerances of the truth integration.
     options : ClarabelOptions
         Solver settings of every SOCP.
+    thrust_margin : float
+        Throttle margin m in [0, 1): plans use the upper thrust bound ``rho2 (1 - m)`` while the
+        engine can give ``rho2``, so the loop keeps ``m rho2`` of authority to correct
+        dispersions on the max-thrust arcs of a minimum-fuel plan (see `planning_problem`). A
+        re-plan that has no solution within the margins is tried again with the full
+        ``rho2`` before it falls back to P3, which always plans with full authority
+        (`PlanRecord.authority`). 0: plan at ``rho2``.
+    propellant_reserve : float
+        Propellant [kg] >= 0 the plans keep: they end at ``m(tf) >= m_dry + reserve``. Like the
+        throttle margin it is released (``m(tf) >= m_dry``) when no plan keeps it.
     """
 
     period: float = 2.0
@@ -95,6 +106,8 @@ class ClosedLoopOptions:
     rtol: float = 1e-9
     atol: float = 1e-8
     options: ClarabelOptions = field(default_factory=ClarabelOptions)
+    thrust_margin: float = 0.0
+    propellant_reserve: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("period", "rtol", "atol"):
@@ -109,12 +122,60 @@ class ClosedLoopOptions:
             raise ProblemDefinitionError("hold", f"one of {HOLDS}", self.hold)
         if not isinstance(self.options, ClarabelOptions):
             raise ProblemDefinitionError("options", "ClarabelOptions", self.options)
+        m = self.thrust_margin
+        if isinstance(m, bool) or not isinstance(m, (int, float)) or not 0 <= m < 1:
+            raise ProblemDefinitionError("thrust_margin", "a fraction in [0, 1)", m)
+        r = self.propellant_reserve
+        if (
+            isinstance(r, bool)
+            or not isinstance(r, (int, float))
+            or not (np.isfinite(r) and r >= 0)
+        ):
+            raise ProblemDefinitionError("propellant_reserve", "a mass >= 0 [kg]", r)
+        object.__setattr__(self, "thrust_margin", float(m))
+        object.__setattr__(self, "propellant_reserve", float(r))
+
+
+def planning_problem(
+    problem: PoweredDescentProblem, *, thrust_margin: float = 0.0, propellant_reserve: float = 0.0
+) -> PoweredDescentProblem:
+    """The problem the guidance plans: ``problem`` with its margins taken off the vehicle.
+
+    ``thrust_max -> rho2 (1 - thrust_margin)`` and ``dry_mass -> m_dry + propellant_reserve``;
+    everything else (and the paper's tf bracket, which follows the vehicle) is the problem's.
+    With both zero the problem itself is returned, so a zero margin plans exactly as before.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        ``thrust_margin`` leaving no throttle range (``rho2 (1 - m) <= rho1``) or
+        ``propellant_reserve`` not below the propellant load ``m_wet - m_dry``.
+    """
+    if thrust_margin == 0 and propellant_reserve == 0:
+        return problem
+    veh = problem.vehicle
+    rho2 = veh.thrust_max * (1.0 - thrust_margin)
+    if rho2 <= veh.thrust_min:
+        limit = 1.0 - veh.thrust_min / veh.thrust_max
+        raise ProblemDefinitionError(
+            "thrust_margin", f"a margin < 1 - rho1 / rho2 = {limit:.4g}", thrust_margin
+        )
+    if propellant_reserve >= veh.fuel_mass:
+        raise ProblemDefinitionError(
+            "propellant_reserve",
+            f"a reserve below the propellant load m_wet - m_dry = {veh.fuel_mass:.6g} kg",
+            propellant_reserve,
+        )
+    planned = replace(veh, thrust_max=rho2, dry_mass=veh.dry_mass + propellant_reserve)
+    return replace(problem, vehicle=planned)
 
 
 @dataclass(frozen=True)
 class PlanRecord:
     """One re-plan: time [s], stage (``P4``, ``P4-within``, ``P3`` or ``failed``), horizon [s],
-    predicted fuel [kg] and landing error [m], SOCPs solved and Clarabel time [s]."""
+    predicted fuel [kg] and landing error [m], SOCPs solved and Clarabel time [s], and the
+    authority it was planned with: ``"margin"`` (the options' margins; the only one without
+    margins) or ``"full"`` (the margins released, see `ClosedLoopLanding`)."""
 
     t: float
     stage: str
@@ -123,6 +184,7 @@ class PlanRecord:
     landing_error: float | None
     solves: int
     solver_time: float
+    authority: str = "margin"
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -187,6 +249,11 @@ class ClosedLoopResult:
         return float(max(self.violations.values(), default=0.0))
 
     @property
+    def margin_releases(self) -> int:
+        """Number of re-plans that needed the vehicle's full authority (margins released)."""
+        return sum(p.authority == "full" for p in self.plans)
+
+    @property
     def fallbacks(self) -> int:
         """Number of re-plans that used P3."""
         return sum(p.stage in ("P4-within", "P3") for p in self.plans)
@@ -198,9 +265,18 @@ class ClosedLoopLanding:
     Parameters
     ----------
     problem : PoweredDescentProblem
-        The nominal problem (the guidance's model; its objective is the first choice, P4 for
-        ``min-fuel``). Re-plans search tf in ``(max(0.5, min_horizon / 2), bracket[1])`` s.
+        The nominal problem: the vehicle the plant flies and the constraints the flight is
+        judged by. The guidance plans `planning_problem` of it (the options' margins; its
+        objective is the first choice, P4 for ``min-fuel``). Re-plans search tf in
+        ``(max(0.5, min_horizon / 2), bracket[1])`` s, the planning problem's bracket.
     options : ClosedLoopOptions, optional
+
+    Attributes
+    ----------
+    planning : PoweredDescentProblem
+        The problem every plan solves (``problem`` itself without margins).
+    open_loop : LcvxResult
+        The nominal plan of ``planning``.
 
     Notes
     -----
@@ -218,35 +294,67 @@ class ClosedLoopLanding:
         if not isinstance(options, ClosedLoopOptions):
             raise ProblemDefinitionError("options", "ClosedLoopOptions", options)
         self.problem, self.options = problem, options
-        hi = problem.bracket[1]
-        lo = max(0.5, 0.5 * options.min_horizon)
-        self._search_problem = replace(problem, tf_bracket=(lo, hi), final_time=None)
-        self._p4 = self._guidance("min-fuel")
-        self.open_loop: LcvxResult = self._p4.solve(problem.final_time)
-        # Solve every SOCP of the family once now: CVXPY sets Clarabel up on a problem's first
-        # solve and updates its data in place afterwards, and the two paths differ in the last
-        # bits. Priming them makes every flight take the same path, so a flight's result does
-        # not depend on which flights this object flew before (reproducible campaigns).
-        self._p3: ConvexLandingGuidance = self._guidance("min-error")
-        self._p3.solve(problem.final_time)
+        self.planning = planning_problem(
+            problem,
+            thrust_margin=options.thrust_margin,
+            propellant_reserve=options.propellant_reserve,
+        )
+        # (name, P4, P3) guidance families, tried in order at each re-plan: the margins' plans,
+        # then (with margins) the vehicle's full authority, which is what the margins held back
+        # for the loop: near the end a min-fuel plan sits on its thrust bound, and a dispersed
+        # state is then out of reach for the reduced bound but not for the engine's.
+        self._families = [("margin", *self._pair(self.planning))]
+        self.open_loop: LcvxResult = self._families[0][1].solve(self.planning.final_time)
+        if self.planning is not problem:
+            self._families.append(("full", *self._pair(problem)))
 
-    def _guidance(self, objective: str) -> ConvexLandingGuidance:
-        p = replace(self._search_problem, objective=objective)
-        return ConvexLandingGuidance(p, hold=self.options.hold, options=self.options.options)
+    def _pair(self, problem: PoweredDescentProblem):
+        """P4 and P3 guidance of ``problem``, each solved once now: CVXPY sets Clarabel up on
+        a problem's first solve and updates its data in place afterwards, and the two paths
+        differ in the last bits. Priming them makes every flight take the same path, so a
+        flight's result does not depend on which flights this object flew before
+        (reproducible campaigns)."""
+        hi = problem.bracket[1]
+        lo = max(0.5, 0.5 * self.options.min_horizon)
+        search = replace(problem, tf_bracket=(lo, hi), final_time=None)
+        out = []
+        for objective in ("min-fuel", "min-error"):
+            g = ConvexLandingGuidance(
+                replace(search, objective=objective),
+                hold=self.options.hold,
+                options=self.options.options,
+            )
+            g.solve(problem.final_time)
+            out.append(g)
+        return out
 
     # -- guidance -------------------------------------------------------------------------
     def _replan(self, xhat: np.ndarray, t_go: float | None, fallback: bool):
-        """First successful plan of P4 (horizon, then search) and P3 (likewise)."""
+        """First successful plan of P4 (horizon, then search) with the margins and then, if
+        the options have margins, with full authority; then P3 (likewise) with the most
+        authority available. Returns
+        (plan or None, every result tried, family name or the reason no SOCP was tried)."""
         first = None if (t_go is None or self.options.tf_policy == "search") else t_go
-        order = [] if fallback else [("P4", first), ("P4", None)]
-        order += [("P3", first), ("P3", None)]
-        tried, out = [], None
-        seen = set()
-        for which, tf in order:
-            if (which, tf) in seen:
+        # A family whose mass floor is at or above the estimate has no plan (and its solve
+        # would refuse the initial mass).
+        families = [f for f in self._families if f[1].problem.vehicle.dry_mass < xhat[6]]
+        if not families:
+            floor = self.planning.vehicle.dry_mass
+            return (
+                None,
+                [],
+                f"the mass estimate {xhat[6]:.6g} kg is at the mass floor {floor:.6g} kg",
+            )
+        order = [] if fallback else [(f, "P4", tf) for f in families for tf in (first, None)]
+        # P3 only with the most authority: a fallback is about landing as close as possible,
+        # and the margins would only move its landing further from the target.
+        order += [(families[-1], "P3", tf) for tf in (first, None)]
+        tried, seen = [], set()
+        for (name, p4, p3), which, tf in order:
+            if (name, which, tf) in seen:
                 continue
-            seen.add((which, tf))
-            g = self._p4 if which == "P4" else self._p3
+            seen.add((name, which, tf))
+            g = p4 if which == "P4" else p3
             guess = t_go if t_go is not None else self.open_loop.final_time
             res = g.solve(
                 tf,
@@ -257,15 +365,13 @@ class ClosedLoopLanding:
             )
             tried.append(res)
             if res.success:
-                out = res
-                break
-            p3 = res.p3
-            if which == "P3" and p3 is not None and p3.success and p3.trajectory is not None:
+                return res, tried, name
+            sub = res.p3
+            if which == "P3" and sub is not None and sub.success and sub.trajectory is not None:
                 # P4 within the P3 error failed numerically (its feasible set has an empty
                 # interior at the P3 optimum); the P3 landing itself is a valid plan.
-                out = p3
-                break
-        return out, tried
+                return sub, tried, name
+        return None, tried, "; ".join(r.message for r in tried)
 
     @staticmethod
     def _command(plan: LcvxResult, tau: float) -> np.ndarray:
@@ -304,13 +410,15 @@ class ClosedLoopLanding:
                 )
                 xhat = np.concatenate([y[:6] + noise, [min(y[7], pr.vehicle.wet_mass)]])
                 fallback = plan is not None and plan.stage != "P4"
-                new, tried = self._replan(xhat, t_go, fallback)
+                new, tried, why = self._replan(xhat, t_go, fallback)
                 solves += sum(r.solves for r in tried)
                 solver_time += sum(_solver_time(r) for r in tried)
                 if new is None:
-                    records.append(PlanRecord(t, "failed", t_go, None, None, len(tried), 0.0))
+                    records.append(
+                        PlanRecord(t, "failed", t_go, None, None, len(tried), 0.0, authority="")
+                    )
                     status, abort_state = ClosedLoopStatus.ABORTED, y[:7].copy()
-                    detail = f"at t = {t:.4g} s: " + "; ".join(r.message for r in tried)
+                    detail = f"at t = {t:.4g} s: {why}"
                     break
                 plan, t_plan = new, t
                 first = new if first is None else first
@@ -323,6 +431,7 @@ class ClosedLoopLanding:
                         new.landing_error,
                         new.solves,
                         _solver_time(new),
+                        authority=why,
                     )
                 )
                 t_go = plan.final_time
