@@ -48,6 +48,7 @@ __all__ = [
     "KINDS",
     "SAMPLINGS",
     "CampaignConfig",
+    "CrosscheckSpec",
     "DispersionSpec",
     "GuidanceSpec",
     "load_config",
@@ -149,6 +150,31 @@ class GuidanceSpec:
 
 
 @dataclass(frozen=True, kw_only=True)
+class CrosscheckSpec:
+    """What else a ``kind = "crosscheck"`` sample disperses besides the initial state (all 0:
+    nothing). Zero-mean normal, one plan column per dispersed number
+    (`crosscheck.campaign.crosscheck_sample`).
+
+    Landing problems: ``isp_sigma`` (relative Isp error), ``wet_mass_sigma`` [kg],
+    ``thrust_max_sigma`` (relative error of rho2), ``glide_slope_sigma`` [deg].
+    Optimal control problems: ``parameter_sigma`` (relative, per parameter value) and
+    ``control_bound_sigma`` (relative, per finite control bound).
+    """
+
+    isp_sigma: float = 0.0
+    wet_mass_sigma: float = 0.0
+    thrust_max_sigma: float = 0.0
+    glide_slope_sigma: float = 0.0
+    parameter_sigma: float = 0.0
+    control_bound_sigma: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = _number(f"crosscheck.{f.name}", getattr(self, f.name), lo=0.0)
+            object.__setattr__(self, f.name, v)
+
+
+@dataclass(frozen=True, kw_only=True)
 class CampaignConfig:
     """A whole campaign: what a sample is, how many, how they are drawn.
 
@@ -168,6 +194,7 @@ class CampaignConfig:
     guidance: GuidanceSpec = field(default_factory=GuidanceSpec)
     dispersions: DispersionSpec = field(default_factory=DispersionSpec)
     problem_overrides: dict = field(default_factory=dict)
+    crosscheck: CrosscheckSpec = field(default_factory=CrosscheckSpec)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -186,6 +213,16 @@ class CampaignConfig:
             raise ProblemDefinitionError("problem", "a [problem] table", self.problem_overrides)
         if self.problem_overrides:
             nominal_problem(self)  # every override checked now, not on a worker
+        if not isinstance(self.crosscheck, CrosscheckSpec):
+            raise ProblemDefinitionError("crosscheck", "a [crosscheck] table", self.crosscheck)
+        if any(v > 0 for v in asdict(self.crosscheck).values()):
+            if self.kind != "crosscheck":
+                raise ProblemDefinitionError(
+                    "crosscheck", 'no [crosscheck] dispersions unless kind = "crosscheck"', "set"
+                )
+            from crosscheck.campaign.crosscheck_sample import data_dimensions
+
+            data_dimensions(self, nominal_problem(self))  # a key the problem has no data for
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -201,6 +238,8 @@ class CampaignConfig:
         # campaign written before them still resumes (its samples are the same).
         if not d["problem_overrides"]:
             d.pop("problem_overrides")
+        if not any(d["crosscheck"].values()):
+            d.pop("crosscheck")
         for name in ("thrust_margin", "propellant_reserve"):
             if d["guidance"][name] == 0.0:
                 d["guidance"].pop(name)
@@ -233,7 +272,12 @@ def _table(cfg: dict, name: str, cls) -> dict:
     sub = cfg.get(name, {})
     if not isinstance(sub, dict):
         raise ProblemDefinitionError(name, f"a [{name}] table", sub)
-    known = {f.name for f in fields(cls)} - {"guidance", "dispersions", "problem_overrides"}
+    known = {f.name for f in fields(cls)} - {
+        "guidance",
+        "dispersions",
+        "problem_overrides",
+        "crosscheck",
+    }
     unknown = sorted(set(sub) - known)
     if unknown:
         raise ProblemDefinitionError(
@@ -246,22 +290,24 @@ def _table(cfg: dict, name: str, cls) -> dict:
 
 def parse_config(cfg: dict) -> CampaignConfig:
     """A `CampaignConfig` from the dict of a parsed TOML file (unknown keys rejected)."""
-    unknown = sorted(set(cfg) - {"campaign", "guidance", "dispersions", "problem"})
+    unknown = sorted(set(cfg) - {"campaign", "guidance", "dispersions", "problem", "crosscheck"})
     if unknown:
         raise ProblemDefinitionError(
             unknown[0],
-            "tables [campaign], [guidance], [dispersions], [problem]",
+            "tables [campaign], [guidance], [dispersions], [problem], [crosscheck]",
             "an unknown table or key",
         )
     camp = _table(cfg, "campaign", CampaignConfig)
     guid = _table(cfg, "guidance", GuidanceSpec)
     disp = _table(cfg, "dispersions", DispersionSpec)
+    cross = _table(cfg, "crosscheck", CrosscheckSpec)
     prob = cfg.get("problem", {})
     return CampaignConfig(
         **camp,
         guidance=GuidanceSpec(**guid),
         dispersions=DispersionSpec(**disp),
         problem_overrides=prob,
+        crosscheck=CrosscheckSpec(**cross),
     )
 
 
@@ -280,7 +326,8 @@ def load_config(path: str | Path) -> CampaignConfig:
 def config_from_dict(d: dict) -> CampaignConfig:
     """Inverse of `CampaignConfig.as_dict` (used to ship the config to workers as data)."""
     return CampaignConfig(
-        **{k: v for k, v in d.items() if k not in ("guidance", "dispersions")},
+        **{k: v for k, v in d.items() if k not in ("guidance", "dispersions", "crosscheck")},
         guidance=GuidanceSpec(**d["guidance"]),
         dispersions=DispersionSpec(**d["dispersions"]),
+        crosscheck=CrosscheckSpec(**d.get("crosscheck", {})),
     )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 
+import numpy as np
 import pytest
 
 from crosscheck.campaign import parse_config
@@ -67,7 +68,7 @@ def test_a_campaign_without_the_new_keys_keeps_its_fingerprint():
     # the hash of the fields they had (the definition of CampaignConfig.fingerprint then).
     cfg = parse_config({"campaign": {"seed": 7}})
     d = cfg.as_dict()
-    for k in ("samples", "chunk_size", "problem_overrides"):
+    for k in ("samples", "chunk_size", "problem_overrides", "crosscheck"):
         d.pop(k)
     for k in ("thrust_margin", "propellant_reserve"):
         d["guidance"].pop(k)
@@ -90,3 +91,105 @@ def test_the_worker_flies_the_configured_problem_and_margins():
     assert loop.planning.vehicle.dry_mass == 1465.0  # the plans keep the reserve
     assert loop.options.thrust_margin == 0.05
     assert loop.planning.vehicle.thrust_max == pytest.approx(0.95 * loop.problem.vehicle.thrust_max)
+
+
+# -- crosscheck samples disperse the problem's data ----------------------------------------
+LANDING_SPREAD = {
+    "isp_sigma": 0.01,
+    "wet_mass_sigma": 5.0,
+    "thrust_max_sigma": 0.02,
+    "glide_slope_sigma": 0.5,
+}
+
+
+def _crosscheck_config(problem="mars-min-fuel", spread=None, **campaign):
+    table = {"kind": "crosscheck", "problem": problem, "seed": 3, **campaign}
+    return parse_config({"campaign": table, "crosscheck": spread or {}})
+
+
+def test_a_crosscheck_sample_disperses_the_landing_data():
+    from crosscheck.campaign.crosscheck_sample import crosscheck_values, dispersed_problem
+
+    cfg = _crosscheck_config(spread=LANDING_SPREAD)
+    values = crosscheck_values(cfg, 400)
+    assert values[:5] == crosscheck_values(cfg, 5)  # reproducible and prefix-stable
+    ref = mars_min_fuel()
+    p = dispersed_problem(cfg, values[7])
+    z = {k: values[7][f"z_{k}"][0] for k in ("isp", "wet_mass", "thrust_max", "glide_slope")}
+    # Source: the maps of the crosscheck_sample docstring.
+    assert p.vehicle.alpha == pytest.approx(ref.vehicle.alpha / (1 + 0.01 * z["isp"]), rel=1e-15)
+    assert p.vehicle.wet_mass == pytest.approx(1905.0 + 5.0 * z["wet_mass"], rel=1e-15)
+    assert p.vehicle.thrust_max == pytest.approx(
+        ref.vehicle.thrust_max * (1 + 0.02 * z["thrust_max"]), rel=1e-15
+    )
+    assert p.glide_slope_deg == pytest.approx(86.0 + 0.5 * z["glide_slope"], rel=1e-15)
+    assert (
+        p.vehicle.dry_mass == ref.vehicle.dry_mass
+        and p.vehicle.thrust_min == ref.vehicle.thrust_min
+    )
+    # The draws are standard normal: over 400 samples the mean is within 4 standard errors
+    # of 0 and the standard deviation within 15 % of 1 (chi-square, ~4 sigma).
+    wet = np.array([dispersed_problem(cfg, v).vehicle.wet_mass for v in values]) - 1905.0
+    assert abs(wet.mean()) < 4 * 5.0 / np.sqrt(400)
+    assert 0.85 < wet.std() / 5.0 < 1.15
+    # A draw outside the problem's domain is the problem's own error (an ERROR row).
+    with pytest.raises(ProblemDefinitionError, match="glide_slope_deg"):
+        dispersed_problem(cfg, {**values[0], "z_glide_slope": [10.0]})  # 91 deg
+
+
+def test_without_data_dispersions_the_initial_states_are_unchanged():
+    from scipy.special import ndtri
+
+    from crosscheck.campaign.crosscheck_sample import crosscheck_values
+
+    cfg = _crosscheck_config(crosscheck_relative_sigma=0.05)
+    values = crosscheck_values(cfg, 4)
+    assert set(values[0]) == {"sample", "scale_seed", "initial_state"}
+    # Source: the x0 (1 + s z) map with Monte Carlo z from numpy's PCG64 (sampling.py),
+    # recomputed here from its definition: a campaign written before the data dispersions
+    # keeps its samples.
+    x0 = np.array([1500.0, 0.0, 2000.0, -75.0, 0.0, 100.0])
+    U = np.clip(np.random.default_rng(3).random((4, 6)), 1e-12, 1 - 1e-12)
+    expected = x0 * (1 + 0.05 * ndtri(U))
+    np.testing.assert_array_equal(np.array([v["initial_state"] for v in values]), expected)
+
+
+def test_a_crosscheck_sample_disperses_the_control_bounds_of_a_general_problem():
+    from crosscheck import catalogue
+    from crosscheck.campaign.crosscheck_sample import crosscheck_values, dispersed_problem
+
+    cfg = _crosscheck_config("regulate-hover", {"control_bound_sigma": 0.1})
+    v = crosscheck_values(cfg, 3)[2]
+    ref = catalogue.get("regulate-hover")
+    p = dispersed_problem(cfg, v)
+    z = np.asarray(v["z_control_bound"])
+    np.testing.assert_allclose(p.control_lower, ref.control_lower * (1 + 0.1 * z[:2]), rtol=1e-15)
+    np.testing.assert_allclose(p.control_upper, ref.control_upper * (1 + 0.1 * z[2:]), rtol=1e-15)
+    np.testing.assert_array_equal(p.initial_state, v["initial_state"])
+
+
+@pytest.mark.parametrize(
+    "problem, spread, tables, match",
+    [
+        ("regulate-hover", {"isp_sigma": 0.01}, {}, "crosscheck.isp_sigma"),
+        ("regulate-hover", {"parameter_sigma": 0.1}, {}, "crosscheck.parameter_sigma"),
+        ("mars-min-fuel", {"control_bound_sigma": 0.1}, {}, "crosscheck.control_bound_sigma"),
+        (
+            "mars-min-fuel",
+            {"glide_slope_sigma": 1.0},
+            {"problem": {"glide_slope_deg": False}},
+            "crosscheck.glide_slope_sigma",
+        ),
+        ("mars-min-fuel", {"isp_sigm": 0.01}, {}, "crosscheck.isp_sigm"),
+        ("mars-min-fuel", {"isp_sigma": -0.01}, {}, "crosscheck.isp_sigma"),
+    ],
+)
+def test_data_dispersions_the_problem_has_no_data_for_are_rejected(problem, spread, tables, match):
+    cfg = {"campaign": {"kind": "crosscheck", "problem": problem}, "crosscheck": spread, **tables}
+    with pytest.raises(ProblemDefinitionError, match=match.replace(".", r"\.")):
+        parse_config(cfg)
+
+
+def test_data_dispersions_need_a_crosscheck_campaign():
+    with pytest.raises(ProblemDefinitionError, match="crosscheck"):
+        parse_config({"crosscheck": {"isp_sigma": 0.01}})
