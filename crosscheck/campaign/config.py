@@ -27,6 +27,9 @@
     position_sigma = [20.0, 20.0, 20.0]     # m, per axis
     ...
 
+    [crosscheck]                  # kind "crosscheck": data dispersed besides x0 (CrosscheckSpec)
+    isp_sigma = 0.01
+
 Every table and key is checked against the dataclass fields here; an unknown one is a
 `ProblemDefinitionError` naming it. Defaults are `DEFAULT_DISPERSIONS`.
 """
