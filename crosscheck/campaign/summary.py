@@ -2,7 +2,8 @@
 
 Statistics (`summarize`): failure rate by reason over every sample; landing error and
 touchdown speed percentiles (50, 90, 99, max) and fuel mean / 99th percentile over the samples
-that landed. Figures (closed loop): the horizontal landing dispersion with its 3-sigma
+that landed; the share of samples that fell back to P3 or released the guidance margins at
+least once. Figures (closed loop): the horizontal landing dispersion with its 3-sigma
 ellipse (the covariance ellipse ``d^T C^-1 d = 9``, which holds 98.9 % of a 2-D normal), the
 fuel histogram, the trajectory fan (altitude against downrange) and the thrust envelope
 (min-max and 5-95 % band of ``||T||`` against time, with rho1 and rho2).
@@ -47,6 +48,10 @@ def summarize(frame: pd.DataFrame) -> dict:
         "failure_rate_by_reason": {k: float(v / n) for k, v in reasons.value_counts().items()},
         "status_counts": {k: int(v) for k, v in frame["status"].value_counts().items()},
     }
+    # Closed loop: how often the guidance left its first choice (P4 within the margins).
+    for col, key in (("fallbacks", "fallback_rate"), ("margin_releases", "margin_release_rate")):
+        if col in frame:
+            out[key] = float((frame[col].fillna(0) > 0).mean())
     if "wall_time" in frame:
         out["wall_time_per_sample"] = _stats(frame["wall_time"])
     for col in ("landing_error", "touchdown_speed", "max_violation", "fuel", "cost_gap"):

@@ -88,6 +88,9 @@ def _table(s: dict, title: str) -> None:
     rows = [["samples", s["samples"], ""], ["failure rate", s["failure_rate"], ""]]
     for reason, rate in s["failure_rate_by_reason"].items():
         rows.append([f"  {reason}", rate, ""])
+    for key in ("fallback_rate", "margin_release_rate"):
+        if key in s:
+            rows.append([key.replace("_", " "), s[key], ""])
     for col, unit in (("landing_error", "m"), ("touchdown_speed", "m/s"), ("fuel", "kg"),
                       ("cost_gap", "-"), ("max_violation", "-")):  # fmt: skip
         st = s.get(col) or {}

@@ -193,3 +193,24 @@ def test_data_dispersions_the_problem_has_no_data_for_are_rejected(problem, spre
 def test_data_dispersions_need_a_crosscheck_campaign():
     with pytest.raises(ProblemDefinitionError, match="crosscheck"):
         parse_config({"crosscheck": {"isp_sigma": 0.01}})
+
+
+def test_summary_counts_fallbacks_and_margin_releases():
+    import pandas as pd
+
+    from crosscheck.campaign import summarize
+
+    frame = pd.DataFrame(
+        {
+            "status": ["LANDED", "LANDED_FALLBACK", "ABORTED", "LANDED"],
+            "reason": ["LANDED", "LANDED_FALLBACK", "ABORTED", "LANDED"],
+            "success": [True, True, False, True],
+            "fallbacks": [0, 3, 5, 0],
+            "margin_releases": [0, 1, 2, 1],
+            "fuel": [420.0, 425.0, 300.0, 421.0],
+        }
+    )
+    s = summarize(frame)
+    assert s["fallback_rate"] == 0.5 and s["margin_release_rate"] == 0.75
+    assert s["failure_rate_by_reason"] == {"ABORTED": 0.25}
+    assert s["fuel"]["mean"] == pytest.approx((420.0 + 425.0 + 421.0) / 3, rel=1e-15)
