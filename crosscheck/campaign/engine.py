@@ -44,6 +44,7 @@ CLOSED_LOOP_COLUMNS = (
     "max_violation",
     "replans",
     "fallbacks",
+    "margin_releases",
     "socp_solves",
     "solver_time",
     "message",
@@ -71,7 +72,12 @@ def columns(config: CampaignConfig) -> list[str]:
     """Column order of a campaign's rows: inputs, results, timing."""
     inputs = ["sample", *(d[0] for d in DIMENSIONS), "nav_seed"]
     if config.kind == "crosscheck":
-        inputs = ["sample", "scale_seed", "initial_state"]
+        from crosscheck.campaign.config import nominal_problem
+        from crosscheck.campaign.crosscheck_sample import data_dimensions
+
+        dims = data_dimensions(config, nominal_problem(config))
+        z = ["z_" + name.removesuffix("_sigma") for name, _ in dims]
+        inputs = ["sample", "scale_seed", "initial_state", *z]
     results = CLOSED_LOOP_COLUMNS if config.kind == "closed-loop" else CROSSCHECK_COLUMNS
     return [*inputs, *results, "wall_time", "worker"]
 

@@ -33,6 +33,7 @@ _INTS = {
     "scale_seed",
     "replans",
     "fallbacks",
+    "margin_releases",
     "socp_solves",
     "methods_failed",
 }
@@ -48,7 +49,7 @@ def _type(name: str) -> pa.DataType:
         return pa.string()
     if name in _BOOLS:
         return pa.bool_()
-    if name.startswith("traj_") or name == "initial_state":
+    if name.startswith(("traj_", "z_")) or name == "initial_state":
         return pa.list_(pa.float64())
     return pa.float64()
 

@@ -214,3 +214,23 @@ def test_summary_counts_fallbacks_and_margin_releases():
     assert s["fallback_rate"] == 0.5 and s["margin_release_rate"] == 0.75
     assert s["failure_rate_by_reason"] == {"ABORTED": 0.25}
     assert s["fuel"]["mean"] == pytest.approx((420.0 + 425.0 + 421.0) / 3, rel=1e-15)
+
+
+def test_rows_keep_the_data_draws_and_the_margin_releases(tmp_path):
+    import pyarrow as pa
+
+    from crosscheck.campaign import ChunkWriter, columns, read_rows
+    from crosscheck.campaign.crosscheck_sample import crosscheck_values
+    from crosscheck.campaign.store import arrow_schema
+
+    cfg = _crosscheck_config(spread={"isp_sigma": 0.01, "glide_slope_sigma": 0.5})
+    cols = columns(cfg)
+    assert cols[:5] == ["sample", "scale_seed", "initial_state", "z_isp", "z_glide_slope"]
+    assert arrow_schema(cols).field("z_isp").type == pa.list_(pa.float64())
+    assert "margin_releases" in columns(parse_config({}))
+    # A row's draws survive the Parquet round trip (a row carries its inputs).
+    values = crosscheck_values(cfg, 2)
+    rows = [{**v, "status": "PASS", "success": True} for v in values]
+    ChunkWriter(tmp_path, cols).write(rows)
+    back = read_rows(tmp_path)
+    assert [list(z) for z in back["z_isp"]] == [v["z_isp"] for v in values]
