@@ -19,6 +19,7 @@
 
     thrust_margin = 0.05          # plan at rho2 (1 - 0.05): authority for the loop
     propellant_reserve = 0.0      # kg the plans keep
+    max_touchdown_speed = 2.0     # m/s: faster is HARD_LANDING, not a landing
 
     [problem.vehicle]             # optional overrides of the catalogue problem (lander land keys)
     wet_mass = 1965.0
@@ -135,8 +136,14 @@ class GuidanceSpec:
     hold: str = "zoh"
     thrust_margin: float = 0.0
     propellant_reserve: float = 0.0
+    max_touchdown_speed: float = 2.0
 
     def __post_init__(self) -> None:
+        object.__setattr__(
+            self,
+            "max_touchdown_speed",
+            _number("guidance.max_touchdown_speed", self.max_touchdown_speed, positive=True),
+        )
         for name in ("thrust_margin", "propellant_reserve"):
             v = _number(f"guidance.{name}", getattr(self, name), lo=0.0)
             if name == "thrust_margin" and v >= 1:
@@ -246,6 +253,8 @@ class CampaignConfig:
         for name in ("thrust_margin", "propellant_reserve"):
             if d["guidance"][name] == 0.0:
                 d["guidance"].pop(name)
+        # the touchdown limit classifies a flight, it does not change it: no new samples
+        d["guidance"].pop("max_touchdown_speed")
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 

@@ -26,11 +26,12 @@ __all__ = ["FAN_POINTS", "prime_worker", "run_sample"]
 
 #: Points of the resampled truth trajectory kept per sample (for the fan and envelope plots).
 FAN_POINTS = 41
-_CACHE: dict[str, ClosedLoopLanding] = {}
+_CACHE: dict[tuple[str, float], ClosedLoopLanding] = {}
 
 
 def _landing(config: CampaignConfig) -> ClosedLoopLanding:
-    key = config.fingerprint()
+    # the touchdown limit is not in the fingerprint (it classifies, the samples are the same)
+    key = (config.fingerprint(), config.guidance.max_touchdown_speed)
     if key not in _CACHE:
         problem = nominal_problem(config)
         if not isinstance(problem, PoweredDescentProblem):
@@ -44,6 +45,7 @@ def _landing(config: CampaignConfig) -> ClosedLoopLanding:
             hold=g.hold,
             thrust_margin=g.thrust_margin,
             propellant_reserve=g.propellant_reserve,
+            max_touchdown_speed=g.max_touchdown_speed,
         )
         _CACHE.clear()
         _CACHE[key] = ClosedLoopLanding(problem, opts)

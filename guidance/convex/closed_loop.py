@@ -60,6 +60,7 @@ class ClosedLoopStatus(Enum):
 
     LANDED = "landed; every re-plan was a minimum-fuel pinpoint landing (P4)"
     LANDED_FALLBACK = "landed after falling back to minimum landing error (P3, then P4 within)"
+    HARD_LANDING = "reached the ground faster than ClosedLoopOptions.max_touchdown_speed"
     ABORTED = "aborted: neither P4 nor P3 had a solution at a re-plan"
     OUT_OF_PROPELLANT = "the true mass reached the dry mass before touchdown"
 
@@ -94,6 +95,10 @@ class ClosedLoopOptions:
         re-plan that has no solution within the margins is tried again with the full
         ``rho2`` before it falls back to P3, which always plans with full authority
         (`PlanRecord.authority`). 0: plan at ``rho2``.
+    max_touchdown_speed : float
+        Largest speed [m/s] at the end of the flight that counts as a landing (default 2 m/s,
+        a legged lander's touchdown limit); faster is `ClosedLoopStatus.HARD_LANDING`, not a
+        success, whatever the landing error.
     propellant_reserve : float
         Propellant [kg] >= 0 the plans keep: they end at ``m(tf) >= m_dry + reserve``. Like the
         throttle margin it is released (``m(tf) >= m_dry``) when no plan keeps it.
@@ -108,11 +113,14 @@ class ClosedLoopOptions:
     options: ClarabelOptions = field(default_factory=ClarabelOptions)
     thrust_margin: float = 0.0
     propellant_reserve: float = 0.0
+    max_touchdown_speed: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("period", "rtol", "atol"):
+        for name in ("period", "rtol", "atol", "max_touchdown_speed"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+            if isinstance(v, bool) or not (
+                isinstance(v, (int, float)) and np.isfinite(v) and v > 0
+            ):
                 raise ProblemDefinitionError(name, "a positive number", v)
         if not (isinstance(self.min_horizon, (int, float)) and self.min_horizon >= 0):
             raise ProblemDefinitionError("min_horizon", "a time >= 0 [s]", self.min_horizon)
@@ -442,6 +450,11 @@ class ClosedLoopLanding:
             elif end == "touchdown" or t >= t_plan + plan.final_time - 1e-9:
                 fell_back = any(r.stage in ("P4-within", "P3") for r in records)
                 status = ClosedLoopStatus.LANDED_FALLBACK if fell_back else ClosedLoopStatus.LANDED
+                speed = float(np.linalg.norm(y[3:6]))
+                if speed > opt.max_touchdown_speed:
+                    status = ClosedLoopStatus.HARD_LANDING
+                    detail = (f"touchdown at {speed:.3g} m/s > max_touchdown_speed "
+                              f"{opt.max_touchdown_speed:g} m/s")  # fmt: skip
         traj = log.trajectory()
         return ClosedLoopResult(
             status=status,

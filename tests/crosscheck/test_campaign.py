@@ -169,7 +169,10 @@ def test_a_chunk_is_written_whole_or_not_at_all(tmp_path, monkeypatch):
 def test_campaign_rows_and_summary(reference):
     f = reference
     assert list(f["sample"]) == list(range(6))
-    assert f["status"].isin(["LANDED", "LANDED_FALLBACK", "ABORTED", "OUT_OF_PROPELLANT"]).all()
+    statuses = ["LANDED", "LANDED_FALLBACK", "HARD_LANDING", "ABORTED", "OUT_OF_PROPELLANT"]
+    assert f["status"].isin(statuses).all()
+    # a flight is a success only if it reached the ground slowly enough
+    assert not f["success"][f["touchdown_speed"] > 2.0].any()
     assert (f["replans"] >= 1).all() and (f["wall_time"] > 0).all()
     s = summarize(f)
     assert s["samples"] == 6

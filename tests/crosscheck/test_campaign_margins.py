@@ -70,7 +70,7 @@ def test_a_campaign_without_the_new_keys_keeps_its_fingerprint():
     d = cfg.as_dict()
     for k in ("samples", "chunk_size", "problem_overrides", "crosscheck"):
         d.pop(k)
-    for k in ("thrust_margin", "propellant_reserve"):
+    for k in ("thrust_margin", "propellant_reserve", "max_touchdown_speed"):
         d["guidance"].pop(k)
     old = hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert cfg.fingerprint() == old

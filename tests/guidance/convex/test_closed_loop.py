@@ -43,6 +43,27 @@ def test_zero_dispersion_reproduces_the_open_loop_plan(zero_dispersion):
     assert res.max_violation < 1e-6, res.violations
 
 
+def test_a_touchdown_faster_than_the_limit_is_a_hard_landing_not_a_success(zero_dispersion):
+    # The same flight judged against a limit below its own touchdown speed: the status is
+    # decided by the speed as well as by reaching the ground (a campaign counted 25 m/s
+    # arrivals as LANDED before the limit existed).
+    loop, res = zero_dispersion
+    limit = 0.5 * res.touchdown_speed
+    strict = ClosedLoopLanding(
+        loop.problem, ClosedLoopOptions(period=4.0, max_touchdown_speed=limit)
+    )
+    hard = strict.fly()
+    assert hard.status is ClosedLoopStatus.HARD_LANDING and not hard.success
+    assert "max_touchdown_speed" in hard.detail
+    np.testing.assert_allclose(hard.touchdown_speed, res.touchdown_speed, rtol=1e-6)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), True])
+def test_max_touchdown_speed_is_validated(bad):
+    with pytest.raises(ProblemDefinitionError, match="max_touchdown_speed"):
+        ClosedLoopOptions(max_touchdown_speed=bad)
+
+
 def test_flight_follows_the_first_plan_without_dispersion(zero_dispersion):
     # The plant holds the SOCP's acceleration, so before the first re-plan the truth state is
     # the plan's own (to the integration tolerance).
