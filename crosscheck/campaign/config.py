@@ -17,9 +17,19 @@
     tf_policy = "previous"
     hold = "zoh"
 
+    thrust_margin = 0.05          # plan at rho2 (1 - 0.05): authority for the loop
+    propellant_reserve = 0.0      # kg the plans keep
+    max_touchdown_speed = 2.0     # m/s: faster is HARD_LANDING, not a landing
+
+    [problem.vehicle]             # optional overrides of the catalogue problem (lander land keys)
+    wet_mass = 1965.0
+
     [dispersions]                 # 1-sigma (normal) or bounds (uniform), SI units
     position_sigma = [20.0, 20.0, 20.0]     # m, per axis
     ...
+
+    [crosscheck]                  # kind "crosscheck": data dispersed besides x0 (CrosscheckSpec)
+    isp_sigma = 0.01
 
 Every table and key is checked against the dataclass fields here; an unknown one is a
 `ProblemDefinitionError` naming it. Defaults are `DEFAULT_DISPERSIONS`.
@@ -42,9 +52,11 @@ __all__ = [
     "KINDS",
     "SAMPLINGS",
     "CampaignConfig",
+    "CrosscheckSpec",
     "DispersionSpec",
     "GuidanceSpec",
     "load_config",
+    "nominal_problem",
     "parse_config",
 ]
 
@@ -113,15 +125,30 @@ DEFAULT_DISPERSIONS = DispersionSpec()
 
 @dataclass(frozen=True, kw_only=True)
 class GuidanceSpec:
-    """Closed-loop guidance settings: mesh ``intervals`` and `ClosedLoopOptions` fields."""
+    """Closed-loop guidance settings: mesh ``intervals`` and `ClosedLoopOptions` fields
+    (``thrust_margin``: plan at ``rho2 (1 - margin)``; ``propellant_reserve`` [kg]: plan to
+    land with that much left; see `guidance.convex.planning_problem`)."""
 
     intervals: int = 30
     period: float = 4.0
     min_horizon: float = 4.0
     tf_policy: str = "previous"
     hold: str = "zoh"
+    thrust_margin: float = 0.0
+    propellant_reserve: float = 0.0
+    max_touchdown_speed: float = 2.0
 
     def __post_init__(self) -> None:
+        object.__setattr__(
+            self,
+            "max_touchdown_speed",
+            _number("guidance.max_touchdown_speed", self.max_touchdown_speed, positive=True),
+        )
+        for name in ("thrust_margin", "propellant_reserve"):
+            v = _number(f"guidance.{name}", getattr(self, name), lo=0.0)
+            if name == "thrust_margin" and v >= 1:
+                raise ProblemDefinitionError("guidance.thrust_margin", "a fraction in [0, 1)", v)
+            object.__setattr__(self, name, v)
         if isinstance(self.intervals, bool) or not isinstance(self.intervals, int):
             raise ProblemDefinitionError("guidance.intervals", "an integer >= 2", self.intervals)
         if self.intervals < 2:
@@ -130,6 +157,31 @@ class GuidanceSpec:
         object.__setattr__(
             self, "min_horizon", _number("guidance.min_horizon", self.min_horizon, lo=0.0)
         )
+
+
+@dataclass(frozen=True, kw_only=True)
+class CrosscheckSpec:
+    """What else a ``kind = "crosscheck"`` sample disperses besides the initial state (all 0:
+    nothing). Zero-mean normal, one plan column per dispersed number
+    (`crosscheck.campaign.crosscheck_sample`).
+
+    Landing problems: ``isp_sigma`` (relative Isp error), ``wet_mass_sigma`` [kg],
+    ``thrust_max_sigma`` (relative error of rho2), ``glide_slope_sigma`` [deg].
+    Optimal control problems: ``parameter_sigma`` (relative, per parameter value) and
+    ``control_bound_sigma`` (relative, per finite control bound).
+    """
+
+    isp_sigma: float = 0.0
+    wet_mass_sigma: float = 0.0
+    thrust_max_sigma: float = 0.0
+    glide_slope_sigma: float = 0.0
+    parameter_sigma: float = 0.0
+    control_bound_sigma: float = 0.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = _number(f"crosscheck.{f.name}", getattr(self, f.name), lo=0.0)
+            object.__setattr__(self, f.name, v)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -151,6 +203,8 @@ class CampaignConfig:
     crosscheck_intervals: int = 100  # the runner's default: coarser meshes measure inconclusive
     guidance: GuidanceSpec = field(default_factory=GuidanceSpec)
     dispersions: DispersionSpec = field(default_factory=DispersionSpec)
+    problem_overrides: dict = field(default_factory=dict)
+    crosscheck: CrosscheckSpec = field(default_factory=CrosscheckSpec)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -165,6 +219,20 @@ class CampaignConfig:
         from crosscheck import catalogue
 
         catalogue.entry(self.problem)  # raises naming the problem when unknown
+        if not isinstance(self.problem_overrides, dict):
+            raise ProblemDefinitionError("problem", "a [problem] table", self.problem_overrides)
+        if self.problem_overrides:
+            nominal_problem(self)  # every override checked now, not on a worker
+        if not isinstance(self.crosscheck, CrosscheckSpec):
+            raise ProblemDefinitionError("crosscheck", "a [crosscheck] table", self.crosscheck)
+        if any(v > 0 for v in asdict(self.crosscheck).values()):
+            if self.kind != "crosscheck":
+                raise ProblemDefinitionError(
+                    "crosscheck", 'no [crosscheck] dispersions unless kind = "crosscheck"', "set"
+                )
+            from crosscheck.campaign.crosscheck_sample import data_dimensions
+
+            data_dimensions(self, nominal_problem(self))  # a key the problem has no data for
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -176,14 +244,52 @@ class CampaignConfig:
         if self.sampling != "latin-hypercube":
             d.pop("samples")
         d.pop("chunk_size")
+        # Fields added after the first campaigns, at their defaults, are left out so that a
+        # campaign written before them still resumes (its samples are the same).
+        if not d["problem_overrides"]:
+            d.pop("problem_overrides")
+        if not any(d["crosscheck"].values()):
+            d.pop("crosscheck")
+        for name in ("thrust_margin", "propellant_reserve"):
+            if d["guidance"][name] == 0.0:
+                d["guidance"].pop(name)
+        # the touchdown limit classifies a flight, it does not change it: no new samples
+        d["guidance"].pop("max_touchdown_speed")
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def nominal_problem(config: CampaignConfig):
+    """The campaign's problem: the catalogue entry with the ``[problem]`` overrides applied.
+
+    ``[problem]`` takes the keys of ``lander land --config`` (`crosscheck.cli.land.apply_config`:
+    problem fields and a ``[problem.vehicle]`` table), for landing problems only, e.g. a larger
+    propellant load ``[problem.vehicle] wet_mass = 1965.0``.
+    """
+    from crosscheck import catalogue
+    from ocp.landing import PoweredDescentProblem
+
+    problem = catalogue.get(config.problem)
+    if not config.problem_overrides:
+        return problem
+    if not isinstance(problem, PoweredDescentProblem):
+        raise ProblemDefinitionError(
+            "problem", "no [problem] table unless campaign.problem is a landing problem", problem
+        )
+    from crosscheck.cli.land import apply_config  # the one parser of landing overrides
+
+    return apply_config(problem, config.problem_overrides)
 
 
 def _table(cfg: dict, name: str, cls) -> dict:
     sub = cfg.get(name, {})
     if not isinstance(sub, dict):
         raise ProblemDefinitionError(name, f"a [{name}] table", sub)
-    known = {f.name for f in fields(cls)} - {"guidance", "dispersions"}
+    known = {f.name for f in fields(cls)} - {
+        "guidance",
+        "dispersions",
+        "problem_overrides",
+        "crosscheck",
+    }
     unknown = sorted(set(sub) - known)
     if unknown:
         raise ProblemDefinitionError(
@@ -196,15 +302,25 @@ def _table(cfg: dict, name: str, cls) -> dict:
 
 def parse_config(cfg: dict) -> CampaignConfig:
     """A `CampaignConfig` from the dict of a parsed TOML file (unknown keys rejected)."""
-    unknown = sorted(set(cfg) - {"campaign", "guidance", "dispersions"})
+    unknown = sorted(set(cfg) - {"campaign", "guidance", "dispersions", "problem", "crosscheck"})
     if unknown:
         raise ProblemDefinitionError(
-            unknown[0], "tables [campaign], [guidance], [dispersions]", "an unknown table or key"
+            unknown[0],
+            "tables [campaign], [guidance], [dispersions], [problem], [crosscheck]",
+            "an unknown table or key",
         )
     camp = _table(cfg, "campaign", CampaignConfig)
     guid = _table(cfg, "guidance", GuidanceSpec)
     disp = _table(cfg, "dispersions", DispersionSpec)
-    return CampaignConfig(**camp, guidance=GuidanceSpec(**guid), dispersions=DispersionSpec(**disp))
+    cross = _table(cfg, "crosscheck", CrosscheckSpec)
+    prob = cfg.get("problem", {})
+    return CampaignConfig(
+        **camp,
+        guidance=GuidanceSpec(**guid),
+        dispersions=DispersionSpec(**disp),
+        problem_overrides=prob,
+        crosscheck=CrosscheckSpec(**cross),
+    )
 
 
 def load_config(path: str | Path) -> CampaignConfig:
@@ -222,7 +338,8 @@ def load_config(path: str | Path) -> CampaignConfig:
 def config_from_dict(d: dict) -> CampaignConfig:
     """Inverse of `CampaignConfig.as_dict` (used to ship the config to workers as data)."""
     return CampaignConfig(
-        **{k: v for k, v in d.items() if k not in ("guidance", "dispersions")},
+        **{k: v for k, v in d.items() if k not in ("guidance", "dispersions", "crosscheck")},
         guidance=GuidanceSpec(**d["guidance"]),
         dispersions=DispersionSpec(**d["dispersions"]),
+        crosscheck=CrosscheckSpec(**d.get("crosscheck", {})),
     )
