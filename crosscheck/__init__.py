@@ -49,40 +49,7 @@ _EXPORTS = {
     "solve_indirect_from_direct": "crosscheck.arcs",
 }
 
-__all__ = [
-    "JumpComparison",
-    "arc_structure",
-    "certify_multiarc",
-    "compare_jumps",
-    "compare_multiarc",
-    "costate_gap_by_arcs",
-    "jump_check",
-    "junction_impulses",
-    "solve_direct_on_arcs",
-    "solve_indirect_from_direct",
-    "CEILING",
-    "Certificate",
-    "Check",
-    "Comparison",
-    "ConstraintViolation",
-    "Feasibility",
-    "MethodRun",
-    "Minimality",
-    "ProblemReport",
-    "RecoveredCostate",
-    "Verdict",
-    "certify",
-    "compare",
-    "compare_trajectories",
-    "crosscheck_problem",
-    "feasibility",
-    "minimality",
-    "recover_costate",
-    "relative_gap",
-    "scp_costate",
-    "socp_costate",
-    "switching_times",
-    "thrust_switches",
-]
+# everything exported lazily is public, and nothing else
+__all__ = list(_EXPORTS)
 
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

@@ -40,35 +40,7 @@ _EXPORTS = {
     "goddard_problem": "ocp.classics",
 }
 
-__all__ = [
-    "Accuracy",
-    "Deadline",
-    "GODDARD_FINAL_ALTITUDE",
-    "bryson_denham_cost",
-    "bryson_denham_jump",
-    "bryson_denham_problem",
-    "goddard_problem",
-    "FixedTime",
-    "FreeTime",
-    "LanderGuidanceError",
-    "LinearPlant",
-    "MultiPhaseProblem",
-    "OptimalControlProblem",
-    "ProblemDefinitionError",
-    "ProblemFunctions",
-    "SolveFailedError",
-    "SolveResult",
-    "SolverError",
-    "SolverStats",
-    "Status",
-    "TargetState",
-    "TerminalManifold",
-    "TimeLimitReached",
-    "Trajectory",
-    "check_time_limit",
-    "linearize",
-    "lq_problem",
-    "reference_interpolant",
-]
+# everything exported lazily is public, and nothing else
+__all__ = list(_EXPORTS)
 
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())

@@ -46,37 +46,7 @@ _EXPORTS = {
     "SCvxOptions": "guidance.convex.scp_result",
 }
 
-__all__ = [
-    "HELD_QUANTITIES",
-    "HOLDS",
-    "P4_ERROR_MARGIN",
-    "TF_POLICIES",
-    "ClarabelOptions",
-    "ClosedLoopLanding",
-    "ClosedLoopOptions",
-    "ClosedLoopResult",
-    "ClosedLoopStatus",
-    "ConvexLandingGuidance",
-    "Dispersion",
-    "LcvxResult",
-    "PTROptions",
-    "PlanRecord",
-    "Resimulation",
-    "SCvxOptions",
-    "ScpIteration",
-    "ScpResult",
-    "SuccessiveConvexification",
-    "TfEvaluation",
-    "TfSearch",
-    "TruthPlant",
-    "constraint_violation",
-    "planning_problem",
-    "resimulate",
-    "simulate_closed_loop",
-    "solve_lcvx",
-    "solve_ptr",
-    "solve_scvx",
-    "straight_line_guess",
-]
+# everything exported lazily is public, and nothing else
+__all__ = list(_EXPORTS)
 
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
