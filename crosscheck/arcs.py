@@ -225,31 +225,15 @@ def solve_direct_on_arcs(
     return current
 
 
-def _piecewise(ref: Trajectory, cuts, tq: np.ndarray) -> np.ndarray:
-    """``ref.costate`` at ``tq``, a cubic spline on each arc between the ``cuts`` (never across
-    a junction, where the costate may jump or have a corner)."""
-    from crosscheck.comparison import cubic
-
-    edges = np.concatenate([[ref.t[0]], np.sort(np.asarray(cuts, float)), [ref.t[-1]]])
-    out = np.zeros((ref.costate.shape[0], tq.size))
-    for a, b in zip(edges[:-1], edges[1:]):
-        on = (ref.t >= a) & (ref.t <= b)
-        sel = (tq >= a) & (tq <= b)
-        if on.sum() >= 2 and sel.any():
-            out[:, sel] = cubic(ref.t[on], ref.costate[:, on], tq[sel])
-    return out
-
-
 def _gap_by_arcs(ref: Trajectory, cuts, traj: Trajectory, window: float) -> float:
-    """``max |p - p_ref| / max |p_ref|`` on traj's grid (normalised time), ``p_ref`` by arcs
-    between ``cuts`` [s, ref's clock], points within ``window`` of a cut left out."""
-    scale = (ref.tf - ref.t[0]) / (traj.tf - traj.t[0])
-    tq = ref.t[0] + (traj.t - traj.t[0]) * scale
-    keep = np.ones(tq.size, bool)
-    for tc in cuts:
-        keep &= np.abs(tq - tc) > window
-    p_ref = _piecewise(ref, cuts, tq[keep])
-    return float(np.max(np.abs(traj.costate[:, keep] - p_ref)) / np.max(np.abs(p_ref)))
+    """``max |p - p_ref| / max |p_ref|`` on traj's grid (normalised time), points within
+    ``window`` of a cut [s, ref's clock] left out and ``p_ref`` never interpolated across one
+    (`crosscheck.comparison.costate_gap` with the cuts' windows as its gaps)."""
+    from crosscheck.comparison import costate_gap
+
+    t0, span = ref.t[0], ref.tf - ref.t[0]
+    gaps = [((tc - window - t0) / span, (tc + window - t0) / span) for tc in cuts]
+    return costate_gap(ref, traj, gaps)
 
 
 def _cuts(result: MultiArcResult) -> tuple[float, ...]:
