@@ -37,7 +37,7 @@ import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse.linalg import MatrixRankWarning, spsolve
+import scipy.linalg
 
 from indirect._multiarc_build import ResidualSystem
 from indirect.arcs_structure import ArcStructure
@@ -277,13 +277,19 @@ def _arc_times(system, T):
 
 
 def _newton_step(J, r) -> np.ndarray:
-    """Sparse LU solve of ``J dw = -r``; minimum-norm least squares where J is singular."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", MatrixRankWarning)
-        dw = spsolve(J, -r)
-    if np.all(np.isfinite(dw)):
-        return np.asarray(dw)
-    return np.linalg.lstsq(J.toarray(), -r, rcond=None)[0]
+    """Solve ``J dw = -r`` by dense LU; minimum-norm least squares where J is singular.
+
+    Dense LAPACK, not SuperLU: the systems have a few hundred unknowns (568 on the ascent), and
+    SuperLU's ``spsolve`` crashed the process (SIGSEGV in CI) on the ascent's Jacobian, which the
+    held singular torque leaves of rank 564.
+    """
+    A = J.toarray()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", scipy.linalg.LinAlgWarning)
+            return scipy.linalg.solve(A, -r)
+    except (scipy.linalg.LinAlgError, scipy.linalg.LinAlgWarning):
+        return scipy.linalg.lstsq(A, -r)[0]
 
 
 def _newton(system, w, options, deadline: Deadline):

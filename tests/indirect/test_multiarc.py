@@ -203,3 +203,18 @@ def test_goddard_refined_and_reseeded_gives_the_same_extremal(goddard):
     np.testing.assert_allclose(fine.cost, res.cost, rtol=1e-10)
     np.testing.assert_allclose(fine.structure.junction_times, res.structure.junction_times,
                                rtol=1e-7)  # fmt: skip
+
+
+def test_newton_step_is_minimum_norm_on_a_singular_jacobian():
+    """A Jacobian with a free direction (a held singular control leaves one; the ascent's is of
+    rank 564 of 568) gets the minimum-norm step, finite, from LAPACK: SuperLU crashed on it."""
+    from scipy.sparse import csc_matrix
+
+    from indirect.multiarc import _newton_step
+
+    J = csc_matrix(np.array([[2.0, 0.0, 0.0], [0.0, 1.0, 1.0], [0.0, 1.0, 1.0]]))
+    r = np.array([2.0, -2.0, -2.0])
+    # Source: closed form. dw0 = -1; dw1 + dw2 = 2 with least norm gives dw1 = dw2 = 1.
+    np.testing.assert_allclose(_newton_step(J, r), [-1.0, 1.0, 1.0], atol=1e-12)
+    regular = csc_matrix(np.array([[2.0, 1.0], [0.0, 4.0]]))
+    np.testing.assert_allclose(_newton_step(regular, np.array([-3.0, -4.0])), [1.0, 1.0])
