@@ -15,7 +15,7 @@ is compared with a tolerance that comes from a *measured* error:
   ``SAFETY * (estimate + quadrature error + solver tolerance)``, the quadrature error being a
   Richardson estimate of the certificate's own Simpson integral.
 
-A tolerance above ``CEILING`` (1e-2 relative) means the measurement cannot tell a correct
+A tolerance above ``CEILING`` (2e-2 relative) means the measurement cannot tell a correct
 solution from a wrong one at that accuracy: such a check is INCONCLUSIVE (never PASS) unless
 its value exceeds even that tolerance, which is a FAIL. A certificate fails when any check
 fails, is inconclusive when none fails and some are, and passes otherwise.

@@ -41,7 +41,7 @@ __all__ = [
 
 
 def relative_gap(a: float, b: float) -> float:
-    """|a - b| / max(|a|, |b|, tiny)."""
+    """``|a - b| / max(|a|, |b|, tiny)``."""
     return abs(a - b) / max(abs(a), abs(b), 1e-300)
 
 

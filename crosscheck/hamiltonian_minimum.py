@@ -74,7 +74,7 @@ class Minimality:
     times : ndarray, shape (K,)
         The sampled times [s].
     gaps : ndarray, shape (K,)
-        Absolute gap at each (slightly negative, ~1e-12 |H|, where the control is optimal;
+        Absolute gap at each (slightly negative, ~1e-12 ``|H|``, where the control is optimal;
         clearly negative only if the solution's control lies outside U: see
         `crosscheck.feasibility`).
     minimisers : ndarray, shape (n_u, K)

@@ -1,4 +1,7 @@
-"""Part I: LQ regulation of the planar lander about hover and descent, and controllability.
+"""Part I: LQ regulation and controllability
+=========================================
+
+Part I: LQ regulation of the planar lander about hover and descent, and controllability.
 
 Run: python examples/01_regulation_controllability.py [OUT_DIR]
 """

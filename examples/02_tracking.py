@@ -1,4 +1,7 @@
-"""Part II: LQ-optimal tracking of the Part I trajectory (feedback + feedforward).
+"""Part II: LQ-optimal tracking
+============================
+
+Part II: LQ-optimal tracking of the Part I trajectory (feedback + feedforward).
 
 Run: python examples/02_tracking.py [OUT_DIR]
 """

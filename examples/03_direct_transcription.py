@@ -1,4 +1,7 @@
-"""Direct transcription: the seed problems as NLPs solved by IPOPT through CasADi.
+"""Direct transcription with IPOPT
+===============================
+
+Direct transcription: the seed problems as NLPs solved by IPOPT through CasADi.
 
 Run: ``python examples/03_direct_transcription.py [OUTPUT_DIR]`` (figures go to OUTPUT_DIR, or a
 temporary folder). Headless-safe (matplotlib's Agg backend).

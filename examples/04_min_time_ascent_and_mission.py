@@ -1,4 +1,7 @@
-"""Minimum-time ascent and the ascent -> landing mission by indirect shooting (seed Part III).
+"""Minimum-time ascent and the mission by shooting
+===============================================
+
+Minimum-time ascent and the ascent -> landing mission by indirect shooting (seed Part III).
 
 Run: ``python examples/04_min_time_ascent_and_mission.py [OUTPUT_DIR]`` (figures go to a
 temporary folder when no folder is given). Headless-safe.

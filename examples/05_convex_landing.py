@@ -1,4 +1,7 @@
-"""Convex powered-descent guidance on the A&P 2007 Mars example (lossless convexification).
+"""Convex powered-descent guidance (LCVX)
+======================================
+
+Convex powered-descent guidance on the A&P 2007 Mars example (lossless convexification).
 
 Solves minimum-fuel P4 with a search over tf, checks that the relaxation is tight, re-simulates
 the thrust command through the nonlinear dynamics, re-plans from a perturbed state with the

@@ -1,4 +1,7 @@
-"""Part IV: the nonlinear lander near hover solved by indirect collocation (solve_bvp).
+"""Part IV: the nonlinear lander by collocation
+============================================
+
+Part IV: the nonlinear lander near hover solved by indirect collocation (solve_bvp).
 
 The 14-state PMP boundary-value problem (states, costates; u* by pointwise minimisation of H)
 is derived from the problem by CasADi AD and warm-started from the LQR solution of the

@@ -1,4 +1,7 @@
-"""Certify your own problem: solve it directly, recover the costate from the NLP duals, start the
+"""Certify your own problem
+========================
+
+Certify your own problem: solve it directly, recover the costate from the NLP duals, start the
 indirect solver from them, and let the PMP certificate judge both.
 
 The problem is not the lander: a Van der Pol oscillator steered to rest at minimum effort,

@@ -1,4 +1,7 @@
-"""Singular arcs and state constraints: read the arc structure off a direct solution, edit it
+"""Singular arcs and state constraints
+===================================
+
+Singular arcs and state constraints: read the arc structure off a direct solution, edit it
 if you like, and solve the multi-arc boundary-value problem exactly.
 
 Two published problems, stated through the public vocabulary only:

@@ -1,4 +1,7 @@
-"""Successive convexification (SCvx and PTR) of the seed's nonlinear hover, from a straight line.
+"""Successive convexification (SCvx and PTR)
+=========================================
+
+Successive convexification (SCvx and PTR) of the seed's nonlinear hover, from a straight line.
 
 The nonconvex problem (nonlinear EOM of the planar lander, quadratic cost, control box) goes
 through `guidance.convex.solve_scvx` as it is stated: FOH control, RK4 discrete map with AD

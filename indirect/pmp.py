@@ -108,8 +108,8 @@ class PMPSystem:
         finite bounds; a quadratic channel whose curvature ``d2H/du_i^2`` is a constant <= 0
         (its stationary point maximises H): each asks for ``minimiser=``.
 
-    Attributes (CasADi Functions)
-    -----------------------------
+    Attributes
+    ----------
     H : (t, x, u, lam, p) -> scalar
     Hx, Hu : (t, x, u, lam, p) -> (n_x, 1), (n_u, 1)
     Lu : (t, x, u, p) -> dL/du;  fu_T_lam : (t, x, u, lam, p) -> (df/du)^T lam  (Hu's parts)

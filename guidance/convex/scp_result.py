@@ -91,7 +91,7 @@ class SCvxOptions(_ScpOptions):
         the penalised cost, reject the step if rho < rho0; shrink r by alpha if rho < rho1;
         grow it by beta if rho >= rho2 (paper values 0, 0.25, 0.7, 2, 3.2).
     tol : float
-        Converged when the predicted decrease is <= tol * max(1, |merit|) ...
+        Converged when the predicted decrease is <= ``tol * max(1, |merit|)`` ...
     tol_step : float
         ... or the scaled step's inf-norm is <= tol_step, and the iterate is feasible.
     feasibility_tol : float
@@ -142,7 +142,7 @@ class PTROptions(_ScpOptions):
 
     Every step is accepted; the subproblem adds ``w_tr sum_k w_k ||(xi_k, mu_k)||_2^2``
     (scaled deviations, trapezoidal weights w_k in s summing to 1) to the objective instead of
-    bounding them. ``trust_weight`` w_tr is in units of the scaled cost (J / |J(guess)|): it
+    bounding them. ``trust_weight`` w_tr is in units of the scaled cost (``J / |J(guess)|``): it
     trades step length against the linear rate of convergence. Other fields as `SCvxOptions`.
     """
 
@@ -156,7 +156,7 @@ class ScpIteration:
     ``final_time``: the candidate's tf [s]; ``cost``: its discrete cost (problem units);
     ``defect``: its largest scaled violation (dynamics, path, terminal);
     ``virtual_control``: the sum of the
-    subproblem's |nu| (scaled); ``trust``: the trust radius (SCvx) or weight (PTR) used;
+    subproblem's ``|nu|`` (scaled); ``trust``: the trust radius (SCvx) or weight (PTR) used;
     ``ratio``: actual / predicted decrease of the penalised cost (NaN for PTR);
     ``accepted``: whether the candidate became the reference; ``solver_time``: Clarabel's
     own solve time [s]; ``wall_time``: the whole iteration (linearise, parametrise, solve,
@@ -179,10 +179,10 @@ class ScpIteration:
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class ScpResult(SolveResult):
-    """Outcome of a successive-convexification solve.
+    """Outcome of a successive-convexification solve (the fields of `SolveResult`, and more).
 
-    Attributes (beyond `SolveResult`)
-    ---------------------------------
+    Attributes
+    ----------
     trajectory : Trajectory
         The last accepted iterate at the N + 1 nodes (t = sigma s_k [s], x (n_x, N+1),
         u (n_u, N+1)); the last iterate also when the solve failed. ``costate`` (n_x, N+1):

@@ -23,10 +23,10 @@ __all__ = ["MultiPhaseResult", "solve_phases"]
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class MultiPhaseResult(SolveResult):
-    """Outcome of a sequential multi-phase solve.
+    """Outcome of a sequential multi-phase solve (the fields of `SolveResult`, and more).
 
-    Attributes (beyond `SolveResult`)
-    ---------------------------------
+    Attributes
+    ----------
     phases : tuple of DirectResult
         One result per phase that was attempted (a failed phase stops the sequence).
     final_time : float

@@ -77,10 +77,10 @@ class Multipliers:
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class DirectResult(SolveResult):
-    """The outcome of a direct transcription solve.
+    """The outcome of a direct transcription solve (the fields of `SolveResult`, and more).
 
-    Attributes (beyond `SolveResult`)
-    ---------------------------------
+    Attributes
+    ----------
     multipliers : Multipliers
         NLP multipliers by named block, in problem units, with their time grids.
     final_time : float
