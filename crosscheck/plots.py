@@ -21,6 +21,9 @@ from ocp.trajectory import Trajectory  # noqa: E402
 __all__ = [
     "bars_figure",
     "controls_figure",
+    "costate_label",
+    "floor_span",
+    "line_styles",
     "mission_plane",
     "panel_grid",
     "panel_title",
@@ -72,6 +75,55 @@ def _label(names, units, i, prefix):
     return f"{name} [{unit}]" if unit else name
 
 
+def costate_label(names, units, i) -> str:
+    """``p_<state> [J/<unit>]``: a costate is dV/dx, J standing for the cost's own unit."""
+    name = names[i] if names else f"x{i}"
+    unit = units[i] if units else ""
+    return f"p_{name} [J/{unit}]" if unit and unit != "-" else f"p_{name} [J]"
+
+
+# Line styles and markers told apart where two solutions overlap to plotting accuracy (as a
+# correct crosscheck's do): the first solid and widest, later ones thinner, dashed or dotted,
+# with sparse markers at staggered nodes, so every legend entry stays visible.
+_DASHES = ("-", "--", ":", "-.")
+_MARKERS = (None, "o", "s", "^", "v", "D")
+
+
+def line_styles(labels, linestyles: dict[str, str] | None = None) -> dict[str, dict]:
+    """Matplotlib keyword arguments per label: distinct width, dash, marker and marker nodes.
+
+    ``linestyles`` fixes the dash of some labels (the report draws indirect solutions solid
+    and costates recovered from duals dashed); the other properties still differ per label.
+    """
+    linestyles = linestyles or {}
+    out = {}
+    for k, label in enumerate(labels):
+        marker = _MARKERS[k % len(_MARKERS)]
+        out[label] = {
+            "ls": linestyles.get(label, _DASHES[k % len(_DASHES)]),
+            "lw": max(2.4 - 0.6 * k, 0.9),
+            "marker": marker,
+            "ms": 3.5,
+            "markevery": (0.03 * k, 0.12) if marker else None,
+            "label": label,
+        }
+    return out
+
+
+def floor_span(ax, scale: float, relative: float = 1e-9) -> None:
+    """Keep the y range at least ``relative * scale`` wide, with no offset text.
+
+    Round-off (a costate component that is zero to 1e-15) would otherwise be autoscaled
+    until its noise fills the panel and looks like a disagreement between methods.
+    """
+    ax.ticklabel_format(axis="y", useOffset=False)
+    lo, hi = ax.get_ylim()
+    floor = relative * scale
+    if np.isfinite(floor) and floor > 0 and hi - lo < floor:
+        mid = 0.5 * (lo + hi)
+        ax.set_ylim(mid - floor / 2, mid + floor / 2)
+
+
 def states_figure(
     trajs: dict[str, Trajectory],
     title: str,
@@ -83,16 +135,18 @@ def states_figure(
 ):
     """One panel per state, one line per labelled trajectory (and a dashed reference).
 
-    ``field="costate"`` plots the costates instead (panel titles ``p_<state>``); ``styles``
-    gives a matplotlib line style per label. ``reuse``: a figure an earlier call returned
-    for as many states, already saved; it is redrawn in place (lines, legend and titles
-    replaced), which skips creating its axes and tick artists again.
+    ``field="costate"`` plots the costates instead (panel titles ``p_<state> [J/<unit>]``,
+    J the cost's unit); ``styles`` fixes the line style (dash) of some labels, and every
+    label gets its own width and markers (`line_styles`), so solutions that agree stay
+    distinguishable. The y range is kept above round-off (`floor_span`). ``reuse``: a figure
+    an earlier call returned for as many states, already saved; it is redrawn in place
+    (lines, legend and titles replaced), which skips creating its axes and tick artists again.
     """
     first = next(iter(trajs.values()))
     n = first.n_x
     cols = 4 if n > 4 else n
     rows = int(np.ceil(n / cols))
-    styles = styles or {}
+    kwargs = line_styles(list(trajs), styles)
     if reuse is not None and len(reuse.axes) == rows * cols:
         fig, axes = reuse, np.array(reuse.axes).reshape(rows, cols)
         for ax in axes.flat[:n]:
@@ -101,18 +155,23 @@ def states_figure(
             ax.set_prop_cycle(None)  # the same colours as a new figure
     else:
         fig, axes = panel_grid(rows, cols)
+    scale = max(float(np.max(np.abs(getattr(tr, field)), initial=0.0)) for tr in trajs.values())
     for i, ax in enumerate(axes.flat):
         if i >= n:
             ax.axis("off")
             continue
         for label, tr in trajs.items():
-            ax.plot(tr.t, getattr(tr, field)[i], styles.get(label, "-"), label=label)
+            ax.plot(tr.t, getattr(tr, field)[i], **kwargs[label])
         if reference is not None:
             ax.plot(reference.t, getattr(reference, field)[i], "k--", lw=1, label="reference")
         ax.relim()
         ax.autoscale_view()
-        name = _label(first.state_names, first.state_units, i, "x")
-        panel_title(ax, name if field == "x" else f"p_{name.split(' ')[0]}")
+        floor_span(ax, scale)
+        if field == "x":
+            name = _label(first.state_names, first.state_units, i, "x")
+        else:
+            name = costate_label(first.state_names, first.state_units, i)
+        panel_title(ax, name)
         ax.set_xlabel("t [s]", fontsize=8)
         ax.grid(alpha=0.3)
     axes.flat[0].legend(fontsize=7)
@@ -120,14 +179,23 @@ def states_figure(
     return fig
 
 
-def controls_figure(trajs: dict[str, Trajectory], title: str, *, lower=None, upper=None):
-    """One panel per control, with the control box dotted when given."""
+def controls_figure(trajs: dict[str, Trajectory], title: str, *, lower=None, upper=None,
+                    hold: bool = True):  # fmt: skip
+    """One panel per control, with the control box dotted when given.
+
+    ``hold``: the controls are held over each step (drawn as steps); otherwise they are node
+    values of a continuous control (collocation, shooting), drawn as lines with `line_styles`.
+    """
     first = next(iter(trajs.values()))
     n = first.n_u
     fig, axes = panel_grid(1, n, panel=(3.4, 1.9))
+    kwargs = line_styles(list(trajs))
     for i, ax in enumerate(axes.flat):
         for label, tr in trajs.items():
-            ax.step(tr.t, tr.u[i], where="post", label=label)
+            if hold:
+                ax.step(tr.t, tr.u[i], where="post", label=label)
+            else:
+                ax.plot(tr.t, tr.u[i], **kwargs[label])
         for bound in (lower, upper):
             if bound is not None and np.isfinite(bound[i]):
                 ax.axhline(bound[i], color="k", ls=":", lw=1)
