@@ -242,8 +242,8 @@ def html_page(reports, summary_rows, columns) -> str:
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'><title>lander crosscheck</title>",
         "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}table{border-collapse:"
-        "collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;text-align:right}"
-        "td.src{text-align:left;font-size:11px}"
+        "collapse;font-size:13px}td,th{border:1px solid #ccc;padding:3px 6px;text-align:right;"
+        "white-space:nowrap}td.src{text-align:left;font-size:11px;white-space:normal}"
         ".fail{background:#fdd}.pass{background:#dfd}.inconclusive{background:#ffe9a8}"
         ".badge{display:inline-block;padding:2px 10px;border-radius:10px;font-weight:bold;"
         "border:1px solid #999}p.note{font-size:12px;color:#444;max-width:900px}"
