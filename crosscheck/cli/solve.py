@@ -1,8 +1,9 @@
 """``lander solve PROBLEM [--method NAME] [--intervals N] [--json] [--out DIR]``.
 
 Solve one catalogue problem with one method, print a summary (or one JSON object), and write
-the trajectory (CSV and NPZ) and a plot into DIR. Exit code 0 when the solve succeeded, 1 when
-it failed, 2 on bad arguments (unknown problem or method, a method not available here, a mesh
+the trajectory (CSV and NPZ) and its figures (states and controls, one panel each, in their own
+units) into DIR; progress goes to stderr. Exit code 0 when the solve succeeded, 1 when it
+failed, 2 on bad arguments (unknown problem or method, a method not available here, a mesh
 too large for memory, an unwritable DIR), always checked before solving.
 
 Methods are a table name -> solver (`SOLVERS`): ``riccati`` (the continuous closed loop,
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from collections.abc import Callable
 
 import numpy as np
@@ -245,7 +247,7 @@ def summary(name: str, method: str, result) -> dict:
     }
 
 
-def _write(out: OutputDir, result, info: dict) -> None:
+def _write(out: OutputDir, result, info: dict, problem) -> None:
     tr = result.trajectory
     if tr is None:
         return
@@ -260,23 +262,18 @@ def _write(out: OutputDir, result, info: dict) -> None:
         lambda p: np.savetxt(p, table, delimiter=",", header=header, comments=""),
     )
     out.write_text("summary.json", json.dumps(info, indent=1))
-    import matplotlib
+    from crosscheck.plots import controls_figure, states_figure
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    fig, (ax_x, ax_u) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
-    for row, label in zip(tr.x, x_names):
-        ax_x.plot(tr.t, row, label=label)
-    for row, label in zip(tr.u, u_names):
-        ax_u.plot(tr.t, row, label=label)
-    ax_x.set_ylabel("state")
-    ax_u.set_ylabel("control")
-    ax_u.set_xlabel("t [s]")
-    ax_x.legend(ncol=4, fontsize="small")
-    ax_u.legend(fontsize="small")
-    ax_x.set_title(f"{info['problem']} by {info['method']}: {info['status']}, J = {info['cost']}")
-    out.savefig(fig, "trajectory.png")
+    # one panel per state and per control, each in its own unit (one shared unitless axis
+    # flattened a 1000 m altitude and a 0.1 rad pitch into one picture)
+    title = f"{info['problem']} by {info['method']}: {info['status']}, J = {info['cost']}"
+    out.savefig(states_figure({info["method"]: tr}, f"{title}: states"), "states.png")
+    out.savefig(
+        controls_figure({info["method"]: tr}, f"{title}: controls", hold=False,
+                        lower=getattr(problem, "control_lower", None),
+                        upper=getattr(problem, "control_upper", None)),
+        "controls.png",
+    )  # fmt: skip
 
 
 def _check_before_solving(problem, args) -> None:
@@ -314,7 +311,11 @@ def run(args) -> int:
     _check_before_solving(problem, args)
     # The output folder is checked writable now, and written as one transaction at the end.
     out = OutputDir(args.out) if args.out else None
+    print(f"lander solve: {entry.name} by {args.method} ...", file=sys.stderr, flush=True)
+    start = time.perf_counter()
     result = SOLVERS[args.method](problem, args)
+    print(f"lander solve: {result.status.name} in {time.perf_counter() - start:.2f} s",
+          file=sys.stderr, flush=True)  # fmt: skip
     info = summary(entry.name, args.method, result)
     if args.json:
         print(json.dumps(info))
@@ -347,7 +348,7 @@ def run(args) -> int:
         )
     if out is not None:
         with out:
-            _write(out, result, info)
+            _write(out, result, info, problem)
         if not args.json:
             for path in out.written:
                 print(f"  wrote {path}", file=sys.stdout)

@@ -46,10 +46,12 @@ def test_solve_writes_trajectory_files(tmp_path, capsys):
     out = tmp_path / "run"
     rc = main(["solve", "ascent", "--method", "radau", "--intervals", "40", "--out", str(out)])
     assert rc == 0
-    text = capsys.readouterr().out
-    assert "SOLVED" in text and "wrote" in text
+    captured = capsys.readouterr()
+    assert "SOLVED" in captured.out and "wrote" in captured.out
+    assert "lander solve: ascent by radau ..." in captured.err  # progress on stderr
     names = {p.name for p in out.iterdir()}
-    assert {"trajectory.csv", "trajectory.npz", "trajectory.png", "summary.json"} <= names
+    wanted = {"trajectory.csv", "trajectory.npz", "states.png", "controls.png", "summary.json"}
+    assert wanted <= names
     data = np.load(out / "trajectory.npz")
     assert data["x"].shape[0] == 7 and data["u"].shape[0] == 2
     assert data["t"].shape == (data["x"].shape[1],)
