@@ -6,7 +6,7 @@ from crosscheck.catalogue import register
 from indirect import solve_riccati
 from ocp import seed
 
-_SOURCE = "seed report (shared/reference/seed-report.txt) with seed-notes.md"
+_SOURCE = "seed report (docs/reference/seed-report.txt) with docs/reference/seed-notes.md"
 
 
 @register(

@@ -209,7 +209,8 @@ def run(out=None, progress=lambda s: None) -> StudyResult:
                 for k, v in ctrb.items()
             ],  # fmt: skip
             [
-                "singular values of the raw matrix C, not of the Gramian (seed-notes.md)",
+                "singular values of the raw matrix C, not of the Gramian "
+                "(docs/reference/seed-notes.md)",
                 f"computed with g = {seed_lander().params.gravity:g}: the report's tables used "
                 f"it, not the {REPORT_PRINTED_GRAVITY:g} it prints",
             ],
@@ -242,7 +243,8 @@ def run(out=None, progress=lambda s: None) -> StudyResult:
             [
                 f"erratum: the report's ||e(tf)|| = {REPORT_TERMINAL_ERROR:.3g} is most likely "
                 "the 2-norm of the cheap_th terminal state with a misprinted exponent "
-                f"(seed-notes.md): ours is {validation['terminal_error_cheap_th']:.3g}",
+                "(docs/reference/seed-notes.md): ours is "
+                f"{validation['terminal_error_cheap_th']:.3g}",
                 "S(tf) = Qf holds by construction (the sweep starts there): 0 is exact",
                 "V(0, x0) is the continuous optimum; the simulated J uses RK4 with the control"
                 f" held over each {SEED_HORIZON / (SEED_POINTS - 1):g} s step, so it differs at"

@@ -184,7 +184,7 @@ def run(out=None, progress=lambda s: None) -> StudyResult:
             [
                 "erratum: the report's equations give the optimal tracker u = -K x + u_ff; its "
                 "printed numbers come from u = -K (x - x_ref) - u_ff (feedforward sign "
-                "flipped), which the middle column reproduces (seed-notes.md)",
+                "flipped), which the middle column reproduces (docs/reference/seed-notes.md)",
                 f"erratum: the {REPORT['peak_thrust_deviation']:g} N peak is a thrust reduction "
                 "(dT < 0); the relevant margin is the lower bound "
                 f"{problem.control_lower[0]:.0f} N, not the +{REPORT['thrust_headroom']:g} N "

@@ -312,7 +312,7 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
                 "identically on the minimum-norm extremal)",
                 "propellant = alpha * integral (m0 g + dT) dt on the extremal's own "
                 "interpolant; the mass state of the published plant omits the hover burn "
-                "(seed-notes.md), hence its deviation "
+                "(docs/reference/seed-notes.md), hence its deviation "
                 + ", ".join(f"{e['mass_deviation_t1']:+.3g}" for e in ascent_data if "t1" in e)
                 + " kg at t1",
             ],
@@ -398,7 +398,8 @@ def _mission_notes(missions, landing, branches) -> list[str]:
         changed = np.nonzero(Q["flat"] != Q["platform"])[0]
         names = missions["platform"][0].phases[1].state_names
         notes.append(
-            f"erratum (seed-notes.md): the report's '{REPORT_ENERGY_RATIO:g}x more energy on M2' "
+            "erratum (docs/reference/seed-notes.md): the report's "
+            f"'{REPORT_ENERGY_RATIO:g}x more energy on M2' "
             "compares Phase B runs with two different Q matrices (M2 replaces "
             + ", ".join(f"Q_{names[i]} = {Q['flat'][i]:g} by {Q['platform'][i]:g}" for i in changed)
             + ")"

@@ -12,7 +12,8 @@ Scenarios 1-2 are run for both linearizations of the hover plant:
 * ``derived``: A, B and the drift c = f(0, 0) derived from the EOM by AD (A[v_x, theta] = -g,
   c_m = -alpha m0 g, the hover burn), with the LQ-optimal affine law u = -K x - k for it. This
   is the physically right linearization; with it the LQR-on-nonlinear-plant penalty largely
-  disappears (seed-notes.md: the report's gap is mostly the sign error and the omitted burn).
+  disappears (docs/reference/seed-notes.md: the report's gap is mostly the sign error and
+  the omitted burn).
 
 The PMP scenario does not depend on the linearization (same nonlinear problem); it is warm-
 started from the published LQR as in the report, and from the derived one as a check that both
@@ -26,7 +27,7 @@ cubic interpolant (its cost is collocation's Simpson rule on the same interpolan
 report's 13.2 / 42.9 are the trapezoid rule on the 201 held samples, which the JSON keeps
 under ``control_effort_trapezoid`` for the comparison.
 
-Sources: seed report (shared/reference/seed-report.txt), Section VII; seed-notes.md, Part IV.
+Sources: seed report (docs/reference/seed-report.txt), Section VII; seed-notes.md, Part IV.
 """
 
 from __future__ import annotations
@@ -280,7 +281,7 @@ def json_data(d: Part4Data) -> dict:
 ERRATUM = (
     "As published: the report's printed hover A has +g at (v_x, theta) (the EOM give -g) and "
     "its linear plant omits the hover burn dm/dt = -alpha m0 g; derived: both from the EOM "
-    "by AD, with the LQ-optimal affine law for the drift (seed-notes.md)."
+    "by AD, with the LQ-optimal affine law for the drift (docs/reference/seed-notes.md)."
 )
 
 

@@ -14,7 +14,7 @@ Every other form (hover LTI, descent LTV, Hamiltonians, ...) is derived from the
 References
 ----------
 N. Ge, "Optimal Control of a Variable-Mass Thrust-Vectoring Lander", MAE 270C report, 2026
-(``shared/reference/seed-report.txt``), Section I and the parameter table.
+(``docs/reference/seed-report.txt``), Section I and the parameter table.
 """
 
 from __future__ import annotations

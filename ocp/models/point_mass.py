@@ -18,7 +18,7 @@ References
 ----------
 B. Acikmese, S. R. Ploen, "Convex programming approach to powered descent guidance for Mars
 landing", J. Guidance, Control, and Dynamics 30(5), 2007, pp. 1353-1366 (Eq. 1-2, 17-19).
-Data as used in public re-implementations (``shared/reference/convex-landing-data.md``).
+Data as used in public re-implementations (``docs/reference/convex-landing-data.md``).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Problem data of the seed report's Parts I and II (linear-quadratic regulation and tracking).
 
-Sources: the seed report (``shared/reference/seed-report.txt``), Sections IV-V, and the data it
-leaves out, from ``shared/reference/seed-notes.md``.
+Sources: the seed report (``docs/reference/seed-report.txt``), Sections IV-V, and the data it
+leaves out, from ``docs/reference/seed-notes.md``.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ References
 B. Acikmese, S. R. Ploen, J. Guid. Control Dyn. 30(5), 2007, Section V (minimum fuel, P4).
 L. Blackmore, B. Acikmese, D. P. Scharf, J. Guid. Control Dyn. 33(4), 2010 (minimum landing
 error, P3 then P4). Data as used in public re-implementations
-(``shared/reference/convex-landing-data.md``).
+(``docs/reference/convex-landing-data.md``).
 """
 
 from __future__ import annotations

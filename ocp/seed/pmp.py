@@ -1,7 +1,7 @@
 """Problem data of the seed report's Parts III and IV (free-final-time mission, nonlinear hover).
 
-Sources: the seed report (``shared/reference/seed-report.txt``), Sections VI-VII, and the data it
-leaves out, from ``shared/reference/seed-notes.md``.
+Sources: the seed report (``docs/reference/seed-report.txt``), Sections VI-VII, and the data it
+leaves out, from ``docs/reference/seed-notes.md``.
 """
 
 from __future__ import annotations
