@@ -331,7 +331,7 @@ def compare(
     prefix: str = "",
     label: str | None = None,
 ) -> list[Check]:
-    """Checks of ``b`` against the reference ``a``, with tolerances from measured errors.
+    """Check ``b`` against the reference ``a``, with tolerances from measured errors.
 
     ``a`` and ``b`` are solver results (a direct result's costate is recovered) or
     `RecoveredCostate`s. Checks: ``cost_gap``, ``final_time_gap`` (free final time),

@@ -77,8 +77,11 @@ def recover_costate(
     minimiser : callable, optional
         ``minimiser(t, x, lam, p) -> u``, to build ``pmp`` when it is not given.
 
-    Returns the solution resampled to the map's grid (nodes for trapezoidal, Hermite-Simpson
-    and multiple shooting; t0 and the collocation points for Radau) with ``costate`` filled.
+    Returns
+    -------
+    RecoveredCostate
+        The solution resampled to the map's grid (nodes for trapezoidal, Hermite-Simpson and
+        multiple shooting; t0 and the collocation points for Radau) with ``costate`` filled.
     """
     method = getattr(getattr(result, "transcription", None), "method", None)
     if method is None or not hasattr(result, "multipliers"):

@@ -140,8 +140,12 @@ class Collocation:
         reaching it returns `Status.TIME_LIMIT` with the last iterate solve_bvp evaluated
         the Jacobian at (its current mesh and solution).
 
-    Unknown option names fail at construction (``TypeError``); invalid values raise
-    `ProblemDefinitionError` naming the option.
+    Raises
+    ------
+    TypeError
+        An unknown option name, at construction.
+    ProblemDefinitionError
+        An invalid value, naming the option.
     """
 
     tol: float = 1e-6

@@ -16,9 +16,12 @@ __all__ = ["LcvxResult", "TfEvaluation", "TfSearch", "constraint_violation"]
 
 @dataclass(frozen=True)
 class TfEvaluation:
-    """One SOCP of the tf search: tf [s], the scaled objective (``stage`` "elastic":
-    J~ = -z~_N + w miss~; "P3": the landing error / L), its envelope derivative dJ~/dtf [1/s]
-    from the duals, the terminal miss [m], the status and Clarabel's solve time [s]."""
+    """One SOCP of the tf search.
+
+    tf [s], the scaled objective (``stage`` "elastic": J~ = -z~_N + w miss~; "P3": the
+    landing error / L), its envelope derivative dJ~/dtf [1/s] from the duals, the terminal
+    miss [m], the status and Clarabel's solve time [s].
+    """
 
     tf: float
     objective: float | None

@@ -73,10 +73,13 @@ def mesh_nodes(intervals: int, breakpoints=(), density=()) -> np.ndarray:
     density : sequence of float, shape (K + 1,), optional
         Relative node density of each piece ``[s_j, s_{j+1}]`` (default: equal).
 
-    The N intervals are shared among the K + 1 pieces in proportion to ``length x density``
-    (largest remainder, at least one each), so with equal densities the steps of
-    neighbouring pieces differ by no more than rounding. No breakpoints:
-    ``linspace(0, 1, N + 1)``.
+    Returns
+    -------
+    numpy.ndarray, shape (N + 1,)
+        The nodes. The N intervals are shared among the K + 1 pieces in proportion to
+        ``length x density`` (largest remainder, at least one each), so with equal densities
+        the steps of neighbouring pieces differ by no more than rounding. No breakpoints:
+        ``linspace(0, 1, N + 1)``.
 
     Raises
     ------

@@ -234,6 +234,11 @@ class DirectTranscription:
     options : IpoptOptions, optional
         Default options of every solve of this transcription.
 
+    Raises
+    ------
+    ProblemDefinitionError
+        ``problem`` or ``method`` of the wrong type.
+
     Notes
     -----
     Scales (internal only): ``s_x = max(1, |x0|, |x_target|)`` per state, ``s_u`` the largest
@@ -249,11 +254,6 @@ class DirectTranscription:
 
     Costates: minimisation, ``H = L + p^T f``, ``p = dV/dx``; see `DirectResult.costate_estimate`
     and `guidance.direct.result` for the multiplier-to-costate maps.
-
-    Raises
-    ------
-    ProblemDefinitionError
-        ``problem`` or ``method`` of the wrong type.
     """
 
     def __init__(self, problem: OptimalControlProblem, method=None, *, options=None) -> None:
