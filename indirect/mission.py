@@ -8,8 +8,6 @@ from __future__ import annotations
 import time as _time
 from dataclasses import dataclass, replace
 
-import numpy as np
-
 from indirect.shooting import MultipleShooting, SingleShooting, solve_shooting
 from ocp.errors import ProblemDefinitionError
 from ocp.limits import Deadline, check_time_limit
@@ -122,17 +120,8 @@ def solve_mission(
     trajs = [r.trajectory for r in results if r.trajectory is not None]
     traj = None
     if trajs:
-        t = np.concatenate([tr.t + s for tr, s in zip(trajs, starts_at)])
-        traj = Trajectory(
-            t=t,
-            x=np.hstack([tr.x for tr in trajs]),
-            u=np.hstack([tr.u for tr in trajs]),
-            costate=np.hstack([tr.costate for tr in trajs]),
-            state_names=trajs[0].state_names,
-            control_names=trajs[0].control_names,
-            state_units=trajs[0].state_units,
-            control_units=trajs[0].control_units,
-            meta={"phase_start_times": tuple(starts_at)},
+        traj = Trajectory.concatenate(
+            trajs, starts=starts_at[: len(trajs)], meta={"phase_start_times": tuple(starts_at)}
         )
     if ok:
         status, detail = Status.SOLVED, ""

@@ -97,6 +97,57 @@ class Trajectory:
             meta={} if meta is None else dict(meta),
         )
 
+    @classmethod
+    def concatenate(cls, pieces, *, starts=None, meta=None) -> Trajectory:
+        """The pieces one after the other, each shifted to start at its entry of ``starts``.
+
+        Parameters
+        ----------
+        pieces : sequence of Trajectory
+            At least one; the same states and controls (names and units of the first).
+        starts : sequence of float, optional
+            Start time [s] of each piece on the joint clock (default: each piece starts where
+            the previous one ends, the first at its own ``t0``).
+        meta : dict, optional
+            The joint trajectory's ``meta``.
+
+        Returns
+        -------
+        Trajectory
+            Every sample of every piece; a boundary instant appears twice (the value at the
+            end of one piece, then at the start of the next), which marks it as a phase
+            boundary. The costate is joined when every piece has one, else None.
+
+        Raises
+        ------
+        ProblemDefinitionError
+            No pieces, pieces of different state or control dimension, or ``starts`` of the
+            wrong length.
+        """
+        pieces = list(pieces)
+        if not pieces:
+            raise ProblemDefinitionError("pieces", "at least one Trajectory", 0)
+        first = pieces[0]
+        if any((p.n_x, p.n_u) != (first.n_x, first.n_u) for p in pieces):
+            dims = [(p.n_x, p.n_u) for p in pieces]
+            raise ProblemDefinitionError("pieces", "one (n_x, n_u) for every piece", dims)
+        if starts is None:
+            starts, clock = [], first.t0
+            for p in pieces:
+                starts.append(clock)
+                clock += p.tf - p.t0
+        elif len(starts) != len(pieces):
+            raise ProblemDefinitionError("starts", f"{len(pieces)} start times", len(starts))
+        joined = all(p.costate is not None for p in pieces)
+        return cls.labelled(
+            first,
+            t=np.concatenate([p.t - p.t0 + s for p, s in zip(pieces, starts)]),
+            x=np.hstack([p.x for p in pieces]),
+            u=np.hstack([p.u for p in pieces]),
+            costate=np.hstack([p.costate for p in pieces]) if joined else None,
+            meta=meta,
+        )
+
     # -- shape ---------------------------------------------------------------------------
     @property
     def n_x(self) -> int:

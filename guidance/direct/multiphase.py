@@ -44,18 +44,10 @@ class MultiPhaseResult(SolveResult):
 def _concatenate(results) -> Trajectory | None:
     if any(r.trajectory is None for r in results):
         return None
-    t, x, u, offset = [], [], [], 0.0
-    for r in results:
-        tr = r.trajectory
-        t.append(tr.t + offset)
-        x.append(tr.x)
-        u.append(tr.u)
-        offset += tr.tf
-    first = results[0].trajectory
-    return Trajectory.labelled(
-        first, t=np.concatenate(t), x=np.hstack(x), u=np.hstack(u),
+    return Trajectory.concatenate(
+        [r.trajectory for r in results],
         meta={"phase_ends": np.cumsum([r.final_time for r in results]).tolist()},
-    )  # fmt: skip
+    )
 
 
 def solve_phases(problem: MultiPhaseProblem, transcribe, guesses=None) -> MultiPhaseResult:
