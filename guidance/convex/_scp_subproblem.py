@@ -182,6 +182,8 @@ class Subproblem:
             w[[0, -1]] *= 0.5
             sq = np.sqrt(w)[None, :]
             step = cp.sum_squares(cp.multiply(sq, xi)) + cp.sum_squares(cp.multiply(sq, mu))
+            if free:  # a released sigma's step is penalised like the others (a constant else)
+                step = step + cp.square(zeta)
             objective = objective + wtr * step
         self.model, self.penalty, self.lam = model, penalty, lam
         self.params, self.constraints = P, C
@@ -194,12 +196,16 @@ class Subproblem:
         self.problem.get_problem_data(cp.CLARABEL)
 
     # -- parameters from a linearisation ---------------------------------------------------
-    def set_reference(self, lin, X, U, sigma, x0, sc, lower, upper, zeta_fixed=0.0) -> None:
+    def set_reference(
+        self, lin, X, U, sigma, x0, sc, lower, upper, zeta_fixed=0.0, zeta_bounds=None
+    ) -> None:
         """Write the scaled coefficients of the linearisation ``lin`` about ``(X, U, sigma)``.
 
         ``zeta_fixed``: the scaled change of sigma this subproblem makes (0 holds tf at the
         reference's; a nonzero value moves tf with the first-order correction S_k dsigma of
-        the states, the predictor of the tf search).
+        the states, the predictor of the tf search). ``zeta_bounds`` ``(lo, hi)``, if given,
+        replaces it: sigma is a variable of the subproblem within those scaled bounds (time
+        dilation, `SCvxOptions.free_time`).
         """
         N = self.N
         Dx, Du, ss = sc.x, sc.u, sc.sigma
@@ -215,8 +221,9 @@ class Subproblem:
             self._assign("dhold", (U[:, N - 1] - U[:, N]) / Du)
         if self.free:
             self._assign("S", (lin.S * iDx[None, :] * ss).T)
-            self._assign("zeta_lo", zeta_fixed)
-            self._assign("zeta_hi", zeta_fixed)
+            lo, hi = (zeta_fixed, zeta_fixed) if zeta_bounds is None else zeta_bounds
+            self._assign("zeta_lo", lo)
+            self._assign("zeta_hi", hi)
         self._assign("d", iDx[:, None] * (lin.F - X[:, 1:]))
         self._assign("xi0", iDx * (x0 - X[:, 0]))
         if self.ilo.size:

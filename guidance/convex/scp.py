@@ -272,13 +272,10 @@ class SuccessiveConvexification:
         X, U, sigma = self._reference(initial_guess)
         X[:, 0] = x0
         sc = self._scaling(X, U, sigma)
-        if self.free and opt.tf_scan:
-            run = self._scan_final_time(X, U, sigma, x0, sc)
-        else:
+        run = self._free_time(X, U, sigma, x0, sc) if self.free else None
+        if run is None:
             run = _Run(X=X, U=U, sigma=sigma, x0=x0, sc=sc)
             self._iterate(run)
-        if self.free and run.status is Status.SOLVED:
-            self._search_final_time(run)
         traj = Trajectory.labelled(
             pr, t=run.sigma * disc.s, x=run.X, u=run.U, costate=self._costate(run)
         )
@@ -298,11 +295,13 @@ class SuccessiveConvexification:
             accuracy=self._accuracy(run),
         )  # fmt: skip
 
-    def _iterate(self, run: _Run, tf: float | None = None) -> None:
+    def _iterate(self, run: _Run, tf: float | None = None, release: bool = False) -> None:
         """SCvx / PTR at a fixed tf from run's reference (updated in place).
 
         ``tf`` (default run.sigma): the first subproblem moves sigma there with the
-        linearised time-dilation sensitivity, the later ones hold it.
+        linearised time-dilation sensitivity, the later ones hold it. ``release``: sigma is
+        a variable of every subproblem instead (time dilation), within the tf bounds and,
+        for SCvx, the trust region.
         """
         opt, pr, disc, sub = self.options, self.problem, self.disc, self.sub
         sc = run.sc
@@ -321,8 +320,9 @@ class SuccessiveConvexification:
             if lin is None:  # a rejected step keeps the reference and its linearisation
                 lin = disc.linearize(X, U, sigma, **mult)
             dz = 0.0 if tf is None else (tf - sigma) / sc.sigma
-            sub.set_reference(lin, X, U, sigma, run.x0, sc, pr.control_lower,
-                              pr.control_upper, zeta_fixed=dz)  # fmt: skip
+            sub.set_reference(lin, X, U, sigma, run.x0, sc, pr.control_lower, pr.control_upper,
+                              zeta_fixed=dz, zeta_bounds=self._zeta_bounds(sigma, sc, trust)
+                              if release else None)  # fmt: skip
             sub.set_weight(trust)
             out = sub.solve(kwargs)
             if "xi" not in out:
@@ -332,19 +332,23 @@ class SuccessiveConvexification:
                 return
             Xc = X + sc.x[:, None] * out["xi"]
             Uc = U + sc.u[:, None] * out["mu"]
+            if release:
+                dz, tf = out["zeta"], None  # the step's own change of sigma; no predictor
             sigma_c = sigma + sc.sigma * dz
             evc = disc.evaluate(Xc, Uc, sigma_c)
             merit_c, worst_c = self._merit(evc, sc)
             model = ev["cost"] / sc.cost + out["model"] + opt.penalty * out["penalty"]
             predicted = merit - model
-            step = float(max(np.abs(out["xi"]).max(), np.abs(out["mu"]).max()))
+            step = float(max(np.abs(out["xi"]).max(), np.abs(out["mu"]).max(), abs(out["zeta"])
+                             if release else 0.0))  # fmt: skip
             ratio = (merit - merit_c) / predicted if predicted > 0 else np.nan
             # PTR's proximal term shortens every step, so its predicted decrease is small long
             # before the optimum: it stops on the step alone
             small = predicted <= opt.tol * max(1.0, abs(merit)) and self.algorithm == "scvx"
-            converged = dz == 0 and (small or step <= opt.tol_step)
+            converged = (release or dz == 0) and (small or step <= opt.tol_step)
             accept, new_trust = self._update(ratio, trust)
-            if dz != 0:  # the predictor to a new tf is a new problem's reference: no test
+            if dz != 0 and not release:  # the predictor to a new tf is a new problem's
+                # reference: no ratio test
                 accept, new_trust = True, trust
             run.history.append(ScpIteration(
                 iteration=k, final_time=float(sigma_c), cost=evc["cost"], defect=worst_c,
@@ -381,6 +385,15 @@ class SuccessiveConvexification:
                 return
         run.detail = f"{opt.max_iterations} iterations, scaled violation {run.worst:.2e}"
 
+    def _zeta_bounds(self, sigma: float, sc: _Scaling, trust: float) -> tuple[float, float]:
+        """Scaled bounds of a released sigma's step: the tf bounds and, for SCvx, the trust
+        radius (the bilinear ``sigma f(x, u)`` is trusted as far as the states are)."""
+        lo, hi = self.problem.final_time.bounds
+        zlo, zhi = (lo - sigma) / sc.sigma, (hi - sigma) / sc.sigma
+        if self.algorithm == "scvx":
+            zlo, zhi = max(zlo, -trust), min(zhi, trust)
+        return float(min(zlo, 0.0)), float(max(zhi, 0.0))
+
     def _update(self, ratio: float, trust: float) -> tuple[bool, float]:
         """(accept, next trust radius / weight): Mao et al. 2016's rule; PTR accepts all."""
         opt = self.options
@@ -404,6 +417,35 @@ class SuccessiveConvexification:
         C = self.sub.constraints
         y = float(C["final_time_lower"].dual_value) - float(C["final_time_upper"].dual_value)
         return y * sc.cost / sc.sigma
+
+    def _free_time(self, X, U, sigma, x0, sc) -> _Run:
+        """A free tf by the strategy of `SCvxOptions.free_time`: the scan (if asked) and the
+        secant search over fixed-tf solves, then, for ``"auto"`` where those did not end
+        converged and feasible, time dilation from their best iterate; or dilation alone."""
+        opt = self.options
+        if opt.tf_scan:
+            run = self._scan_final_time(X, U, sigma, x0, sc)
+        elif opt.free_time == "dilation":
+            run = _Run(X=X, U=U, sigma=sigma, x0=x0, sc=sc)
+        else:
+            run = _Run(X=X, U=U, sigma=sigma, x0=x0, sc=sc)
+            self._iterate(run)
+        if opt.free_time != "dilation" and run.status is Status.SOLVED:
+            self._search_final_time(run)
+        if opt.free_time == "search" or run.status is Status.SOLVED:
+            return run
+        # the held-tf solves did not converge to a feasible point (a minimum-time problem
+        # below its optimal tf, or "dilation" asked): release sigma from the best iterate
+        if opt.free_time == "auto":
+            run.tf_search.append((float(run.sigma), run.dcost_dtf, run.ev.get("cost"),
+                                  f"{run.status.name}: released"))  # fmt: skip
+        searched = len(run.history)
+        self._iterate(run, release=True)
+        if run.status is Status.SOLVED:
+            run.dcost_dtf = self._dcost_dtf(sc) if run.duals else None
+            run.detail = (f"converged in {len(run.history)} iterations, tf by time dilation "
+                          f"({len(run.history) - searched} iterations with tf free)")  # fmt: skip
+        return run
 
     def _scan_final_time(self, X, U, sigma, x0, sc) -> _Run:
         """Fixed-tf solves from the guess at its tf and ``tf_scan`` log-spaced final times
@@ -502,14 +544,24 @@ class SuccessiveConvexification:
             f"fixed-tf solves (dJ/dtf = {run.dcost_dtf:.2e})"
         )
 
-    @staticmethod
-    def _costate(run: _Run) -> np.ndarray | None:
-        """p at the nodes from the last accepted subproblem's duals (see `ScpResult`)."""
+    def _costate(self, run: _Run) -> np.ndarray | None:
+        """p at the nodes from the last accepted subproblem's duals (see `ScpResult`).
+
+        ``p(0)`` is ``p(0+)``: the dual of ``x_0 = x0`` is ``dJ*/dx0``, which also holds the
+        multiplier of a path constraint active at the initial node (the ground under a
+        lander starting on it: ``p0 = p(0+) + Gx_0^T yg_0`` by stationarity in x_0); that
+        impulse at t0 belongs to the constraint, not to the costate the adjoint continues.
+        """
         d = run.duals
         if "dynamics" not in d or "initial" not in d:
             return None
         y = -run.sc.cost * np.asarray(d["dynamics"]) / run.sc.x[:, None]
         p0 = -run.sc.cost * np.asarray(d["initial"]).ravel() / run.sc.x
+        if self.disc.n_g and "path" in d:
+            pr = self.problem
+            yg0 = run.sc.cost * np.asarray(d["path"])[:, 0] / run.sc.g
+            args = (0.0, run.X[:, 0], run.U[:, 0], pr.parameter_values)
+            p0 = p0 - np.array(self._gx(*args)).T @ yg0
         out = np.column_stack([p0, y])
         return out if np.all(np.isfinite(out)) else None
 

@@ -11,10 +11,12 @@ from guidance.convex._socp import ClarabelOptions
 from ocp.errors import ProblemDefinitionError
 from ocp.result import SolveResult
 
-__all__ = ["SCvxOptions", "PTROptions", "ScpIteration", "ScpResult", "CURVATURES"]
+__all__ = ["SCvxOptions", "PTROptions", "ScpIteration", "ScpResult", "CURVATURES", "FREE_TIMES"]
 
 #: Curvature of the subproblem's cost model (`SCvxOptions.curvature`).
 CURVATURES = ("lagrangian", "cost")
+#: How a free final time is found (`SCvxOptions.free_time`).
+FREE_TIMES = ("auto", "search", "dilation")
 
 
 def _positive(name: str, value, *, integer: bool = False, allow_zero: bool = False) -> None:
@@ -40,6 +42,7 @@ class _ScpOptions:
     feasibility_tol: float = 1e-7
     curvature: str = "lagrangian"
     tf_scan: int = 0
+    free_time: str = "auto"
     clarabel: ClarabelOptions = field(default_factory=ClarabelOptions)
 
     def __post_init__(self) -> None:
@@ -48,6 +51,9 @@ class _ScpOptions:
             if f.name == "hold":
                 if v not in HOLDS:
                     raise ProblemDefinitionError("options.hold", f"one of {HOLDS}", v)
+            elif f.name == "free_time":
+                if v not in FREE_TIMES:
+                    raise ProblemDefinitionError("options.free_time", f"one of {FREE_TIMES}", v)
             elif f.name == "curvature":
                 if v not in CURVATURES:
                     raise ProblemDefinitionError("options.curvature", f"one of {CURVATURES}", v)
@@ -104,6 +110,16 @@ class SCvxOptions(_ScpOptions):
         landing (M2) dJ*/dtf < 0 at the guess's 6 s, the secant descends towards 9.6 s and
         beyond, while the optimum is at 1.81 s (J = 1558 against 2172). The iterations of
         the scan count towards ``max_iterations``.
+    free_time : {"auto", "search", "dilation"}
+        Free final time only. ``"search"``: sigma = tf is held in every subproblem and found
+        by the outer secant search on dJ*/dtf = 0 over fixed-tf solves (module docstring).
+        ``"dilation"``: sigma is a variable of every subproblem (time dilation, Malyuta et
+        al. 2022), linearised with the dynamics through the FOH sensitivity S_k = dF/dsigma,
+        inside the trust region (``|zeta| <= r`` in its scaled units) and the tf bounds, so
+        that J = tf is a linear objective. ``"auto"``: the search, and dilation from its best
+        iterate when the search does not end with a converged feasible solve -- the
+        minimum-time problems, whose fixed-tf problems are infeasible below the optimal tf
+        and have dJ*/dtf = 1 above it, so that no fixed-tf solve is stationary in tf.
     curvature : {"lagrangian", "cost"}
         The quadratic term of the model: the PSD part of the Hessian of the Hamiltonian
         ``L + lam^T f`` and of ``yg^T g``, ``phi + yh^T h`` with the previous subproblem's

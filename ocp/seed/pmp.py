@@ -10,7 +10,7 @@ import casadi as ca
 import numpy as np
 
 from ocp.errors import ProblemDefinitionError
-from ocp.models.planar import IX
+from ocp.models.planar import IU, IX
 from ocp.problem import (
     FixedTime,
     FreeTime,
@@ -98,11 +98,16 @@ def landing_problem(
     *,
     initial_state=None,
     linearization: str = "published",
+    cost: str = "energy",
 ) -> OptimalControlProblem:
-    """Part III Phase B: free-final-time LQ return-and-land onto a terminal manifold.
+    """Part III Phase B: free-final-time return-and-land onto a terminal manifold.
 
-    ``J = integral x^T Q x + u^T R u dt`` on the hover plant, free duration in
-    `LANDING_TIME_BOUNDS`, terminal manifold
+    ``cost="energy"`` (the seed's, minimum energy): ``J = integral x^T Q x + u^T R u dt``.
+    ``cost="fuel"`` (minimum fuel, not in the report): ``J = integral alpha T dt`` [kg], the
+    propellant burnt, with ``T = m0 g + dT`` the total thrust and alpha the vehicle's mass
+    flow per newton; the cost is linear in the thrust and free of the torque, so the thrust
+    is bang-bang (off, then full, for a vertical descent) and the torque channel singular.
+    On the hover plant, free duration in `LANDING_TIME_BOUNDS`, terminal manifold
 
     * ``"flat"`` (M1): h = (p_z, v_z, theta) = 0;
     * ``"platform"`` (M2): h = ((p_x - p_c)^2 + p_z^2 - r^2, v_z, theta) = 0.
@@ -111,6 +116,8 @@ def landing_problem(
     """
     if manifold not in _LANDING_Q:
         raise ProblemDefinitionError("manifold", "'flat' or 'platform'", manifold)
+    if cost not in ("energy", "fuel"):
+        raise ProblemDefinitionError("cost", "'energy' or 'fuel'", cost)
     lander = seed_lander()
     plant = seed_plant("hover", linearization)
     t = ca.SX.sym("t")
@@ -126,20 +133,31 @@ def landing_problem(
         h = ca.vertcat(sphere, x[IX.vz], x[IX.theta])
         names = ("platform(tf)", "v_z(tf)", "theta(tf)")
     x0 = np.zeros(7) if initial_state is None else np.asarray(initial_state, dtype=float)
+    prm = lander.params
+    if cost == "fuel":
+        running = prm.alpha * (prm.hover_thrust + u[IU.dT])
+    else:
+        running = ca.bilin(Q, x, x) + ca.bilin(R, u, u)
     return OptimalControlProblem(
-        name=f"landing-{manifold}",
+        name=f"landing-{manifold}" + ("-min-fuel" if cost == "fuel" else ""),
         state=x,
         control=u,
         time=t,
         dynamics=plant.expression(t, x, u, drift=False),
-        running_cost=ca.bilin(Q, x, x) + ca.bilin(R, u, u),
+        running_cost=running,
         initial_state=x0,
         final_time=FreeTime(guess=6.0, bounds=LANDING_TIME_BOUNDS),
         terminal=TerminalManifold(expression=h, names=names),
         path_constraints=_ground(x),
         path_constraint_names=("ground",),
-        description=f"Part III-B free-time landing on manifold {manifold}",
-        meta={"manifold": manifold, "plant": plant.name, "Q": np.array(Q), "R": np.array(R)},
+        description=f"Part III-B free-time minimum-{cost} landing on manifold {manifold}",
+        meta={
+            "manifold": manifold,
+            "plant": plant.name,
+            "Q": np.array(Q),
+            "R": np.array(R),
+            "cost": cost,
+        },
         **lander.problem_fields(),
     )
 
