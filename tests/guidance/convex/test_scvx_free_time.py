@@ -74,6 +74,12 @@ def test_minimum_time_search_alone_cannot_converge():
     assert res.status is not Status.SOLVED
 
 
+@pytest.fixture(scope="module")
+def fuel_flat():
+    pr = seed.landing_problem("flat", initial_state=HANDOFF, cost="fuel")
+    return pr, solve_scvx(pr, SCvxOptions(intervals=50, **RUNNER))
+
+
 @pytest.mark.parametrize(
     "manifold, altitude",
     [
@@ -82,9 +88,12 @@ def test_minimum_time_search_alone_cannot_converge():
         pytest.param("platform", seed.PLATFORM_RADIUS, marks=pytest.mark.slow),
     ],
 )
-def test_minimum_fuel_landing_from_a_straight_line(manifold, altitude):
-    pr = seed.landing_problem(manifold, initial_state=HANDOFF, cost="fuel")
-    res = solve_scvx(pr, SCvxOptions(intervals=50, **RUNNER))
+def test_minimum_fuel_landing_from_a_straight_line(manifold, altitude, request):
+    if manifold == "flat":
+        pr, res = request.getfixturevalue("fuel_flat")
+    else:
+        pr = seed.landing_problem(manifold, initial_state=HANDOFF, cost="fuel")
+        res = solve_scvx(pr, SCvxOptions(intervals=50, **RUNNER))
     assert res.status is Status.SOLVED, res.message
     fuel, tf, ts = landing_fuel_reference(pr, altitude)
     # thrust off, then full (bang-bang, one switch), no torque: the closed form's structure
@@ -107,25 +116,33 @@ def test_minimum_fuel_landing_from_a_straight_line(manifold, altitude):
         assert abs(res.cost - d.cost) < (1 / 50) ** 2 * fuel
 
 
-def test_minimum_fuel_corrupted_solution_violates_the_dynamics():
-    """A check that fails: the closed form's thrust program with its switch moved by one
-    interval misses the ground at rest (the terminal manifold) by far more than tolerance."""
-    pr = seed.landing_problem("flat", initial_state=HANDOFF, cost="fuel")
-    fuel, tf, ts = landing_fuel_reference(pr, 0.0)
-    import casadi as ca
-    from scipy.integrate import solve_ivp
+def test_minimum_fuel_certificate_and_its_corruption(fuel_flat):
+    """The certificate on a bang-bang thrust: the adjoint, the minimum of H over the control
+    box (the thrust at its bounds where the switching function says, the torque singular),
+    transversality and H(tf) = 0 pass; H's constancy is first order at the switch (the FOH
+    ramp node holds an intermediate thrust), its measured tolerance above the 0.02 ceiling:
+    INCONCLUSIVE, never PASS. A costate scaled by 1.05 FAILS."""
+    from dataclasses import replace
 
-    f = ca.Function("f", [pr.time, pr.state, pr.control, pr.parameters], [pr.dynamics])
-    lo, hi = pr.control_lower[0], pr.control_upper[0]
+    from crosscheck.certificate import Verdict, certify
+    from crosscheck.scp import scp_costate
 
-    def end(switch):
-        def rhs(t, x):
-            return np.array(f(t, x, [lo if t < switch else hi, 0.0], [])).ravel()
-
-        return solve_ivp(rhs, (0, tf), HANDOFF, rtol=1e-11, atol=1e-11, max_step=1e-3).y[:, -1]
-
-    assert abs(end(ts)[IX.pz]) < 1e-5 and abs(end(ts)[IX.vz]) < 1e-5
-    assert abs(end(ts + tf / 50)[IX.vz]) > 1e-2
+    pr, res = fuel_flat
+    assert res.status is Status.SOLVED, res.message
+    cert = certify(pr, res)
+    verdicts = {c.name: c.verdict for c in cert.checks}
+    assert Verdict.FAIL not in verdicts.values(), [c.as_dict() for c in cert.checks]
+    for name in ("costate_equation", "control_minimality", "transversality"):
+        assert verdicts[name] is Verdict.PASS, name
+    rec = scp_costate(pr, res)
+    tr = replace(rec.trajectory, costate=1.05 * rec.trajectory.costate)
+    bad = certify(pr, replace(rec, trajectory=tr))
+    assert bad.verdict is Verdict.FAIL
+    # L is free of x, so dp/dt = -A^T p is homogeneous: a scaled costate still satisfies the
+    # adjoint, but not the minimum of H (the switching function moves), H(tf) = 0 (L does not
+    # scale) nor transversality
+    failed = {c.name for c in bad.checks if c.verdict is Verdict.FAIL}
+    assert {"control_minimality", "free_time_hamiltonian", "transversality"} <= failed
 
 
 def test_bad_free_time_option_raises():
