@@ -144,3 +144,20 @@ def test_convergence_figure_marks_every_iteration(hover):
     cost_axes = fig.axes[0]
     xs = np.concatenate([ln.get_xdata() for ln in cost_axes.lines[1:3]])
     assert sorted(xs) == list(range(res.iterations))  # accepted + rejected = all
+
+
+@pytest.mark.slow
+def test_lander_solve_ascent_method_scvx_by_time_dilation(capsys):
+    """The minimum-time ascent through the CLI: the tf scan and search cannot end converged
+    (fixed-tf problems infeasible below the optimum), so tf is released (time dilation)."""
+    from crosscheck.cli import main
+    from tests.ascent_reference import ascent_reference
+
+    rc = main(["solve", "ascent", "--method", "scvx", "--intervals", "50", "--json"])
+    info = _json(capsys)
+    assert rc == 0 and info["status"] == "SOLVED"
+    # Source: the one-switch closed form (tests/ascent_reference.py); FOH across the switch
+    # interval: within (h / t1)^2 relative (measured 2.8e-4 at N = 50)
+    t1, _ = ascent_reference(seed.ascent_problem())
+    assert abs(info["final_time"] - t1) < (1 / 50) ** 2 * t1
+    np.testing.assert_allclose(info["cost"], info["final_time"], rtol=1e-12)
