@@ -59,13 +59,18 @@ def solve_indirect_from_direct(
     *,
     structure: ArcStructure | None = None,
     options: MultiArcOptions | None = None,
+    minimiser=None,
+    recovered: RecoveredCostate | None = None,
 ) -> tuple[ArcStructure, MultiArcResult]:
     """Detect the arcs of ``direct_result`` (or take ``structure``) and solve them indirectly.
 
     Every shooting node, the junction times, tf and nu are seeded from the direct solution
     (its recovered costate: ``H = L + p^T f``, ``p = dV/dx``); a singular channel that PMP
     leaves free is held at the direct control's median on its arcs. ``options`` (tolerances,
-    segments, ``time_limit`` [s]) go to `indirect.solve_multiarc`.
+    segments, ``time_limit`` [s]) go to `indirect.solve_multiarc`, as does ``minimiser`` (a
+    supplied minimiser of H, e.g. an `ocp.SwitchedMinimiser`; it also reads the arcs).
+    ``recovered`` is ``direct_result``'s costate when already recovered (with the same
+    minimiser's PMP system).
 
     Returns
     -------
@@ -73,9 +78,10 @@ def solve_indirect_from_direct(
         The structure used (detected or given) and the solution, with the solved junction
         times in ``result.structure`` and the jump multipliers in ``result.junctions``.
     """
-    rc = recover_costate(problem, direct_result)
+    pmp = pmp_system(problem, minimiser=minimiser)
+    rc = recovered or recover_costate(problem, direct_result, pmp=pmp)
     if structure is None:
-        structure = arc_structure(problem, direct_result, recovered=rc)
+        structure = detect_arc_structure(pmp, rc.trajectory, impulses=rc.impulses)
     tr = rc.trajectory
     # the direct solution's median on its singular arcs, for channels PMP leaves free there
     held = {}
@@ -93,6 +99,7 @@ def solve_indirect_from_direct(
         singular_values=held,
         nu=rc.nu if rc.nu.size == problem.terminal_expression.shape[0] else None,
         options=options,
+        minimiser=minimiser,
     )
     return structure, result
 

@@ -68,7 +68,9 @@ def build_laws(pmp: PMPSystem, structure: ArcStructure, singular_values=None):
     def key_of(arc):
         k = []
         for i, c in enumerate(arc.controls):
-            if pmp.structure.kinds[i] != "affine" and c in ("upper", "lower", "interior"):
+            if _switched(pmp, i) and c in BANG:
+                pass  # one law of a `SwitchedMinimiser`
+            elif pmp.structure.kinds[i] != "affine" and c in ("upper", "lower", "interior"):
                 c = "interior"  # the box-projected minimiser covers saturation
             k.append(c)
         return (tuple(k), arc.constraint)
@@ -76,7 +78,13 @@ def build_laws(pmp: PMPSystem, structure: ArcStructure, singular_values=None):
     def make(key):
         controls, constraint = key
         fixed = {}
+        branch = {c for i, c in enumerate(controls) if _switched(pmp, i) and c in BANG}
+        if branch:  # the supplied law of this arc's branch, exactly (no if_else across S = 0)
+            law = pmp.minimiser.law(branch.pop(), t, z[:n], z[n:], p)
+            fixed.update({i: law[i] for i in range(prob.n_u) if _switched(pmp, i)})
         for i, c in enumerate(controls):
+            if i in fixed:
+                continue
             if c == "upper":
                 fixed[i] = ca.SX(prob.control_upper[i])
             elif c == "lower":
@@ -191,6 +199,10 @@ def junction_conditions(pmp, law_a, law_b, keys_a, keys_b, constraint_a, constra
     (after), and the constraint index whose eta enters the jump (or None).
     """
     before, after, jump = [], [], None
+    switch = [i for i, (a, b) in enumerate(zip(keys_a, keys_b))
+              if _switched(pmp, i) and a != b and a in BANG and b in BANG]  # fmt: skip
+    if switch:  # the supplied minimiser's branches change: its one S vanishes there
+        before.append(("S", lambda t, z, p: _supplied_switching(pmp, t, z, p)))
     for i, (a, b) in enumerate(zip(keys_a, keys_b)):
         if pmp.structure.kinds[i] != "affine" or a == b:
             continue
@@ -228,6 +240,16 @@ def junction_conditions(pmp, law_a, law_b, keys_a, keys_b, constraint_a, constra
 def _switching(pmp, t, z, p):
     n = pmp.problem.n_x
     return pmp.switching(t, z[:n], z[n:], p)
+
+
+def _switched(pmp, i) -> bool:
+    """Channel i follows a `SwitchedMinimiser` (the branch labels are its laws)."""
+    return pmp.structure.kinds[i] == "supplied" and pmp.supplied_switching is not None
+
+
+def _supplied_switching(pmp, t, z, p):
+    n = pmp.problem.n_x
+    return pmp.supplied_switching(t, z[:n], z[n:], p)
 
 
 def grad_function(problem, constraint) -> ca.Function:
@@ -491,10 +513,19 @@ class ResidualSystem:
         if affine:
             S = np.array(pmp.switching.map(t.size)(t[None, :], z[:n], z[n:],
                          np.repeat(pv.reshape(-1, 1), t.size, axis=1)))  # fmt: skip
+        S_sup = None
+        if pmp.supplied_switching is not None:
+            S_sup = np.array(pmp.supplied_switching.map(t.size)(t[None, :], z[:n], z[n:],
+                             np.repeat(pv.reshape(-1, 1), t.size, axis=1))).ravel()  # fmt: skip
         for k, piece in enumerate(self.pieces):
             sel = owner == k
+            bang = {c for i, c in enumerate(piece.law.key[0]) if _switched(pmp, i) and c in BANG}
+            if S_sup is not None and bang:
+                s = S_sup[sel]
+                worst = np.max(s if bang.pop() == "upper" else -s)
+                out["switching_sign"] = max(out["switching_sign"], float(worst))
             for i, law in enumerate(piece.law.key[0]):
-                if law in BANG and S is not None:
+                if law in BANG and S is not None and i in affine:
                     s = S[affine.index(i), sel]
                     worst = np.max(s if law == "upper" else -s)
                     out["switching_sign"] = max(out["switching_sign"], float(worst))

@@ -207,10 +207,13 @@ def detect_arc_structure(
     prob = pmp.problem
     t, x, u, lam = trajectory.t, trajectory.x, trajectory.u, trajectory.costate
     pv = prob.parameter_values
-    labels = [_channel_labels(pmp, i, t, x, u, lam, singular_tol, bound_tol) for i in
-              range(prob.n_u)]  # fmt: skip
     S_all = evaluate_on_grid(pmp.switching, t, x, lam, pv)[0] if pmp.structure.affine_channels \
         else None  # fmt: skip
+    S_sup = None
+    if pmp.supplied_switching is not None:
+        S_sup = evaluate_on_grid(pmp.supplied_switching, t, x, lam, pv)[0][0]
+    labels = [_channel_labels(pmp, i, t, x, u, lam, singular_tol, bound_tol, S_sup) for i in
+              range(prob.n_u)]  # fmt: skip
     boundary, touches = _constraint_runs(prob, t, x, u, impulses, active_tol, min_nodes)
     for c, (k0, k1) in boundary:
         for channel, lab in enumerate(labels):
@@ -223,7 +226,7 @@ def detect_arc_structure(
     edges = [0, *cuts, t.size]
     times = [t[0]]
     for k in cuts:
-        times.append(_junction_time(pmp, labels, S_all, t, k, impulses))
+        times.append(_junction_time(pmp, labels, S_all, t, k, impulses, S_sup))
     times.append(t[-1])
     arcs = []
     for a in range(len(edges) - 1):
@@ -241,8 +244,11 @@ def detect_arc_structure(
     )
 
 
-def _channel_labels(pmp, i, t, x, u, lam, singular_tol, bound_tol) -> list[str]:
+def _channel_labels(pmp, i, t, x, u, lam, singular_tol, bound_tol, S_sup=None) -> list[str]:
     prob = pmp.problem
+    if pmp.structure.kinds[i] == "supplied" and S_sup is not None:
+        # a `SwitchedMinimiser`: every supplied channel follows the one law its S selects
+        return list(np.where(S_sup < 0, "upper", "lower").astype(object))
     lo, hi = prob.control_lower[i], prob.control_upper[i]
     span = (hi - lo) if np.isfinite(hi - lo) else 1.0 + np.max(np.abs(u[i]))
     at_hi = np.isfinite(hi) & (u[i] >= hi - bound_tol * span)
@@ -337,16 +343,22 @@ def _constraint_moves(prob, c, channel) -> bool:
     return channel in order.channels
 
 
-def _junction_time(pmp, labels, S_all, t, k, impulses=None) -> float:
+def _junction_time(pmp, labels, S_all, t, k, impulses=None, S_sup=None) -> float:
     """Time of the label change between nodes k-1 and k."""
     changed = [i for i, lab in enumerate(labels) if lab[k] != lab[k - 1]]
     for i in changed:
         pair = {labels[i][k - 1], labels[i][k]}
-        if pair == {"upper", "lower"} and S_all is not None:
-            row = pmp.structure.affine_channels.index(i)
-            s0, s1 = S_all[row, k - 1], S_all[row, k]
-            if s0 != s1 and s0 * s1 <= 0:
-                return float(t[k - 1] + (t[k] - t[k - 1]) * s0 / (s0 - s1))
+        if pair != {"upper", "lower"}:
+            continue
+        if pmp.structure.kinds[i] == "supplied" and S_sup is not None:
+            S = S_sup
+        elif S_all is not None and i in pmp.structure.affine_channels:
+            S = S_all[pmp.structure.affine_channels.index(i)]
+        else:
+            continue
+        s0, s1 = S[k - 1], S[k]
+        if s0 != s1 and s0 * s1 <= 0:
+            return float(t[k - 1] + (t[k] - t[k - 1]) * s0 / (s0 - s1))
     for i in changed:
         if labels[i][k] == "boundary":  # entry at the first active node
             return _impulse_time(t, float(t[k]), impulses)

@@ -34,13 +34,13 @@ from __future__ import annotations
 import math
 import time as _time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg
 
 from indirect._multiarc_build import ResidualSystem
-from indirect.arcs_structure import ArcStructure
+from indirect.arcs_structure import ArcStructure, TouchPoint
 from indirect.pmp import PMPSystem
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
@@ -153,6 +153,7 @@ def solve_multiarc(
     jumps=None,
     singular_values: dict[int, float] | None = None,
     options: MultiArcOptions | None = None,
+    minimiser=None,
 ) -> MultiArcResult:
     """Solve the multi-arc boundary-value problem of ``structure``, seeded from ``guess``.
 
@@ -174,6 +175,12 @@ def solve_multiarc(
         ascent); other singular channels follow the AD law.
     options : MultiArcOptions, optional
         Tolerances, discretisation and ``time_limit`` [s].
+    minimiser : callable, optional
+        A supplied pointwise minimiser of H (`indirect.PMPSystem`'s ``minimiser=``) for control
+        sets that are not boxes. An `ocp.SwitchedMinimiser` has its two laws labelled
+        ``"upper"`` (S < 0) and ``"lower"`` (S > 0) on every channel in ``structure``, each
+        used exactly on its arcs, with ``S(T-) = 0`` at a switch; a plain callable is used as
+        one ``"interior"`` law.
 
     Returns
     -------
@@ -197,7 +204,8 @@ def solve_multiarc(
     if not isinstance(guess, Trajectory) or guess.costate is None:
         raise ProblemDefinitionError("guess", "a Trajectory with a costate", type(guess))
     deadline = Deadline(options.time_limit)
-    system = ResidualSystem(PMPSystem(problem), structure, options, singular_values)
+    pmp = PMPSystem(problem, minimiser=minimiser)
+    system = ResidualSystem(pmp, structure, options, singular_values)
     w = system.seed(guess, nu, jumps)
     w, status, detail, iterations = _newton(system, w, options, deadline)
     return _result(system, w, status, detail, iterations, _time.perf_counter() - deadline.start)
@@ -226,6 +234,9 @@ def _result(system, w, status, detail, iterations, wall) -> MultiArcResult:
     solved = system.structure.with_junction_times(
         [float(v) for v in _arc_times(system, T)], float(tf)
     )
+    touches = tuple(TouchPoint(j.t, j.constraint) for j in junctions if j.kind == "touch")
+    if len(touches) == len(solved.touch_points):  # the solved touch times, not the seed's
+        solved = replace(solved, touch_points=touches)
     residual = system.residual(w)
     # exact laws on each arc: the answer is exact up to the Newton residual and the RK4 error
     # (measured by re-integrating every segment with twice the steps)

@@ -43,6 +43,7 @@ import casadi as ca
 import numpy as np
 
 from ocp.errors import ProblemDefinitionError
+from ocp.minimiser import SwitchedMinimiser
 from ocp.problem import OptimalControlProblem
 
 __all__ = ["PMPSystem", "ControlStructure", "evaluate_on_grid", "pmp_system"]
@@ -96,7 +97,8 @@ class PMPSystem:
         eps -> 0); 0 gives the exact bang-bang law.
     minimiser : callable, optional
         ``minimiser(t, x, lam, p) -> u`` in CasADi symbols, for control sets that are not
-        boxes. Overrides the automatic classification.
+        boxes. Overrides the automatic classification. An `ocp.SwitchedMinimiser` (two laws
+        and their switching function) also sets ``supplied_switching``.
     singular_controls : dict[int, float], optional
         Value used for an affine channel known to be singular (e.g. the torque in vertical
         ascent: ``{1: 0.0}``); such a channel is held at that value.
@@ -115,6 +117,7 @@ class PMPSystem:
     Lu : (t, x, u, p) -> dL/du;  fu_T_lam : (t, x, u, lam, p) -> (df/du)^T lam  (Hu's parts)
     control : (t, x, lam, p) -> u*, shape (n_u, 1)
     switching : (t, x, lam, p) -> S, shape (n_affine, 1)  (dH/du of the affine channels)
+    supplied_switching : (t, x, lam, p) -> S of a `SwitchedMinimiser` (None otherwise)
     canonical : (t, z, p) -> dz/dt, z = [x; lam] (2 n_x, 1), with u* substituted
     canonical_jacobian : (t, z, p) -> d(dz/dt)/dz, (2 n_x, 2 n_x)
     hamiltonian : (t, z, p) -> H(t, x, u*, lam)
@@ -145,6 +148,10 @@ class PMPSystem:
                     "singular_controls", f"channel indices in [0, {problem.n_u})", i
                 )
         self.singular_controls = singular_controls
+        # a supplied minimiser switching on one function (`ocp.SwitchedMinimiser`): kept, with
+        # its S as a Function, so the multi-arc solver can use each law on its own arc
+        self.minimiser = minimiser
+        self.supplied_switching: ca.Function | None = None
 
         sym = type(problem.state)
         t, x, u, p = problem.time, problem.state, problem.control, problem.parameters
@@ -174,6 +181,11 @@ class PMPSystem:
                 )
             kinds = ("supplied",) * problem.n_u
             switching = sym(0, 1)
+            if isinstance(minimiser, SwitchedMinimiser):
+                self.supplied_switching = ca.Function(
+                    "S_supplied", [t, x, lam, p], [minimiser.switching(t, x, lam, p)],
+                    ["t", "x", "lam", "p"], ["S"],
+                )  # fmt: skip
         else:
             u_star, kinds, switching = self._box_minimiser(H, Hu, u)
         self.structure = ControlStructure(kinds)
