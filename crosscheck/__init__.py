@@ -24,6 +24,7 @@ _EXPORTS = {
     "socp_costate": "crosscheck.convex",
     "scp_costate": "crosscheck.scp",
     "thrust_switches": "crosscheck.convex",
+    "glide_slope_multiarc": "crosscheck.convex",
     "RecoveredCostate": "crosscheck.costate",
     "recover_costate": "crosscheck.costate",
     "MethodRun": "crosscheck.runner",

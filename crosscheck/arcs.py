@@ -178,6 +178,7 @@ def certify_multiarc(problem: OptimalControlProblem, result: MultiArcResult, **k
     t_j, J = junction_impulses(problem, result)
     traj = result.trajectory
     kwargs.setdefault("method", "multi-arc")
+    kwargs.setdefault("interpolant", result.interpolant)  # each arc's own law between nodes
     return certify(problem, traj, nu=result.nu, impulses=(t_j, J) if t_j.size else None,
                    accuracy=result.accuracy, **kwargs)  # fmt: skip
 
@@ -323,7 +324,7 @@ def compare_multiarc(problem, result: MultiArcResult, recovered: RecoveredCostat
 
 
 def jump_check(problem, result: MultiArcResult, direct_result, *, prefix: str = "",
-               label: str = "direct"):  # fmt: skip
+               label: str = "direct", pmp=None):  # fmt: skip
     """The multi-arc jump multipliers against the direct impulses summed around them.
 
     Value: ``max_j |eta_j - D_j| / |eta_j|`` with ``D_j`` the impulses of ``direct_result``
@@ -339,7 +340,7 @@ def jump_check(problem, result: MultiArcResult, direct_result, *, prefix: str = 
     from crosscheck.certificate import SAFETY, Check
     from crosscheck.measure import MARGIN, coarse_direct, richardson
 
-    comps = compare_jumps(problem, result, recover_costate(problem, direct_result))
+    comps = compare_jumps(problem, result, recover_costate(problem, direct_result, pmp=pmp))
     gap = max((c.relative_gap for c in comps), default=0.0)
     detail = ", ".join(f"{c.kind} t={c.t:.4g}: eta {c.eta:.6g} vs {c.direct:.6g}" for c in comps)
     coarse = coarse_direct(problem, direct_result)
@@ -348,7 +349,7 @@ def jump_check(problem, result: MultiArcResult, direct_result, *, prefix: str = 
     if coarse is None or not coarse.success:
         return Check(f"{prefix}jump_multipliers", label, gap, float("inf"),
                      "no N/2 solve to measure the direct impulses' error", detail)  # fmt: skip
-    comps_c = compare_jumps(problem, result, recover_costate(problem, coarse))
+    comps_c = compare_jumps(problem, result, recover_costate(problem, coarse, pmp=pmp))
     err = max((richardson(c.direct, k.direct, 2.0, 1.0) / max(abs(c.eta), 1e-300)
                for c, k in zip(comps, comps_c)), default=0.0)  # fmt: skip
     tol = MARGIN * (err + own) + 1e-12

@@ -245,6 +245,7 @@ def certify(
     minimiser=None,
     reference: Reference | None = None,
     method: str | None = None,
+    interpolant=None,
 ) -> Certificate:
     """Check the PMP conditions on a solution, with tolerances from its measured accuracy.
 
@@ -265,6 +266,9 @@ def certify(
     pmp, minimiser : optional
         The PMP system, or the ``minimiser(t, x, lam, p) -> u`` to build it with, when the
         control set is not a box.
+    interpolant : callable, optional
+        ``t (M,) -> (x (n_x, M), u (n_u, M))``: the method's own between-node representation
+        for the feasibility between the nodes (`crosscheck.feasibility`; default linear).
     reference : Reference, optional
         Residuals measured on a coarser solve (default for a direct result: its own
         transcription on half the intervals).
@@ -280,7 +284,8 @@ def certify(
         pmp = PMPSystem(problem, minimiser=minimiser) if minimiser else pmp_system(problem)
     nu = nu0 if nu is None else nu
     impulses = imp0 if impulses is None else impulses
-    fine = pmp_residuals(problem, traj, pmp, nu=nu, impulses=impulses, step=acc.step or None)
+    fine = pmp_residuals(problem, traj, pmp, nu=nu, impulses=impulses, step=acc.step or None,
+                         interpolant=interpolant)  # fmt: skip
     if reference is None and direct is not None and not acc.adaptive:
         from crosscheck.scp import is_scp, scp_reference
 

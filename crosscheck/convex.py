@@ -20,6 +20,14 @@ relaxation is lossless), but the z-dual is not the mass costate there. `socp_cos
 therefore keeps the SOCP's p_r, p_v and rebuilds p_m from the exact adjoint equation,
 ``dp_m/dt = -dH/dm = p_v . T / m^2``, integrated back from its transversality value
 ``p_m(tf) = dphi/dm = -1``; the raw dual-based p_m is kept in ``meta["p_m_from_duals"]``.
+
+With the glide slope. `glide_slope_multiarc` solves ``to_ocp(tf)`` indirectly with its glide
+slope, an order-2 state constraint that the optimum touches (once, at about 33 s, in both Mars
+examples): `crosscheck.solve_indirect_from_direct` reads the arcs off a direct solution
+(thrust max/min arcs of the annulus minimiser, an `ocp.SwitchedMinimiser`; touch points and
+boundary arcs of the path constraints) and `indirect.solve_multiarc` solves them exactly, the
+touch's jump multiplier ``eta`` (``lam+ = lam- - eta dg/dx``) an unknown. Its fuel, costate,
+switch and touch times are checked against LCVX and eta against the direct path impulses.
 """
 
 from __future__ import annotations
@@ -36,6 +44,9 @@ __all__ = [
     "SMOOTHING_PATH",
     "shoot_from_socp",
     "p4_bound_restriction",
+    "glide_slope_multiarc",
+    "multiarc_run",
+    "MULTIARC_TIME_LIMIT",
 ]
 
 # Homotopy on the thrust switching function S (~1e-3 in the Mars example): each eps starts
@@ -144,3 +155,144 @@ def shoot_from_socp(problem: PoweredDescentProblem, ocp, costate: Trajectory):
             return res, eps, prev
         p0, nu = res.initial_costate, res.nu
     return res, SMOOTHING_PATH[-1], prev
+
+
+# the multi-arc solve of the landing with its glide slope: a wall-clock guard for the main job
+# (it converges in 3 Newton steps, about 1 s, from the direct seed on both Mars problems)
+MULTIARC_TIME_LIMIT = 60.0
+
+
+def glide_slope_multiarc(problem: PoweredDescentProblem, ocp, seeds, lcvx, lcvx_errors, pmp):
+    """The landing solved indirectly with its glide slope, and its checks against LCVX.
+
+    The arc structure (thrust max/min arcs of the `ocp.SwitchedMinimiser` of
+    `PoweredDescentProblem.thrust_minimiser`, glide-slope touch points and boundary arcs) is
+    read off the first seed (`crosscheck.arcs.solve_indirect_from_direct`: no lander-specific
+    step), which also seeds every shooting node, the switch times and the jump multipliers;
+    `indirect.solve_multiarc` then solves the multi-point BVP with the exact laws.
+
+    Parameters
+    ----------
+    problem : PoweredDescentProblem
+    ocp : OptimalControlProblem
+        ``problem.to_ocp(tf)`` at LCVX's tf, glide slope included.
+    seeds : sequence of (name, direct result, RecoveredCostate)
+        Successful direct solutions of ``ocp`` on uniform meshes with their costates; the
+        first seeds the solve, each measures the jump multipliers (`crosscheck.jump_check`).
+    lcvx, lcvx_errors
+        The LCVX reference (``trajectory`` with its SOCP costate, ``cost = fuel - m_wet``) and
+        its measured errors (`crosscheck.comparison.SolutionErrors`).
+    pmp : PMPSystem
+        Of ``ocp`` with ``problem.thrust_minimiser()``.
+
+    Returns
+    -------
+    (MultiArcResult or None, wall seconds of the solve, list of Check)
+        Checks (method ``"multi-arc"``): ``cost_gap`` (fuel), ``costate_error`` (arc by
+        arc), ``thrust_structure``, ``switch_times`` and ``touch_times`` against LCVX,
+        ``jump_multipliers`` per seed, ``jump_sign`` (eta >= 0) and the PMP certificate.
+    """
+    import time
+
+    from crosscheck.arcs import certify_multiarc, jump_check, solve_indirect_from_direct
+    from crosscheck.certificate import Check
+    from indirect import MultiArcOptions
+
+    label = "multi-arc"
+    if not seeds:
+        return None, 0.0, [Check("solved", label, 1.0, 0.0, "the solve must succeed",
+                                 "no successful direct solution to seed it")]  # fmt: skip
+    _, first, recovered = seeds[0]
+    t0 = time.perf_counter()
+    _, res = solve_indirect_from_direct(
+        ocp, first, minimiser=pmp.minimiser, recovered=recovered,
+        options=MultiArcOptions(time_limit=MULTIARC_TIME_LIMIT),
+    )  # fmt: skip
+    wall = time.perf_counter() - t0
+    if not res.success:
+        return res, wall, [Check("solved", label, 1.0, 0.0, "the solve must succeed",
+                                 f"{res.status.name}: {res.detail}")]  # fmt: skip
+    checks = _against_lcvx(problem, ocp, res, lcvx, lcvx_errors, pmp)
+    checks += [jump_check(ocp, res, d, pmp=pmp, label=f"{label} vs {name}") for name, d, _ in seeds]
+    eta = [j.eta for j in res.junctions]
+    checks.append(Check("jump_sign", label, max(0.0, -min(eta, default=0.0)), 0.0,
+                        "exact: eta >= 0 (a state constraint's measure)",
+                        ", ".join(f"eta {e:.6g}" for e in eta)))  # fmt: skip
+    checks += list(certify_multiarc(ocp, res, pmp=pmp).checks)
+    return res, wall, checks
+
+
+def _against_lcvx(problem, ocp, res, lcvx, lcvx_errors, pmp) -> list:
+    """Fuel, costate, thrust structure, switch and touch times of ``res`` against LCVX."""
+    from crosscheck.arcs import costate_gap_by_arcs
+    from crosscheck.certificate import SAFETY, Check
+    from crosscheck.comparison import compare
+    from crosscheck.measure import MARGIN
+    from indirect import evaluate_on_grid
+
+    label, tr = "multi-arc", lcvx.trajectory
+    acc = res.accuracy
+    own = SAFETY * (acc.solver_tolerance + (acc.error_estimate or 0.0))
+    src = f"{MARGIN:g} x (measured errors: {lcvx_errors.source}; multi-arc: tolerances)"
+    out = [c for c in compare(ocp, lcvx, res, pmp=pmp, errors_a=lcvx_errors, label=label)
+           if c.name == "cost_gap"]  # fmt: skip
+    # the costate jumps at a touch point: compared arc by arc, two LCVX steps around it out
+    step = float(np.max(np.diff(tr.t)))
+    gap = costate_gap_by_arcs(res, tr, 2.0 * step)
+    out.append(Check("costate_error", label, gap, MARGIN * (lcvx_errors.costate + own) + 1e-12,
+                     src, f"arc by arc, +-{2 * step:.3g} s around junctions left out"))  # fmt: skip
+    times_l, pattern_l = thrust_switches(problem, tr)
+    pattern = "-".join("max" if law == "upper" else "min" for law in res.structure.laws(0))
+    out.append(Check("thrust_structure", label, 0.0 if pattern == pattern_l else 1.0, 0.0,
+                     "exact: the pattern must match",
+                     f"{pattern} vs lcvx {pattern_l}"))  # fmt: skip
+    tf = res.final_time
+    times = res.structure.junction_times
+    same = len(times) == len(times_l)
+    dt = max((abs(a - b) for a, b in zip(times, times_l)), default=0.0) / tf if same else 1.0
+    tol = MARGIN * (lcvx_errors.switch_times + own) + 1e-12
+    what = f"{_fmt_times(times)} vs lcvx {_fmt_times(times_l)}: max |dt| / tf"
+    out.append(Check("switch_times", label, dt, tol, src, what))
+    # LCVX touches a constraint at a node: the instant lies within a step of it
+    g = evaluate_on_grid(ocp.functions.g, tr.t, tr.x, tr.u, ocp.parameter_values)[0]
+    touches = [j for j in res.junctions if j.kind == "touch"]
+    worst, detail = 0.0, []
+    for j in touches:
+        near = np.flatnonzero(np.abs(tr.t - j.t) <= 0.05 * tf)
+        k = near[np.argmax(g[j.constraint, near])] if near.size else 0
+        worst = max(worst, abs(j.t - tr.t[k]) / tf)
+        detail.append(f"{ocp.path_constraint_names[j.constraint]} t = {j.t:.5g} vs lcvx node "
+                      f"{tr.t[k]:.5g} s (g = {g[j.constraint, k]:.2g})")  # fmt: skip
+    if touches:
+        tol = MARGIN * (step / tf + lcvx_errors.switch_times + own) + 1e-12
+        out.append(Check("touch_times", label, worst, tol,
+                         f"{MARGIN:g} x (LCVX step {step:.3g} s + LCVX's measured timing error)",
+                         "; ".join(detail) + ": max |dt| / tf"))  # fmt: skip
+    return out
+
+
+def _fmt_times(times) -> str:
+    return "(" + ", ".join(f"{t:.5g}" for t in times) + ")"
+
+
+def multiarc_run(problem, ocp, direct, lcvx, lcvx_errors, pmp, progress):
+    """`glide_slope_multiarc` seeded from the successful ``direct`` runs (name -> MethodRun
+    with its recovered costate), as a ``"multi-arc"`` MethodRun of `lander crosscheck`, and
+    its checks. ``progress`` gets one line."""
+    import time
+
+    from crosscheck.runner import MethodRun, _fmt
+
+    seeds = [(r.name, r.result, r.recovered) for r in direct.values()
+             if r.success and r.recovered is not None]  # fmt: skip
+    t0 = time.perf_counter()
+    res, wall, checks = glide_slope_multiarc(problem, ocp, seeds, lcvx, lcvx_errors, pmp)
+    if res is None:
+        return None, checks
+    fuel = None if res.cost is None else problem.vehicle.wet_mass + res.cost
+    run = MethodRun("multi-arc", res.status.name, res.success, fuel, res.final_time, wall,
+                    res.trajectory, res.nu, result=res)  # fmt: skip
+    touch = ", ".join(f"{j.kind} t={j.t:.4g} eta={j.eta:.4g}" for j in res.junctions)
+    progress(f"  multi-arc (glide slope): {res.status.name}, fuel {_fmt(fuel)} kg, {touch}, "
+             f"{wall:.2f} s solve, {time.perf_counter() - t0:.2f} s with checks")  # fmt: skip
+    return run, checks

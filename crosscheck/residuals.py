@@ -269,11 +269,13 @@ def pmp_residuals(
     nu=None,
     impulses: tuple[np.ndarray, np.ndarray] | None = None,
     step: float | None = None,
+    interpolant=None,
 ) -> Residuals:
     """Every PMP residual of ``trajectory`` (see the module docstring).
 
     ``step`` is the mesh interval [s] that sizes the windows around costate jumps (default:
-    the largest node spacing of the trajectory's grid).
+    the largest node spacing of the trajectory's grid). ``interpolant`` (``t -> (x, u)``) is
+    the method's between-node representation for ``feasibility_between`` (default linear).
     """
     t, x, u, lam = trajectory.t, trajectory.x, trajectory.u, trajectory.costate
     pv = problem.parameter_values
@@ -336,7 +338,7 @@ def pmp_residuals(
         out["free_time_hamiltonian"] = abs(float(res[-1])) / scale_H
     if problem.is_autonomous:
         out["hamiltonian_constant"] = float(np.ptp(H)) / scale_H
-    feas = feasibility(problem, trajectory)
+    feas = feasibility(problem, trajectory, interpolant=interpolant)
     # A constraint on a state that stays near zero (a pitch angle held at 0) has a vanishing
     # natural scale, and its round-off would read as a 100 % violation: scales are floored at
     # one SI unit of the constraint.

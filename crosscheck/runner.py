@@ -462,13 +462,14 @@ def _crosscheck_convex(name, problem, methods, intervals, progress) -> ProblemRe
     The SOCP solution (tf searched) fixes tf; `to_ocp(tf)` goes through the transcriptions
     from the LCVX trajectory; every solution is certified with the annulus minimiser, and the
     max-min-max thrust structure is read off both costates. The glide slope touches the
-    trajectory, where PMP needs state-constraint junctions that shooting does not model, so
-    the indirect solution is computed on the same problem without the glide slope, against
-    LCVX on that problem.
+    trajectory: `crosscheck.convex.multiarc_run` solves the problem indirectly with it (the
+    touch point's jump multiplier an unknown, the arcs read off the direct solutions), against
+    LCVX and the direct impulses; smoothed shooting runs on the same problem without the glide
+    slope, against LCVX on that problem (the "(no glide slope)" rows).
     """
     from dataclasses import replace
 
-    from crosscheck.convex import shoot_from_socp, socp_costate, thrust_switches
+    from crosscheck.convex import multiarc_run, shoot_from_socp, socp_costate, thrust_switches
     from guidance.convex import solve_lcvx
 
     report = ProblemReport(name, "convex")
@@ -547,6 +548,10 @@ def _crosscheck_convex(name, problem, methods, intervals, progress) -> ProblemRe
             continue
         _recover(ocp, run, bang_bang=True, pmp=pmp)  # the thrust magnitude is bang-bang
         checks += convex_direct_checks(problem, ocp, run, lcvx, lcvx_errors, pmp)
+    arc_run, arc_checks = multiarc_run(problem, ocp, direct, lcvx, lcvx_errors, pmp, progress)
+    checks += arc_checks
+    if arc_run is not None:
+        report.methods[arc_run.name] = arc_run
     if shot is not None:
         if shot.success:
             pmp2 = PMPSystem(ocp2, minimiser=variant.thrust_minimiser())

@@ -7,7 +7,7 @@ smoothing (costate convention: minimisation, ``H = L + lam^T f``, ``lam = dV/dx`
 constraints by direct adjoining, ``lam(t+) = lam(t-) - eta dg/dx`` at a junction)::
 
     x(0) = x0;  z continuous inside an arc (multiple-shooting defects)
-    bang -> bang switch of channel i:     S_i(T-) = 0
+    bang -> bang switch of channel i:     S_i(T-) = 0   (of a SwitchedMinimiser: its S(T-) = 0)
     bang -> singular entry (order p):     S_i = S_i' = ... = S_i^(2p-1) = 0 at T
     boundary entry (order q of g):        g = ... = g^(q-1) = 0 at T-,  Phi_0..Phi_r = 0 at T+
                                           z(T+) = z(T-) - [0; eta dg/dx]   (q = 2)
@@ -133,6 +133,11 @@ class MultiArcResult(SolveResult):
         ``"legendre_clebsch"`` (min of (-1)^p dS^(2p)/du on singular arcs, >= 0 good),
         ``"mu"`` (min boundary multiplier, >= 0 good), ``"eta"`` (min jump, >= 0 good),
         ``"path"`` (max g, <= path_tolerance good).
+    interpolant : callable or None
+        ``t (M,) -> (x (n_x, M), u (n_u, M))`` between the nodes: ``z = [x; lam]`` linear
+        within its arc and each arc's own law ``u(t, z)`` (the control a linear interpolation
+        of u would cut short: a thrust vector rotating at constant magnitude), for
+        `crosscheck.certify`'s ``interpolant``.
     """
 
     structure: ArcStructure
@@ -142,6 +147,7 @@ class MultiArcResult(SolveResult):
     residual_norm: float
     integration_error: float = 0.0
     checks: dict
+    interpolant: object = None
 
 
 def solve_multiarc(
@@ -272,7 +278,34 @@ def _result(system, w, status, detail, iterations, wall) -> MultiArcResult:
         residual_norm=float(np.max(np.abs(residual))),
         integration_error=err,
         checks=checks,
+        interpolant=_interpolant(system, t, z, owner),
     )
+
+
+def _interpolant(system, t, z, owner):
+    """``t -> (x, u)``: z linear within the arc holding t, u from that arc's law."""
+    n, pv = system.n, system.problem.parameter_values
+    spans = [(k, t[owner == k]) for k in range(len(system.pieces))]
+    ends = np.array([ts[-1] for _, ts in spans])
+
+    def evaluate(tq):
+        tq = np.atleast_1d(np.asarray(tq, dtype=float))
+        piece = np.minimum(np.searchsorted(ends, tq, side="left"), len(ends) - 1)
+        x = np.zeros((n, tq.size))
+        u = np.zeros((system.problem.n_u, tq.size))
+        for k, ts in spans:
+            sel = piece == k
+            if not sel.any():
+                continue
+            zk = z[:, owner == k]
+            zq = np.vstack([np.interp(tq[sel], ts, row) for row in zk])
+            law = system.pieces[k].law.u.map(int(sel.sum()))
+            u[:, sel] = np.array(law(tq[sel][None, :], zq, np.repeat(pv.reshape(-1, 1),
+                                 sel.sum(), axis=1)))  # fmt: skip
+            x[:, sel] = zq[:n]
+        return x, u
+
+    return evaluate
 
 
 def _arc_times(system, T):
