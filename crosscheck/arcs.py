@@ -40,17 +40,17 @@ __all__ = [
 
 def arc_structure(
     problem: OptimalControlProblem, direct_result, *, recovered: RecoveredCostate | None = None,
-    **detect_options,
+    minimiser=None, **detect_options,
 ) -> ArcStructure:  # fmt: skip
     """The `ArcStructure` of a direct solution (costate and impulses recovered from its duals).
 
-    ``detect_options`` go to `indirect.detect_arc_structure` (``singular_tol``,
-    ``active_tol``, ``min_nodes``, ...).
+    ``minimiser``: a supplied minimiser of H for a control set that is not a box (an
+    `ocp.SwitchedMinimiser` labels its branches). ``detect_options`` go to
+    `indirect.detect_arc_structure` (``singular_tol``, ``active_tol``, ``min_nodes``, ...).
     """
-    rc = recovered or recover_costate(problem, direct_result)
-    return detect_arc_structure(
-        pmp_system(problem), rc.trajectory, impulses=rc.impulses, **detect_options
-    )
+    pmp = pmp_system(problem, minimiser=minimiser)
+    rc = recovered or recover_costate(problem, direct_result, pmp=pmp)
+    return detect_arc_structure(pmp, rc.trajectory, impulses=rc.impulses, **detect_options)
 
 
 def solve_indirect_from_direct(

@@ -14,7 +14,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from crosscheck.arcs import certify_multiarc, compare_jumps, jump_check, solve_indirect_from_direct
+from crosscheck.arcs import (
+    arc_structure,
+    certify_multiarc,
+    compare_jumps,
+    jump_check,
+    solve_indirect_from_direct,
+)
 from crosscheck.certificate import Verdict
 from crosscheck.convex import socp_costate, thrust_switches
 from crosscheck.costate import recover_costate
@@ -73,6 +79,10 @@ def test_the_structure_read_off_the_direct_solution(case):
     ]
     assert case.result.status is Status.SOLVED, case.result.detail
     assert [j.kind for j in case.result.junctions] == ["touch"]
+    # the public reader gives the same laws from its own costate recovery
+    again = arc_structure(case.ocp, case.direct, minimiser=case.minimiser)
+    assert [a.controls for a in again.arcs] == [a.controls for a in s.arcs]
+    assert len(again.touch_points) == 1
 
 
 def test_fuel_agrees_with_lcvx(case):
