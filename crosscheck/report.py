@@ -89,10 +89,14 @@ def problem_figures(report) -> list[tuple[str, str]]:
         panel_title(ax, f"{name}: Hamiltonian along each solution", 10, "center")
         out.append((f"{name}: Hamiltonian", _png(fig)))
 
-        if pmp.structure.affine_channels:
+        if pmp.structure.affine_channels or pmp.supplied_switching is not None:
             fig, ax = _single_panel()
             for label, run in runs.items():
                 tr = run.trajectory
+                if pmp.supplied_switching is not None:  # a SwitchedMinimiser's one S
+                    S = evaluate_on_grid(pmp.supplied_switching, tr.t, tr.x, tr.costate, pv)[0]
+                    ax.plot(tr.t, S[0], label=f"{label}: S")
+                    continue
                 S = evaluate_on_grid(pmp.switching, tr.t, tr.x, tr.costate, pv)[0]
                 for k, ch in enumerate(pmp.structure.affine_channels):
                     cname = tr.control_names[ch] if tr.control_names else f"u{ch}"
@@ -110,7 +114,7 @@ def problem_figures(report) -> list[tuple[str, str]]:
 
         panels = states_figure(trajs, f"{name}: states", reuse=panels)
         out.append((f"{name}: states", _png(panels, close=False)))
-        arcs = _arc_structures(problem, runs)
+        arcs = _arc_structures(problem, runs, pmp)
         if arcs:
             fig = arcs_figure(arcs, f"{name}: arc structure, read off each direct solution "
                               "and solved indirectly")  # fmt: skip
@@ -120,14 +124,16 @@ def problem_figures(report) -> list[tuple[str, str]]:
     return out
 
 
-def _arc_structures(problem, runs) -> dict:
-    """The solved multi-arc structure and the one read off each direct run (if any)."""
+def _arc_structures(problem, runs, pmp) -> dict:
+    """The solved multi-arc structure and the one read off each direct run (if any), with the
+    phase's minimiser (a supplied one for a control set that is not a box)."""
     from crosscheck.arcs import arc_structure
 
     solved = {k: r.result.structure for k, r in runs.items() if hasattr(r.result, "structure")}
     if not solved:
         return {}
-    read = {f"{k} (read)": arc_structure(problem, r.result, recovered=r.recovered)
+    read = {f"{k} (read)": arc_structure(problem, r.result, recovered=r.recovered,
+                                         minimiser=pmp.minimiser)
             for k, r in runs.items() if r.recovered is not None}  # fmt: skip
     return {**read, **{f"{k} (solved)": s for k, s in solved.items()}}
 

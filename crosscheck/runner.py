@@ -581,7 +581,7 @@ def _crosscheck_convex(name, problem, methods, intervals, progress) -> ProblemRe
     report.pmp_systems[name] = pmp
     report.references[name] = (lcvx, lcvx_errors)
     report.phases.append((name, ocp, {k: v for k, v in report.methods.items()
-                                      if k in ("lcvx", *direct)}))  # fmt: skip
+                                      if k in ("lcvx", "multi-arc", *direct)}))  # fmt: skip
     report.check_time = check_time + time.perf_counter() - t0
     report.solve_time = (wall + wall2 + sum(r.solve_time for r in direct.values())
                          + (shot.solve_time if shot else 0.0))  # fmt: skip
