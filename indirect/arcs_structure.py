@@ -216,10 +216,12 @@ def detect_arc_structure(
     labels = [_channel_labels(pmp, i, t, x, u, lam, singular_tol, bound_tol, S_sup) for i in
               range(prob.n_u)]  # fmt: skip
     boundary, touches = _constraint_runs(prob, t, x, u, impulses, active_tol, min_nodes)
+    ridden = []  # the runs that label a channel (a mixed constraint's run does not)
     for c, (k0, k1) in boundary:
         for channel, lab in enumerate(labels):
             if prob.n_u == 1 or _constraint_moves(prob, c, channel):
                 lab[k0 : k1 + 1] = ["boundary"] * (k1 - k0 + 1)
+                ridden.append((c, (k0, k1)))
                 break
     labels = [_merge_short(lab, min_nodes) for lab in labels]
     # arcs: cut wherever some channel's label changes
@@ -235,8 +237,9 @@ def detect_arc_structure(
         controls = tuple(lab[k] for lab in labels)
         constraint = None
         if "boundary" in controls:
-            constraint = next(c for c, (k0, k1) in boundary if k0 <= k <= k1)
+            constraint = next(c for c, (k0, k1) in ridden if k0 <= k <= k1)
         arcs.append(Arc(float(times[a]), float(times[a + 1]), controls, constraint))
+    arcs, touches = _collapse_touches(arcs, touches, float(np.max(np.diff(t))))
     return ArcStructure(
         arcs=tuple(arcs),
         touch_points=tuple(touches),
@@ -321,6 +324,25 @@ def _constraint_runs(prob, t, x, u, impulses, active_tol, min_nodes):
             elif 0 < k0 and k1 < t.size - 1:
                 touches.append(TouchPoint(_touch_time(t, k0, k1, impulses), c))
     return boundary, touches
+
+
+def _collapse_touches(arcs, touches, step):
+    """A boundary arc shorter than a grid step between two arcs of one law is a touch point.
+
+    Near a touch of an order-2 constraint g stays within the activity tolerance for a while
+    (``g ~ -c (t - t_touch)^2``), so a fine or clustered grid (Radau) holds enough active
+    nodes for a run; its entry and exit are then both read at the one impulse peak.
+    """
+    arcs, touches = list(arcs), list(touches)
+    k = 1
+    while k < len(arcs) - 1:
+        a, b, c = arcs[k - 1], arcs[k], arcs[k + 1]
+        if b.constraint is not None and b.duration < step and a.controls == c.controls:
+            touches.append(TouchPoint(0.5 * (b.t_start + b.t_end), b.constraint))
+            arcs[k - 1 : k + 2] = [replace(a, t_end=c.t_end)]
+            continue
+        k += 1
+    return arcs, sorted(touches, key=lambda tp: tp.t)
 
 
 def _touch_time(t, k0, k1, impulses) -> float:

@@ -25,7 +25,7 @@ from crosscheck.certificate import Verdict
 from crosscheck.convex import socp_costate, thrust_switches
 from crosscheck.costate import recover_costate
 from guidance.convex import solve_lcvx
-from guidance.direct import HermiteSimpson, IpoptOptions, solve_direct
+from guidance.direct import HermiteSimpson, IpoptOptions, Radau, solve_direct
 from indirect import ArcStructure, evaluate_on_grid, pmp_system, solve_multiarc
 from ocp.seed.mars import mars_min_error, mars_min_fuel
 from ocp.status import Status
@@ -39,6 +39,7 @@ class Case:
         lc = solve_lcvx(self.problem)
         assert lc.success, lc.message
         self.tf = lc.final_time
+        self.guess = lc.trajectory
         self.ocp = self.problem.to_ocp(self.tf)
         self.minimiser = self.problem.thrust_minimiser()
         self.pmp = pmp_system(self.ocp, minimiser=self.minimiser)
@@ -148,3 +149,23 @@ def test_without_the_touch_point_the_glide_slope_is_violated(case):
     assert not res.success
     assert res.status is Status.CONSTRAINT_VIOLATED, res.detail
     assert res.checks["path"] > 1.0  # m above the cone (glide-slope g is in metres)
+
+
+def test_radau_clustered_points_read_a_touch_not_a_boundary_arc(case):
+    """Radau's clustered points hold several nodes within the activity tolerance around the
+    touch (g ~ -c (t - t_touch)^2): read as a run, its entry and exit fall on the one impulse
+    peak. It is a touch point of the glide slope (not of thrust_max, active all along the max
+    arc), and seeded from it the multi-arc solve reaches the same extremal."""
+    d = solve_direct(case.ocp, Radau(intervals=200, degree=3), initial_guess=case.guess,
+                     options=IpoptOptions(tol=1e-10))  # fmt: skip
+    assert d.success, d.message
+    rec = recover_costate(case.ocp, d, bang_bang=True, pmp=case.pmp)
+    s, res = solve_indirect_from_direct(case.ocp, d, minimiser=case.minimiser, recovered=rec)
+    assert [a.controls for a in s.arcs] == [("upper",) * 3, ("lower",) * 3, ("upper",) * 3]
+    assert [case.ocp.path_constraint_names[tp.constraint] for tp in s.touch_points] == [
+        "glide_slope"
+    ]
+    assert res.status is Status.SOLVED, res.detail
+    # Source: the Hermite-Simpson-seeded solve of the same BVP (an exact law on each arc)
+    np.testing.assert_allclose(res.cost, case.result.cost, rtol=1e-10, atol=0)
+    np.testing.assert_allclose(res.junctions[0].t, case.result.junctions[0].t, atol=1e-7)
