@@ -21,12 +21,14 @@ solution with its costate recovered from the NLP multipliers (`crosscheck.arcs`)
 singular where ``|S_i|`` stays below ``singular_tol * max |S_i|`` for at least ``min_nodes``
 nodes (direct solutions chatter there, so the control value cannot tell), bang where it sits
 at a bound with S of the matching sign (every channel of an `ocp.SwitchedMinimiser` is
-``"upper"`` where its S < 0, ``"lower"`` where S > 0); a path constraint is on a boundary arc where
-``g >= -active_tol * (max g - min g)`` over at least ``min_nodes`` nodes spanning
-``min_nodes - 1`` of the longest grid steps, touched where it is active over less. Junction
-times are placed where S crosses zero (linear interpolation) for bang-bang switches, at the
-impulse-weighted mean of the path impulses near the entry/exit of a boundary arc (at the
-first/last active node without impulses), and at the first/last node of a label otherwise; a
+``"upper"`` where its S < 0, ``"lower"`` where S > 0); a path constraint is on a boundary arc
+where ``g >= -active_tol * (max g - min g)`` over at least ``min_nodes`` nodes spanning
+``min_nodes - 1`` of the longest grid steps, touched where it is active over less (or where
+such a run's entry and exit fall within a grid step of each other between arcs of one law: a
+touch read on a fine or clustered grid). Junction times are placed where S crosses zero
+(linear interpolation) for bang-bang switches, at the impulse-weighted mean of the path
+impulses near the entry/exit of a boundary arc (at the first/last active node without
+impulses), and at the first/last node of a label otherwise; a
 touch time is the impulse-weighted mean of its active nodes.
 """
 
