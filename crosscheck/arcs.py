@@ -40,17 +40,17 @@ __all__ = [
 
 def arc_structure(
     problem: OptimalControlProblem, direct_result, *, recovered: RecoveredCostate | None = None,
-    **detect_options,
+    minimiser=None, **detect_options,
 ) -> ArcStructure:  # fmt: skip
     """The `ArcStructure` of a direct solution (costate and impulses recovered from its duals).
 
-    ``detect_options`` go to `indirect.detect_arc_structure` (``singular_tol``,
-    ``active_tol``, ``min_nodes``, ...).
+    ``minimiser``: a supplied minimiser of H for a control set that is not a box (an
+    `ocp.SwitchedMinimiser` labels its branches). ``detect_options`` go to
+    `indirect.detect_arc_structure` (``singular_tol``, ``active_tol``, ``min_nodes``, ...).
     """
-    rc = recovered or recover_costate(problem, direct_result)
-    return detect_arc_structure(
-        pmp_system(problem), rc.trajectory, impulses=rc.impulses, **detect_options
-    )
+    pmp = pmp_system(problem, minimiser=minimiser)
+    rc = recovered or recover_costate(problem, direct_result, pmp=pmp)
+    return detect_arc_structure(pmp, rc.trajectory, impulses=rc.impulses, **detect_options)
 
 
 def solve_indirect_from_direct(
@@ -59,13 +59,18 @@ def solve_indirect_from_direct(
     *,
     structure: ArcStructure | None = None,
     options: MultiArcOptions | None = None,
+    minimiser=None,
+    recovered: RecoveredCostate | None = None,
 ) -> tuple[ArcStructure, MultiArcResult]:
     """Detect the arcs of ``direct_result`` (or take ``structure``) and solve them indirectly.
 
     Every shooting node, the junction times, tf and nu are seeded from the direct solution
     (its recovered costate: ``H = L + p^T f``, ``p = dV/dx``); a singular channel that PMP
     leaves free is held at the direct control's median on its arcs. ``options`` (tolerances,
-    segments, ``time_limit`` [s]) go to `indirect.solve_multiarc`.
+    segments, ``time_limit`` [s]) go to `indirect.solve_multiarc`, as does ``minimiser`` (a
+    supplied minimiser of H, e.g. an `ocp.SwitchedMinimiser`; it also reads the arcs).
+    ``recovered`` is ``direct_result``'s costate when already recovered (with the same
+    minimiser's PMP system).
 
     Returns
     -------
@@ -73,9 +78,10 @@ def solve_indirect_from_direct(
         The structure used (detected or given) and the solution, with the solved junction
         times in ``result.structure`` and the jump multipliers in ``result.junctions``.
     """
-    rc = recover_costate(problem, direct_result)
+    pmp = pmp_system(problem, minimiser=minimiser)
+    rc = recovered or recover_costate(problem, direct_result, pmp=pmp)
     if structure is None:
-        structure = arc_structure(problem, direct_result, recovered=rc)
+        structure = detect_arc_structure(pmp, rc.trajectory, impulses=rc.impulses)
     tr = rc.trajectory
     # the direct solution's median on its singular arcs, for channels PMP leaves free there
     held = {}
@@ -93,6 +99,7 @@ def solve_indirect_from_direct(
         singular_values=held,
         nu=rc.nu if rc.nu.size == problem.terminal_expression.shape[0] else None,
         options=options,
+        minimiser=minimiser,
     )
     return structure, result
 
@@ -171,6 +178,7 @@ def certify_multiarc(problem: OptimalControlProblem, result: MultiArcResult, **k
     t_j, J = junction_impulses(problem, result)
     traj = result.trajectory
     kwargs.setdefault("method", "multi-arc")
+    kwargs.setdefault("interpolant", result.interpolant)  # each arc's own law between nodes
     return certify(problem, traj, nu=result.nu, impulses=(t_j, J) if t_j.size else None,
                    accuracy=result.accuracy, **kwargs)  # fmt: skip
 
@@ -316,7 +324,7 @@ def compare_multiarc(problem, result: MultiArcResult, recovered: RecoveredCostat
 
 
 def jump_check(problem, result: MultiArcResult, direct_result, *, prefix: str = "",
-               label: str = "direct"):  # fmt: skip
+               label: str = "direct", pmp=None):  # fmt: skip
     """The multi-arc jump multipliers against the direct impulses summed around them.
 
     Value: ``max_j |eta_j - D_j| / |eta_j|`` with ``D_j`` the impulses of ``direct_result``
@@ -332,7 +340,7 @@ def jump_check(problem, result: MultiArcResult, direct_result, *, prefix: str = 
     from crosscheck.certificate import SAFETY, Check
     from crosscheck.measure import MARGIN, coarse_direct, richardson
 
-    comps = compare_jumps(problem, result, recover_costate(problem, direct_result))
+    comps = compare_jumps(problem, result, recover_costate(problem, direct_result, pmp=pmp))
     gap = max((c.relative_gap for c in comps), default=0.0)
     detail = ", ".join(f"{c.kind} t={c.t:.4g}: eta {c.eta:.6g} vs {c.direct:.6g}" for c in comps)
     coarse = coarse_direct(problem, direct_result)
@@ -341,7 +349,7 @@ def jump_check(problem, result: MultiArcResult, direct_result, *, prefix: str = 
     if coarse is None or not coarse.success:
         return Check(f"{prefix}jump_multipliers", label, gap, float("inf"),
                      "no N/2 solve to measure the direct impulses' error", detail)  # fmt: skip
-    comps_c = compare_jumps(problem, result, recover_costate(problem, coarse))
+    comps_c = compare_jumps(problem, result, recover_costate(problem, coarse, pmp=pmp))
     err = max((richardson(c.direct, k.direct, 2.0, 1.0) / max(abs(c.eta), 1e-300)
                for c, k in zip(comps, comps_c)), default=0.0)  # fmt: skip
     tol = MARGIN * (err + own) + 1e-12

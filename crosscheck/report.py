@@ -103,10 +103,14 @@ def problem_figures(report) -> list[tuple[str, str]]:
         panel_title(ax, f"{name}: Hamiltonian along each solution", 10, "center")
         out.append((f"{name}: Hamiltonian", _png(fig)))
 
-        if pmp.structure.affine_channels:
+        if pmp.structure.affine_channels or pmp.supplied_switching is not None:
             fig, ax = _single_panel()
             for label, run in runs.items():
                 tr = run.trajectory
+                if pmp.supplied_switching is not None:  # a SwitchedMinimiser's one S
+                    S = evaluate_on_grid(pmp.supplied_switching, tr.t, tr.x, tr.costate, pv)[0]
+                    ax.plot(tr.t, S[0], **dict(kwargs[label], label=f"{label}: S"))
+                    continue
                 S = evaluate_on_grid(pmp.switching, tr.t, tr.x, tr.costate, pv)[0]
                 for j, ch in enumerate(pmp.structure.affine_channels):
                     cname = tr.control_names[ch] if tr.control_names else f"u{ch}"
@@ -130,7 +134,7 @@ def problem_figures(report) -> list[tuple[str, str]]:
                               lower=problem.control_lower, upper=problem.control_upper,
                               hold=False)  # fmt: skip
         out.append((f"{name}: controls", _png(fig)))
-        arcs = _arc_structures(problem, runs)
+        arcs = _arc_structures(problem, runs, pmp)
         if arcs:
             fig = arcs_figure(arcs, f"{name}: arc structure, read off each direct solution "
                               "and solved indirectly")  # fmt: skip
@@ -140,14 +144,16 @@ def problem_figures(report) -> list[tuple[str, str]]:
     return out
 
 
-def _arc_structures(problem, runs) -> dict:
-    """The solved multi-arc structure and the one read off each direct run (if any)."""
+def _arc_structures(problem, runs, pmp) -> dict:
+    """The solved multi-arc structure and the one read off each direct run (if any), with the
+    phase's minimiser (a supplied one for a control set that is not a box)."""
     from crosscheck.arcs import arc_structure
 
     solved = {k: r.result.structure for k, r in runs.items() if hasattr(r.result, "structure")}
     if not solved:
         return {}
-    read = {f"{k} (read)": arc_structure(problem, r.result, recovered=r.recovered)
+    read = {f"{k} (read)": arc_structure(problem, r.result, recovered=r.recovered,
+                                         minimiser=pmp.minimiser)
             for k, r in runs.items() if r.recovered is not None}  # fmt: skip
     return {**read, **{f"{k} (solved)": s for k, s in solved.items()}}
 
@@ -190,9 +196,10 @@ _FIGURE_NOTES = {
     "segment: H evaluated node by node then shows a sawtooth of one segment's period, of "
     "size O(h^d), which the hamiltonian_constant check measures against the same solve on "
     "half the intervals.",
-    "switching functions": "S = dH/du of each control that enters H linearly: the control "
-    "sits on its upper bound where S < 0 and on its lower bound where S > 0; dotted lines "
-    "are the switches found.",
+    "switching functions": "S = dH/du of each control that enters H linearly (or the "
+    "switching function of a supplied minimiser, such as the landing's thrust annulus): the "
+    "control takes its upper law where S < 0 and its lower law where S > 0; dotted lines are "
+    "the switches found.",
     "states": "The states in their own units, every solution on one panel per state.",
     "controls": "The controls in their own units, with the control box dotted.",
     "arc structure": "Bang, singular, interior and boundary arcs and touch points, read off "

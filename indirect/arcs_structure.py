@@ -20,12 +20,15 @@ Channel laws (the vocabulary of the multi-arc solver):
 solution with its costate recovered from the NLP multipliers (`crosscheck.arcs`): a channel is
 singular where ``|S_i|`` stays below ``singular_tol * max |S_i|`` for at least ``min_nodes``
 nodes (direct solutions chatter there, so the control value cannot tell), bang where it sits
-at a bound with S of the matching sign; a path constraint is on a boundary arc where
-``g >= -active_tol * (max g - min g)`` over at least ``min_nodes`` nodes spanning
-``min_nodes - 1`` of the longest grid steps, touched where it is active over less. Junction
-times are placed where S crosses zero (linear interpolation) for bang-bang switches, at the
-impulse-weighted mean of the path impulses near the entry/exit of a boundary arc (at the
-first/last active node without impulses), and at the first/last node of a label otherwise; a
+at a bound with S of the matching sign (every channel of an `ocp.SwitchedMinimiser` is
+``"upper"`` where its S < 0, ``"lower"`` where S > 0); a path constraint is on a boundary arc
+where ``g >= -active_tol * (max g - min g)`` over at least ``min_nodes`` nodes spanning
+``min_nodes - 1`` of the longest grid steps, touched where it is active over less (or where
+such a run's entry and exit fall within a grid step of each other between arcs of one law: a
+touch read on a fine or clustered grid). Junction times are placed where S crosses zero
+(linear interpolation) for bang-bang switches, at the impulse-weighted mean of the path
+impulses near the entry/exit of a boundary arc (at the first/last active node without
+impulses), and at the first/last node of a label otherwise; a
 touch time is the impulse-weighted mean of its active nodes.
 """
 
@@ -207,15 +210,20 @@ def detect_arc_structure(
     prob = pmp.problem
     t, x, u, lam = trajectory.t, trajectory.x, trajectory.u, trajectory.costate
     pv = prob.parameter_values
-    labels = [_channel_labels(pmp, i, t, x, u, lam, singular_tol, bound_tol) for i in
-              range(prob.n_u)]  # fmt: skip
     S_all = evaluate_on_grid(pmp.switching, t, x, lam, pv)[0] if pmp.structure.affine_channels \
         else None  # fmt: skip
+    S_sup = None
+    if pmp.supplied_switching is not None:
+        S_sup = evaluate_on_grid(pmp.supplied_switching, t, x, lam, pv)[0][0]
+    labels = [_channel_labels(pmp, i, t, x, u, lam, singular_tol, bound_tol, S_sup) for i in
+              range(prob.n_u)]  # fmt: skip
     boundary, touches = _constraint_runs(prob, t, x, u, impulses, active_tol, min_nodes)
+    ridden = []  # the runs that label a channel (a mixed constraint's run does not)
     for c, (k0, k1) in boundary:
         for channel, lab in enumerate(labels):
             if prob.n_u == 1 or _constraint_moves(prob, c, channel):
                 lab[k0 : k1 + 1] = ["boundary"] * (k1 - k0 + 1)
+                ridden.append((c, (k0, k1)))
                 break
     labels = [_merge_short(lab, min_nodes) for lab in labels]
     # arcs: cut wherever some channel's label changes
@@ -223,7 +231,7 @@ def detect_arc_structure(
     edges = [0, *cuts, t.size]
     times = [t[0]]
     for k in cuts:
-        times.append(_junction_time(pmp, labels, S_all, t, k, impulses))
+        times.append(_junction_time(pmp, labels, S_all, t, k, impulses, S_sup))
     times.append(t[-1])
     arcs = []
     for a in range(len(edges) - 1):
@@ -231,8 +239,9 @@ def detect_arc_structure(
         controls = tuple(lab[k] for lab in labels)
         constraint = None
         if "boundary" in controls:
-            constraint = next(c for c, (k0, k1) in boundary if k0 <= k <= k1)
+            constraint = next(c for c, (k0, k1) in ridden if k0 <= k <= k1)
         arcs.append(Arc(float(times[a]), float(times[a + 1]), controls, constraint))
+    arcs, touches = _collapse_touches(arcs, touches, float(np.max(np.diff(t))))
     return ArcStructure(
         arcs=tuple(arcs),
         touch_points=tuple(touches),
@@ -241,8 +250,11 @@ def detect_arc_structure(
     )
 
 
-def _channel_labels(pmp, i, t, x, u, lam, singular_tol, bound_tol) -> list[str]:
+def _channel_labels(pmp, i, t, x, u, lam, singular_tol, bound_tol, S_sup=None) -> list[str]:
     prob = pmp.problem
+    if pmp.structure.kinds[i] == "supplied" and S_sup is not None:
+        # a `SwitchedMinimiser`: every supplied channel follows the one law its S selects
+        return list(np.where(S_sup < 0, "upper", "lower").astype(object))
     lo, hi = prob.control_lower[i], prob.control_upper[i]
     span = (hi - lo) if np.isfinite(hi - lo) else 1.0 + np.max(np.abs(u[i]))
     at_hi = np.isfinite(hi) & (u[i] >= hi - bound_tol * span)
@@ -316,6 +328,25 @@ def _constraint_runs(prob, t, x, u, impulses, active_tol, min_nodes):
     return boundary, touches
 
 
+def _collapse_touches(arcs, touches, step):
+    """A boundary arc shorter than a grid step between two arcs of one law is a touch point.
+
+    Near a touch of an order-2 constraint g stays within the activity tolerance for a while
+    (``g ~ -c (t - t_touch)^2``), so a fine or clustered grid (Radau) holds enough active
+    nodes for a run; its entry and exit are then both read at the one impulse peak.
+    """
+    arcs, touches = list(arcs), list(touches)
+    k = 1
+    while k < len(arcs) - 1:
+        a, b, c = arcs[k - 1], arcs[k], arcs[k + 1]
+        if b.constraint is not None and b.duration < step and a.controls == c.controls:
+            touches.append(TouchPoint(0.5 * (b.t_start + b.t_end), b.constraint))
+            arcs[k - 1 : k + 2] = [replace(a, t_end=c.t_end)]
+            continue
+        k += 1
+    return arcs, sorted(touches, key=lambda tp: tp.t)
+
+
 def _touch_time(t, k0, k1, impulses) -> float:
     if impulses is not None and impulses[0].size:
         t_j, J_j = impulses
@@ -337,16 +368,22 @@ def _constraint_moves(prob, c, channel) -> bool:
     return channel in order.channels
 
 
-def _junction_time(pmp, labels, S_all, t, k, impulses=None) -> float:
+def _junction_time(pmp, labels, S_all, t, k, impulses=None, S_sup=None) -> float:
     """Time of the label change between nodes k-1 and k."""
     changed = [i for i, lab in enumerate(labels) if lab[k] != lab[k - 1]]
     for i in changed:
         pair = {labels[i][k - 1], labels[i][k]}
-        if pair == {"upper", "lower"} and S_all is not None:
-            row = pmp.structure.affine_channels.index(i)
-            s0, s1 = S_all[row, k - 1], S_all[row, k]
-            if s0 != s1 and s0 * s1 <= 0:
-                return float(t[k - 1] + (t[k] - t[k - 1]) * s0 / (s0 - s1))
+        if pair != {"upper", "lower"}:
+            continue
+        if pmp.structure.kinds[i] == "supplied" and S_sup is not None:
+            S = S_sup
+        elif S_all is not None and i in pmp.structure.affine_channels:
+            S = S_all[pmp.structure.affine_channels.index(i)]
+        else:
+            continue
+        s0, s1 = S[k - 1], S[k]
+        if s0 != s1 and s0 * s1 <= 0:
+            return float(t[k - 1] + (t[k] - t[k - 1]) * s0 / (s0 - s1))
     for i in changed:
         if labels[i][k] == "boundary":  # entry at the first active node
             return _impulse_time(t, float(t[k]), impulses)

@@ -7,7 +7,7 @@ smoothing (costate convention: minimisation, ``H = L + lam^T f``, ``lam = dV/dx`
 constraints by direct adjoining, ``lam(t+) = lam(t-) - eta dg/dx`` at a junction)::
 
     x(0) = x0;  z continuous inside an arc (multiple-shooting defects)
-    bang -> bang switch of channel i:     S_i(T-) = 0
+    bang -> bang switch of channel i:     S_i(T-) = 0   (of a SwitchedMinimiser: its S(T-) = 0)
     bang -> singular entry (order p):     S_i = S_i' = ... = S_i^(2p-1) = 0 at T
     boundary entry (order q of g):        g = ... = g^(q-1) = 0 at T-,  Phi_0..Phi_r = 0 at T+
                                           z(T+) = z(T-) - [0; eta dg/dx]   (q = 2)
@@ -34,13 +34,13 @@ from __future__ import annotations
 import math
 import time as _time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg
 
 from indirect._multiarc_build import ResidualSystem
-from indirect.arcs_structure import ArcStructure
+from indirect.arcs_structure import ArcStructure, TouchPoint
 from indirect.pmp import PMPSystem
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
@@ -133,6 +133,11 @@ class MultiArcResult(SolveResult):
         ``"legendre_clebsch"`` (min of (-1)^p dS^(2p)/du on singular arcs, >= 0 good),
         ``"mu"`` (min boundary multiplier, >= 0 good), ``"eta"`` (min jump, >= 0 good),
         ``"path"`` (max g, <= path_tolerance good).
+    interpolant : callable or None
+        ``t (M,) -> (x (n_x, M), u (n_u, M))`` between the nodes: ``z = [x; lam]`` linear
+        within its arc and each arc's own law ``u(t, z)`` (the control a linear interpolation
+        of u would cut short: a thrust vector rotating at constant magnitude), for
+        `crosscheck.certify`'s ``interpolant``.
     """
 
     structure: ArcStructure
@@ -142,6 +147,7 @@ class MultiArcResult(SolveResult):
     residual_norm: float
     integration_error: float = 0.0
     checks: dict
+    interpolant: object = None
 
 
 def solve_multiarc(
@@ -153,6 +159,7 @@ def solve_multiarc(
     jumps=None,
     singular_values: dict[int, float] | None = None,
     options: MultiArcOptions | None = None,
+    minimiser=None,
 ) -> MultiArcResult:
     """Solve the multi-arc boundary-value problem of ``structure``, seeded from ``guess``.
 
@@ -174,6 +181,12 @@ def solve_multiarc(
         ascent); other singular channels follow the AD law.
     options : MultiArcOptions, optional
         Tolerances, discretisation and ``time_limit`` [s].
+    minimiser : callable, optional
+        A supplied pointwise minimiser of H (`indirect.PMPSystem`'s ``minimiser=``) for control
+        sets that are not boxes. An `ocp.SwitchedMinimiser` has its two laws labelled
+        ``"upper"`` (S < 0) and ``"lower"`` (S > 0) on every channel in ``structure``, each
+        used exactly on its arcs, with ``S(T-) = 0`` at a switch; a plain callable is used as
+        one ``"interior"`` law.
 
     Returns
     -------
@@ -197,7 +210,8 @@ def solve_multiarc(
     if not isinstance(guess, Trajectory) or guess.costate is None:
         raise ProblemDefinitionError("guess", "a Trajectory with a costate", type(guess))
     deadline = Deadline(options.time_limit)
-    system = ResidualSystem(PMPSystem(problem), structure, options, singular_values)
+    pmp = PMPSystem(problem, minimiser=minimiser)
+    system = ResidualSystem(pmp, structure, options, singular_values)
     w = system.seed(guess, nu, jumps)
     w, status, detail, iterations = _newton(system, w, options, deadline)
     return _result(system, w, status, detail, iterations, _time.perf_counter() - deadline.start)
@@ -226,6 +240,9 @@ def _result(system, w, status, detail, iterations, wall) -> MultiArcResult:
     solved = system.structure.with_junction_times(
         [float(v) for v in _arc_times(system, T)], float(tf)
     )
+    touches = tuple(TouchPoint(j.t, j.constraint) for j in junctions if j.kind == "touch")
+    if len(touches) == len(solved.touch_points):  # the solved touch times, not the seed's
+        solved = replace(solved, touch_points=touches)
     residual = system.residual(w)
     # exact laws on each arc: the answer is exact up to the Newton residual and the RK4 error
     # (measured by re-integrating every segment with twice the steps)
@@ -261,7 +278,34 @@ def _result(system, w, status, detail, iterations, wall) -> MultiArcResult:
         residual_norm=float(np.max(np.abs(residual))),
         integration_error=err,
         checks=checks,
+        interpolant=_interpolant(system, t, z, owner),
     )
+
+
+def _interpolant(system, t, z, owner):
+    """``t -> (x, u)``: z linear within the arc holding t, u from that arc's law."""
+    n, pv = system.n, system.problem.parameter_values
+    spans = [(k, t[owner == k]) for k in range(len(system.pieces))]
+    ends = np.array([ts[-1] for _, ts in spans])
+
+    def evaluate(tq):
+        tq = np.atleast_1d(np.asarray(tq, dtype=float))
+        piece = np.minimum(np.searchsorted(ends, tq, side="left"), len(ends) - 1)
+        x = np.zeros((n, tq.size))
+        u = np.zeros((system.problem.n_u, tq.size))
+        for k, ts in spans:
+            sel = piece == k
+            if not sel.any():
+                continue
+            zk = z[:, owner == k]
+            zq = np.vstack([np.interp(tq[sel], ts, row) for row in zk])
+            law = system.pieces[k].law.u.map(int(sel.sum()))
+            u[:, sel] = np.array(law(tq[sel][None, :], zq, np.repeat(pv.reshape(-1, 1),
+                                 sel.sum(), axis=1)))  # fmt: skip
+            x[:, sel] = zq[:n]
+        return x, u
+
+    return evaluate
 
 
 def _arc_times(system, T):
