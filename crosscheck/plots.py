@@ -315,6 +315,6 @@ def arcs_figure(structures: dict, title: str):
     ax.legend(handles, list(_LAW_COLOURS), fontsize=7, ncol=5, loc="upper center",
               bbox_to_anchor=(0.5, -0.4))  # fmt: skip
     ax.set_xlabel("t [s]")
-    ax.set_title(title)
+    ax.set_title(title, fontsize=9, wrap=True)  # the report's long titles: not clipped
     fig.tight_layout()
     return fig
