@@ -4,12 +4,21 @@
 ``lander crosscheck ...`` through `crosscheck.cli.main` -- the very code path of the
 ``lander`` console script -- and only *observes* it: `crosscheck.runner.crosscheck_problem` and
 `problem_figures` are wrapped to collect the reports and time the figures, and
-``nlpsol`` is wrapped to count IPOPT solver creations. At exit it writes a JSON object:
+``nlpsol`` is wrapped to count IPOPT solver creations. With ``--jobs N`` (the default on a
+machine with several cores) the problems are solved in forked workers, which inherit these
+wrappers and send their counts back on each report. At exit it writes a JSON object:
 
-- ``solver_s``: the sum of the solvers' self-reported solve times over every solution of
-  the run: IPOPT ``t_wall_total`` (every attempt), Clarabel's ``solve_time`` (every SOCP of
-  each tf search), and the indirect methods' solve wall times (``solve_bvp``, Newton
-  shooting, the Riccati sweep; their builds excluded);
+- ``solver_s``: the sum of the solvers' self-reported solve times over *every* solver call of
+  the run (the issue's denominator), observed where each solver returns: IPOPT's
+  ``t_wall_total`` after every call of every ``nlpsol`` instance (the reported methods, their
+  fallback attempts, the N/2 re-solves of the measured errors, the pointwise-minimality NLPs),
+  Clarabel's ``solve_time`` after every ``cvxpy.Problem.solve`` (each SOCP of every tf search,
+  the certification meshes and their N/2 solves), and the indirect solves' own times
+  (``solve_bvp``, Newton shooting -- every smoothing step --, the multi-arc Newton, the
+  Riccati sweep; outermost call only, builds excluded where the solver reports them apart);
+- ``solver_s_reported``: the same sum over the reported methods' results only (what this
+  script counted before: it left out every solve made to certify or compare);
+- ``solver_s_by``: ``solver_s`` by solver (ipopt, clarabel, indirect);
 - ``figures_s``: time spent in `crosscheck.report.problem_figures`;
 - ``nlpsol_calls``: IPOPT solvers created, and ``nlpsol_s`` the time spent creating them;
 - ``imports_s``: time from interpreter start to the command's first line of work;
@@ -20,6 +29,7 @@ The wall time of the whole process is measured by the caller (``bench_main_job.p
 
 from __future__ import annotations
 
+import functools
 import json
 import sys
 import time
@@ -51,33 +61,90 @@ def _runs(report):
     return [r for r in seen.values() if r.result is not None]
 
 
-def main() -> int:
-    out_path, argv = sys.argv[1], sys.argv[2:]
-    import casadi as ca
-
-    calls = {"n": 0, "s": 0.0}
+def _observe_ipopt(ca, spent: dict) -> None:
+    """Count ``nlpsol`` builds, and add IPOPT's ``t_wall_total`` after each solver call."""
     nlpsol = ca.nlpsol
+    solvers: dict[int, object] = {}  # id -> solver (kept alive, so an id is never reused)
 
     def counted(*args, **kwargs):
         t0 = time.perf_counter()
         try:
-            return nlpsol(*args, **kwargs)
+            solver = nlpsol(*args, **kwargs)
         finally:
-            calls["n"] += 1
-            calls["s"] += time.perf_counter() - t0
+            spent["nlpsol_calls"] += 1
+            spent["nlpsol_s"] += time.perf_counter() - t0
+        solvers[id(solver)] = solver
+        return solver
+
+    call = ca.Function.__call__
+
+    def observed(self, *args, **kwargs):
+        out = call(self, *args, **kwargs)
+        if id(self) in solvers:
+            spent["ipopt"] += float(self.stats().get("t_wall_total", 0.0))
+        return out
 
     ca.nlpsol = counted
-    from crosscheck import report as report_mod
-    from crosscheck import runner
-    from crosscheck.cli import main as lander_main
+    ca.Function.__call__ = observed
 
-    reports, figures = [], {"s": 0.0}
-    solve_problem = runner.crosscheck_problem
-    draw = report_mod.problem_figures
+
+def _observe_clarabel(spent: dict) -> None:
+    """Add CVXPY's record of Clarabel's own ``solve_time`` after every conic solve."""
+    import cvxpy as cp
+
+    solve = cp.Problem.solve
+
+    def observed(self, *args, **kwargs):
+        out = solve(self, *args, **kwargs)
+        stats = self.solver_stats
+        if stats is not None and stats.solve_time is not None:
+            spent["clarabel"] += float(stats.solve_time)
+        return out
+
+    cp.Problem.solve = observed
+
+
+def _observe_indirect(spent: dict) -> None:
+    """Add each indirect solve's own time (`_solver_time`), outermost call only."""
+    import indirect
+    from indirect import collocation, multiarc, riccati, shooting
+
+    depth = [0]
+
+    def wrap(fn):
+        def observed(*args, **kwargs):
+            depth[0] += 1
+            try:
+                out = fn(*args, **kwargs)
+            finally:
+                depth[0] -= 1
+            if depth[0] == 0:
+                spent["indirect"] += _solver_time(out)
+            return out
+
+        return observed
+
+    shooting.ShootingSolver.solve = wrap(shooting.ShootingSolver.solve)
+    collocation.CollocationSolver.solve = wrap(collocation.CollocationSolver.solve)
+    # module-level functions: patched before `crosscheck` imports them by name
+    for module, name in ((riccati, "solve_riccati"), (multiarc, "solve_multiarc")):
+        setattr(module, name, wrap(getattr(module, name)))
+        setattr(indirect, name, getattr(module, name))
+
+
+def _observe_crosscheck(runner, report_mod, cli_module, counters: dict, reports: list) -> None:
+    """Time the figures, count the reported methods' solves, collect the reports.
+
+    Under ``--jobs N`` each problem is solved in a forked worker (`solve_one`), which inherits
+    every wrapper installed here: its counters' increase over that problem travels back on
+    the report it returns (``observed``) and is added to this process's own.
+    """
+    solve_problem, draw = runner.crosscheck_problem, report_mod.problem_figures
+    solve_one, exit_code = cli_module.solve_one, cli_module.exit_code
 
     def collecting(*args, **kwargs):
         rep = solve_problem(*args, **kwargs)
-        reports.append(rep)
+        counters["solver_s_reported"] += sum(_solver_time(r.result) for r in _runs(rep))
         return rep
 
     def timed_figures(*args, **kwargs):
@@ -85,21 +152,54 @@ def main() -> int:
         try:
             return draw(*args, **kwargs)
         finally:
-            figures["s"] += time.perf_counter() - t0
+            counters["figures_s"] += time.perf_counter() - t0
+
+    @functools.wraps(solve_one)  # pickled by reference: found as `solve_one` in a worker
+    def observed_worker(*args, **kwargs):
+        before = dict(counters)
+        rep = solve_one(*args, **kwargs)
+        rep.observed = {k: counters[k] - before[k] for k in counters}
+        return rep
+
+    def collected(reps):
+        reports.extend(reps)
+        return exit_code(reps)
 
     runner.crosscheck_problem = collecting
-    from crosscheck.cli import crosscheck_command
-
-    if hasattr(crosscheck_command, "crosscheck_problem"):  # an older CLI imported it by name
-        crosscheck_command.crosscheck_problem = collecting
     report_mod.problem_figures = timed_figures
+    cli_module.solve_one = observed_worker
+    cli_module.exit_code = collected
+
+
+def main() -> int:
+    out_path, argv = sys.argv[1], sys.argv[2:]
+    import casadi as ca
+
+    counters = dict.fromkeys(("ipopt", "clarabel", "indirect", "solver_s_reported",
+                              "figures_s", "nlpsol_calls", "nlpsol_s"), 0.0)  # fmt: skip
+    _observe_ipopt(ca, counters)
+    _observe_clarabel(counters)
+    _observe_indirect(counters)
+    from crosscheck import report as report_mod
+    from crosscheck import runner
+    from crosscheck.cli import crosscheck_command
+    from crosscheck.cli import main as lander_main
+
+    reports: list = []
+    _observe_crosscheck(runner, report_mod, crosscheck_command, counters, reports)
     imports = time.perf_counter() - T_START
     code = lander_main(argv)
-    solver = sum(_solver_time(r.result) for rep in reports for r in _runs(rep))
+    total = dict(counters)
+    for rep in reports:  # the workers' share (none in a serial run)
+        for k, v in getattr(rep, "observed", {}).items():
+            total[k] += v
+    by = {k: total[k] for k in ("ipopt", "clarabel", "indirect")}
     with open(out_path, "w") as fh:
-        json.dump({"solver_s": solver, "figures_s": figures["s"], "nlpsol_calls": calls["n"],
-                   "nlpsol_s": calls["s"], "imports_s": imports, "exit_code": code,
-                   "passed": all(r.passed for r in reports)}, fh)  # fmt: skip
+        json.dump({"solver_s": sum(by.values()), "solver_s_by": by,
+                   "solver_s_reported": total["solver_s_reported"],
+                   "figures_s": total["figures_s"], "nlpsol_calls": int(total["nlpsol_calls"]),
+                   "nlpsol_s": total["nlpsol_s"], "imports_s": imports, "exit_code": code,
+                   "passed": bool(reports) and all(r.passed for r in reports)}, fh)  # fmt: skip
     return code
 
 

@@ -16,9 +16,16 @@ import time
 
 from _harness import Benchmark
 
+from crosscheck import catalogue
 from crosscheck.cli.crosscheck_command import _problems
 from crosscheck.runner import crosscheck_problem
 from guidance.direct import clear_cache
+
+
+def _default_problems() -> list[str]:
+    """What ``lander crosscheck`` runs when no problem is named: the opt-in entries (Goddard,
+    Bryson-Denham: ``CatalogueEntry.default`` False, not yet passing) are left out."""
+    return [n for n in _problems() if catalogue.entry(n).default]
 
 
 def _cold() -> None:
@@ -36,7 +43,7 @@ def _cold() -> None:
 def _measure() -> dict:
     _cold()
     start = time.perf_counter()
-    reports = [crosscheck_problem(name) for name in _problems()]
+    reports = [crosscheck_problem(name) for name in _default_problems()]
     wall = time.perf_counter() - start
     solve = sum(r.solve_time for r in reports)
     check = sum(r.check_time for r in reports)

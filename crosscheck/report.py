@@ -185,7 +185,8 @@ def html_page(reports, summary_rows, columns) -> str:
                 f"<td class='src'>{esc(c.tolerance_source)}</td><td>{_SHOWN[v]}</td></tr>"
             )
         parts.append("</table>")
-        for caption, png in problem_figures(rep):
+        shown = rep.figures if rep.figures is not None else problem_figures(rep)
+        for caption, png in shown:
             parts.append(f"<h3>{esc(caption)}</h3><img src='data:image/png;base64,{png}'>")
     parts.append("</body></html>")
     return "\n".join(parts)

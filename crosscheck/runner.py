@@ -140,6 +140,25 @@ class ProblemReport:
     pmp_systems: dict[str, PMPSystem] = field(default_factory=dict)
     # what a direct run of a convex landing is compared with: (LCVX solution, its errors)
     references: dict[str, tuple] = field(default_factory=dict)
+    # (caption, base64 PNG) of the report's figures, drawn where the report was solved (a
+    # worker process, `detached`); None: draw them from the solutions when needed
+    figures: list[tuple[str, str]] | None = None
+
+    def detached(self, figures: list[tuple[str, str]] | None = None) -> ProblemReport:
+        """A copy with only what the summary, the JSON record and the page need.
+
+        Each method keeps its status, cost, final time and solve time (no solution, no
+        certificate object: the checks carry the verdicts); no phases, PMP systems or
+        references. Small and picklable, so a worker process can send it back; ``figures``
+        are drawn beforehand from the full report (`crosscheck.report.problem_figures`).
+        """
+        methods = {
+            k: MethodRun(m.name, m.status, m.success, m.cost, m.final_time, m.solve_time)
+            for k, m in self.methods.items()
+        }
+        return ProblemReport(self.problem, self.kind, methods, list(self.checks),
+                             solve_time=self.solve_time, check_time=self.check_time,
+                             figures=figures)  # fmt: skip
 
     def pmp(self, phase_name: str, problem: OptimalControlProblem) -> PMPSystem:
         """The PMP system phase ``phase_name`` was certified with (the default one otherwise)."""

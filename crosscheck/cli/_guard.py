@@ -59,13 +59,18 @@ def check_nlp_memory(field: str, method: str, intervals: int, n_x: int, n_u: int
         )
 
 
-def check_catalogue_memory(field: str, names, methods, intervals: int | None) -> None:
+def check_catalogue_memory(field: str, names, methods, intervals: int | None) -> float:
     """`check_nlp_memory` for each catalogue problem and direct method of a run
-    (``intervals`` None: each entry's own mesh, else the runner's default)."""
+    (``intervals`` None: each entry's own mesh, else the runner's default).
+
+    Returns the largest estimate [bytes] (one problem's solves run one at a time, so this is
+    what one process solving any of them needs; `worker_count` divides memory by it).
+    """
     from crosscheck import catalogue
     from crosscheck.runner import INTERVALS
     from ocp.problem import MultiPhaseProblem
 
+    largest = 0.0
     for name in names:
         entry = catalogue.entry(name)
         mesh = intervals or entry.intervals or INTERVALS
@@ -75,6 +80,28 @@ def check_catalogue_memory(field: str, names, methods, intervals: int | None) ->
         n_u = max(getattr(p, "n_u", 3) for p in phases)
         for method in methods:
             check_nlp_memory(field, method, mesh * len(phases), n_x, n_u)
+            largest = max(largest, estimate_bytes(method, mesh * len(phases), n_x, n_u))
+    return largest
+
+
+def worker_count(field: str, requested: int | None, tasks: int, need: float, cores: int) -> int:
+    """Worker processes for ``tasks`` independent solves needing ``need`` bytes each.
+
+    Default (``requested`` None): one per core, at most one per task, and no more than the
+    available memory holds. An explicit count that memory cannot hold raises
+    `ProblemDefinitionError` naming ``field``.
+    """
+    have = available_memory()
+    fits = max(1, int(have // need)) if need > 0 else tasks
+    if requested is None:
+        return max(1, min(cores, tasks, fits))
+    if min(requested, tasks) > fits:
+        raise ProblemDefinitionError(
+            field,
+            f"at most {fits} workers ({need / GIB:.3g} GiB each, {have / GIB:.3g} GiB available)",
+            requested,
+        )
+    return min(requested, tasks)
 
 
 def int_at_least(lo: int):

@@ -10,11 +10,12 @@ some are inconclusive and none fails, 2 on bad arguments.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 
 from crosscheck import catalogue
-from crosscheck.cli._guard import check_catalogue_memory, int_at_least
+from crosscheck.cli._guard import check_catalogue_memory, int_at_least, worker_count
 from crosscheck.output import OutputDir, print_table
 from crosscheck.verdict import CEILING, Verdict
 
@@ -63,6 +64,15 @@ def add_arguments(parser) -> None:
         "mesh where its catalogue entry sets one: the convex landings use 200)",
     )
     parser.add_argument(
+        "--jobs",
+        type=int_at_least(1),
+        default=None,
+        metavar="N",
+        help="problems solved at once, each in its own worker process (default: one per "
+        "available core, at most one per problem and as many as memory holds; 1 solves them "
+        "one after another in this process)",
+    )
+    parser.add_argument(
         "--json", action="store_true", help="print a JSON list, one record per problem"
     )
     parser.add_argument(
@@ -105,6 +115,59 @@ def _row(rep) -> list:
     ]  # fmt: skip
 
 
+def _cores() -> int:
+    """Cores this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # macOS, Windows
+        return os.cpu_count() or 1
+
+
+def _progress(k: int, n: int, rep) -> None:
+    print(f"[{k}/{n}] {rep.problem}: {LABEL[rep.verdict]} "
+          f"(solve {rep.solve_time:.2f} s, checks {rep.check_time:.2f} s)",
+          file=sys.stderr, flush=True)  # fmt: skip
+
+
+def solve_one(name: str, methods: tuple[str, ...], intervals, figures: bool):
+    """One problem in a worker process: its report, detached, with its figures drawn here.
+
+    Module level, so that a worker finds it by name (also under the spawn start method).
+    """
+    from crosscheck.runner import crosscheck_problem
+
+    rep = crosscheck_problem(name, methods=methods, intervals=intervals)
+    if not figures:
+        return rep.detached()
+    from crosscheck.report import problem_figures
+
+    return rep.detached(problem_figures(rep))
+
+
+def _solve_in_workers(names, methods, intervals, jobs: int, figures: bool) -> list:
+    """Each problem in a pool of ``jobs`` processes; the reports in the order of ``names``.
+
+    The problems are independent (each builds its own NLPs and PMP systems), so the result
+    of every check is the one a serial run gets. Workers are forked where the OS can (they
+    inherit the imports: no second start-up of SciPy, CasADi and CVXPY per worker).
+    """
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    if figures:
+        import crosscheck.report  # noqa: F401  (imported once, before the fork)
+    method = "fork" if "fork" in mp.get_all_start_methods() else None
+    print(f"solving {len(names)} problems in {jobs} worker processes ...", file=sys.stderr,
+          flush=True)  # fmt: skip
+    with ProcessPoolExecutor(jobs, mp_context=mp.get_context(method)) as pool:
+        futures = {pool.submit(solve_one, n, methods, intervals, figures): n for n in names}
+        done = {}
+        for future in as_completed(futures):  # numbered by position, printed as they finish
+            done[futures[future]] = rep = future.result()
+            _progress(names.index(rep.problem) + 1, len(names), rep)
+    return [done[n] for n in names]
+
+
 def run(args) -> int:
     from crosscheck.runner import DIRECT_METHODS, SCP_METHODS, crosscheck_problem
 
@@ -118,17 +181,20 @@ def run(args) -> int:
         if bad:
             print(f"lander crosscheck: error: {label} {', '.join(bad)}", file=sys.stderr)
             return 2
-    check_catalogue_memory("--intervals", names, args.methods, args.intervals)
+    need = check_catalogue_memory("--intervals", names, args.methods, args.intervals)
+    jobs = worker_count("--jobs", args.jobs, len(names), need, _cores())
     out = OutputDir(args.report) if args.report else None  # checked writable before solving
-    reports = []
     start = time.perf_counter()
-    for k, name in enumerate(names, 1):
-        print(f"[{k}/{len(names)}] {name} ...", file=sys.stderr, flush=True)
-        rep = crosscheck_problem(name, methods=tuple(args.methods), intervals=args.intervals)
-        reports.append(rep)
-        print(f"[{k}/{len(names)}] {name}: {LABEL[rep.verdict]} "
-              f"(solve {rep.solve_time:.2f} s, checks {rep.check_time:.2f} s)",
-              file=sys.stderr, flush=True)  # fmt: skip
+    if jobs > 1:
+        reports = _solve_in_workers(names, tuple(args.methods), args.intervals, jobs,
+                                    bool(args.report))  # fmt: skip
+    else:
+        reports = []
+        for k, name in enumerate(names, 1):
+            print(f"[{k}/{len(names)}] {name} ...", file=sys.stderr, flush=True)
+            rep = crosscheck_problem(name, methods=tuple(args.methods), intervals=args.intervals)
+            reports.append(rep)
+            _progress(k, len(names), rep)
     total = time.perf_counter() - start
     rows = [_row(r) for r in reports]
     if args.json:

@@ -67,6 +67,8 @@ CASES = [
      "--intervals"),
     ("crosscheck: --report is a file", ["crosscheck", "ascent", "--report", "{tmp}/afile"], None,
      "afile"),
+    ("crosscheck: --jobs 0", ["crosscheck", "--jobs", "0"], None, "--jobs"),
+    ("crosscheck: --jobs two", ["crosscheck", "--jobs", "two"], None, "--jobs"),
     ("list: stray argument", ["list", "extra"], None, "extra"),
     ("no command", [], None, "COMMAND"),
 ]  # fmt: skip
@@ -137,3 +139,20 @@ def print_table() -> None:  # pragma: no cover - for the issue's closing note
     with tempfile.TemporaryDirectory() as d:
         for case, code, line in table(Path(d)):
             print(f"| {case} | {code} | `{line}` |", flush=True)
+
+
+def test_worker_count_is_bounded_by_cores_tasks_and_memory(monkeypatch):
+    """``--jobs``: by default one worker per core, per problem, and per share of memory that
+    holds the largest problem's estimate; an explicit count memory cannot hold is refused."""
+    from crosscheck.cli import _guard
+    from ocp.errors import ProblemDefinitionError
+
+    gib = _guard.GIB
+    monkeypatch.setattr(_guard, "available_memory", lambda: 10 * gib)
+    assert _guard.worker_count("--jobs", None, 9, 1 * gib, cores=2) == 2  # cores
+    assert _guard.worker_count("--jobs", None, 3, 1 * gib, cores=64) == 3  # problems
+    assert _guard.worker_count("--jobs", None, 9, 4 * gib, cores=64) == 2  # memory: 10 // 4
+    assert _guard.worker_count("--jobs", None, 9, 20 * gib, cores=64) == 1  # never below one
+    assert _guard.worker_count("--jobs", 8, 3, 1 * gib, cores=2) == 3  # asked, capped by tasks
+    with pytest.raises(ProblemDefinitionError, match="--jobs"):
+        _guard.worker_count("--jobs", 4, 9, 4 * gib, cores=2)

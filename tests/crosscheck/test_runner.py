@@ -118,3 +118,36 @@ def test_no_transcription_fails_on_the_path_constrained_mission():
     assert rep.verdict is not Verdict.FAIL, failed
     default = [c for c in rep.checks if c.method in ("hermite-simpson", "radau")]
     assert default and all(c.passed for c in default), [c.as_dict() for c in default]
+
+
+def test_worker_processes_return_the_serial_reports(reports):
+    """``lander crosscheck --jobs 2``: each problem in a worker, the same records and page.
+
+    Each worker sends back a detached report (statuses, costs, checks; figures drawn there):
+    every check's value, tolerance and verdict must equal the in-process run's bit for bit,
+    since each problem builds its own NLPs and PMP systems either way.
+    """
+    import pickle
+
+    from crosscheck.cli.crosscheck_command import _solve_in_workers
+    from crosscheck.report import problem_figures
+    from crosscheck.runner import DEFAULT_DIRECT
+
+    names = ["regulate-hover", "nonlinear-hover"]
+    got = _solve_in_workers(names, DEFAULT_DIRECT, None, 2, figures=True)
+    assert [r.problem for r in got] == names
+    for rep in got:
+        serial = reports[rep.problem]
+
+        def record(r):
+            d = r.as_dict()
+            for m in d["methods"].values():
+                m.pop("solve_time")  # a wall time: the only field that may differ
+            return d
+
+        assert record(rep) == record(serial)
+        captions = [c for c, _ in rep.figures]
+        assert captions == [c for c, _ in problem_figures(serial)] and len(captions) >= 3
+        assert all(png.startswith("iVBORw0KGgo") for _, png in rep.figures)  # PNG signature
+        assert rep.phases == [] and all(m.result is None for m in rep.methods.values())
+        pickle.dumps(rep)  # what a worker sends back
