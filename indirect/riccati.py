@@ -232,15 +232,41 @@ class RiccatiSweep:
     def w(self, t: float) -> float:
         return float(self._y(float(t))[-1])
 
+    def _law_data(self, t: float) -> tuple[np.ndarray, ...]:
+        """(B, R, N, r) at ``t``; read once when the LQ data do not depend on time.
+
+        A continuous closed loop asks for the law at every right-hand-side evaluation of its
+        integrator (thousands of instants): one buffered call each (plain calls converted
+        nine DMs to numpy per instant, 45 % of the loop), none when the data are constant.
+        """
+        constant = self.__dict__.get("_law_constant")
+        if constant is not None:
+            return constant
+        law = self.__dict__.get("_law_function")
+        if law is None:  # one Function of t, evaluated through its buffer (`NumericFunction`)
+            tau = ca.MX.sym("t")
+            _, B, _ = self.data.dynamics(tau)
+            _, R, N, _, r, _ = self.data.running(tau)
+            law = NumericFunction(ca.Function("lq_law", [tau], [B, R, N, r]))
+            self.__dict__["_law_function"] = law
+        B, R, N, r = law(t)
+        out = (B, R, N, r.ravel())
+        if self.data.time_invariant:
+            self.__dict__["_law_constant"] = out
+        return out
+
     def _law(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(K(t), u_ff(t)), memoised per instant: closed loops revisit the same grid."""
         t = float(t)
         cache = self.__dict__.setdefault("_law_cache", {})
         if t not in cache:
-            _, B, _ = (np.array(a) for a in self.data.dynamics(t))
-            _, R, N, _, r, _ = (np.array(a) for a in self.data.running(t))
-            K = np.linalg.solve(R, B.T @ self.S(t) + N.T)
-            u_ff = -np.linalg.solve(R, B.T @ self.v(t) + r.ravel())
+            B, R, N, r = self._law_data(t)
+            n = self.data.n_x
+            y = self._y(t)  # S and v from one evaluation of the dense output
+            S = y[: n * n].reshape(n, n, order="F")
+            S = 0.5 * (S + S.T)
+            K = np.linalg.solve(R, B.T @ S + N.T)
+            u_ff = -np.linalg.solve(R, B.T @ y[n * n : n * n + n] + r)
             cache[t] = (K, u_ff)
         return cache[t]
 
