@@ -22,6 +22,7 @@ wrappers and send their counts back on each report. At exit it writes a JSON obj
 - ``figures_s``: time spent in `crosscheck.report.problem_figures`;
 - ``nlpsol_calls``: IPOPT solvers created, and ``nlpsol_s`` the time spent creating them;
 - ``imports_s``: time from interpreter start to the command's first line of work;
+- ``children_maxrss_mb``: the largest peak resident memory of a worker process;
 - ``exit_code``.
 
 The wall time of the whole process is measured by the caller (``bench_main_job.py``).
@@ -171,6 +172,13 @@ def _observe_crosscheck(runner, report_mod, cli_module, counters: dict, reports:
     cli_module.exit_code = collected
 
 
+def _children_maxrss_mb() -> float:
+    """Peak resident memory of the largest finished worker [MB] (0 in a serial run)."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0  # kB on Linux
+
+
 def main() -> int:
     out_path, argv = sys.argv[1], sys.argv[2:]
     import casadi as ca
@@ -199,6 +207,7 @@ def main() -> int:
                    "solver_s_reported": total["solver_s_reported"],
                    "figures_s": total["figures_s"], "nlpsol_calls": int(total["nlpsol_calls"]),
                    "nlpsol_s": total["nlpsol_s"], "imports_s": imports, "exit_code": code,
+                   "children_maxrss_mb": _children_maxrss_mb(),
                    "passed": bool(reports) and all(r.passed for r in reports)}, fh)  # fmt: skip
     return code
 

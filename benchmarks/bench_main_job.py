@@ -12,9 +12,14 @@ Target: at most 1.8.
 
 The command runs as a user runs it, its problems in parallel worker processes (one per
 core: ``lander crosscheck --jobs``); the same command with ``--jobs 1`` runs in a second fresh
-process, and its ratio (``serial_ratio``) is reported beside. The shares are those of the
-serial run, where they add up within one wall time: the report figures' share (target at
-most 0.2), the IPOPT solver builds' share (``nlpsol``; target at most 0.2) and their count.
+process, and its ratio (``serial_ratio``, the overhead proper: at least 1) is reported beside.
+``ratio`` divides the parallel run's wall time by the *serial* run's solver times: the solvers
+report wall times, which grow when two workers contend for the cores (and for the machine's
+other load), so the parallel run's own sum (``ratio_in_run`` divides by it) overstates the
+work and flatters the ratio. The shares are those of the serial run, where they add up within
+one wall time: the report figures' share (target at most 0.2), the IPOPT solver builds' share
+(``nlpsol``; target at most 0.2) and their count. ``worker_maxrss_mb``: the largest peak
+resident memory of a worker process.
 
 Cold means what a user's first run gets: a new process and an empty temporary folder
 (``TMPDIR``), so the collocation's compiled evaluators (cached on disk by
@@ -55,9 +60,12 @@ def _measure() -> dict:
     wall, t = _run()
     serial_wall, s = _run("--jobs", "1")
     return {
-        "ratio": wall / t["solver_s"],
+        "ratio": wall / s["solver_s"],
         "subject_s": wall,
-        "baseline_s": t["solver_s"],
+        "baseline_s": s["solver_s"],
+        "ratio_in_run": wall / t["solver_s"],
+        "solver_s_in_run": t["solver_s"],
+        "worker_maxrss_mb": t["children_maxrss_mb"],
         "serial_ratio": serial_wall / s["solver_s"],
         "serial_wall_s": serial_wall,
         "serial_solver_s": s["solver_s"],

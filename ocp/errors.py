@@ -47,6 +47,11 @@ class ProblemDefinitionError(LanderGuidanceError, ValueError):
             text = text[:197] + "..."
         super().__init__(f"{field}: expected {expected}, received {text}")
 
+    def __reduce__(self):
+        # Sent between processes (a worker of `lander crosscheck --jobs`) by its arguments:
+        # Exception's default rebuilds from the message alone, which this __init__ refuses.
+        return (type(self), (self.field, self.expected, _picklable(self.received)))
+
 
 class SolverError(LanderGuidanceError, RuntimeError):
     """A backend failed in a way that cannot be mapped to a `Status`.
@@ -63,7 +68,31 @@ class SolverError(LanderGuidanceError, RuntimeError):
         self.backend = backend
         self.raw_status = raw_status
         msg = f"{backend} failed with raw status {raw_status!r}"
+        self.detail = detail
         super().__init__(msg + (f": {detail}" if detail else ""))
+
+    def __reduce__(self):
+        return (type(self), (self.backend, _picklable(self.raw_status), self.detail))
+
+
+class _Shown:
+    """Stands in for a value that cannot be pickled: its repr, unchanged."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+    def __repr__(self) -> str:
+        return self.text
+
+
+def _picklable(value: Any) -> Any:
+    import pickle
+
+    try:
+        pickle.dumps(value)
+    except Exception:  # any reason (a lambda, a live solver): the repr the message showed
+        return _Shown(repr(value))
+    return value
 
 
 class SolveFailedError(LanderGuidanceError, RuntimeError):

@@ -162,9 +162,14 @@ def _solve_in_workers(names, methods, intervals, jobs: int, figures: bool) -> li
     with ProcessPoolExecutor(jobs, mp_context=mp.get_context(method)) as pool:
         futures = {pool.submit(solve_one, n, methods, intervals, figures): n for n in names}
         done = {}
-        for future in as_completed(futures):  # numbered by position, printed as they finish
-            done[futures[future]] = rep = future.result()
-            _progress(names.index(rep.problem) + 1, len(names), rep)
+        try:
+            for future in as_completed(futures):  # numbered by position, printed as they finish
+                done[futures[future]] = rep = future.result()
+                _progress(names.index(rep.problem) + 1, len(names), rep)
+        except BaseException:  # a problem raised (or ^C): report it without solving the rest
+            for future in futures:
+                future.cancel()
+            raise
     return [done[n] for n in names]
 
 

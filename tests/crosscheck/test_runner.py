@@ -151,3 +151,15 @@ def test_worker_processes_return_the_serial_reports(reports):
         assert all(png.startswith("iVBORw0KGgo") for _, png in rep.figures)  # PNG signature
         assert rep.phases == [] and all(m.result is None for m in rep.methods.values())
         pickle.dumps(rep)  # what a worker sends back
+
+
+def test_an_error_in_a_worker_reaches_the_caller():
+    """A worker's exception is raised by `_solve_in_workers` (the CLI then exits 70), and the
+    problems not started yet are cancelled rather than solved."""
+    from crosscheck.cli.crosscheck_command import _solve_in_workers
+    from crosscheck.runner import DEFAULT_DIRECT
+    from ocp.errors import ProblemDefinitionError
+
+    with pytest.raises(ProblemDefinitionError, match="no-such-problem"):
+        _solve_in_workers(["no-such-problem", "no-such-problem-2", "nonlinear-hover"],
+                          DEFAULT_DIRECT, None, 2, figures=False)  # fmt: skip

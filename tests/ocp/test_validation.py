@@ -204,3 +204,23 @@ def test_valid_variants_are_still_accepted():
         final_time=FixedTime(1.0),
     )
     assert q.n_x == 2
+
+
+def test_errors_cross_process_boundaries_intact():
+    """A worker process (`lander crosscheck --jobs`) sends its exception back pickled: the same
+    type, fields and message, also when the received value itself cannot be pickled."""
+    import pickle
+
+    from ocp.errors import ProblemDefinitionError, SolverError
+
+    errors = [
+        ProblemDefinitionError("problem", "one of a, b", "c"),
+        ProblemDefinitionError("dynamics", "a CasADi expression", lambda x: x),
+    ]
+    for err in errors:
+        back = pickle.loads(pickle.dumps(err))
+        assert type(back) is ProblemDefinitionError and str(back) == str(err)
+        assert (back.field, back.expected) == (err.field, err.expected)
+    err = SolverError("ipopt", "Invalid_Option", "nlpsol could not be created")
+    back = pickle.loads(pickle.dumps(err))
+    assert type(back) is SolverError and str(back) == str(err) and back.backend == "ipopt"
