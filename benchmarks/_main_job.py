@@ -4,9 +4,9 @@
 ``lander crosscheck ...`` through `crosscheck.cli.main` -- the very code path of the
 ``lander`` console script -- and only *observes* it: `crosscheck.runner.crosscheck_problem` and
 `problem_figures` are wrapped to collect the reports and time the figures, and
-``nlpsol`` is wrapped to count IPOPT solver creations. With ``--jobs N`` (the default on a
-machine with several cores) the problems are solved in forked workers, which inherit these
-wrappers and send their counts back on each report. At exit it writes a JSON object:
+``nlpsol`` is wrapped to count IPOPT solver creations. With ``--jobs N`` the problems are
+solved in forked workers, which inherit these wrappers and send their counts back on each
+report. At exit it writes a JSON object:
 
 - ``solver_s``: the sum of the solvers' self-reported solve times over *every* solver call of
   the run (the issue's denominator), observed where each solver returns: IPOPT's

@@ -10,15 +10,13 @@ observes it). ``ratio_reported_only`` divides by the reported methods' solves al
 count this benchmark used before it counted the certification's solves.
 Target: at most 1.8.
 
-The command runs as a user runs it, its problems in parallel worker processes (one per
-core: ``lander crosscheck --jobs``); the same command with ``--jobs 1`` runs in a second fresh
-process, and its ratio (``serial_ratio``, the overhead proper: at least 1) is reported beside.
-``ratio`` divides the parallel run's wall time by the *serial* run's solver times: the solvers
-report wall times, which grow when two workers contend for the cores (and for the machine's
-other load), so the parallel run's own sum (``ratio_in_run`` divides by it) overstates the
-work and flatters the ratio. The shares are those of the serial run, where they add up within
-one wall time: the report figures' share (target at most 0.2), the IPOPT solver builds' share
-(``nlpsol``; target at most 0.2) and their count. ``worker_maxrss_mb``: the largest peak
+The command runs as the README runs it (serially: ``--jobs 1``, the default). The same
+command with ``--jobs 2`` runs in a second fresh process and is reported beside it:
+``parallel_ratio`` divides its wall time by the *serial* run's solver times (the solvers
+report wall times, which grow when two workers contend for the cores, so the parallel run's
+own sum, ``parallel_ratio_in_run``, overstates the work and flatters the ratio). The report
+figures' share (target at most 0.2), the IPOPT solver builds' share (``nlpsol``; target at most
+0.2) and their count are those of the serial run. ``worker_maxrss_mb``: the largest peak
 resident memory of a worker process.
 
 Cold means what a user's first run gets: a new process and an empty temporary folder
@@ -57,29 +55,27 @@ def _run(*extra: str) -> tuple[float, dict]:
 
 
 def _measure() -> dict:
-    wall, t = _run()
-    serial_wall, s = _run("--jobs", "1")
+    wall, s = _run()
+    parallel_wall, t = _run("--jobs", "2")
     return {
         "ratio": wall / s["solver_s"],
         "subject_s": wall,
         "baseline_s": s["solver_s"],
-        "ratio_in_run": wall / t["solver_s"],
-        "solver_s_in_run": t["solver_s"],
-        "worker_maxrss_mb": t["children_maxrss_mb"],
-        "serial_ratio": serial_wall / s["solver_s"],
-        "serial_wall_s": serial_wall,
-        "serial_solver_s": s["solver_s"],
-        "serial_solver_s_by": s["solver_s_by"],
+        "solver_s_by": s["solver_s_by"],
         # the reported methods' solves alone: this benchmark's denominator before it counted
         # the certification's solves too
-        "serial_ratio_reported_only": serial_wall / s["solver_s_reported"],
-        "serial_solver_s_reported": s["solver_s_reported"],
-        "figures_share": s["figures_s"] / serial_wall,
-        "builds_share": s["nlpsol_s"] / serial_wall,
+        "ratio_reported_only": wall / s["solver_s_reported"],
+        "solver_s_reported": s["solver_s_reported"],
+        "parallel_ratio": parallel_wall / s["solver_s"],
+        "parallel_wall_s": parallel_wall,
+        "parallel_ratio_in_run": parallel_wall / t["solver_s"],
+        "worker_maxrss_mb": t["children_maxrss_mb"],
+        "figures_share": s["figures_s"] / wall,
+        "builds_share": s["nlpsol_s"] / wall,
         "nlpsol_calls": s["nlpsol_calls"],
         "imports_s": s["imports_s"],
-        "exit_code": max(t["exit_code"], s["exit_code"]),
-        "all_passed": t["passed"] and s["passed"],
+        "exit_code": max(s["exit_code"], t["exit_code"]),
+        "all_passed": s["passed"] and t["passed"],
     }
 
 

@@ -87,9 +87,9 @@ def check_catalogue_memory(field: str, names, methods, intervals: int | None) ->
 def worker_count(field: str, requested: int | None, tasks: int, need: float, cores: int) -> int:
     """Worker processes for ``tasks`` independent solves needing ``need`` bytes each.
 
-    Default (``requested`` None): one per core, at most one per task, and no more than the
-    available memory holds. An explicit count that memory cannot hold raises
-    `ProblemDefinitionError` naming ``field``.
+    At most one per core and one per task, and no more than the available memory holds
+    (``requested`` None: as many as that allows). An explicit count that memory cannot hold
+    raises `ProblemDefinitionError` naming ``field``.
     """
     have = available_memory()
     fits = max(1, int(have // need)) if need > 0 else tasks
@@ -101,7 +101,7 @@ def worker_count(field: str, requested: int | None, tasks: int, need: float, cor
             f"at most {fits} workers ({need / GIB:.3g} GiB each, {have / GIB:.3g} GiB available)",
             requested,
         )
-    return min(requested, tasks)
+    return min(requested, tasks, cores)
 
 
 def int_at_least(lo: int):

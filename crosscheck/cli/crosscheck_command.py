@@ -66,11 +66,11 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         "--jobs",
         type=int_at_least(1),
-        default=None,
+        default=1,
         metavar="N",
-        help="problems solved at once, each in its own worker process (default: one per "
-        "available core, at most one per problem and as many as memory holds; 1 solves them "
-        "one after another in this process)",
+        help="problems solved at once, each in its own worker process, at most one per core, "
+        "per problem and as many as memory holds (default 1: one after another in this "
+        "process; on a shared machine with no idle core, workers are slower than that)",
     )
     parser.add_argument(
         "--json", action="store_true", help="print a JSON list, one record per problem"

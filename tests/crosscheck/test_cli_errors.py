@@ -142,7 +142,7 @@ def print_table() -> None:  # pragma: no cover - for the issue's closing note
 
 
 def test_worker_count_is_bounded_by_cores_tasks_and_memory(monkeypatch):
-    """``--jobs``: by default one worker per core, per problem, and per share of memory that
+    """``--jobs``: at most one worker per core, per problem, and per share of memory that
     holds the largest problem's estimate; an explicit count memory cannot hold is refused."""
     from crosscheck.cli import _guard
     from ocp.errors import ProblemDefinitionError
@@ -153,6 +153,7 @@ def test_worker_count_is_bounded_by_cores_tasks_and_memory(monkeypatch):
     assert _guard.worker_count("--jobs", None, 3, 1 * gib, cores=64) == 3  # problems
     assert _guard.worker_count("--jobs", None, 9, 4 * gib, cores=64) == 2  # memory: 10 // 4
     assert _guard.worker_count("--jobs", None, 9, 20 * gib, cores=64) == 1  # never below one
-    assert _guard.worker_count("--jobs", 8, 3, 1 * gib, cores=2) == 3  # asked, capped by tasks
+    assert _guard.worker_count("--jobs", 8, 3, 1 * gib, cores=64) == 3  # asked, capped by tasks
+    assert _guard.worker_count("--jobs", 8, 3, 1 * gib, cores=2) == 2  # ... and by cores
     with pytest.raises(ProblemDefinitionError, match="--jobs"):
         _guard.worker_count("--jobs", 4, 9, 4 * gib, cores=2)
