@@ -296,7 +296,8 @@ def html_page(reports, summary_rows, columns) -> str:
                 f"<td class='src'>{esc(c.tolerance_source)}</td><td>{_SHOWN[v]}</td></tr>"
             )
         parts.append("</table>")
-        for caption, png in problem_figures(rep):
+        shown = rep.figures if rep.figures is not None else problem_figures(rep)
+        for caption, png in shown:
             note = _figure_note(caption)
             parts.append(f"<h3>{esc(caption)}</h3>"
                          + (f"<p class='note'>{esc(note)}</p>" if note else "")
