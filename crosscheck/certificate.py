@@ -266,14 +266,14 @@ def certify(
     pmp, minimiser : optional
         The PMP system, or the ``minimiser(t, x, lam, p) -> u`` to build it with, when the
         control set is not a box.
-    interpolant : callable, optional
-        ``t (M,) -> (x (n_x, M), u (n_u, M))``: the method's own between-node representation
-        for the feasibility between the nodes (`crosscheck.feasibility`; default linear).
     reference : Reference, optional
         Residuals measured on a coarser solve (default for a direct result: its own
         transcription on half the intervals).
     method : str, optional
         Label of the solution (default: the accuracy's method).
+    interpolant : callable, optional
+        ``t (M,) -> (x (n_x, M), u (n_u, M))``: the method's own between-node representation
+        for the feasibility between the nodes (`crosscheck.feasibility`; default linear).
     """
     traj, nu0, imp0, acc0, direct = _unpack(problem, result, pmp, minimiser)
     acc = accuracy or acc0

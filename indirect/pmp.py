@@ -103,13 +103,6 @@ class PMPSystem:
         Value used for an affine channel known to be singular (e.g. the torque in vertical
         ascent: ``{1: 0.0}``); such a channel is held at that value.
 
-    Raises
-    ------
-    ProblemDefinitionError
-        A channel neither quadratic (diagonal Hessian) nor affine; an affine channel without
-        finite bounds; a quadratic channel whose curvature ``d2H/du_i^2`` is a constant <= 0
-        (its stationary point maximises H): each asks for ``minimiser=``.
-
     Attributes
     ----------
     H : (t, x, u, lam, p) -> scalar
@@ -125,6 +118,13 @@ class PMPSystem:
     curvature : (t, x, lam, p) -> d2H/du_i^2 of the quadratic channels (NaN elsewhere)
     curvature_decided : bool -- the curvature is constant (already checked positive); else
         `check_curvature` checks it along a solution
+
+    Raises
+    ------
+    ProblemDefinitionError
+        A channel neither quadratic (diagonal Hessian) nor affine; an affine channel without
+        finite bounds; a quadratic channel whose curvature ``d2H/du_i^2`` is a constant <= 0
+        (its stationary point maximises H): each asks for ``minimiser=``.
     """
 
     def __init__(

@@ -35,6 +35,8 @@ class SwitchedMinimiser:
         where S > 0 (lower). The names follow the affine channels of a box (``upper`` for
         ``S < 0``), which the arc structure's labels share.
 
+    Notes
+    -----
     Calling it gives the combined law ``if_else(S < 0, upper, lower)``, so it is accepted
     wherever a plain minimiser is.
     """

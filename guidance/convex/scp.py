@@ -114,7 +114,7 @@ def _terminal_point(problem: OptimalControlProblem) -> np.ndarray:
 
 
 def straight_line_guess(problem: OptimalControlProblem, intervals: int) -> Trajectory:
-    """States on the straight line from x0 to the terminal set, controls 0 clipped to the box.
+    """Guess states on the straight line from x0 to the terminal set, controls 0 in the box.
 
     The end point is the target (other states held at x0) or, for a manifold, the point that
     min-norm Newton steps on ``h(tf, x) = 0`` reach from x0. Time grid: the fixed tf or the
@@ -138,6 +138,8 @@ class SuccessiveConvexification(_FreeTime):
     options : SCvxOptions or PTROptions
         The algorithm is the type of the options.
 
+    Notes
+    -----
     `solve` may be called repeatedly (new initial guesses, new initial states).
     """
 

@@ -89,19 +89,19 @@ class SCvxOptions(_ScpOptions):
         cost's units (an exact penalty once lam exceeds the scaled multipliers: measured up
         to ~3 on the seed's landing). 1e3 made the first Mars subproblem (an LP) fail in
         Clarabel (NumericalError) and the hover's feasibility phase crawl.
-    trust_radius, radius_min, radius_max : float
-        Initial, smallest and largest inf-norm trust radius r on the scaled deviations; the
-        solve stops with NOT_CONVERGED ("trust region collapsed") when r < radius_min.
-    rho0, rho1, rho2, alpha, beta : float
-        Ratio test of Mao et al. 2016, Algorithm 1: with rho = actual / predicted decrease of
-        the penalised cost, reject the step if rho < rho0; shrink r by alpha if rho < rho1;
-        grow it by beta if rho >= rho2 (paper values 0, 0.25, 0.7, 2, 3.2).
     tol : float
         Converged when the predicted decrease is <= ``tol * max(1, |merit|)`` ...
     tol_step : float
         ... or the scaled step's inf-norm is <= tol_step, and the iterate is feasible.
     feasibility_tol : float
         Largest scaled defect / path / terminal violation of a feasible iterate.
+    curvature : {"lagrangian", "cost"}
+        The quadratic term of the model: the PSD part of the Hessian of the Hamiltonian
+        ``L + lam^T f`` and of ``yg^T g``, ``phi + yh^T h`` with the previous subproblem's
+        multipliers (an SQP-like model: near-quadratic convergence where the PSD part is the
+        Hessian), or of the cost alone (Mao et al.'s convex model of a convex cost). Measured
+        on `PoweredDescentProblem.to_ocp` (mars-min-fuel, N = 20): 10 iterations with
+        ``"lagrangian"``, 56 with ``"cost"``.
     tf_scan : int
         Free final time only: before the local tf search, solve the fixed-tf problem from
         the initial guess (time-scaled) at the guess's tf and at ``tf_scan`` log-spaced final
@@ -120,15 +120,15 @@ class SCvxOptions(_ScpOptions):
         iterate when the search does not end with a converged feasible solve -- the
         minimum-time problems, whose fixed-tf problems are infeasible below the optimal tf
         and have dJ*/dtf = 1 above it, so that no fixed-tf solve is stationary in tf.
-    curvature : {"lagrangian", "cost"}
-        The quadratic term of the model: the PSD part of the Hessian of the Hamiltonian
-        ``L + lam^T f`` and of ``yg^T g``, ``phi + yh^T h`` with the previous subproblem's
-        multipliers (an SQP-like model: near-quadratic convergence where the PSD part is the
-        Hessian), or of the cost alone (Mao et al.'s convex model of a convex cost). Measured
-        on `PoweredDescentProblem.to_ocp` (mars-min-fuel, N = 20): 10 iterations with
-        ``"lagrangian"``, 56 with ``"cost"``.
     clarabel : ClarabelOptions
         Tolerances of each subproblem solve.
+    trust_radius, radius_min, radius_max : float
+        Initial, smallest and largest inf-norm trust radius r on the scaled deviations; the
+        solve stops with NOT_CONVERGED ("trust region collapsed") when r < radius_min.
+    rho0, rho1, rho2, alpha, beta : float
+        Ratio test of Mao et al. 2016, Algorithm 1: with rho = actual / predicted decrease of
+        the penalised cost, reject the step if rho < rho0; shrink r by alpha if rho < rho1;
+        grow it by beta if rho >= rho2 (paper values 0, 0.25, 0.7, 2, 3.2).
     """
 
     trust_radius: float = 1.0
