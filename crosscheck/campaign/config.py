@@ -20,6 +20,8 @@
     thrust_margin = 0.05          # plan at rho2 (1 - 0.05): authority for the loop
     propellant_reserve = 0.0      # kg the plans keep
     max_touchdown_speed = 2.0     # m/s: faster is HARD_LANDING, not a landing
+    terminal = "e-guidance"       # last min_horizon s: "open-loop" (default) or D'Souza's law
+    terminal_period = 0.1         # s, the terminal law's evaluation period
 
     [problem.vehicle]             # optional overrides of the catalogue problem (lander land keys)
     wet_mass = 1965.0
@@ -137,8 +139,21 @@ class GuidanceSpec:
     thrust_margin: float = 0.0
     propellant_reserve: float = 0.0
     max_touchdown_speed: float = 2.0
+    terminal: str = "open-loop"
+    terminal_period: float = 0.1
 
     def __post_init__(self) -> None:
+        from guidance.convex.terminal import TERMINAL_LAWS
+
+        if self.terminal not in TERMINAL_LAWS:
+            raise ProblemDefinitionError(
+                "guidance.terminal", f"one of {TERMINAL_LAWS}", self.terminal
+            )
+        object.__setattr__(
+            self,
+            "terminal_period",
+            _number("guidance.terminal_period", self.terminal_period, positive=True),
+        )
         object.__setattr__(
             self,
             "max_touchdown_speed",
@@ -255,6 +270,11 @@ class CampaignConfig:
                 d["guidance"].pop(name)
         # the touchdown limit classifies a flight, it does not change it: no new samples
         d["guidance"].pop("max_touchdown_speed")
+        # the terminal law changes the flights; flown open loop (the default) its period is
+        # unused, and a campaign written before the law existed keeps its fingerprint
+        if d["guidance"]["terminal"] == "open-loop":
+            d["guidance"].pop("terminal")
+            d["guidance"].pop("terminal_period")
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 

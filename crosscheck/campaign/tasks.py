@@ -46,6 +46,8 @@ def _landing(config: CampaignConfig) -> ClosedLoopLanding:
             thrust_margin=g.thrust_margin,
             propellant_reserve=g.propellant_reserve,
             max_touchdown_speed=g.max_touchdown_speed,
+            terminal=g.terminal,
+            terminal_period=g.terminal_period,
         )
         _CACHE.clear()
         _CACHE[key] = ClosedLoopLanding(problem, opts)

@@ -4,7 +4,8 @@
 new initial state, target or tf (DPP). `resimulate` integrates the held acceleration through the
 nonlinear point-mass dynamics. `ClosedLoopLanding` re-plans from a navigated state while a
 dispersed `TruthPlant` flies (`Dispersion`: initial state, mass, thrust, pointing, Isp,
-disturbance, navigation noise). `solve_scvx` / `solve_ptr` (successive convexification) solve any
+disturbance, navigation noise); its last seconds fly open loop or with the E-guidance terminal
+law of `guidance.convex.terminal`. `solve_scvx` / `solve_ptr` (successive convexification) solve any
 `ocp.OptimalControlProblem`, nonconvex ones included, as a sequence of convex programs.
 """
 
@@ -29,6 +30,14 @@ _EXPORTS = {
     "simulate_closed_loop": "guidance.convex.closed_loop",
     "Dispersion": "guidance.convex.plant",
     "TruthPlant": "guidance.convex.plant",
+    "Navigation": "guidance.convex.plant",
+    "TERMINAL_LAWS": "guidance.convex.terminal",
+    "TerminalContext": "guidance.convex.terminal",
+    "e_guidance": "guidance.convex.terminal",
+    "fly_terminal": "guidance.convex.terminal",
+    "plan_state": "guidance.convex.terminal",
+    "project_thrust": "guidance.convex.terminal",
+    "velocity_nulling": "guidance.convex.terminal",
     "HELD_QUANTITIES": "guidance.convex.resimulation",
     "Resimulation": "guidance.convex.resimulation",
     "resimulate": "guidance.convex.resimulation",

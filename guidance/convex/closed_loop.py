@@ -14,7 +14,10 @@ Blackmore et al. 2010; the P3 landing itself when that second SOCP fails numeric
 once it has fallen back, keeps re-planning P3; when both fail the run stops with
 `ClosedLoopStatus.ABORTED` and the truth state at that instant. The plan's acceleration is
 held as the SOCP holds it (ZOH/FOH on ``u = T/m``); below ``min_horizon`` seconds to go the
-last plan is flown to its end. The flight ends at the plan's tf, at touchdown (``r_1``
+last plan is flown to its end, open loop (``terminal = "open-loop"``, the default) or with
+the E-guidance correction of the deviation from it at ``terminal_period``
+(``"e-guidance"``, `guidance.convex.terminal`), which also takes over when the last re-plan
+before the terminal phase fails. The flight ends at the plan's tf, at touchdown (``r_1``
 reaching the target's altitude) or when the true mass reaches the dry mass.
 
 References
@@ -32,13 +35,15 @@ from enum import Enum
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from guidance.convex import terminal
+from guidance.convex._flight import FlightLog, violations
 from guidance.convex._socp import HOLDS, ClarabelOptions
 from guidance.convex.lcvx import ConvexLandingGuidance
-from guidance.convex.plant import Dispersion, TruthPlant
+from guidance.convex.plant import Dispersion, Navigation, TruthPlant
 from guidance.convex.results import LcvxResult
 from ocp.errors import ProblemDefinitionError
 from ocp.landing import PoweredDescentProblem
-from ocp.models.point_mass import IX3, PointMassLander
+from ocp.models.point_mass import IX3
 from ocp.trajectory import Trajectory
 
 __all__ = [
@@ -99,6 +104,16 @@ class ClosedLoopOptions:
         Largest speed [m/s] at the end of the flight that counts as a landing (default 2 m/s,
         a legged lander's touchdown limit); faster is `ClosedLoopStatus.HARD_LANDING`, not a
         success, whatever the landing error.
+    terminal : {"open-loop", "e-guidance"}
+        How the last ``min_horizon`` seconds are flown: the last plan open loop (the
+        default, as before), or the plan corrected by the minimum-energy (E-guidance) law on
+        the deviation from it (`guidance.convex.terminal.fly_terminal`). The law also takes
+        over, instead of an abort, when the last re-plan before the terminal phase (``t_go
+        <= min_horizon + period``) has no solution; the flight is then a fallback.
+    terminal_period : float
+        Period [s] (> 0) at which the terminal law is evaluated from the navigated state and
+        held (the navigation rate of the last seconds; the navigation error is the one drawn
+        at the last re-plan, `guidance.convex.plant.Navigation`).
     propellant_reserve : float
         Propellant [kg] >= 0 the plans keep: they end at ``m(tf) >= m_dry + reserve``. Like the
         throttle margin it is released (``m(tf) >= m_dry``) when no plan keeps it.
@@ -114,9 +129,11 @@ class ClosedLoopOptions:
     thrust_margin: float = 0.0
     propellant_reserve: float = 0.0
     max_touchdown_speed: float = 2.0
+    terminal: str = "open-loop"
+    terminal_period: float = 0.1
 
     def __post_init__(self) -> None:
-        for name in ("period", "rtol", "atol", "max_touchdown_speed"):
+        for name in ("period", "rtol", "atol", "max_touchdown_speed", "terminal_period"):
             v = getattr(self, name)
             if isinstance(v, bool) or not (
                 isinstance(v, (int, float)) and np.isfinite(v) and v > 0
@@ -128,6 +145,10 @@ class ClosedLoopOptions:
             raise ProblemDefinitionError("tf_policy", f"one of {TF_POLICIES}", self.tf_policy)
         if self.hold not in HOLDS:
             raise ProblemDefinitionError("hold", f"one of {HOLDS}", self.hold)
+        if self.terminal not in terminal.TERMINAL_LAWS:
+            raise ProblemDefinitionError(
+                "terminal", f"one of {terminal.TERMINAL_LAWS}", self.terminal
+            )
         if not isinstance(self.options, ClarabelOptions):
             raise ProblemDefinitionError("options", "ClarabelOptions", self.options)
         m = self.thrust_margin
@@ -180,7 +201,8 @@ def planning_problem(
 
 @dataclass(frozen=True)
 class PlanRecord:
-    """One re-plan: time [s], stage (``P4``, ``P4-within``, ``P3`` or ``failed``), horizon [s],
+    """One re-plan: time [s], stage (``P4``, ``P4-within``, ``P3``, ``failed`` or ``terminal``:
+    the terminal law took over after a failed re-plan), horizon [s],
     predicted fuel [kg] and landing error [m], SOCPs solved and Clarabel time [s], and the
     authority it was planned with: ``"margin"`` (the options' margins; the only one without
     margins) or ``"full"`` (the margins released, see `ClosedLoopLanding`)."""
@@ -263,8 +285,9 @@ class ClosedLoopResult:
 
     @property
     def fallbacks(self) -> int:
-        """Number of re-plans that used P3."""
-        return sum(p.stage in ("P4-within", "P3") for p in self.plans)
+        """Number of re-plans that used P3, plus a hand-over to the terminal law after a
+        failed re-plan."""
+        return sum(p.stage in ("P4-within", "P3", "terminal") for p in self.plans)
 
 
 class ClosedLoopLanding:
@@ -392,6 +415,18 @@ class ClosedLoopLanding:
         lam = s - k
         return (1 - lam) * acc[:, k] + lam * acc[:, k + 1]
 
+    def _terminal_context(self, log) -> terminal.TerminalContext:
+        pr, veh = self.problem, self.problem.vehicle
+        return terminal.TerminalContext(
+            gravity=np.asarray(veh.gravity),
+            thrust_min=veh.thrust_min,
+            thrust_max=veh.thrust_max,
+            pointing_deg=pr.pointing_deg,
+            period=self.options.terminal_period,
+            command=self._command,
+            piece=lambda a, b, y, u: self._piece(a, b, y, lambda s: u, log),
+        )
+
     # -- the flight -----------------------------------------------------------------------
     def fly(self, dispersion: Dispersion | None = None) -> ClosedLoopResult:
         """Fly one closed-loop landing under ``dispersion`` (default: none)."""
@@ -399,24 +434,18 @@ class ClosedLoopLanding:
         d = Dispersion() if dispersion is None else dispersion
         pr, opt = self.problem, self.options
         plant = TruthPlant(pr.vehicle, d)
-        rng = np.random.default_rng(d.nav_seed)
+        nav = Navigation(d)
         y = plant.initial_state(pr.initial_position, pr.initial_velocity)
         m_start = float(y[IX3.m])
-        log = _Log(plant, y)
+        log = FlightLog(plant, y)
         records: list[PlanRecord] = []
         solves, solver_time = 0, 0.0
-        t, plan, t_plan, end = 0.0, None, 0.0, None
+        t, plan, t_plan, end, handover = 0.0, None, 0.0, None, ""
         status, detail, abort_state, first = None, "", None, None
         while status is None:
             t_go = None if plan is None else plan.final_time - (t - t_plan)
             if plan is None or t_go > opt.min_horizon:
-                noise = np.concatenate(
-                    [
-                        rng.normal(0.0, 1.0, 3) * d.nav_position_sigma,
-                        rng.normal(0.0, 1.0, 3) * d.nav_velocity_sigma,
-                    ]
-                )
-                xhat = np.concatenate([y[:6] + noise, [min(y[7], pr.vehicle.wet_mass)]])
+                xhat = np.concatenate([y[:6] + nav.draw(), [min(y[7], pr.vehicle.wet_mass)]])
                 fallback = plan is not None and plan.stage != "P4"
                 new, tried, why = self._replan(xhat, t_go, fallback)
                 solves += sum(r.solves for r in tried)
@@ -425,36 +454,45 @@ class ClosedLoopLanding:
                     records.append(
                         PlanRecord(t, "failed", t_go, None, None, len(tried), 0.0, authority="")
                     )
-                    status, abort_state = ClosedLoopStatus.ABORTED, y[:7].copy()
-                    detail = f"at t = {t:.4g} s: {why}"
-                    break
-                plan, t_plan = new, t
-                first = new if first is None else first
-                records.append(
-                    PlanRecord(
-                        t,
-                        new.stage,
-                        new.final_time,
-                        new.fuel,
-                        new.landing_error,
-                        new.solves,
-                        _solver_time(new),
-                        authority=why,
+                    last_plan = plan is not None and t_go <= opt.min_horizon + opt.period
+                    if not last_plan or opt.terminal == "open-loop":
+                        status, abort_state = ClosedLoopStatus.ABORTED, y[:7].copy()
+                        detail = f"at t = {t:.4g} s: {why}"
+                        break
+                    # the last re-plan before the terminal phase failed (short horizons are
+                    # ill-conditioned): the terminal law, due next anyway, takes over now;
+                    # it needs no feasible plan, only the last plan's time to go
+                    handover = f"terminal guidance from t = {t:.4g} s after: {why}"
+                    records.append(PlanRecord(t, "terminal", t_go, None, None, 0, 0.0, ""))
+                else:
+                    plan, t_plan = new, t
+                    first = new if first is None else first
+                    records.append(
+                        PlanRecord(
+                            t,
+                            new.stage,
+                            new.final_time,
+                            new.fuel,
+                            new.landing_error,
+                            new.solves,
+                            _solver_time(new),
+                            authority=why,
+                        )
                     )
+                    t_go = plan.final_time
+            if opt.terminal != "open-loop" and (handover or t_go <= opt.min_horizon):
+                y, t, end = terminal.fly_terminal(
+                    plan, t_plan, t, y, nav.error, self._terminal_context(log)
                 )
-                t_go = plan.final_time
-            t_stop = t + (t_go if t_go <= opt.min_horizon else min(opt.period, t_go))
-            y, t, end = self._integrate(plan, t_plan, t, t_stop, y, log)
+                done = True
+            else:
+                t_stop = t + (t_go if t_go <= opt.min_horizon else min(opt.period, t_go))
+                y, t, end = self._integrate(plan, t_plan, t, t_stop, y, log)
+                done = t >= t_plan + plan.final_time - 1e-9
             if end == "propellant":
                 status = ClosedLoopStatus.OUT_OF_PROPELLANT
-            elif end == "touchdown" or t >= t_plan + plan.final_time - 1e-9:
-                fell_back = any(r.stage in ("P4-within", "P3") for r in records)
-                status = ClosedLoopStatus.LANDED_FALLBACK if fell_back else ClosedLoopStatus.LANDED
-                speed = float(np.linalg.norm(y[3:6]))
-                if speed > opt.max_touchdown_speed:
-                    status = ClosedLoopStatus.HARD_LANDING
-                    detail = (f"touchdown at {speed:.3g} m/s > max_touchdown_speed "
-                              f"{opt.max_touchdown_speed:g} m/s")  # fmt: skip
+            elif end == "touchdown" or done:
+                status, detail = _verdict(records, y, opt.max_touchdown_speed, handover)
         traj = log.trajectory()
         return ClosedLoopResult(
             status=status,
@@ -467,7 +505,7 @@ class ClosedLoopLanding:
             plans=tuple(records),
             socp_solves=int(solves),
             solver_time=float(solver_time),
-            violations=_violations(pr, traj),
+            violations=violations(pr, traj),
             abort_state=abort_state,
             first_plan=first,
             wall_time=time.perf_counter() - t_wall,
@@ -477,96 +515,66 @@ class ClosedLoopLanding:
         """Integrate the plant on [t0, t1] with the plan's hold, piece by piece (the hold's
         corners are break points). Returns (y, t, end) with end None, "touchdown" or
         "propellant"."""
-        pr, opt = self.problem, self.options
-        deriv = log.plant.derivative
         N = plan.trajectory.t.size - 1
         h = plan.final_time / N
         nodes = t_plan + h * np.arange(N + 1)
         cuts = np.unique(np.concatenate([[t0, t1], nodes[(nodes > t0) & (nodes < t1)]]))
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            if b - a <= 1e-12:
+                continue
+            if plan.hold == "zoh":
+                u = self._command(plan, 0.5 * (a + b) - t_plan)
+                y, t, end = self._piece(a, b, y, lambda s, u=u: u, log)
+            else:
+                y, t, end = self._piece(a, b, y, lambda s: self._command(plan, s - t_plan), log)
+            if end is not None:
+                return y, t, end
+        return y, float(t1), None
 
-        def touchdown(s, z, *a):
+    def _piece(self, a, b, y, command, log):
+        """Integrate the plant on [a, b] under ``command(t)`` (acceleration [m/s^2]); stop at
+        touchdown or at the dry mass. Returns (y, t, end)."""
+        pr, opt = self.problem, self.options
+        deriv = log.plant.derivative
+
+        def touchdown(s, z):
             return z[IX3.r1] - pr.target[0]
 
-        def propellant(s, z, *a):
+        def propellant(s, z):
             return z[IX3.m] - pr.vehicle.dry_mass
 
         touchdown.terminal = propellant.terminal = True
         touchdown.direction = propellant.direction = -1
-        for a, b in zip(cuts[:-1], cuts[1:]):
-            if b - a <= 1e-12:
-                continue
-            ua = self._command(plan, 0.5 * (a + b) - t_plan) if plan.hold == "zoh" else None
+        log.add(a, y, command(a))
+        sol = solve_ivp(
+            lambda s, z: deriv(s, z, command(s)),
+            (a, b),
+            y,
+            method="DOP853",
+            rtol=opt.rtol,
+            atol=opt.atol,
+            events=(touchdown, propellant),
+        )
+        y, t = sol.y[:, -1], float(sol.t[-1])
+        log.add(t, y, command(t))
+        if sol.status == 1:
+            return y, t, "touchdown" if sol.t_events[0].size else "propellant"
+        return y, t, None
 
-            def fun(s, z, ua=ua):
-                u = ua if ua is not None else self._command(plan, s - t_plan)
-                return deriv(s, z, u)
 
-            log.add(a, y, ua if ua is not None else self._command(plan, a - t_plan))
-            sol = solve_ivp(
-                fun,
-                (a, b),
-                y,
-                method="DOP853",
-                rtol=opt.rtol,
-                atol=opt.atol,
-                events=(touchdown, propellant),
-            )
-            y, t = sol.y[:, -1], float(sol.t[-1])
-            log.add(t, y, ua if ua is not None else self._command(plan, t - t_plan))
-            if sol.status == 1:
-                end = "touchdown" if sol.t_events[0].size else "propellant"
-                return y, t, end
-        return y, float(t1), None
+def _verdict(records, y, max_speed: float, handover: str):
+    """(status, detail) of a flight that reached the ground or the end of its guidance."""
+    fell_back = bool(handover) or any(r.stage in ("P4-within", "P3") for r in records)
+    status = ClosedLoopStatus.LANDED_FALLBACK if fell_back else ClosedLoopStatus.LANDED
+    speed = float(np.linalg.norm(y[3:6]))
+    if speed > max_speed:
+        why = f"touchdown at {speed:.3g} m/s > max_touchdown_speed {max_speed:g} m/s"
+        return ClosedLoopStatus.HARD_LANDING, "; ".join(filter(None, [why, handover]))
+    return status, handover
 
 
 def _solver_time(res: LcvxResult) -> float:
     return float(res.stats.extra.get("solver_time_total", res.stats.solver_time or 0.0))
-
-
-class _Log:
-    """Truth samples (t, x, true thrust) along the flight."""
-
-    def __init__(self, plant: TruthPlant, y0: np.ndarray) -> None:
-        self.plant, self.y0 = plant, np.array(y0[:7])
-        self.t: list[float] = []
-        self.x: list[np.ndarray] = []
-        self.u: list[np.ndarray] = []
-
-    def add(self, t: float, y: np.ndarray, u: np.ndarray) -> None:
-        thrust = self.plant.thrust(t, y, u)
-        self.t.append(float(t))
-        self.x.append(np.array(y[:7]))
-        self.u.append(thrust)
-
-    def trajectory(self) -> Trajectory:
-        if len(self.t) < 2:  # aborted before the first step: the initial state, no thrust
-            self.t, self.x, self.u = [0.0, 0.0], [self.y0, self.y0], [np.zeros(3)] * 2
-        return Trajectory.labelled(
-            PointMassLander,
-            t=np.array(self.t),
-            x=np.array(self.x).T,
-            u=np.array(self.u).T,
-            meta={"closed_loop": True},
-        )
-
-
-def _violations(pr: PoweredDescentProblem, traj: Trajectory) -> dict[str, float]:
-    """Relative violations along the truth trajectory (see `ClosedLoopResult.violations`)."""
-    veh = pr.vehicle
-    r, m, T = traj.x[0:3], traj.x[IX3.m], traj.u
-    tn = np.linalg.norm(T, axis=0)
-    dist = max(float(np.linalg.norm(pr.initial_position - pr.target)), 1.0)
-    out = {
-        "thrust_min": max(0.0, float(np.max(veh.thrust_min - tn))) / veh.thrust_max,
-        "thrust_max": max(0.0, float(np.max(tn - veh.thrust_max))) / veh.thrust_max,
-        "dry_mass": max(0.0, veh.dry_mass - float(np.min(m))) / veh.wet_mass,
-    }
-    if pr.glide_slope_deg is not None:
-        cot = 1.0 / np.tan(np.deg2rad(pr.glide_slope_deg))
-        rel = r - pr.target[:, None]
-        g = cot * np.linalg.norm(rel[1:3], axis=0) - rel[0]
-        out["glide_slope"] = max(0.0, float(np.max(g))) / dist
-    return out
 
 
 def simulate_closed_loop(

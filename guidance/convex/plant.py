@@ -26,7 +26,7 @@ import numpy as np
 from ocp.errors import ProblemDefinitionError
 from ocp.models.point_mass import IX3, PointMassLander, PointMassParameters
 
-__all__ = ["Dispersion", "TruthPlant"]
+__all__ = ["Dispersion", "Navigation", "TruthPlant"]
 
 _VEC3 = (
     "position_offset",
@@ -130,6 +130,28 @@ class Dispersion:
             else:
                 out[f.name] = v
         return out
+
+
+class Navigation:
+    """The navigation error [m, m/s] (6,) of one flight: white, drawn at every re-plan with the
+    dispersion's sigmas (generator seeded by ``nav_seed``) and held until the next. A filter's
+    error is a slowly varying bias: the terminal law, evaluated between re-plans, reads the
+    held one, so the deviations it corrects are the inertially propagated ones, which drift
+    little over a few seconds."""
+
+    def __init__(self, d: Dispersion) -> None:
+        self.rng, self.d, self.error = np.random.default_rng(d.nav_seed), d, np.zeros(6)
+
+    def draw(self) -> np.ndarray:
+        """A new error (6,), held as ``error``."""
+        d = self.d
+        self.error = np.concatenate(
+            [
+                self.rng.normal(0.0, 1.0, 3) * d.nav_position_sigma,
+                self.rng.normal(0.0, 1.0, 3) * d.nav_velocity_sigma,
+            ]
+        )
+        return self.error
 
 
 def rotation(phi: np.ndarray) -> np.ndarray:

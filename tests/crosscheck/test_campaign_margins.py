@@ -70,8 +70,9 @@ def test_a_campaign_without_the_new_keys_keeps_its_fingerprint():
     d = cfg.as_dict()
     for k in ("samples", "chunk_size", "problem_overrides", "crosscheck"):
         d.pop(k)
-    for k in ("thrust_margin", "propellant_reserve", "max_touchdown_speed"):
+    for k in ("thrust_margin", "propellant_reserve", "max_touchdown_speed", "terminal"):
         d["guidance"].pop(k)
+    d["guidance"].pop("terminal_period")
     old = hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert cfg.fingerprint() == old
     margin = parse_config({"campaign": {"seed": 7}, "guidance": {"thrust_margin": 0.05}})

@@ -1,0 +1,189 @@
+"""Terminal guidance of the closed-loop landing: the minimum-energy (E-guidance) feedback law.
+
+Below ``ClosedLoopOptions.min_horizon`` seconds to go the convex re-plans stop (a shrinking
+horizon of a few intervals is ill-conditioned and a dispersed state is often outside its
+feasible set). Flying the last plan open loop leaves every truth error of those seconds
+uncorrected; ``terminal = "e-guidance"`` corrects them with a closed-form law instead.
+
+The law. For the double integrator ``r'' = a + g`` (flat gravity g, thrust acceleration a),
+a fixed time to go ``T`` and the end state ``r(T) = q``, ``v(T) = 0``, the control minimising
+``1/2 int |a|^2 dt`` is, at the current state (``rho = r - q``)::
+
+    a = 6 ZEM / T^2 - 2 ZEV / T,   ZEM = q - (r + v T + g T^2 / 2),   ZEV = 0 - (v + g T)
+      = -6 rho / T^2 - 4 v / T - g                                              (E-guidance)
+
+Derivation: the costate of r is constant, so ``b = a + g = p + c tau`` is linear in time;
+``rho + v T + p T^2/2 + c T^3/6 = 0`` and ``v + p T + c T^2/2 = 0`` give
+``p = -6 rho / T^2 - 4 v / T`` (and ``c = 12 rho / T^3 + 6 v / T^2``). The law is
+time-consistent: flown continuously from any point of its own arc it reproduces the arc, so
+it lands a double integrator exactly.
+
+How the closed loop uses it (`guidance.convex.closed_loop`): on the *deviation* from the last
+convex plan, ``a = u_plan(t) + e_guidance(dr, dv, 0, 0, T)`` with ``T`` the plan's time to go;
+the error dynamics are the double integrator without gravity. Without dispersion the
+deviation is zero and the flight is the plan (its fuel, its landing point), including the
+max-thrust final arc of a minimum-fuel plan, which the whole-state law, whose acceleration is
+linear in time, cannot fly on the same horizon without exceeding rho2. The last held command
+(``T <= terminal_period``) is `velocity_nulling` of the deviation, and every command is
+`project_thrust`-ed onto what the engine can give.
+
+References
+----------
+C. N. D'Souza, "An optimal guidance law for planetary landing", AIAA GNC Conference,
+AIAA-97-3709, 1997 (the minimum-energy law). B. Ebrahimi, M. Bahrami, J. Roshanian,
+"Optimal sliding-mode guidance with terminal velocity constraint for fixed-interval
+propulsive maneuvers", Acta Astronautica 62, 2008 (the ZEM/ZEV form).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "TERMINAL_LAWS",
+    "TerminalContext",
+    "e_guidance",
+    "fly_terminal",
+    "plan_state",
+    "project_thrust",
+    "velocity_nulling",
+]
+
+#: ``ClosedLoopOptions.terminal``: fly the last plan open loop, or correct it by E-guidance.
+TERMINAL_LAWS = ("open-loop", "e-guidance")
+
+
+def e_guidance(r, v, target, gravity, t_go: float) -> np.ndarray:
+    """Minimum-energy thrust acceleration [m/s^2] (3,) to ``target`` at rest in ``t_go`` [s].
+
+    ``a = 6 ZEM / T^2 - 2 ZEV / T = -6 (r - q) / T^2 - 4 v / T - g`` (module docstring).
+    ``r``, ``v``, ``target``, ``gravity``: (3,) [m], [m/s], [m], [m/s^2] (or scalars that
+    broadcast, e.g. 0); ``t_go > 0``.
+    """
+    # Source: D'Souza 1997 (fixed-time minimum-energy law, v_f = 0); ZEM/ZEV form as in
+    # Ebrahimi et al. 2008.
+    T = float(t_go)
+    zem = np.asarray(target, float) - (
+        np.asarray(r, float) + np.asarray(v, float) * T + 0.5 * np.asarray(gravity, float) * T**2
+    )
+    zev = -(np.asarray(v, float) + np.asarray(gravity, float) * T)
+    return 6.0 * zem / T**2 - 2.0 * zev / T
+
+
+def velocity_nulling(v, gravity, t_go: float) -> np.ndarray:
+    """Constant thrust acceleration [m/s^2] (3,) that brings ``v`` to rest in ``t_go`` [s]:
+    ``a = -v / T - g`` (the law's last held command: one constant cannot also meet the
+    position, which it misses by ``rho + v T / 2``)."""
+    return -np.asarray(v, float) / float(t_go) - np.asarray(gravity, float)
+
+
+def project_thrust(u, mass: float, rho1: float, rho2: float, pointing_deg=None) -> np.ndarray:
+    """The acceleration command (3,) [m/s^2] the engine can fly, nearest ``u`` with the
+    vertical first.
+
+    The direction is brought into the pointing cone ``angle(u, e1) <= theta_p`` (onto its
+    surface, in the plane of u and e1; straight up when u has no horizontal part). A command
+    above ``rho2 / mass`` keeps its vertical part (up to the bound) and gets what is left for
+    the horizontal one, in its direction: a vertical shortfall is a crash, a horizontal one a
+    landing error. A command below ``rho1 / mass`` is scaled up to it.
+    """
+    u = np.array(u, dtype=float)
+    n = float(np.linalg.norm(u))
+    if pointing_deg is not None:
+        th = np.deg2rad(pointing_deg)
+        if n == 0.0 or u[0] < n * np.cos(th):
+            h = np.linalg.norm(u[1:])
+            side = u[1:] / h if h > 0 else np.zeros(2)
+            sin_th = np.sin(th) if h > 0 else 0.0
+            direction = np.concatenate([[np.cos(th) if h > 0 else 1.0], sin_th * side])
+            u, n = max(n, 1e-12) * direction, max(n, 1e-12)
+    if n == 0.0:  # no direction to keep: minimum thrust upwards
+        return np.array([rho1 / mass, 0.0, 0.0])
+    hi, lo = rho2 / mass, rho1 / mass
+    if n < lo:
+        return u * lo / n
+    if n <= hi:
+        return u
+    up = min(u[0], hi)
+    h = float(np.linalg.norm(u[1:]))
+    room = np.sqrt(max(hi**2 - up**2, 0.0))
+    side = u[1:] * (min(room, h) / h) if h > 0 else np.zeros(2)
+    out = np.concatenate([[up], side])
+    if pointing_deg is not None and up < 0:  # below the horizon: the cone's own direction
+        return u * hi / n
+    return out
+
+
+def plan_state(plan, tau: float, gravity) -> np.ndarray:
+    """A plan's ``[r, v]`` (6,) at plan time ``tau`` [s] between its nodes: the ZOH (FOH) arc
+    of ``r'' = u + g`` from the node before (exact for the SOCP's dynamics, which have no
+    planet rotation). ``plan``: an `LcvxResult`."""
+    N = plan.trajectory.t.size - 1
+    h = plan.final_time / N
+    k = int(np.clip(np.floor(tau / h), 0, N - 1))
+    s = tau - k * h
+    x, u = plan.trajectory.x, plan.acceleration
+    a0 = u[:, k] + np.asarray(gravity, float)
+    j = (u[:, k + 1] - u[:, k]) / h if plan.hold == "foh" else np.zeros(3)
+    r = x[0:3, k] + x[3:6, k] * s + 0.5 * a0 * s**2 + j * s**3 / 6.0
+    v = x[3:6, k] + a0 * s + 0.5 * j * s**2
+    return np.concatenate([r, v])
+
+
+@dataclass(frozen=True)
+class TerminalContext:
+    """What `fly_terminal` needs of the loop: gravity (3,) [m/s^2], the nominal thrust bounds
+    [N] and pointing half-angle [deg] (or None), the law's period [s], the plan's held
+    acceleration ``command(plan, tau)`` and ``piece(a, b, y, u) -> (y, t, end)``, the plant
+    integrated on [a, b] under the constant acceleration command u (end: None, "touchdown"
+    or "propellant")."""
+
+    gravity: np.ndarray
+    thrust_min: float
+    thrust_max: float
+    pointing_deg: float | None
+    period: float
+    command: Callable
+    piece: Callable
+
+
+def fly_terminal(plan, t_plan: float, t: float, y: np.ndarray, nav_error, ctx: TerminalContext):
+    """Fly the rest of ``plan`` (made at ``t_plan`` [s]) from time ``t`` and plant state
+    ``y`` (8,) with the E-guidance correction of the deviation from it.
+
+    Every ``ctx.period`` the navigated state ``y[:6] + nav_error`` is compared with
+    `plan_state`; the command ``u_plan + e_guidance(dr, dv, 0, 0, T)`` (``T`` the plan's time
+    to go; the last period: ``u_plan - dv / T``, `velocity_nulling` of the deviation) is held
+    until the next evaluation, split at the plan's nodes, and `project_thrust`-ed with the
+    flight software's mass estimate ``y[7]``. Returns (y, t, end) at touchdown, at the dry
+    mass or at the plan's end.
+    """
+    t_final = t_plan + plan.final_time
+    N = plan.trajectory.t.size - 1
+    nodes = t_plan + plan.final_time / N * np.arange(N + 1)
+    while True:
+        T = t_final - t
+        if T <= 1e-9:
+            return y, t, None
+        last = T <= ctx.period * (1 + 1e-9)
+        step = T if last else ctx.period
+        ref = plan_state(plan, t - t_plan, ctx.gravity)
+        dr = y[:3] + nav_error[:3] - ref[:3]
+        dv = y[3:6] + nav_error[3:6] - ref[3:6]
+        da = -dv / T if last else e_guidance(dr, dv, 0.0, 0.0, T)
+        m = y[7]
+        inner = nodes[(nodes > t) & (nodes < t + step)]
+        cuts = np.unique(np.concatenate([[t, t + step], inner]))
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            if b - a <= 1e-12:
+                continue
+            u = ctx.command(plan, 0.5 * (a + b) - t_plan) + da
+            u = project_thrust(u, m, ctx.thrust_min, ctx.thrust_max, ctx.pointing_deg)
+            y, t, end = ctx.piece(a, b, y, u)
+            if end is not None:
+                return y, t, end
+        if last:
+            return y, t_final, None
