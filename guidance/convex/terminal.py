@@ -107,14 +107,13 @@ def project_thrust(u, mass: float, rho1: float, rho2: float, pointing_deg=None) 
         return u * lo / n
     if n <= hi:
         return u
+    if u[0] <= 0:  # no upward part to put first (a cone wider than 90 deg): keep the direction
+        return u * hi / n
     up = min(u[0], hi)
     h = float(np.linalg.norm(u[1:]))
-    room = np.sqrt(max(hi**2 - up**2, 0.0))
+    room = np.sqrt(hi**2 - up**2)
     side = u[1:] * (min(room, h) / h) if h > 0 else np.zeros(2)
-    out = np.concatenate([[up], side])
-    if pointing_deg is not None and up < 0:  # below the horizon: the cone's own direction
-        return u * hi / n
-    return out
+    return np.concatenate([[up], side])
 
 
 def plan_state(plan, tau: float, gravity) -> np.ndarray:
