@@ -100,6 +100,9 @@ class ClosedLoopOptions:
         re-plan that has no solution within the margins is tried again with the full
         ``rho2`` before it falls back to P3, which always plans with full authority
         (`PlanRecord.authority`). 0: plan at ``rho2``.
+    propellant_reserve : float
+        Propellant [kg] >= 0 the plans keep: they end at ``m(tf) >= m_dry + reserve``. Like the
+        throttle margin it is released (``m(tf) >= m_dry``) when no plan keeps it.
     max_touchdown_speed : float
         Largest speed [m/s] at the end of the flight that counts as a landing (default 2 m/s,
         a legged lander's touchdown limit); faster is `ClosedLoopStatus.HARD_LANDING`, not a
@@ -114,9 +117,6 @@ class ClosedLoopOptions:
         Period [s] (> 0) at which the terminal law is evaluated from the navigated state and
         held (the navigation rate of the last seconds; the navigation error is the one drawn
         at the last re-plan, `guidance.convex.plant.Navigation`).
-    propellant_reserve : float
-        Propellant [kg] >= 0 the plans keep: they end at ``m(tf) >= m_dry + reserve``. Like the
-        throttle margin it is released (``m(tf) >= m_dry``) when no plan keeps it.
     """
 
     period: float = 2.0
@@ -201,11 +201,14 @@ def planning_problem(
 
 @dataclass(frozen=True)
 class PlanRecord:
-    """One re-plan: time [s], stage (``P4``, ``P4-within``, ``P3``, ``failed`` or ``terminal``:
-    the terminal law took over after a failed re-plan), horizon [s],
-    predicted fuel [kg] and landing error [m], SOCPs solved and Clarabel time [s], and the
-    authority it was planned with: ``"margin"`` (the options' margins; the only one without
-    margins) or ``"full"`` (the margins released, see `ClosedLoopLanding`)."""
+    """One re-plan of a closed-loop flight.
+
+    Time [s], stage (``P4``, ``P4-within``, ``P3``, ``failed`` or ``terminal``: the terminal
+    law took over after a failed re-plan), horizon [s], predicted fuel [kg] and landing error
+    [m], SOCPs solved and Clarabel time [s], and the authority it was planned with:
+    ``"margin"`` (the options' margins; the only one without margins) or ``"full"`` (the
+    margins released, see `ClosedLoopLanding`).
+    """
 
     t: float
     stage: str

@@ -133,11 +133,13 @@ class Dispersion:
 
 
 class Navigation:
-    """The navigation error [m, m/s] (6,) of one flight: white, drawn at every re-plan with the
-    dispersion's sigmas (generator seeded by ``nav_seed``) and held until the next. A filter's
-    error is a slowly varying bias: the terminal law, evaluated between re-plans, reads the
-    held one, so the deviations it corrects are the inertially propagated ones, which drift
-    little over a few seconds."""
+    """The navigation error [m, m/s] (6,) of one flight, drawn at each re-plan and then held.
+
+    White between re-plans, drawn with the dispersion's sigmas (generator seeded by
+    ``nav_seed``) and held until the next. A filter's error is a slowly varying bias: the
+    terminal law, evaluated between re-plans, reads the held one, so the deviations it
+    corrects are the inertially propagated ones, which drift little over a few seconds.
+    """
 
     def __init__(self, d: Dispersion) -> None:
         self.rng, self.d, self.error = np.random.default_rng(d.nav_seed), d, np.zeros(6)

@@ -74,15 +74,18 @@ def e_guidance(r, v, target, gravity, t_go: float) -> np.ndarray:
 
 
 def velocity_nulling(v, gravity, t_go: float) -> np.ndarray:
-    """Constant thrust acceleration [m/s^2] (3,) that brings ``v`` to rest in ``t_go`` [s]:
-    ``a = -v / T - g`` (the law's last held command: one constant cannot also meet the
-    position, which it misses by ``rho + v T / 2``)."""
+    """Return the constant thrust acceleration [m/s^2] (3,) that stops ``v`` in ``t_go`` [s].
+
+    ``a = -v / T - g``: the law's last held command (one constant cannot also meet the
+    position, which it misses by ``rho + v T / 2``).
+    """
     return -np.asarray(v, float) / float(t_go) - np.asarray(gravity, float)
 
 
 def project_thrust(u, mass: float, rho1: float, rho2: float, pointing_deg=None) -> np.ndarray:
-    """The acceleration command (3,) [m/s^2] the engine can fly, nearest ``u`` with the
-    vertical first.
+    """Return the acceleration command (3,) [m/s^2] the engine can fly nearest ``u``.
+
+    The vertical part comes first.
 
     The direction is brought into the pointing cone ``angle(u, e1) <= theta_p`` (onto its
     surface, in the plane of u and e1; straight up when u has no horizontal part). A command
@@ -117,9 +120,11 @@ def project_thrust(u, mass: float, rho1: float, rho2: float, pointing_deg=None) 
 
 
 def plan_state(plan, tau: float, gravity) -> np.ndarray:
-    """A plan's ``[r, v]`` (6,) at plan time ``tau`` [s] between its nodes: the ZOH (FOH) arc
-    of ``r'' = u + g`` from the node before (exact for the SOCP's dynamics, which have no
-    planet rotation). ``plan``: an `LcvxResult`."""
+    """Return a plan's ``[r, v]`` (6,) at plan time ``tau`` [s], between its nodes.
+
+    The ZOH (FOH) arc of ``r'' = u + g`` from the node before (exact for the SOCP's dynamics,
+    which have no planet rotation). ``plan``: an `LcvxResult`.
+    """
     N = plan.trajectory.t.size - 1
     h = plan.final_time / N
     k = int(np.clip(np.floor(tau / h), 0, N - 1))
@@ -134,11 +139,13 @@ def plan_state(plan, tau: float, gravity) -> np.ndarray:
 
 @dataclass(frozen=True)
 class TerminalContext:
-    """What `fly_terminal` needs of the loop: gravity (3,) [m/s^2], the nominal thrust bounds
-    [N] and pointing half-angle [deg] (or None), the law's period [s], the plan's held
-    acceleration ``command(plan, tau)`` and ``piece(a, b, y, u) -> (y, t, end)``, the plant
-    integrated on [a, b] under the constant acceleration command u (end: None, "touchdown"
-    or "propellant")."""
+    """What `fly_terminal` needs of the closed loop.
+
+    Gravity (3,) [m/s^2], the nominal thrust bounds [N] and pointing half-angle [deg] (or
+    None), the law's period [s], the plan's held acceleration ``command(plan, tau)`` and
+    ``piece(a, b, y, u) -> (y, t, end)``, the plant integrated on [a, b] under the constant
+    acceleration command u (end: None, "touchdown" or "propellant").
+    """
 
     gravity: np.ndarray
     thrust_min: float
@@ -150,8 +157,10 @@ class TerminalContext:
 
 
 def fly_terminal(plan, t_plan: float, t: float, y: np.ndarray, nav_error, ctx: TerminalContext):
-    """Fly the rest of ``plan`` (made at ``t_plan`` [s]) from time ``t`` and plant state
-    ``y`` (8,) with the E-guidance correction of the deviation from it.
+    """Fly the rest of a plan with the E-guidance correction of the deviation from it.
+
+    ``plan`` was made at ``t_plan`` [s]; the flight goes on from time ``t`` and plant state
+    ``y`` (8,).
 
     Every ``ctx.period`` the navigated state ``y[:6] + nav_error`` is compared with
     `plan_state`; the command ``u_plan + e_guidance(dr, dv, 0, 0, T)`` (``T`` the plan's time
