@@ -17,8 +17,12 @@ held as the SOCP holds it (ZOH/FOH on ``u = T/m``); below ``min_horizon`` second
 last plan is flown to its end, open loop (``terminal = "open-loop"``, the default) or with
 the E-guidance correction of the deviation from it at ``terminal_period``
 (``"e-guidance"``, `guidance.convex.terminal`), which also takes over when the last re-plan
-before the terminal phase fails. The flight ends at the plan's tf, at touchdown (``r_1``
-reaching the target's altitude) or when the true mass reaches the dry mass.
+before the terminal phase fails. The flight ends at touchdown (``r_1`` reaching the target's
+altitude) or when the true mass reaches the dry mass. A plan that ends with the vehicle still
+above the ground (dispersions, navigation error) does not count as a landing: the guidance
+has ended, the engine is cut, and the vehicle falls to the ground, where the contact speed is
+judged (`ClosedLoopStatus.HARD_LANDING` above ``max_touchdown_speed``). Before this, such
+flights, ending 1.2 m up in the median, were counted as landings.
 
 References
 ----------
@@ -495,7 +499,13 @@ class ClosedLoopLanding:
             if end == "propellant":
                 status = ClosedLoopStatus.OUT_OF_PROPELLANT
             elif end == "touchdown" or done:
+                fall = ""
+                if end != "touchdown":  # the guidance has ended above the ground
+                    y, t, end, fall = self._fall(t, y, log)
                 status, detail = _verdict(records, y, opt.max_touchdown_speed, handover)
+                if end is None:  # still up after the fall window: not a landing
+                    status = ClosedLoopStatus.ABORTED
+                detail = "; ".join(filter(None, [detail, fall]))
         traj = log.trajectory()
         return ClosedLoopResult(
             status=status,
@@ -513,6 +523,26 @@ class ClosedLoopLanding:
             first_plan=first,
             wall_time=time.perf_counter() - t_wall,
         )
+
+    def _fall(self, t, y, log):
+        """Engine cut at the end of the guidance: fall to the ground.
+
+        Returns ``(y, t, end, note)``: ``end`` "touchdown" (or None, still up after four
+        vacuum fall times) and a note of the height it fell from. Within a millimetre of the
+        ground (a plan's own end, to rounding) it is down already.
+        """
+        height = float(y[IX3.r1] - self.problem.target[0])
+        if height <= 1e-3:
+            return y, t, "touchdown", ""
+        g = float(np.linalg.norm(self.problem.vehicle.gravity))
+        v_up = float(y[IX3.v1])
+        # the fall time from `height` at `v_up` in vacuum, with room for the disturbances
+        t_fall = (v_up + np.sqrt(v_up**2 + 2.0 * g * height)) / g
+        y, t_end, end = self._piece(t, t + 4.0 * t_fall + 1.0, y, lambda s: np.zeros(3), log)
+        why = f"guidance ended {height:.3g} m above the ground; the engine cut, it fell"
+        if end is None:  # not down within four vacuum fall times (a lifting disturbance)
+            why += f", and was still {y[IX3.r1] - self.problem.target[0]:.3g} m up"
+        return y, t_end, end, why
 
     def _integrate(self, plan, t_plan, t0, t1, y, log):
         """Integrate the plant on [t0, t1] with the plan's hold, piece by piece (the hold's
