@@ -42,6 +42,7 @@ import casadi as ca
 import numpy as np
 from scipy.stats import qmc
 
+from crosscheck.violations import check_sizes
 from indirect import evaluate_on_grid
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
@@ -205,12 +206,7 @@ def check_costate_trajectory(problem: OptimalControlProblem, traj: Trajectory) -
     """Raise `ProblemDefinitionError` unless ``traj`` has a costate and ``problem``'s sizes."""
     if traj.costate is None:
         raise ProblemDefinitionError("trajectory.costate", "a trajectory with a costate", None)
-    if traj.n_x != problem.n_x or traj.n_u != problem.n_u:
-        raise ProblemDefinitionError(
-            "trajectory",
-            f"{problem.n_x} states and {problem.n_u} controls",
-            (traj.n_x, traj.n_u),
-        )
+    check_sizes(problem, traj)
 
 
 def _validate(problem, traj, samples, max_times) -> None:

@@ -179,12 +179,7 @@ def feasibility(
     """
     if not isinstance(problem, OptimalControlProblem):
         raise ProblemDefinitionError("problem", "an OptimalControlProblem", problem)
-    if trajectory.n_x != problem.n_x or trajectory.n_u != problem.n_u:
-        raise ProblemDefinitionError(
-            "trajectory",
-            f"{problem.n_x} states and {problem.n_u} controls",
-            (trajectory.n_x, trajectory.n_u),
-        )
+    check_sizes(problem, trajectory)
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 0:
         raise ProblemDefinitionError("samples", "an integer >= 0", samples)
     t, x, u = trajectory.t, trajectory.x, trajectory.u
@@ -203,6 +198,17 @@ def feasibility(
 
 
 # -- sampling -------------------------------------------------------------------------------
+def check_sizes(problem: OptimalControlProblem, trajectory: Trajectory) -> None:
+    """Raise `ProblemDefinitionError` unless ``trajectory`` has ``problem``'s state and control
+    sizes."""
+    if trajectory.n_x != problem.n_x or trajectory.n_u != problem.n_u:
+        raise ProblemDefinitionError(
+            "trajectory",
+            f"{problem.n_x} states and {problem.n_u} controls",
+            (trajectory.n_x, trajectory.n_u),
+        )
+
+
 def _interior_times(t: np.ndarray, samples: int) -> np.ndarray:
     """``samples`` equally spaced interior points of every interval of positive length."""
     if samples == 0:

@@ -13,7 +13,7 @@ import os
 import socket
 import time
 import traceback
-from dataclasses import replace
+from dataclasses import fields, replace
 
 import numpy as np
 
@@ -38,16 +38,9 @@ def _landing(config: CampaignConfig) -> ClosedLoopLanding:
             raise TypeError(f"{config.problem} is not a landing problem (kind closed-loop)")
         g = config.guidance
         problem = replace(problem, intervals=g.intervals)
+        # every [guidance] key but `intervals` (the problem's) is a ClosedLoopOptions field
         opts = ClosedLoopOptions(
-            period=g.period,
-            min_horizon=g.min_horizon,
-            tf_policy=g.tf_policy,
-            hold=g.hold,
-            thrust_margin=g.thrust_margin,
-            propellant_reserve=g.propellant_reserve,
-            max_touchdown_speed=g.max_touchdown_speed,
-            terminal=g.terminal,
-            terminal_period=g.terminal_period,
+            **{f.name: getattr(g, f.name) for f in fields(g) if f.name != "intervals"}
         )
         _CACHE.clear()
         _CACHE[key] = ClosedLoopLanding(problem, opts)
