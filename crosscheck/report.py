@@ -172,6 +172,9 @@ _COMPARISONS = {
     "jump_multipliers": "a state constraint's costate jumps: the indirect multipliers "
     "against the direct solution's path impulses",
     "thrust_structure": "the thrust pattern (max-min-max) read off both costates must match",
+    "touch_times": "|t_touch - t_node| / tf: a state constraint's touch point against the "
+    "reference's active node",
+    "jump_sign": "max(0, -eta): a state constraint's jump multipliers must be >= 0",
 }
 _TOLERANCES = (
     "Every tolerance is measured on the solution itself, never modelled from an order and a "
