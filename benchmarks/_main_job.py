@@ -1,8 +1,8 @@
 """The README main job in this (fresh) process, with the solvers' own times written out.
 
 ``python benchmarks/_main_job.py OUT.json lander-arguments...`` runs
-``lander crosscheck ...`` through `crosscheck.cli.main` -- the very code path of the
-``lander`` console script -- and only *observes* it: `crosscheck.runner.crosscheck_problem` and
+``lander crosscheck ...`` through `lander.cli.main` -- the very code path of the
+``lander`` console script -- and only *observes* it: `lander.runner.crosscheck_problem` and
 `problem_figures` are wrapped to collect the reports and time the figures, and
 ``nlpsol`` is wrapped to count IPOPT solver creations. With ``--jobs N`` the problems are
 solved in forked workers, which inherit these wrappers and send their counts back on each
@@ -19,7 +19,7 @@ report. At exit it writes a JSON object:
 - ``solver_s_reported``: the same sum over the reported methods' results only (what this
   script counted before: it left out every solve made to certify or compare);
 - ``solver_s_by``: ``solver_s`` by solver (ipopt, clarabel, indirect);
-- ``figures_s``: time spent in `crosscheck.report.problem_figures`;
+- ``figures_s``: time spent in `lander.report.problem_figures`;
 - ``nlpsol_calls``: IPOPT solvers created, and ``nlpsol_s`` the time spent creating them;
 - ``imports_s``: time from interpreter start to the command's first line of work;
 - ``children_maxrss_mb``: the largest peak resident memory of a worker process;
@@ -188,10 +188,10 @@ def main() -> int:
     _observe_ipopt(ca, counters)
     _observe_clarabel(counters)
     _observe_indirect(counters)
-    from crosscheck import report as report_mod
-    from crosscheck import runner
-    from crosscheck.cli import crosscheck_command
-    from crosscheck.cli import main as lander_main
+    from lander import report as report_mod
+    from lander import runner
+    from lander.cli import crosscheck_command
+    from lander.cli import main as lander_main
 
     reports: list = []
     _observe_crosscheck(runner, report_mod, crosscheck_command, counters, reports)

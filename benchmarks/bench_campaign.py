@@ -5,7 +5,7 @@ Both use a cheap closed-loop campaign of ``mars-min-fuel`` (20 intervals, a re-p
 timings are not spread by fallbacks; with 0.3 kg of propellant margin even 5 m / 0.2 m/s
 dispersions send most flights to the costlier P3) so that 200 samples fit in minutes; the
 guidance of every worker is built and primed before the clock starts
-(`crosscheck.campaign.tasks.prime_worker`), and the Dask clusters are started before it too,
+(`lander.campaign.tasks.prime_worker`), and the Dask clusters are started before it too,
 so the ratios are those of the engine, not of start-up.
 
 ``campaign-scaling``: wall time of 200 samples on a LocalCluster of 1 process / the same on 2
@@ -25,8 +25,8 @@ import tomllib
 
 from _harness import Benchmark
 
-from crosscheck.campaign import dispersion, parse_config, run_campaign, sample_values
-from crosscheck.campaign.tasks import _landing, prime_worker
+from lander.campaign import dispersion, parse_config, run_campaign, sample_values
+from lander.campaign.tasks import _landing, prime_worker
 
 CONFIG = """
 [campaign]

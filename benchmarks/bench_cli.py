@@ -1,6 +1,6 @@
 """Start-up of the ``lander`` command.
 
-``cli-startup``: the wall time of ``lander --help`` (``python -m crosscheck.cli --help``, what
+``cli-startup``: the wall time of ``lander --help`` (``python -m lander.cli --help``, what
 the console script runs) in a fresh process, divided by that of
 ``python -c "import numpy, casadi"`` (the two libraries every command needs), both fresh
 processes, alternating. Target: at most 1.5. Before the lazy imports ``--help`` loaded SciPy's
@@ -25,7 +25,7 @@ def _run(*args: str) -> None:
 def _setup() -> Benchmark:
     return Benchmark(
         target="<= 1.5",
-        subject=lambda: _run("-m", "crosscheck.cli", "--help"),
+        subject=lambda: _run("-m", "lander.cli", "--help"),
         baseline=lambda: _run("-c", "import numpy, casadi"),
         repeats=7,
     )

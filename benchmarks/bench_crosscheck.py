@@ -16,10 +16,10 @@ import time
 
 from _harness import Benchmark
 
-from crosscheck import catalogue
-from crosscheck.cli.crosscheck_command import _problems
-from crosscheck.runner import crosscheck_problem
 from guidance.direct import clear_cache
+from lander import catalogue
+from lander.cli.crosscheck_command import _problems
+from lander.runner import crosscheck_problem
 
 
 def _default_problems() -> list[str]:

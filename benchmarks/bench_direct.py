@@ -14,8 +14,8 @@ import time
 
 from _harness import Benchmark
 
-from crosscheck import catalogue
 from guidance.direct import DirectTranscription, HermiteSimpson, clear_cache
+from lander import catalogue
 
 
 def _resolve_overhead() -> Benchmark:

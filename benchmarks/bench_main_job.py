@@ -5,7 +5,7 @@ build, solve, certificate and comparison, the report's figures and page) divided
 of the solvers' own reported solve times in that same run, over every solver call the run
 makes (IPOPT ``t_wall_total`` of every ``nlpsol`` call -- the N/2 re-solves of the measured
 errors and the minimality NLPs included --, Clarabel's ``solve_time`` of every SOCP, the
-indirect solves' own times; see ``_main_job.py``, which runs `crosscheck.cli.main` and only
+indirect solves' own times; see ``_main_job.py``, which runs `lander.cli.main` and only
 observes it). ``ratio_reported_only`` divides by the reported methods' solves alone, the
 count this benchmark used before it counted the certification's solves.
 Target: at most 1.8.

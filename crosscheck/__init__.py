@@ -3,9 +3,13 @@
 Costates recovered from NLP, SOCP and SCP multipliers (`recover_costate`, `socp_costate`,
 `scp_costate`), the PMP certificate (`certify`), comparisons (`compare_trajectories`,
 `switching_times`), feasibility (`feasibility`) and an independent minimum-of-H check
-(`minimality`), the problem catalogue, and the crosscheck of a catalogue problem
-(`crosscheck_problem`, the engine of ``lander crosscheck``). Costate convention:
+(`minimality`), and the whole crosscheck of a problem: solved directly and indirectly, every
+solution certified and the two compared (`crosscheck_ocp` for any optimal control problem,
+`crosscheck_landing` for a convex powered descent, LCVX against the NLP). Costate convention:
 minimisation, ``H = L + p^T f``, ``p = dV/dx``.
+
+The application (the ``lander`` command, the catalogue, the seed studies, the HTML report,
+campaigns) is the `lander` package above this one; nothing here imports it.
 """
 
 from __future__ import annotations
@@ -27,9 +31,10 @@ _EXPORTS = {
     "glide_slope_multiarc": "crosscheck.convex",
     "RecoveredCostate": "crosscheck.costate",
     "recover_costate": "crosscheck.costate",
-    "MethodRun": "crosscheck.runner",
-    "ProblemReport": "crosscheck.runner",
-    "crosscheck_problem": "crosscheck.runner",
+    "MethodRun": "crosscheck.pipeline",
+    "ProblemReport": "crosscheck.pipeline",
+    "crosscheck_ocp": "crosscheck.pipeline",
+    "crosscheck_landing": "crosscheck.landing",
     "CEILING": "crosscheck.verdict",
     "Verdict": "crosscheck.verdict",
     "compare": "crosscheck.comparison",

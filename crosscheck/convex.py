@@ -281,7 +281,7 @@ def multiarc_run(problem, ocp, direct, lcvx, lcvx_errors, pmp, progress):
     its checks. ``progress`` gets one line."""
     import time
 
-    from crosscheck.runner import MethodRun, _fmt
+    from crosscheck.pipeline import MethodRun, _fmt
 
     seeds = [(r.name, r.result, r.recovered) for r in direct.values()
              if r.success and r.recovered is not None]  # fmt: skip

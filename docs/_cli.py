@@ -2,7 +2,7 @@
 
 sphinx-argparse parses every subcommand's epilog as reST; the epilogs are aligned plain-text
 tables (``--help`` prints them verbatim), so the reference page shows them verbatim in their
-own section (``conf._epilogs``) and this parser, otherwise `crosscheck.cli.build_parser`'s own,
+own section (``conf._epilogs``) and this parser, otherwise `lander.cli.build_parser`'s own,
 carries none.
 """
 
@@ -12,8 +12,8 @@ import argparse
 
 
 def parser() -> argparse.ArgumentParser:
-    """`crosscheck.cli.build_parser` with the subcommands' epilogs removed."""
-    from crosscheck.cli import build_parser
+    """`lander.cli.build_parser` with the subcommands' epilogs removed."""
+    from lander.cli import build_parser
 
     top = build_parser()
     for action in top._actions:

@@ -1,6 +1,6 @@
 """The seed report's reproduction page, generated at build time by running the studies.
 
-Each study of `crosscheck.studies` (the code behind ``lander reproduce``) runs once per docs
+Each study of `lander.studies` (the code behind ``lander reproduce``) runs once per docs
 build; its tables (the report's value beside ours) become list-tables, their footnotes (the
 errata) a list under each table, and its figures images. Nothing on the page is typed in by
 hand, so the page cannot drift from what the code computes.
@@ -36,8 +36,8 @@ def write_seed_page(srcdir: str | Path, run: bool = True) -> Path:
 
     ``run=False`` (a quick local preview) writes a note in place of the studies.
     """
-    from crosscheck.output import OutputDir
-    from crosscheck.studies import discover
+    from lander.output import OutputDir
+    from lander.studies import discover
 
     generated = Path(srcdir) / "_generated"
     generated.mkdir(exist_ok=True)

@@ -3,7 +3,7 @@
 Built in CI with warnings as errors (``sphinx-build -W -b html docs docs/_build/html``). Two
 pages are generated at build time from the code, so they cannot drift from it: the table of
 the certificate's checks (`crosscheck.residuals.DESCRIPTIONS` and the tolerance constants) and
-the command-line reference (sphinx-argparse on `crosscheck.cli.build_parser`). The examples
+the command-line reference (sphinx-argparse on `lander.cli.build_parser`). The examples
 gallery runs every script of ``examples/`` (sphinx-gallery) and shows the figures each writes.
 """
 
@@ -103,7 +103,7 @@ def _write_if_changed(path: Path, text: str) -> None:
 def _epilogs(app) -> None:
     """``_generated/epilogs.inc``: each subcommand's epilog, verbatim as ``--help`` prints it
     (sphinx-argparse would parse it as reST, and the epilogs are aligned plain-text tables)."""
-    from crosscheck.cli import _commands
+    from lander.cli import _commands
 
     lines = []
     for mod in _commands():

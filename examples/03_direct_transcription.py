@@ -25,7 +25,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from crosscheck import catalogue  # noqa: E402
 from guidance.direct import (  # noqa: E402
     DirectTranscription,
     HermiteSimpson,
@@ -34,6 +33,7 @@ from guidance.direct import (  # noqa: E402
     Trapezoidal,
     solve_direct,
 )
+from lander import catalogue  # noqa: E402
 
 
 def main(out: Path) -> None:

@@ -30,8 +30,8 @@ from crosscheck import (  # noqa: E402
     solve_direct_on_arcs,
     solve_indirect_from_direct,
 )
-from crosscheck.plots import arcs_figure  # noqa: E402
 from guidance.direct import HermiteSimpson, solve_direct  # noqa: E402
+from lander.plots import arcs_figure  # noqa: E402
 from ocp import bryson_denham_problem, goddard_problem  # noqa: E402
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else tempfile.mkdtemp(prefix="lander-ex08-"))

@@ -1,6 +1,7 @@
 """The layering of design.md section 1, kept true by walking every import with ast.
 
-crosscheck -> guidance, indirect, ocp;   guidance -> ocp;   indirect -> ocp;   ocp -> (none)
+lander (the application) -> all;   crosscheck -> guidance, indirect, ocp;
+guidance -> ocp;   indirect -> ocp;   ocp -> (none)
 guidance and indirect never import each other; cvxpy/clarabel only in guidance.convex;
 examples use public names only (no ``_private`` modules or names).
 """
@@ -13,12 +14,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-OURS = {"ocp", "guidance", "indirect", "crosscheck"}
+OURS = {"ocp", "guidance", "indirect", "crosscheck", "lander"}
 ALLOWED = {
     "ocp": {"ocp"},
     "guidance": {"guidance", "ocp"},
     "indirect": {"indirect", "ocp"},
-    "crosscheck": OURS,
+    "crosscheck": {"crosscheck", "guidance", "indirect", "ocp"},
+    "lander": OURS,
 }
 
 
@@ -38,17 +40,47 @@ def _files(package: str):
     return sorted((ROOT / package).rglob("*.py"))
 
 
+def _violations(package: str, path: Path, where: str) -> list[str]:
+    """The imports of module ``path`` (in ``package``, inside ``where``) the layering forbids."""
+    bad = []
+    for name, line in _imports(path):
+        top = name.split(".")[0]
+        if top in OURS and top not in ALLOWED[package]:
+            bad.append(f"{where}:{line} imports {name}")
+        if top in {"cvxpy", "clarabel"} and not where.startswith("guidance/convex/"):
+            bad.append(f"{where}:{line} imports {name}")
+    return bad
+
+
 @pytest.mark.parametrize("package", sorted(ALLOWED))
 def test_layering(package):
     bad = []
     for path in _files(package):
-        for name, line in _imports(path):
-            top = name.split(".")[0]
-            if top in OURS and top not in ALLOWED[package]:
-                bad.append(f"{path.relative_to(ROOT)}:{line} imports {name}")
-            if top in {"cvxpy", "clarabel"} and not path.is_relative_to(ROOT / "guidance/convex"):
-                bad.append(f"{path.relative_to(ROOT)}:{line} imports {name}")
+        bad += _violations(package, path, str(path.relative_to(ROOT)))
     assert not bad, "layering violated:\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize("package", ["ocp", "guidance", "indirect", "crosscheck"])
+def test_the_application_is_imported_by_no_library_package(package, tmp_path):
+    """The checker itself: a library module importing `lander`, in any of the three import
+    forms, is reported (so `test_layering` passing means no such import exists)."""
+    module = tmp_path / "bad.py"
+    module.write_text(
+        "import lander\n"
+        "from lander.runner import crosscheck_problem\n"
+        "def f():\n"
+        "    from lander import catalogue\n"
+    )
+    found = _violations(package, module, f"{package}/bad.py")
+    assert found == [
+        f"{package}/bad.py:1 imports lander",
+        f"{package}/bad.py:2 imports lander.runner",
+        f"{package}/bad.py:2 imports lander.runner.crosscheck_problem",
+        f"{package}/bad.py:4 imports lander",
+        f"{package}/bad.py:4 imports lander.catalogue",
+    ]
+    # and the application may import it all
+    assert _violations("lander", module, "lander/bad.py") == []
 
 
 def test_ocp_depends_on_numpy_and_casadi_only():
@@ -88,18 +120,18 @@ def test_every_source_folder_is_a_package():
 
 
 def test_campaigns_are_the_top_layer():
-    """crosscheck.campaign may import every package; only its CLI command imports it, and the
+    """lander.campaign may import every package; only its CLI command imports it, and the
     execution/table stack (dask, distributed, pandas, pyarrow, tqdm) stays inside it."""
     stack = {"dask", "distributed", "pandas", "pyarrow", "tqdm"}
-    campaign = ROOT / "crosscheck/campaign"
-    cli = ROOT / "crosscheck/cli/campaign.py"
+    campaign = ROOT / "lander/campaign"
+    cli = ROOT / "lander/cli/campaign.py"
     bad = []
     for package in sorted(ALLOWED):
         for path in _files(package):
             if path.is_relative_to(campaign):
                 continue
             for name, line in _imports(path):
-                if name.startswith("crosscheck.campaign") and path != cli:
+                if name.startswith("lander.campaign") and path != cli:
                     bad.append(f"{path.relative_to(ROOT)}:{line} imports {name}")
                 if name.split(".")[0] in stack:
                     bad.append(f"{path.relative_to(ROOT)}:{line} imports {name}")

@@ -17,7 +17,7 @@ import pytest
 
 numpydoc_validate = pytest.importorskip("numpydoc.validate")
 
-PACKAGES = ("ocp", "indirect", "guidance.direct", "guidance.convex", "crosscheck")
+PACKAGES = ("ocp", "indirect", "guidance.direct", "guidance.convex", "crosscheck", "lander")
 CHECKED = {
     "GL02", "GL03", "GL05", "GL06", "GL07", "GL08", "GL09", "GL10",  # layout and sections
     "SS03", "SS04", "SS05", "SS06",  # the summary line

@@ -141,7 +141,7 @@ def test_runner_routes_multiarc_problems_and_certifies_them():
     """The runner's multi-arc path (kind "multi-arc") on Goddard: the indirect run is the
     multi-arc solver, its certificate passes, and its cost is the direct ones' to their
     accuracy (the direct thrust chatters on the singular arc: 3e-6 measured at N = 100)."""
-    from crosscheck.runner import _solve_single
+    from crosscheck.pipeline import _solve_single
 
     runs, checks, _, _ = _solve_single(goddard_problem(), "multi-arc",
                                        ("hermite-simpson",), N, lambda s: None)  # fmt: skip
@@ -153,7 +153,7 @@ def test_runner_routes_multiarc_problems_and_certifies_them():
 def test_runner_compares_jumps_on_a_state_constrained_problem():
     """Bryson-Denham through the runner: the jump multipliers are compared with the direct
     impulses (a check that passes: 6e-5 measured) and the multi-arc certificate passes."""
-    from crosscheck.runner import _solve_single
+    from crosscheck.pipeline import _solve_single
 
     runs, checks, _, _ = _solve_single(bryson_denham_problem(1 / 9), "multi-arc",
                                        ("hermite-simpson",), N, lambda s: None)  # fmt: skip
@@ -163,7 +163,7 @@ def test_runner_compares_jumps_on_a_state_constrained_problem():
 
 
 def test_arcs_figure_draws_one_bar_per_arc_and_channel():
-    from crosscheck.plots import arcs_figure
+    from lander.plots import arcs_figure
 
     s = ArcStructure(arcs=(Arc(0.0, 0.4, ("upper",)), Arc(0.4, 1.0, ("singular",))))
     t = ArcStructure(arcs=(Arc(0.0, 1.0, ("interior",)),), touch_points=(TouchPoint(0.5, 0),))
@@ -180,8 +180,8 @@ def test_ascent_multiarc_agrees_with_adaptive_shooting():
     """The seed report's minimum-time ascent: thrust bang-bang, torque singular with S = 0
     identically (PMP leaves it free: held at the direct solution's median). The multi-arc
     solution (RK4, no events) and event-located adaptive shooting agree to rounding."""
-    from crosscheck import catalogue
-    from crosscheck.runner import direct_run, indirect_from_direct
+    from crosscheck.pipeline import direct_run, indirect_from_direct
+    from lander import catalogue
 
     prob = catalogue.entry("ascent").build()
     direct = solve_direct(prob, METHODS["hs"])

@@ -14,8 +14,8 @@ from crosscheck import (
     solve_direct_on_arcs,
     solve_indirect_from_direct,
 )
-from crosscheck.catalogue import entry
 from guidance.direct import HermiteSimpson, IpoptOptions, Radau, solve_direct
+from lander.catalogue import entry
 from ocp import bryson_denham_problem, goddard_problem
 from ocp.trajectory import Trajectory
 
@@ -66,7 +66,7 @@ def test_runner_hermite_simpson_passes_every_check_on_both_classics():
     """Through the runner (`lander crosscheck goddard bryson-denham --method hermite-simpson`):
     the direct solve re-solved on its junctions, the multi-arc solution from it, and every
     check of both (certificates, costs, costates by arcs, jump multipliers) passes."""
-    from crosscheck.runner import crosscheck_problem
+    from lander.runner import crosscheck_problem
 
     for name in ("goddard", "bryson-denham"):
         rep = crosscheck_problem(name, methods=("hermite-simpson",))
@@ -77,7 +77,7 @@ def test_runner_hermite_simpson_passes_every_check_on_both_classics():
 
 
 def test_classics_are_registered_opt_in():
-    from crosscheck.cli import crosscheck_command
+    from lander.cli import crosscheck_command
 
     for name, builder in (("goddard", goddard_problem), ("bryson-denham", bryson_denham_problem)):
         e = entry(name)

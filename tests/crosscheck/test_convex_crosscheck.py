@@ -7,13 +7,13 @@ import functools
 import numpy as np
 import pytest
 
-from crosscheck import catalogue
 from crosscheck.certificate import Verdict
 from crosscheck.convex import socp_costate, thrust_switches
 from crosscheck.costate import recover_costate
-from crosscheck.runner import crosscheck_problem
 from guidance.convex import solve_lcvx
 from guidance.direct import HermiteSimpson, IpoptOptions, solve_direct
+from lander import catalogue
+from lander.runner import crosscheck_problem
 from ocp.models.point_mass import IX3
 
 

@@ -22,11 +22,14 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from crosscheck import runner
+from crosscheck import pipeline
 from crosscheck.certificate import Verdict, certify, verdict_of
 from crosscheck.costate import recover_costate
+from crosscheck.landing import convex_direct_checks
 from crosscheck.violations import feasibility
 from guidance.direct import HermiteSimpson, IpoptOptions, solve_direct
+from lander import catalogue
+from lander.runner import crosscheck_problem
 from ocp import Accuracy, FixedTime, OptimalControlProblem, Trajectory
 from tests.problems import BrysonDenham
 
@@ -91,19 +94,19 @@ def _checks(case, how):
 
 
 def _catalogue_case(name):
-    rep = runner.crosscheck_problem(name, methods=(METHOD, "radau"))
+    rep = crosscheck_problem(name, methods=(METHOD, "radau"))
     if rep.kind != "convex":  # the convex landing is still inconclusive (test_convex_crosscheck)
         assert rep.verdict is Verdict.PASS, [c.as_dict() for c in rep.checks if not c.passed]
     phase, problem, runs = rep.phases[-1]
     if rep.kind == "convex":
         lcvx, errors = rep.references[name]
-        landing = runner.catalogue.get(name)
-        judge = lambda r: runner.convex_direct_checks(  # noqa: E731
+        landing = catalogue.get(name)
+        judge = lambda r: convex_direct_checks(  # noqa: E731
             landing, problem, r, lcvx, errors, rep.pmp_systems[name]
         )
     else:
         indirect = next(r for r in runs.values() if r.recovered is None)
-        judge = lambda r: runner.direct_checks(  # noqa: E731
+        judge = lambda r: pipeline.direct_checks(  # noqa: E731
             problem, r, indirect, rep.pmp_systems[phase]
         )
     return {"problem": problem, "run": runs[METHOD], "judge": judge}
@@ -114,9 +117,9 @@ def _bryson_denham_case():
     entry: shooting does not model state constraints)."""
     bd = BrysonDenham(l=0.2)
     problem = bd.problem()
-    runs = runner._direct_runs(problem, (METHOD,), runner.INTERVALS, lambda s: None)
+    runs = pipeline._direct_runs(problem, (METHOD,), pipeline.INTERVALS, lambda s: None)
     run = runs[METHOD]
-    runner._recover(problem, run)
+    pipeline._recover(problem, run)
     t = np.concatenate([np.linspace(0, 0.5, 201), np.linspace(0.5, 1, 201)])
     after = np.arange(t.size) > 200
     u = bd.control(t)
@@ -128,12 +131,12 @@ def _bryson_denham_case():
     acc = Accuracy(method="closed form", state_order=np.inf, costate_order=np.inf,
                    control_order=np.inf, step=0.0, solver_tolerance=1e-12)  # fmt: skip
     ref = SimpleNamespace(trajectory=exact, cost=bd.cost, final_time=1.0, accuracy=acc)
-    indirect = runner.MethodRun("closed form", "SOLVED", True, bd.cost, 1.0, 0.0, exact,
+    indirect = pipeline.MethodRun("closed form", "SOLVED", True, bd.cost, 1.0, 0.0, exact,
                                 result=ref)  # fmt: skip
-    checks = runner.direct_checks(problem, run, indirect)
+    checks = pipeline.direct_checks(problem, run, indirect)
     assert verdict_of(checks) is Verdict.PASS, [c.as_dict() for c in checks if not c.passed]
     return {"problem": problem, "run": run,
-            "judge": lambda r: runner.direct_checks(problem, r, indirect)}  # fmt: skip
+            "judge": lambda r: pipeline.direct_checks(problem, r, indirect)}  # fmt: skip
 
 
 KINDS = {

@@ -6,10 +6,10 @@ from dataclasses import replace
 
 import pytest
 
-from crosscheck import catalogue
 from crosscheck.certificate import Verdict, certify
 from crosscheck.costate import recover_costate
 from guidance.direct import HermiteSimpson, Radau, solve_direct
+from lander import catalogue
 
 METHODS = [HermiteSimpson(100), Radau(100)]
 

@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from crosscheck import catalogue
 from guidance.direct import HermiteSimpson, Radau, solve_direct
 from indirect import solve_collocation, solve_mission, solve_shooting
+from lander import catalogue
 from ocp.models.planar import IU
 
 # Issue 4, "Must show": 1e-6 on smooth problems, 1e-4 on the bang-bang ascent.

@@ -97,7 +97,7 @@ def _json(capsys):
 
 
 def test_lander_solve_method_scvx(capsys):
-    from crosscheck.cli import main
+    from lander.cli import main
 
     rc = main(["solve", "nonlinear-hover", "--method", "scvx", "--intervals", "20", "--json"])
     info = _json(capsys)
@@ -110,7 +110,7 @@ def test_lander_solve_method_scvx(capsys):
 
 
 def test_lander_solve_scvx_refuses_a_mission_before_solving(capsys):
-    from crosscheck.cli import main
+    from lander.cli import main
 
     assert main(["solve", "mission-flat", "--method", "scvx"]) == 2
     assert "single-phase" in capsys.readouterr().err
@@ -120,7 +120,7 @@ def test_crosscheck_method_scvx_certifies_and_reports_convergence(tmp_path, caps
     """``lander crosscheck nonlinear-hover --method scvx``: collocation started from the
     SCvx duals, SCvx certified and compared with it (PASS), the report has its convergence
     figure; the JSON keeps the method's name."""
-    from crosscheck.cli import main
+    from lander.cli import main
 
     rc = main(["crosscheck", "nonlinear-hover", "--method", "scvx", "--intervals", "30",
                "--json", "--report", str(tmp_path)])  # fmt: skip
@@ -137,7 +137,7 @@ def test_crosscheck_method_scvx_certifies_and_reports_convergence(tmp_path, caps
 
 
 def test_convergence_figure_marks_every_iteration(hover):
-    from crosscheck.scp_plots import scp_convergence_figure
+    from lander.scp_plots import scp_convergence_figure
 
     _, res = hover
     fig = scp_convergence_figure({"scvx": res}, "hover")
@@ -150,7 +150,7 @@ def test_convergence_figure_marks_every_iteration(hover):
 def test_lander_solve_ascent_method_scvx_by_time_dilation(capsys):
     """The minimum-time ascent through the CLI: the tf scan and search cannot end converged
     (fixed-tf problems infeasible below the optimum), so tf is released (time dilation)."""
-    from crosscheck.cli import main
+    from lander.cli import main
     from tests.ascent_reference import ascent_reference
 
     rc = main(["solve", "ascent", "--method", "scvx", "--intervals", "50", "--json"])

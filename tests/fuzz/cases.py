@@ -505,7 +505,7 @@ def _toml_bad(draw, kind):
 @st.composite
 def toml_cases(draw):
     """A TOML file for `lander land --config`, malformed in one place."""
-    from crosscheck.cli import land
+    from lander.cli import land
 
     kind = draw(st.sampled_from(["top", "vehicle", "unknown", "empty", "syntax", "binary",
                                  "vehicle-type", "consistency"]))  # fmt: skip

@@ -15,7 +15,7 @@ from tests.ascent_reference import ascent_reference, landing_fuel_reference
 # Source: seed-notes.md, Part III Phase B: Phase A's end state x_sky (v_z,sky = 0) with the
 # +0.037 kg mass deviation of the omitted hover burn.
 HANDOFF = np.array([0.0, 8.0, 0.0, 0.0, 0.0, 0.0, 0.037])
-# The crosscheck's SCP settings (`crosscheck.runner`): the tf scan, then the search, then
+# The crosscheck's SCP settings (`crosscheck.pipeline`): the tf scan, then the search, then
 # dilation where the search cannot end converged ("auto").
 RUNNER = {"tf_scan": 6, "max_iterations": 200}
 

@@ -7,7 +7,6 @@ import functools
 import numpy as np
 import pytest
 
-from crosscheck import catalogue
 from guidance.direct import (
     HermiteSimpson,
     MultiPhaseResult,
@@ -16,6 +15,7 @@ from guidance.direct import (
     Trapezoidal,
     solve_direct,
 )
+from lander import catalogue
 from ocp import ProblemDefinitionError
 from ocp.models.planar import IX
 from tests.ascent_reference import ascent_reference

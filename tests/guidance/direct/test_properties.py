@@ -7,8 +7,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from crosscheck import catalogue
 from guidance.direct import HermiteSimpson, IpoptOptions, Radau, solve_direct
+from lander import catalogue
 from ocp.models.planar import IX
 from tests.problems import ScalarLQ
 

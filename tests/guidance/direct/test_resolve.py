@@ -6,7 +6,6 @@ import casadi as ca
 import numpy as np
 
 import guidance.direct.transcription as transcription_module
-from crosscheck import catalogue
 from guidance.direct import (
     DirectTranscription,
     HermiteSimpson,
@@ -15,6 +14,7 @@ from guidance.direct import (
     clear_cache,
     solve_direct,
 )
+from lander import catalogue
 from ocp import FixedTime, OptimalControlProblem
 from tests.problems import ScalarLQ
 

@@ -18,7 +18,6 @@ import functools
 import numpy as np
 import pytest
 
-from crosscheck import catalogue
 from guidance.direct import (
     HermiteSimpson,
     MultipleShooting,
@@ -27,6 +26,7 @@ from guidance.direct import (
     solve_direct,
 )
 from indirect import solve_collocation, solve_riccati
+from lander import catalogue
 from ocp import seed
 from tests.ascent_reference import ascent_reference
 from tests.lq_reference import riccati_reference

@@ -1,0 +1,40 @@
+"""Two published problems with singular and state-constrained arcs (`ocp.classics`).
+
+Stated as a user would (public vocabulary only) and crosschecked by the multi-arc indirect
+solver on the arc structure read off the direct solution (`crosscheck.arcs`), the direct
+solutions re-solved on a mesh with a node at each junction they show
+(`crosscheck.arcs.solve_direct_on_arcs`).
+
+Both are opt-in (``lander crosscheck goddard bryson-denham``): not every one of their checks
+passes yet (the direct thrust chatters on Goddard's singular arc; see the issue-10 notes), and
+the default job must stay all PASS.
+"""
+
+from __future__ import annotations
+
+from lander.catalogue import register
+from ocp.classics import bryson_denham_problem, goddard_problem
+
+__all__: list[str] = []
+
+
+@register(
+    "goddard",
+    summary="COPS Goddard rocket: maximise h(tf) with drag, free tf (bang-singular-bang)",
+    kind="multi-arc",
+    source="Dolan, More & Munson, COPS 3.0, ANL/MCS-TM-273 (2004)",
+    default=False,
+)
+def _goddard():
+    return goddard_problem()
+
+
+@register(
+    "bryson-denham",
+    summary="Bryson-Denham double integrator with x <= 1/9 (boundary arc on [1/3, 2/3])",
+    kind="multi-arc",
+    source="Bryson & Ho, Applied Optimal Control (1975), Sec. 3.11",
+    default=False,
+)
+def _bryson_denham():
+    return bryson_denham_problem(1.0 / 9.0)

@@ -1,0 +1,5 @@
+import sys
+
+from lander.cli import main
+
+sys.exit(main())

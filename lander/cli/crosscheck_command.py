@@ -1,0 +1,232 @@
+"""``lander crosscheck [PROBLEM ...] [--method NAME ...] [--json] [--report DIR]``: the main job.
+
+Every catalogue problem (or the ones named) is solved indirectly and with each direct method,
+each solution is certified by the PMP conditions, and the direct solutions are compared with
+the indirect one. Every check has a verdict: pass, fail, or inconclusive (its measured tolerance
+exceeds `crosscheck.CEILING`). Exit code 0 when every check passes, 1 when any fails, 3 when
+some are inconclusive and none fails, 2 on bad arguments.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+
+from crosscheck.verdict import CEILING, Verdict
+from lander import catalogue
+from lander.cli._guard import check_catalogue_memory, int_at_least, worker_count
+from lander.output import OutputDir, print_table
+
+# the crosscheck pipeline (SciPy, every solver) is imported where it is used, not for
+# `lander --help`
+
+COMMAND = "crosscheck"
+ORDER = 5
+HELP = (
+    "Solve each problem indirectly and directly, certify every answer by the PMP conditions "
+    "and compare them (the main job)."
+)
+COLUMNS = ["problem", "methods", "costs", "max cost gap", "max costate err", "H residual",
+           "transversality", "checks", "verdict"]  # fmt: skip
+
+
+def _problems() -> list[str]:
+    return [e.name for e in catalogue.entries() if e.kind in SUPPORTED_KINDS]
+
+
+SUPPORTED_KINDS = {"lq", "nonlinear", "bang-bang", "mission", "convex", "multi-arc"}
+
+
+def add_arguments(parser) -> None:
+    from crosscheck.pipeline import DEFAULT_DIRECT, DIRECT_METHODS, INTERVALS, SCP_METHODS
+
+    parser.add_argument(
+        "problems",
+        nargs="*",
+        metavar="PROBLEM",
+        help="catalogue problems (default: every supported one not marked opt-in; see lander list)",
+    )
+    parser.add_argument(
+        "--method",
+        nargs="+",
+        dest="methods",
+        metavar="NAME",
+        default=list(DEFAULT_DIRECT),
+        help=f"direct methods, any of: {', '.join(DIRECT_METHODS)}, or successive "
+        f"convexification: {', '.join(SCP_METHODS)} (default: {' '.join(DEFAULT_DIRECT)})",
+    )
+    parser.add_argument(
+        "--intervals",
+        type=int_at_least(4),
+        default=None,
+        help=f"intervals of each transcription (default {INTERVALS}, or the problem's own "
+        "mesh where its catalogue entry sets one: the convex landings use 200)",
+    )
+    parser.add_argument(
+        "--jobs",
+        type=int_at_least(1),
+        default=1,
+        metavar="N",
+        help="problems solved at once, each in its own worker process, at most one per core, "
+        "per problem and as many as memory holds (default 1: one after another in this "
+        "process; on a shared machine with no idle core, workers are slower than that)",
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print a JSON list, one record per problem"
+    )
+    parser.add_argument(
+        "--report", metavar="DIR", help="write report.html (figures embedded) into DIR"
+    )
+
+
+EXIT = {Verdict.PASS: 0, Verdict.FAIL: 1, Verdict.INCONCLUSIVE: 3}
+LABEL = {Verdict.PASS: "pass", Verdict.FAIL: "FAIL", Verdict.INCONCLUSIVE: "INCONCLUSIVE"}
+
+
+def _worst(checks, key):
+    vals = [(c.value, c.tolerance) for c in checks if c.name.split(".")[-1] in key]
+    if not vals:
+        return "-"
+    v, t = max(vals, key=lambda p: p[0] / max(p[1], 1e-300))
+    return f"{v:.1e} (tol {t:.0e})"
+
+
+def exit_code(reports) -> int:
+    """0 if every problem passes, 1 if any fails, 3 if some are inconclusive and none fails."""
+    verdicts = {r.verdict for r in reports}
+    if Verdict.FAIL in verdicts or not reports:
+        return 1
+    return 3 if Verdict.INCONCLUSIVE in verdicts else 0
+
+
+def _row(rep) -> list:
+    methods = list(rep.methods)
+    costs = " / ".join(f"{m.cost:.8g}" if m.cost is not None else "-" for m in rep.methods.values())
+    counts = {v: sum(c.verdict is v for c in rep.checks) for v in Verdict}
+    tally = f"{counts[Verdict.PASS]}/{len(rep.checks)}"
+    if counts[Verdict.INCONCLUSIVE]:
+        tally += f" ({counts[Verdict.INCONCLUSIVE]} inconcl.)"
+    return [
+        rep.problem, " / ".join(methods), costs,
+        _worst(rep.checks, {"cost_gap"}), _worst(rep.checks, {"costate_error"}),
+        _worst(rep.checks, {"hamiltonian_constant", "free_time_hamiltonian"}),
+        _worst(rep.checks, {"transversality"}), tally, LABEL[rep.verdict],
+    ]  # fmt: skip
+
+
+def _cores() -> int:
+    """Cores this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # macOS, Windows
+        return os.cpu_count() or 1
+
+
+def _progress(k: int, n: int, rep) -> None:
+    print(f"[{k}/{n}] {rep.problem}: {LABEL[rep.verdict]} "
+          f"(solve {rep.solve_time:.2f} s, checks {rep.check_time:.2f} s)",
+          file=sys.stderr, flush=True)  # fmt: skip
+
+
+def solve_one(name: str, methods: tuple[str, ...], intervals, figures: bool):
+    """One problem in a worker process: its report, detached, with its figures drawn here.
+
+    Module level, so that a worker finds it by name (also under the spawn start method).
+    """
+    from lander.runner import crosscheck_problem
+
+    rep = crosscheck_problem(name, methods=methods, intervals=intervals)
+    if not figures:
+        return rep.detached()
+    from lander.report import problem_figures
+
+    return rep.detached(problem_figures(rep))
+
+
+def _solve_in_workers(names, methods, intervals, jobs: int, figures: bool) -> list:
+    """Each problem in a pool of ``jobs`` processes; the reports in the order of ``names``.
+
+    The problems are independent (each builds its own NLPs and PMP systems), so the result
+    of every check is the one a serial run gets. Workers are forked where the OS can (they
+    inherit the imports: no second start-up of SciPy, CasADi and CVXPY per worker).
+    """
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    if figures:
+        import lander.report  # noqa: F401  (imported once, before the fork)
+    method = "fork" if "fork" in mp.get_all_start_methods() else None
+    print(f"solving {len(names)} problems in {jobs} worker processes ...", file=sys.stderr,
+          flush=True)  # fmt: skip
+    with ProcessPoolExecutor(jobs, mp_context=mp.get_context(method)) as pool:
+        futures = {pool.submit(solve_one, n, methods, intervals, figures): n for n in names}
+        done = {}
+        try:
+            for future in as_completed(futures):  # numbered by position, printed as they finish
+                done[futures[future]] = rep = future.result()
+                _progress(names.index(rep.problem) + 1, len(names), rep)
+        except BaseException:  # a problem raised (or ^C): report it without solving the rest
+            for future in futures:
+                future.cancel()
+            raise
+    return [done[n] for n in names]
+
+
+def run(args) -> int:
+    from crosscheck.pipeline import DIRECT_METHODS, SCP_METHODS
+    from lander.runner import crosscheck_problem
+
+    available = _problems()
+    names = args.problems or [n for n in available if catalogue.entry(n).default]
+    unknown = [n for n in names if n not in catalogue.names()]
+    unsupported = [n for n in names if n in catalogue.names() and n not in available]
+    bad_methods = [m for m in args.methods if m not in DIRECT_METHODS and m not in SCP_METHODS]
+    for label, bad in (("unknown problem(s)", unknown), ("no crosscheck yet for", unsupported),
+                       ("unknown method(s)", bad_methods)):  # fmt: skip
+        if bad:
+            print(f"lander crosscheck: error: {label} {', '.join(bad)}", file=sys.stderr)
+            return 2
+    need = check_catalogue_memory("--intervals", names, args.methods, args.intervals)
+    jobs = worker_count("--jobs", args.jobs, len(names), need, _cores())
+    out = OutputDir(args.report) if args.report else None  # checked writable before solving
+    start = time.perf_counter()
+    if jobs > 1:
+        reports = _solve_in_workers(names, tuple(args.methods), args.intervals, jobs,
+                                    bool(args.report))  # fmt: skip
+    else:
+        reports = []
+        for k, name in enumerate(names, 1):
+            print(f"[{k}/{len(names)}] {name} ...", file=sys.stderr, flush=True)
+            rep = crosscheck_problem(name, methods=tuple(args.methods), intervals=args.intervals)
+            reports.append(rep)
+            _progress(k, len(names), rep)
+    total = time.perf_counter() - start
+    rows = [_row(r) for r in reports]
+    if args.json:
+        print(json.dumps([r.as_dict() for r in reports], indent=1, default=float))
+    else:
+        solve = sum(r.solve_time for r in reports)
+        check = sum(r.check_time for r in reports)
+        print_table("lander crosscheck: indirect vs direct, each certified by PMP", COLUMNS, rows,
+                    [f"total {total:.1f} s: solving {solve:.1f} s, certifying and comparing "
+                     f"{check:.2f} s (ratio {check / max(solve, 1e-9):.3f})",
+                     "values are relative; each tolerance is a measured error (a second solve "
+                     "on N/2 intervals, or the solver's own estimate; see crosscheck.certify); "
+                     f"a tolerance above {CEILING:g} is INCONCLUSIVE, never pass"])  # fmt: skip
+        for rep in reports:
+            for c in rep.checks:
+                if c.verdict is Verdict.FAIL:
+                    print(f"  FAIL {rep.problem}: {c.name} [{c.method}] {c.value:.3e} > "
+                          f"{c.tolerance:.3e} ({c.tolerance_source})")  # fmt: skip
+                elif c.verdict is Verdict.INCONCLUSIVE:
+                    print(f"  INCONCLUSIVE {rep.problem}: {c.name} [{c.method}] {c.value:.3e}"
+                          f" <= {c.tolerance:.3e} > ceiling {CEILING:g} "
+                          f"({c.tolerance_source})")  # fmt: skip
+    if args.report:
+        from lander.report import html_page
+
+        path = out.write_text("report.html", html_page(reports, rows, COLUMNS))
+        print(f"report: {path}", file=sys.stderr)
+    return exit_code(reports)
