@@ -2,7 +2,7 @@
 
 A package whose modules pull in heavy dependencies (SciPy's integrators, CVXPY, matplotlib)
 lists its public names with the module defining each; a name is imported on first access, so
-``import crosscheck.cli`` (``lander --help``) does not load what it does not use.
+``import lander.cli`` (``lander --help``) does not load what it does not use.
 ``__all__``, ``from package import name`` and ``dir(package)`` keep working.
 """
 
