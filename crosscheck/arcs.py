@@ -45,7 +45,7 @@ def arc_structure(
     """The `ArcStructure` of a direct solution (costate and impulses recovered from its duals).
 
     ``minimiser``: a supplied minimiser of H for a control set that is not a box (an
-    `ocp.SwitchedMinimiser` labels its branches). ``detect_options`` go to
+    `indirect.SwitchedMinimiser` labels its branches). ``detect_options`` go to
     `indirect.detect_arc_structure` (``singular_tol``, ``active_tol``, ``min_nodes``, ...).
     """
     pmp = pmp_system(problem, minimiser=minimiser)
@@ -68,7 +68,7 @@ def solve_indirect_from_direct(
     (its recovered costate: ``H = L + p^T f``, ``p = dV/dx``); a singular channel that PMP
     leaves free is held at the direct control's median on its arcs. ``options`` (tolerances,
     segments, ``time_limit`` [s]) go to `indirect.solve_multiarc`, as does ``minimiser`` (a
-    supplied minimiser of H, e.g. an `ocp.SwitchedMinimiser`; it also reads the arcs).
+    supplied minimiser of H, e.g. an `indirect.SwitchedMinimiser`; it also reads the arcs).
     ``recovered`` is ``direct_result``'s costate when already recovered (with the same
     minimiser's PMP system).
 

@@ -24,7 +24,7 @@ therefore keeps the SOCP's p_r, p_v and rebuilds p_m from the exact adjoint equa
 With the glide slope. `glide_slope_multiarc` solves ``to_ocp(tf)`` indirectly with its glide
 slope, an order-2 state constraint that the optimum touches (once, at about 33 s, in both Mars
 examples): `crosscheck.solve_indirect_from_direct` reads the arcs off a direct solution
-(thrust max/min arcs of the annulus minimiser, an `ocp.SwitchedMinimiser`; touch points and
+(thrust max/min arcs of the annulus minimiser, an `indirect.SwitchedMinimiser`; touch points and
 boundary arcs of the path constraints) and `indirect.solve_multiarc` solves them exactly, the
 touch's jump multiplier ``eta`` (``lam+ = lam- - eta dg/dx``) an unknown. Its fuel, costate,
 switch and touch times are checked against LCVX and eta against the direct path impulses.
@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from indirect.landing import powered_descent_minimiser, powered_descent_switching
 from ocp.landing import PoweredDescentProblem
 from ocp.models.point_mass import IX3
 from ocp.trajectory import Trajectory
@@ -120,7 +121,7 @@ def thrust_switches(problem: PoweredDescentProblem, traj: Trajectory) -> tuple[l
     Returns the switch times and a pattern such as ``"max-min-max"`` (the magnitude on each
     arc: ``max`` where S < 0, ``min`` where S > 0).
     """
-    S = np.array(problem.switching_function().map(traj.t.size)(traj.x, traj.costate)).ravel()
+    S = np.array(powered_descent_switching(problem).map(traj.t.size)(traj.x, traj.costate)).ravel()
     sign = np.sign(S)
     arcs = [sign[0]]
     times = []
@@ -148,7 +149,10 @@ def shoot_from_socp(problem: PoweredDescentProblem, ocp, costate: Trajectory):
         prev, res = (
             res,
             solve_shooting(
-                ocp, initial_costate=p0, nu=nu, minimiser=problem.thrust_minimiser(smoothing=eps)
+                ocp,
+                initial_costate=p0,
+                nu=nu,
+                minimiser=powered_descent_minimiser(problem, smoothing=eps),
             ),
         )
         if not res.success:
@@ -165,8 +169,8 @@ MULTIARC_TIME_LIMIT = 60.0
 def glide_slope_multiarc(problem: PoweredDescentProblem, ocp, seeds, lcvx, lcvx_errors, pmp):
     """The landing solved indirectly with its glide slope, and its checks against LCVX.
 
-    The arc structure (thrust max/min arcs of the `ocp.SwitchedMinimiser` of
-    `PoweredDescentProblem.thrust_minimiser`, glide-slope touch points and boundary arcs) is
+    The arc structure (thrust max/min arcs of the `indirect.SwitchedMinimiser` of
+    `indirect.powered_descent_minimiser`, glide-slope touch points and boundary arcs) is
     read off the first seed (`crosscheck.arcs.solve_indirect_from_direct`: no lander-specific
     step), which also seeds every shooting node, the switch times and the jump multipliers;
     `indirect.solve_multiarc` then solves the multi-point BVP with the exact laws.
@@ -183,7 +187,7 @@ def glide_slope_multiarc(problem: PoweredDescentProblem, ocp, seeds, lcvx, lcvx_
         The LCVX reference (``trajectory`` with its SOCP costate, ``cost = fuel - m_wet``) and
         its measured errors (`crosscheck.comparison.SolutionErrors`).
     pmp : PMPSystem
-        Of ``ocp`` with ``problem.thrust_minimiser()``.
+        Of ``ocp`` with ``powered_descent_minimiser(problem)``.
 
     Returns
     -------

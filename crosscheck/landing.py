@@ -51,7 +51,8 @@ from crosscheck.pipeline import (
     _timed,
 )
 from crosscheck.residuals import pmp_residuals
-from indirect import PMPSystem
+from indirect.landing import powered_descent_minimiser
+from indirect.pmp import PMPSystem
 from ocp.landing import PoweredDescentProblem
 
 __all__ = ["LCVX_CERT_INTERVALS", "convex_direct_checks", "crosscheck_landing"]
@@ -128,7 +129,7 @@ def crosscheck_landing(
     leg = _without_glide_slope(problem, report, progress)
 
     t0 = time.perf_counter()
-    pmp = PMPSystem(ocp, minimiser=problem.thrust_minimiser())
+    pmp = PMPSystem(ocp, minimiser=powered_descent_minimiser(problem))
     lcvx, lcvx_errors, checks = _certify_lcvx(problem, lc, lc_run, pmp, ocp)
     if lcvx is None:
         report.checks = checks
@@ -206,7 +207,7 @@ class _GlideSlopeFree:
             return [_solved(self.shot.name, self.shot.status)]
         variant, lc2 = self.variant, self.lcvx
         ocp2 = variant.to_ocp(lc2.final_time)
-        pmp2 = PMPSystem(ocp2, minimiser=variant.thrust_minimiser())
+        pmp2 = PMPSystem(ocp2, minimiser=powered_descent_minimiser(variant))
         fine2 = replace(variant, intervals=LCVX_VARIANT_INTERVALS, final_time=lc2.final_time)
         lc2_fine = _solve_lcvx(fine2)
         if not lc2_fine.success:  # the problem's own mesh is the reference then

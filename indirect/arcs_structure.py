@@ -20,7 +20,7 @@ Channel laws (the vocabulary of the multi-arc solver):
 solution with its costate recovered from the NLP multipliers (`crosscheck.arcs`): a channel is
 singular where ``|S_i|`` stays below ``singular_tol * max |S_i|`` for at least ``min_nodes``
 nodes (direct solutions chatter there, so the control value cannot tell), bang where it sits
-at a bound with S of the matching sign (every channel of an `ocp.SwitchedMinimiser` is
+at a bound with S of the matching sign (every channel of an `indirect.SwitchedMinimiser` is
 ``"upper"`` where its S < 0, ``"lower"`` where S > 0); a path constraint is on a boundary arc
 where ``g >= -active_tol * (max g - min g)`` over at least ``min_nodes`` nodes spanning
 ``min_nodes - 1`` of the longest grid steps, touched where it is active over less (or where

@@ -183,7 +183,7 @@ def solve_multiarc(
         Tolerances, discretisation and ``time_limit`` [s].
     minimiser : callable, optional
         A supplied pointwise minimiser of H (`indirect.PMPSystem`'s ``minimiser=``) for control
-        sets that are not boxes. An `ocp.SwitchedMinimiser` has its two laws labelled
+        sets that are not boxes. An `indirect.SwitchedMinimiser` has its two laws labelled
         ``"upper"`` (S < 0) and ``"lower"`` (S > 0) on every channel in ``structure``, each
         used exactly on its arcs, with ``S(T-) = 0`` at a switch; a plain callable is used as
         one ``"interior"`` law.

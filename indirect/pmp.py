@@ -42,8 +42,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from indirect.minimiser import SwitchedMinimiser
 from ocp.errors import ProblemDefinitionError
-from ocp.minimiser import SwitchedMinimiser
 from ocp.problem import OptimalControlProblem
 
 __all__ = ["PMPSystem", "ControlStructure", "evaluate_on_grid", "pmp_system"]
@@ -97,7 +97,7 @@ class PMPSystem:
         eps -> 0); 0 gives the exact bang-bang law.
     minimiser : callable, optional
         ``minimiser(t, x, lam, p) -> u`` in CasADi symbols, for control sets that are not
-        boxes. Overrides the automatic classification. An `ocp.SwitchedMinimiser` (two laws
+        boxes. Overrides the automatic classification. An `indirect.SwitchedMinimiser` (two laws
         and their switching function) also sets ``supplied_switching``.
     singular_controls : dict[int, float], optional
         Value used for an affine channel known to be singular (e.g. the torque in vertical
@@ -148,7 +148,7 @@ class PMPSystem:
                     "singular_controls", f"channel indices in [0, {problem.n_u})", i
                 )
         self.singular_controls = singular_controls
-        # a supplied minimiser switching on one function (`ocp.SwitchedMinimiser`): kept, with
+        # a supplied minimiser switching on one function (`indirect.SwitchedMinimiser`): kept, with
         # its S as a Function, so the multi-arc solver can use each law on its own arc
         self.minimiser = minimiser
         self.supplied_switching: ca.Function | None = None

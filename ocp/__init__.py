@@ -33,7 +33,6 @@ _EXPORTS = {
     "TimeLimitReached": "ocp.limits",
     "check_time_limit": "ocp.limits",
     "Accuracy": "ocp.accuracy",
-    "SwitchedMinimiser": "ocp.minimiser",
     "GODDARD_FINAL_ALTITUDE": "ocp.classics",
     "bryson_denham_cost": "ocp.classics",
     "bryson_denham_jump": "ocp.classics",

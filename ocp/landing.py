@@ -181,55 +181,6 @@ class PoweredDescentProblem:
         return self.tf_bracket if self.tf_bracket is not None else self.paper_bracket
 
     # -- the same physics as a general optimal control problem -----------------------------
-    def thrust_minimiser(self, smoothing: float = 0.0):
-        """Pointwise minimiser of H over the thrust annulus, for the indirect side.
-
-        With ``H = L + lam_r^T v + lam_v^T (g + T/m + ...) - lam_m alpha ||T||`` the thrust
-        direction is ``-lam_v / ||lam_v||`` (the primer vector) and its magnitude
-        ``rho2`` where the switching function ``S = -||lam_v|| / m - alpha lam_m`` is negative,
-        ``rho1`` where it is positive: the max-min-max structure of A&P 2007, Sec. III.
-        Returns ``minimiser(t, x, lam, p) -> T`` for `indirect.PMPSystem` (states of
-        `to_ocp`: ``[r, v, m]``): for ``smoothing = 0`` an `ocp.SwitchedMinimiser` (its two
-        laws and S, so the multi-arc solver switches exactly where S = 0); ``smoothing`` eps > 0
-        replaces the bang-bang magnitude by ``mid - half tanh(S / eps)`` (a homotopy toward
-        eps -> 0 for shooting).
-        """
-        from ocp.minimiser import SwitchedMinimiser
-
-        veh = self.vehicle
-        if not (np.isfinite(smoothing) and smoothing >= 0):
-            raise ProblemDefinitionError("smoothing", "a finite eps >= 0", smoothing)
-
-        def primer(lam):
-            lam_v = lam[IX3.v1 : IX3.v3 + 1]
-            norm = ca.sqrt(ca.sumsqr(lam_v) + 1e-300)
-            return lam_v / norm, norm
-
-        def switching(t, x, lam, p):
-            return -primer(lam)[1] / x[IX3.m] - veh.alpha * lam[IX3.m]
-
-        if smoothing == 0:
-            return SwitchedMinimiser(
-                switching=switching,
-                upper=lambda t, x, lam, p: -veh.thrust_max * primer(lam)[0],
-                lower=lambda t, x, lam, p: -veh.thrust_min * primer(lam)[0],
-            )
-
-        def minimiser(t, x, lam, p):
-            mid = 0.5 * (veh.thrust_max + veh.thrust_min)
-            half = 0.5 * (veh.thrust_max - veh.thrust_min)
-            magnitude = mid - half * ca.tanh(switching(t, x, lam, p) / smoothing)
-            return -magnitude * primer(lam)[0]
-
-        return minimiser
-
-    def switching_function(self):
-        """``S(x, lam) = -||lam_v|| / m - alpha lam_m`` as a CasADi Function of (x, lam)."""
-        x = ca.SX.sym("x", len(IX3))
-        lam = ca.SX.sym("lam", len(IX3))
-        S = -ca.norm_2(lam[IX3.v1 : IX3.v3 + 1]) / x[IX3.m] - self.vehicle.alpha * lam[IX3.m]
-        return ca.Function("S_thrust", [x, lam], [S])
-
     def to_ocp(self, tf: float | None = None) -> OptimalControlProblem:
         """This problem as an `OptimalControlProblem` with fixed final time ``tf`` [s].
 

@@ -27,6 +27,7 @@ from crosscheck.costate import recover_costate
 from guidance.convex import solve_lcvx
 from guidance.direct import HermiteSimpson, IpoptOptions, Radau, solve_direct
 from indirect import ArcStructure, evaluate_on_grid, pmp_system, solve_multiarc
+from indirect.landing import powered_descent_minimiser
 from ocp.seed.mars import mars_min_error, mars_min_fuel
 from ocp.status import Status
 
@@ -41,7 +42,7 @@ class Case:
         self.tf = lc.final_time
         self.guess = lc.trajectory
         self.ocp = self.problem.to_ocp(self.tf)
-        self.minimiser = self.problem.thrust_minimiser()
+        self.minimiser = powered_descent_minimiser(self.problem)
         self.pmp = pmp_system(self.ocp, minimiser=self.minimiser)
         self.lcvx_n = {}
         self.direct = solve_direct(self.ocp, HermiteSimpson(intervals=100),

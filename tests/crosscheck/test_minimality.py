@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from crosscheck.hamiltonian_minimum import minimality
+from indirect.landing import powered_descent_minimiser
 from ocp import FixedTime, FreeTime, OptimalControlProblem, TargetState, Trajectory
 from ocp.errors import ProblemDefinitionError
 from ocp.landing import THRUST_NORM_SMOOTHING, PoweredDescentProblem
@@ -132,7 +133,7 @@ def test_concave_hamiltonian_without_a_box_has_no_minimum():
 def test_thrust_annulus_is_the_control_set():
     # The convex landing's control set is the annulus rho1 <= ||T|| <= rho2 stated as path
     # constraints in to_ocp; the reference minimiser is the problem's own closed form
-    # (primer vector, Source: Acikmese & Ploen 2007, Sec. III; ocp.landing.thrust_minimiser).
+    # (primer vector, Source: Acikmese & Ploen 2007, Sec. III; indirect.powered_descent_minimiser).
     landing = PoweredDescentProblem()
     prob = landing.to_ocp(tf=50.0)
     veh = landing.vehicle
@@ -144,7 +145,7 @@ def test_thrust_annulus_is_the_control_set():
     # alternate the switching function's sign so both rho1 and rho2 arcs appear
     lam[6] = np.where(np.arange(K) % 2 == 0, -1.0, 1.0) * 10.0
     lam_sym = ca.SX.sym("lam", 7)
-    minimiser = landing.thrust_minimiser()
+    minimiser = powered_descent_minimiser(landing)
     law = ca.Function(
         "law",
         [prob.time, prob.state, lam_sym, prob.parameters],

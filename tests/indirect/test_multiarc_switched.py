@@ -11,8 +11,15 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from indirect import Arc, ArcStructure, PMPSystem, detect_arc_structure, solve_multiarc
-from ocp import ProblemDefinitionError, Status, SwitchedMinimiser, Trajectory
+from indirect import (
+    Arc,
+    ArcStructure,
+    PMPSystem,
+    SwitchedMinimiser,
+    detect_arc_structure,
+    solve_multiarc,
+)
+from ocp import ProblemDefinitionError, Status, Trajectory
 from tests.problems import MinimumTimeDoubleIntegrator
 
 EXACT = 1e-8  # the extremal is piecewise quadratic: RK4 is exact, Newton's tolerance is left

@@ -1,7 +1,7 @@
 """A pointwise minimiser of H that switches between two laws on the sign of one function.
 
 Control sets that are not boxes (a thrust annulus) take a problem-supplied minimiser
-``u*(t, x, lam, p)`` (`indirect.PMPSystem`'s ``minimiser=``). When that minimiser is
+``u*(t, x, lam, p)`` (`PMPSystem`'s ``minimiser=``). When that minimiser is
 bang-bang on a single switching function, stating it as a `SwitchedMinimiser` (its two laws
 and the switching function, rather than one ``if_else`` expression) lets the multi-arc solver
 use each law exactly on its arc and place the switch where ``S = 0`` (a junction time as an
