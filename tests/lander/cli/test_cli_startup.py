@@ -68,8 +68,8 @@ def test_no_public_name_is_shadowed_by_a_submodule():
     # with the module once anything had imported it.
     code = (
         "import importlib, pkgutil, types\n"
-        "import crosscheck, indirect, ocp, guidance.convex, guidance.direct\n"
-        "for pkg in (crosscheck, indirect, ocp, guidance.convex, guidance.direct):\n"
+        "import crosscheck, indirect, lander, ocp, guidance.convex, guidance.direct\n"
+        "for pkg in (crosscheck, indirect, lander, ocp, guidance.convex, guidance.direct):\n"
         "    subs = {m.name for m in pkgutil.iter_modules(pkg.__path__)}\n"
         "    for name in subs:\n"
         "        importlib.import_module(f'{pkg.__name__}.{name}')\n"
