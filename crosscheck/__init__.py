@@ -14,6 +14,8 @@ campaigns) is the `lander` package above this one; nothing here imports it.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ocp._lazy import lazy_exports
 
 # public name -> the module defining it, imported on first access (PEP 562)
@@ -59,3 +61,34 @@ _EXPORTS = {
 __all__ = list(_EXPORTS)
 
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
+
+# the real types for a type checker: the lazy __getattr__ is typed `object`
+if TYPE_CHECKING:
+    from crosscheck.arcs import (
+        JumpComparison,
+        arc_structure,
+        certify_multiarc,
+        compare_jumps,
+        compare_multiarc,
+        costate_gap_by_arcs,
+        jump_check,
+        junction_impulses,
+        solve_direct_on_arcs,
+        solve_indirect_from_direct,
+    )
+    from crosscheck.certificate import Certificate, Check, certify
+    from crosscheck.comparison import (
+        Comparison,
+        compare,
+        compare_trajectories,
+        relative_gap,
+        switching_times,
+    )
+    from crosscheck.convex import glide_slope_multiarc, socp_costate, thrust_switches
+    from crosscheck.costate import RecoveredCostate, recover_costate
+    from crosscheck.hamiltonian_minimum import Minimality, minimality
+    from crosscheck.landing import crosscheck_landing
+    from crosscheck.pipeline import MethodRun, ProblemReport, crosscheck_ocp
+    from crosscheck.scp import scp_costate
+    from crosscheck.verdict import CEILING, Verdict
+    from crosscheck.violations import ConstraintViolation, Feasibility, feasibility

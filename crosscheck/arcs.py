@@ -17,10 +17,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from crosscheck._checked import path_constraints_of, solved
 from crosscheck.costate import RecoveredCostate, recover_costate
-from indirect import pmp_system
 from indirect.arcs_structure import ArcStructure, detect_arc_structure
 from indirect.multiarc import MultiArcOptions, MultiArcResult, solve_multiarc
+from indirect.pmp import pmp_system
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 
@@ -97,7 +98,7 @@ def solve_indirect_from_direct(
         structure,
         rc.trajectory,
         singular_values=held,
-        nu=rc.nu if rc.nu.size == problem.terminal_expression.shape[0] else None,
+        nu=rc.nu if rc.nu.size == len(problem.terminal_names) else None,  # one per h_i
         options=options,
         minimiser=minimiser,
     )
@@ -139,7 +140,7 @@ def compare_jumps(
     t, x, p = problem.time, problem.state, problem.parameters
     out = []
     for jn in result.junctions:
-        g = problem.path_constraints[jn.constraint]
+        g = path_constraints_of(problem)[jn.constraint]
         gx = ca.Function("gx", [t, x, p], [ca.gradient(g, x)])
         d = np.array(gx(jn.t, tr(jn.t), problem.parameter_values)).ravel()
         sel = np.abs(t_j - jn.t) <= window
@@ -154,9 +155,9 @@ def junction_impulses(problem: OptimalControlProblem, result: MultiArcResult):
     Shapes (K,) and (n_x, K): the form `crosscheck.certify` takes (``p+ - p- = -J``) and
     the direct solutions' path impulses have.
     """
-    tr = result.trajectory
+    tr, _ = solved(result)
     t, x, p = problem.time, problem.state, problem.parameters
-    gx = ca.Function("gx", [t, x, p], [ca.jacobian(problem.path_constraints, x).T])
+    gx = ca.Function("gx", [t, x, p], [ca.jacobian(path_constraints_of(problem), x).T])
     t_j = np.array([jn.t for jn in result.junctions])
     J = np.zeros((problem.n_x, t_j.size))
     for k, jn in enumerate(result.junctions):
@@ -212,7 +213,8 @@ def solve_direct_on_arcs(
 
     from guidance.direct import solve_direct
 
-    current, previous = direct_result, ()
+    current = direct_result
+    previous: tuple[float, ...] = ()
     for k in range(passes):
         if not current.success:
             break
@@ -256,7 +258,7 @@ def costate_gap_by_arcs(result: MultiArcResult, trajectory: Trajectory, window: 
     (boundary junctions) or turns a corner (singular junctions), and a junction the direct
     solution places a fraction of a step away would compare one side with the other.
     """
-    return _gap_by_arcs(result.trajectory, _cuts(result), trajectory, window)
+    return _gap_by_arcs(solved(result)[0], _cuts(result), trajectory, window)
 
 
 def _costate_error_by_arcs(problem, result: MultiArcResult, recovered, pmp):
@@ -279,7 +281,7 @@ def _costate_error_by_arcs(problem, result: MultiArcResult, recovered, pmp):
         q = 0.0  # not asymptotic: the difference itself is the estimate
     fine, tr_c = recovered.trajectory, rec_c.trajectory
     # the cuts on the fine solution's clock (the multi-arc junctions, scaled by the tf ratio)
-    cuts = [tc * fine.tf / result.trajectory.tf for tc in _cuts(result)]
+    cuts = [tc * fine.tf / solved(result)[0].tf for tc in _cuts(result)]
     window = 2.0 * float(np.max(np.diff(tr_c.t)))
     diff = _gap_by_arcs(fine, cuts, tr_c, window)
     return richardson(diff, 0.0, 2.0, q) + SAFETY * math.sqrt(acc.solver_tolerance)
@@ -311,7 +313,7 @@ def compare_multiarc(problem, result: MultiArcResult, recovered: RecoveredCostat
         if c.name == prefix + "costate_error":
             gap = costate_gap_by_arcs(result, recovered.trajectory, window)
             err = _costate_error_by_arcs(problem, result, recovered, pmp)
-            acc = result.accuracy
+            acc = solved(result)[1]
             own = SAFETY * (acc.solver_tolerance + (acc.error_estimate or 0.0))
             tol = float("inf") if err is None else MARGIN * (err + own) + 1e-12
             source = (f"{MARGIN:g} x (the direct costate's change from N/2 away from the "
@@ -344,7 +346,7 @@ def jump_check(problem, result: MultiArcResult, direct_result, *, prefix: str = 
     gap = max((c.relative_gap for c in comps), default=0.0)
     detail = ", ".join(f"{c.kind} t={c.t:.4g}: eta {c.eta:.6g} vs {c.direct:.6g}" for c in comps)
     coarse = coarse_direct(problem, direct_result)
-    acc = result.accuracy
+    acc = solved(result)[1]
     own = SAFETY * (acc.solver_tolerance + (acc.error_estimate or 0.0))
     if coarse is None or not coarse.success:
         return Check(f"{prefix}jump_multipliers", label, gap, float("inf"),

@@ -32,7 +32,7 @@ from crosscheck.hamiltonian_minimum import check_costate_trajectory
 from crosscheck.measure import MARGIN, coarse_direct, extremal_rate
 from crosscheck.residuals import DESCRIPTIONS, Residuals, on_bounds, pmp_residuals
 from crosscheck.verdict import CEILING, Verdict
-from indirect import PMPSystem, pmp_system
+from indirect.pmp import PMPSystem, pmp_system
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
@@ -162,7 +162,7 @@ def _tolerance(name: str, acc: Accuracy, fine: Residuals, ref: Reference | None)
         est = acc.error_estimate or 0.0
         r_c = ref.residuals.values.get(name, 0.0) if ref is not None else 0.0
         extra = f" + {acc.error_source or 'error estimate'} {est:.1e}" if est else ""
-        extra += f" + violation {r_c:.1e} at {ref.label}" if r_c else ""
+        extra += f" + violation {r_c:.1e} at {ref.label}" if r_c and ref is not None else ""
         return SAFETY * (acc.solver_tolerance + est + r_c), (
             f"{SAFETY:g} x (solver tolerance {acc.solver_tolerance:.0e}{extra})"
         )

@@ -20,10 +20,11 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from crosscheck._checked import costate_of
 from crosscheck.certificate import ASYMPTOTIC, SAFETY, Check
 from crosscheck.measure import MARGIN, coarse_direct, extremal_rate, richardson
 from crosscheck.residuals import outside
-from indirect import PMPSystem, evaluate_on_grid, pmp_system
+from indirect.pmp import PMPSystem, evaluate_on_grid, pmp_system
 from ocp.accuracy import Accuracy
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
@@ -59,7 +60,7 @@ def switching_times(problem: OptimalControlProblem, traj: Trajectory, pmp: PMPSy
         return {}
     S = evaluate_on_grid(pmp.switching, traj.t, traj.x, traj.costate, problem.parameter_values)[0]
     singular = pmp.singular_channels(traj.t, traj.x, traj.costate, tol=1e-6)
-    out = {}
+    out: dict[int, list[float]] = {}
     for k, ch in enumerate(channels):
         if ch in singular:  # S vanishes along the arc: its sign changes are round-off
             continue
@@ -221,8 +222,8 @@ def solution_jumps(problem, solution, pmp) -> list[tuple[float, float]]:
 def costate_gap(a: Trajectory, b: Trajectory, gaps=()) -> float:
     """max |p_b - p_a| / max |p_a| on b's grid (a interpolated on normalised time), outside
     the windows ``gaps`` (normalised time; see `solution_jumps`)."""
-    ref = _on_normalised(a, a.costate, b, gaps)
-    return float(np.nanmax(np.abs(b.costate - ref)) / np.nanmax(np.abs(ref)))
+    ref = _on_normalised(a, costate_of(a, "a"), b, gaps)
+    return float(np.nanmax(np.abs(costate_of(b, "b") - ref)) / np.nanmax(np.abs(ref)))
 
 
 @dataclass(frozen=True)

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from crosscheck._checked import costate_of
 from indirect.landing import powered_descent_minimiser, powered_descent_switching
 from ocp.landing import PoweredDescentProblem
 from ocp.models.point_mass import IX3
@@ -141,9 +142,10 @@ def shoot_from_socp(problem: PoweredDescentProblem, ocp, costate: Trajectory):
     is the last). The difference between the last two steps measures the error the smoothing
     leaves in the solution.
     """
-    from indirect import solve_shooting
+    from indirect.shooting import solve_shooting
 
-    p0, nu = costate.costate[:, 0], costate.costate[: IX3.v3 + 1, -1]
+    lam = costate_of(costate, "costate")
+    p0, nu = lam[:, 0], lam[: IX3.v3 + 1, -1]
     res = prev = None
     for eps in SMOOTHING_PATH:
         prev, res = (
@@ -200,7 +202,7 @@ def glide_slope_multiarc(problem: PoweredDescentProblem, ocp, seeds, lcvx, lcvx_
 
     from crosscheck.arcs import certify_multiarc, jump_check, solve_indirect_from_direct
     from crosscheck.certificate import Check
-    from indirect import MultiArcOptions
+    from indirect.multiarc import MultiArcOptions
 
     label = "multi-arc"
     if not seeds:
@@ -232,7 +234,7 @@ def _against_lcvx(problem, ocp, res, lcvx, lcvx_errors, pmp) -> list:
     from crosscheck.certificate import SAFETY, Check
     from crosscheck.comparison import compare
     from crosscheck.measure import MARGIN
-    from indirect import evaluate_on_grid
+    from indirect.pmp import evaluate_on_grid
 
     label, tr = "multi-arc", lcvx.trajectory
     acc = res.accuracy

@@ -19,12 +19,14 @@ nodes resolve only to first order. The recovered `Accuracy` says so.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
+from crosscheck._checked import path_count
 from crosscheck.certificate import on_bounds
-from indirect import PMPSystem, pmp_system
+from indirect.pmp import PMPSystem, pmp_system
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
@@ -48,7 +50,8 @@ class RecoveredCostate:
     nu: np.ndarray
     accuracy: Accuracy
     impulses: tuple[np.ndarray, np.ndarray] | None = None
-    result: object = None
+    # the DirectResult (or SCP result) it came from, read by attribute
+    result: Any = None
 
     @property
     def method(self) -> str:
@@ -92,7 +95,7 @@ def recover_costate(
     mult = result.multipliers
     nu = mult["terminal"].values[:, 0] if "terminal" in mult else np.zeros(0)
     impulses = None
-    if "path" in mult and problem.path_constraints.shape[0]:
+    if "path" in mult and path_count(problem):
         impulses, terminal_push = result.path_impulses()
         if np.any(terminal_push) and nu.size:
             # a path constraint active at tf (the ground at touchdown) pushes p(tf) along its

@@ -42,8 +42,9 @@ import casadi as ca
 import numpy as np
 from scipy.stats import qmc
 
+from crosscheck._checked import control_bounds, costate_of
 from crosscheck.violations import check_sizes
-from indirect import evaluate_on_grid
+from indirect.pmp import evaluate_on_grid
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
@@ -159,7 +160,8 @@ def minimality(
     _validate(problem, trajectory, samples, max_times)
     idx = _sampled_nodes(trajectory.t.size, max_times)
     t = trajectory.t[idx]
-    x, u, lam = trajectory.x[:, idx], trajectory.u[:, idx], trajectory.costate[:, idx]
+    x, u, lam = trajectory.x[:, idx], trajectory.u[:, idx], costate_of(trajectory)[:, idx]
+    lo, hi = (b[:, None] for b in control_bounds(problem))
     pv = problem.parameter_values
     H, G, names = _functions(problem)
 
@@ -170,14 +172,14 @@ def minimality(
     if refine:
         starts = [
             best_v,
-            np.clip(u, problem.control_lower[:, None], problem.control_upper[:, None]),
+            np.clip(u, lo, hi),
         ]
         solver = _refinement_nlp(problem, H, G, t.size)
         for start in starts:
             v = solver.solve(start, t, x, lam, scale)
             if v is None:
                 continue
-            v = np.clip(v, problem.control_lower[:, None], problem.control_upper[:, None])
+            v = np.clip(v, lo, hi)
             Hv = evaluate_on_grid(H, t, x, v, lam, pv)[0].ravel()
             ok = np.isfinite(Hv) & _feasible(G, t, x, v, pv, g_scale)
             better = ok & (Hv < best_H)

@@ -14,9 +14,11 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from crosscheck._checked import costate_of
 from crosscheck.arcs import (
     certify_multiarc,
     compare_multiarc,
@@ -35,7 +37,10 @@ from guidance.direct import (
     Trapezoidal,
     solve_direct,
 )
-from indirect import PMPSystem, pmp_system, solve_collocation, solve_riccati, solve_shooting
+from indirect.collocation import solve_collocation
+from indirect.pmp import PMPSystem, pmp_system
+from indirect.riccati import solve_riccati
+from indirect.shooting import solve_shooting
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import MultiPhaseProblem, OptimalControlProblem
 from ocp.trajectory import Trajectory
@@ -67,7 +72,7 @@ SCP_MAX_ITERATIONS = 200
 
 def _scp_options(algorithm: str) -> Callable[[int], object]:
     def options(n: int):
-        from guidance.convex import PTROptions, SCvxOptions  # CVXPY only when asked for
+        from guidance.convex.scp_result import PTROptions, SCvxOptions  # CVXPY only when asked for
 
         # a free final time is scanned across its bounds first (`SCvxOptions.tf_scan`: J*(tf)
         # has two branches on the platform landing); the scan's solves count as iterations
@@ -100,10 +105,13 @@ class MethodRun:
     trajectory: Trajectory | None = None
     nu: np.ndarray | None = None
     certificate: Certificate | None = None
-    result: object = None
-    recovered: object = None
+    # the solver's own result (DirectResult, ShootingResult, CollocationResult, RiccatiResult,
+    # MultiArcResult, LCVX or SCP result: each method's type, read by attribute)
+    result: Any = None
+    # its costate recovered from the multipliers (a direct or SCP run: RecoveredCostate)
+    recovered: Any = None
     # the first (uniform-mesh) solve a junction-aligned run was re-solved from
-    first: object = None
+    first: Any = None
 
     def summary(self) -> dict:
         return {
@@ -205,7 +213,7 @@ def _direct_runs(problem, names, intervals, progress, guess=None):
 
 
 def _solve_scp(problem, name, intervals, guess):
-    from guidance.convex import SuccessiveConvexification
+    from guidance.convex.scp import SuccessiveConvexification
 
     return SuccessiveConvexification(problem, SCP_METHODS[name](intervals)).solve(guess)
 
@@ -250,26 +258,32 @@ def indirect_from_direct(problem, kind, direct: MethodRun | None, progress=lambd
         run = MethodRun("riccati", res.status.name, res.success, res.predicted_cost,
                         problem.final_time.tf, wall, res.trajectory, np.zeros(0),
                         result=res)  # fmt: skip
-    elif kind == "nonlinear":
-        res, wall = _timed(lambda: solve_collocation(problem, initial_guess=direct.trajectory))
-        run = MethodRun("collocation", res.status.name, res.success, res.cost, res.final_time,
-                        wall, res.trajectory, res.nu, result=res)  # fmt: skip
+        progress(f"  {run.name}: {run.status}, J = {_fmt(run.cost)}, {run.solve_time:.2f} s")
+        return run, pmp
+    if direct is None or direct.trajectory is None:
+        raise ProblemDefinitionError("direct", f"a solved direct run to start {kind!r} from",
+                                     None if direct is None else direct.status)  # fmt: skip
+    start: MethodRun = direct
+    tr: Trajectory = direct.trajectory
+    if kind == "nonlinear":
+        res, wall = _timed(lambda: solve_collocation(problem, initial_guess=tr))
+        name = "collocation"
     elif kind == "multi-arc":  # singular / state-constrained: arcs read off the duals
-        (_, res), wall = _timed(lambda: solve_indirect_from_direct(problem, direct.result))
-        run = MethodRun("multi-arc", res.status.name, res.success, res.cost, res.final_time,
-                        wall, res.trajectory, res.nu, result=res)  # fmt: skip
+        (_, res), wall = _timed(lambda: solve_indirect_from_direct(problem, start.result))
+        name = "multi-arc"
     else:  # bang-bang or a free-time phase: shooting from the direct duals
-        tr = direct.trajectory
-        singular = pmp.singular_channels(tr.t, tr.x, tr.costate, tol=1e-6)
+        lam = costate_of(tr, "direct.trajectory")
+        singular = pmp.singular_channels(tr.t, tr.x, lam, tol=1e-6)
         singular_controls = {ch: float(np.median(tr.u[ch])) for ch in singular}
         if singular_controls:
             pmp = PMPSystem(problem, singular_controls=singular_controls)
         res, wall = _timed(lambda: solve_shooting(
-            problem, initial_costate=tr.costate[:, 0], nu=direct.nu,
-            tf=direct.final_time if problem.final_time.is_free else None,
+            problem, initial_costate=lam[:, 0], nu=start.nu,
+            tf=start.final_time if problem.final_time.is_free else None,
             singular_controls=singular_controls or None, starts=1))  # fmt: skip
-        run = MethodRun("shooting", res.status.name, res.success, res.cost, res.final_time,
-                        wall, res.trajectory, res.nu, result=res)  # fmt: skip
+        name = "shooting"
+    run = MethodRun(name, res.status.name, res.success, res.cost, res.final_time, wall,
+                    res.trajectory, res.nu, result=res)  # fmt: skip
     progress(f"  {run.name}: {run.status}, J = {_fmt(run.cost)}, {run.solve_time:.2f} s")
     return run, pmp
 

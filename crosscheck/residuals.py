@@ -40,9 +40,10 @@ import casadi as ca
 import numpy as np
 from scipy.integrate import cumulative_simpson
 
+from crosscheck._checked import control_bounds, costate_of
 from crosscheck.hamiltonian_minimum import minimality
 from crosscheck.violations import feasibility
-from indirect import PMPSystem, evaluate_on_grid
+from indirect.pmp import PMPSystem, evaluate_on_grid
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 
@@ -116,7 +117,7 @@ def on_bounds(problem: OptimalControlProblem, u: np.ndarray) -> tuple[np.ndarray
 
     An infinite side never binds (the mask is False there whatever the tolerance).
     """
-    lo, hi = problem.control_lower[:, None], problem.control_upper[:, None]
+    lo, hi = (b[:, None] for b in control_bounds(problem))
     span = np.where(
         np.isfinite(hi - lo), hi - lo, np.maximum(np.abs(u).max(axis=1, keepdims=True), 1.0)
     )
@@ -277,7 +278,7 @@ def pmp_residuals(
     the largest node spacing of the trajectory's grid). ``interpolant`` (``t -> (x, u)``) is
     the method's between-node representation for ``feasibility_between`` (default linear).
     """
-    t, x, u, lam = trajectory.t, trajectory.x, trajectory.u, trajectory.costate
+    t, x, u, lam = trajectory.t, trajectory.x, trajectory.u, costate_of(trajectory)
     pv = problem.parameter_values
     Hx = evaluate_on_grid(pmp.Hx, t, x, u, lam, pv)[0]
     Hu = evaluate_on_grid(pmp.Hu, t, x, u, lam, pv)[0]
@@ -346,7 +347,7 @@ def pmp_residuals(
     nodes = {e.name: e.nodes / scale[e.name] for e in feas.entries}
     between = {e.name: e.between / scale[e.name] for e in feas.entries}
     for key, vals in (("feasibility_nodes", nodes), ("feasibility_between", between)):
-        worst = max(vals, key=vals.get, default=None)
+        worst = max(vals, key=lambda name: vals[name], default=None)
         out[key] = vals[worst] if worst else 0.0
         if worst:
             e = next(e for e in feas.entries if e.name == worst)

@@ -69,7 +69,7 @@ def scp_costate(problem, result, *, bang_bang: bool | None = None, pmp=None, min
         When ``result`` has no trajectory or no costate.
     """
     from crosscheck.costate import RecoveredCostate, _has_control_corner
-    from indirect import PMPSystem, pmp_system
+    from indirect.pmp import PMPSystem, pmp_system
     from ocp.errors import ProblemDefinitionError
 
     tr = result.trajectory
@@ -96,7 +96,7 @@ def coarse_scp(problem, result):
     """
     if result in _COARSE:
         return _COARSE[result]
-    from guidance.convex import SuccessiveConvexification
+    from guidance.convex.scp import SuccessiveConvexification
 
     opt = result.options
     if opt.intervals < 4:

@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from indirect import evaluate_on_grid
+from indirect.pmp import evaluate_on_grid
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory

@@ -11,6 +11,8 @@ nothing in ``ocp``, ``guidance``, ``indirect`` or ``crosscheck`` imports it
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from ocp._lazy import lazy_exports
 
 # public name -> the module defining it, imported on first access (PEP 562), so that
@@ -26,3 +28,9 @@ _EXPORTS = {
 __all__ = list(_EXPORTS)
 
 __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
+
+# the real types for a type checker: the lazy __getattr__ is typed `object`
+if TYPE_CHECKING:
+    from lander.cli import build_parser, main
+    from lander.report import html_page, problem_figures
+    from lander.runner import crosscheck_problem

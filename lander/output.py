@@ -27,6 +27,7 @@ import errno
 import json
 import os
 import secrets
+from collections.abc import Sequence
 from pathlib import Path
 
 __all__ = ["OutputDir", "OutputError", "print_table"]
@@ -206,7 +207,9 @@ def _remove(path: Path) -> None:
         pass
 
 
-def print_table(title: str, columns: list[str], rows: list[list], notes: list[str] = (), file=None):
+def print_table(
+    title: str, columns: list[str], rows: list[list], notes: Sequence[str] = (), file=None
+):
     """Print an aligned plain-text table with a title and footnotes."""
     import sys
 

@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 
 from crosscheck.comparison import switching_times  # noqa: E402
 from crosscheck.residuals import DESCRIPTIONS  # noqa: E402
-from indirect import evaluate_on_grid  # noqa: E402
+from indirect.pmp import evaluate_on_grid  # noqa: E402
 from lander.plots import (  # noqa: E402
     arcs_figure,
     controls_figure,

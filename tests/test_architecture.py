@@ -136,3 +136,17 @@ def test_campaigns_are_the_top_layer():
                 if name.split(".")[0] in stack:
                     bad.append(f"{path.relative_to(ROOT)}:{line} imports {name}")
     assert not bad, "campaign layering violated:\n" + "\n".join(bad)
+
+
+@pytest.mark.parametrize("package", ["crosscheck", "lander"])
+def test_type_checking_imports_match_the_lazy_exports(package):
+    """The `if TYPE_CHECKING:` imports a type checker reads are the lazy `_EXPORTS`, exactly."""
+    import importlib
+
+    exports = importlib.import_module(package)._EXPORTS
+    tree = ast.parse((ROOT / package / "__init__.py").read_text())
+    block = next(n for n in tree.body if isinstance(n, ast.If) and ast.unparse(n.test) ==
+                 "TYPE_CHECKING")  # fmt: skip
+    imported = {a.name: node.module for node in block.body if isinstance(node, ast.ImportFrom)
+                for a in node.names}  # fmt: skip
+    assert imported == exports

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from indirect import solve_riccati
+from indirect.riccati import solve_riccati
 from lander.catalogue import register
 from ocp import seed
 

@@ -224,7 +224,7 @@ def run(args) -> int:
                     print(f"  INCONCLUSIVE {rep.problem}: {c.name} [{c.method}] {c.value:.3e}"
                           f" <= {c.tolerance:.3e} > ceiling {CEILING:g} "
                           f"({c.tolerance_source})")  # fmt: skip
-    if args.report:
+    if out is not None:  # --report DIR
         from lander.report import html_page
 
         path = out.write_text("report.html", html_page(reports, rows, COLUMNS))

@@ -25,7 +25,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-import guidance.convex as convex  # lazy: CVXPY is loaded by the first solve, not by --help
 from lander import catalogue
 from lander.cli._guard import check_nlp_memory
 from lander.output import OutputDir, print_table
@@ -174,12 +173,16 @@ def _progress(msg: str) -> None:
 
 
 def run(args) -> int:
+    # CVXPY is loaded by the first solve, not by --help
+    from guidance.convex.lcvx import ConvexLandingGuidance
+    from guidance.convex.resimulation import resimulate
+
     problem, changed = problem_from_config(args.problem, args.config)
     # The output folder is checked writable now, before any solve.
     out_dir = OutputDir(args.out) if args.out else None
     t0 = time.perf_counter()
     _progress(f"building the SOCPs for {problem.name} ({problem.intervals} intervals)")
-    guidance = convex.ConvexLandingGuidance(problem, hold=args.hold)
+    guidance = ConvexLandingGuidance(problem, hold=args.hold)
     if problem.final_time is None:
         lo, hi = problem.bracket
         if lo < hi:
@@ -188,7 +191,7 @@ def run(args) -> int:
     miss = None
     if result.trajectory is not None:
         _progress("re-simulating the thrust command through the nonlinear dynamics")
-        miss = convex.resimulate(problem, result.trajectory, hold=args.hold).position_miss
+        miss = resimulate(problem, result.trajectory, hold=args.hold).position_miss
     total = time.perf_counter() - t0
     out = {
         "problem": problem.name,
@@ -209,7 +212,7 @@ def run(args) -> int:
         print(json.dumps(out, indent=2))
     else:
         fmt = lambda v, unit="": "-" if v is None else f"{v:.6g}{unit}"  # noqa: E731
-        rows = [
+        rows: list[list] = [
             ["status", result.status.name],
             ["stage", result.stage],
             ["final time", fmt(result.final_time, " s")],
@@ -281,6 +284,8 @@ def _figures(out: OutputDir, problem, guidance, result) -> None:
     if not lo < hi:  # no tf can land (too little propellant): nothing to sweep
         return
     _progress("sweeping the optimal fuel against tf")
+    from guidance.convex.lcvx import ConvexLandingGuidance
+
     grid = np.linspace(lo, hi, 48)[1:-1]
     if result.final_time is not None:
         grid = np.sort(np.concatenate([grid, result.final_time + np.linspace(-6, 6, 25)]))
@@ -288,7 +293,7 @@ def _figures(out: OutputDir, problem, guidance, result) -> None:
     fuel_problem = (
         problem if problem.objective == "min-fuel" else replace(problem, objective="min-fuel")
     )
-    sweeper = guidance if fuel_problem is problem else convex.ConvexLandingGuidance(fuel_problem)
+    sweeper = guidance if fuel_problem is problem else ConvexLandingGuidance(fuel_problem)
     pts = [(t, sweeper.solve(float(t)).fuel) for t in grid]
     pts = [(t, f) for t, f in pts if f is not None]
     fig, ax = plt.subplots(figsize=(6, 4))

@@ -66,7 +66,7 @@ def _direct(method: str) -> Callable:
         options = IpoptOptions() if args.max_iter is None else IpoptOptions(max_iter=args.max_iter)
         guess = None
         if isinstance(problem, PoweredDescentProblem):  # tf and the start from the SOCP
-            from guidance.convex import solve_lcvx
+            from guidance.convex.lcvx import solve_lcvx
 
             convex = solve_lcvx(problem)
             if not convex.success:
@@ -79,7 +79,7 @@ def _direct(method: str) -> Callable:
 
 
 def _riccati(problem, args):
-    from indirect import solve_riccati
+    from indirect.riccati import solve_riccati
 
     # the continuous closed loop: its cost is the exact LQ optimum V(0, x0); --intervals N
     # samples it on N + 1 uniform instants (default: the sweep's 400 intervals)
@@ -99,7 +99,8 @@ def _indirect(name: str) -> Callable:
     def solve(problem, args):
         from crosscheck.pipeline import direct_run, indirect_from_direct
         from guidance.direct import HermiteSimpson, solve_direct
-        from indirect import PMPSystem, solve_mission
+        from indirect.mission import solve_mission
+        from indirect.pmp import PMPSystem
         from ocp.problem import MultiPhaseProblem
 
         if isinstance(problem, MultiPhaseProblem):
@@ -139,7 +140,7 @@ def _indirect(name: str) -> Callable:
 def _lcvx(problem, args):
     from dataclasses import replace
 
-    from guidance.convex import solve_lcvx
+    from guidance.convex.lcvx import solve_lcvx
     from ocp.landing import PoweredDescentProblem
 
     if not isinstance(problem, PoweredDescentProblem):
@@ -165,7 +166,8 @@ def _scp(algorithm: str) -> Callable:
 
     def solve(problem, args):
         from crosscheck.pipeline import SCP_MAX_ITERATIONS, SCP_TF_SCAN
-        from guidance.convex import PTROptions, SCvxOptions, SuccessiveConvexification
+        from guidance.convex.scp import SuccessiveConvexification
+        from guidance.convex.scp_result import PTROptions, SCvxOptions
         from ocp.landing import PoweredDescentProblem
 
         limit = SCP_MAX_ITERATIONS if args.max_iter is None else args.max_iter
@@ -174,7 +176,7 @@ def _scp(algorithm: str) -> Callable:
         )
         guess = None
         if isinstance(problem, PoweredDescentProblem):
-            from guidance.convex import solve_lcvx
+            from guidance.convex.lcvx import solve_lcvx
 
             convex = solve_lcvx(problem)
             if not convex.success:

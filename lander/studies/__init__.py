@@ -11,8 +11,11 @@ import importlib
 import pkgutil
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-__all__ = ["Table", "StudyResult", "discover", "failure"]
+from ocp.trajectory import Trajectory
+
+__all__ = ["Table", "StudyResult", "StudySolveError", "discover", "failure", "solved_trajectory"]
 
 
 @dataclass
@@ -52,6 +55,26 @@ def failure(what: str, result) -> list[str]:
     status = getattr(result, "status", None)
     name = getattr(status, "name", str(status))
     return [f"{what}: {name}" + (f" ({detail})" if detail else "")]
+
+
+class StudySolveError(RuntimeError):
+    """A solve the rest of a study depends on came back without a trajectory.
+
+    ``lander reproduce`` reports it as that study's failure (the other studies still run).
+    """
+
+
+def solved_trajectory(what: str, result: Any, *, costate: bool = False) -> Trajectory:
+    """``result.trajectory`` (the last iterate if the solve failed: `failure` flags that).
+
+    Raises `StudySolveError` with `failure`'s message when there is no trajectory at all, or
+    (``costate=True``) when it carries no costate.
+    """
+    traj = getattr(result, "trajectory", None)
+    if traj is None or (costate and traj.costate is None):
+        why = (failure(what, result) or [f"{what}: solved"])[0]
+        raise StudySolveError(why + (", no trajectory" if traj is None else ", no costate"))
+    return traj
 
 
 def discover() -> dict:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from indirect import PMPSystem, evaluate_on_grid
+from indirect.pmp import PMPSystem, evaluate_on_grid
 from lander.output import OutputDir
 from lander.studies.part3 import (
     ASCENT_SINGULAR,

@@ -26,7 +26,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from indirect import PMPSystem, evaluate_on_grid, pmp_system
+from indirect.pmp import PMPSystem, evaluate_on_grid, pmp_system
+from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 
@@ -38,7 +39,7 @@ _NODES, _WEIGHTS = np.polynomial.legendre.leggauss(5)
 def quadratic_form(problem: OptimalControlProblem, W, of: str = "control") -> ca.Function:
     """``(t, x, u, p) -> v^T W v`` with ``v`` the control (``of="control"``) or the state."""
     v = problem.control if of == "control" else problem.state
-    expr = ca.mtimes([v.T, ca.DM(np.asarray(W, float)), v])
+    expr = ca.mtimes([ca.transpose(v), ca.DM(np.asarray(W, float)), v])
     args = [problem.time, problem.state, problem.control, problem.parameters]
     return ca.Function(f"{of}_quadratic_form", args, [expr])
 
@@ -92,6 +93,8 @@ def extremal_integral(
     pv = problem.parameter_values
     t, n_x = trajectory.t, problem.n_x
     x, u, lam = trajectory.x, trajectory.u, trajectory.costate
+    if lam is None:
+        raise ProblemDefinitionError("trajectory.costate", "an extremal's costate (n_x, N)", None)
     z = np.vstack([x, lam])
     # slopes from the stored controls: at a switch stored twice they are the values before
     # and after it, where u*(x, lam) itself sits on S = 0 and could take either side

@@ -10,14 +10,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from indirect import (
-    controllability,
-    minimum_energy,
-    reachability_gramian,
-    riccati_sweep,
-    simulate_closed_loop,
-    solve_riccati,
-)
+from indirect.reachability import controllability, minimum_energy, reachability_gramian
+from indirect.riccati import riccati_sweep, simulate_closed_loop, solve_riccati
 from lander import plots
 from lander.studies import StudyResult, Table, failure
 from lander.studies._quadrature import held_cost, held_integral, quadratic_form

@@ -14,13 +14,9 @@ from dataclasses import replace
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from indirect import (
-    PMPSystem,
-    ShootingOptions,
-    SingleShooting,
-    solve_mission,
-    solve_shooting,
-)
+from indirect.mission import solve_mission
+from indirect.pmp import PMPSystem
+from indirect.shooting import ShootingOptions, SingleShooting, solve_shooting
 from lander.output import OutputDir
 from lander.studies import StudyResult, Table, failure
 from lander.studies._quadrature import extremal_integral, quadratic_form

@@ -38,14 +38,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from crosscheck.certificate import certify
-from indirect import (
-    Collocation,
-    PMPSystem,
-    RiccatiResult,
-    simulate_closed_loop,
-    solve_collocation,
-    solve_riccati,
-)
+from indirect.collocation import Collocation, solve_collocation
+from indirect.pmp import PMPSystem
+from indirect.riccati import RiccatiResult, simulate_closed_loop, solve_riccati
 from lander.studies import StudyResult, Table, failure
 from lander.studies._quadrature import (
     extremal_integral,
@@ -53,8 +48,9 @@ from lander.studies._quadrature import (
     held_integral,
     quadratic_form,
 )
-from ocp import Trajectory, seed
+from ocp import seed
 from ocp.evaluation import integrate
+from ocp.trajectory import Trajectory
 
 __all__ = ["PART", "TITLE", "REPORT", "run", "compute", "result", "Scenario", "Part4Data"]
 
