@@ -7,13 +7,15 @@ plant, transients, and the sweep's validation residuals; each number beside the 
 
 from __future__ import annotations
 
+from typing import Any
+
 import casadi as ca
 import numpy as np
 
 from indirect.reachability import controllability, minimum_energy, reachability_gramian
 from indirect.riccati import riccati_sweep, simulate_closed_loop, solve_riccati
 from lander import plots
-from lander.studies import StudyResult, Table, failure
+from lander.studies import StudyResult, Table, failure, solved_trajectory
 from lander.studies._quadrature import held_cost, held_integral, quadratic_form
 from ocp.models import IX
 from ocp.seed import (
@@ -57,20 +59,24 @@ def _grid():
     return np.linspace(0.0, SEED_HORIZON, SEED_POINTS)
 
 
-def preset_sweep(progress=lambda s: None) -> dict:
-    """Each preset on the hover plant (as published): state cost, control energy, ||x(tf)||."""
-    out, failures = {}, []
+def preset_sweep(progress=lambda s: None) -> tuple[dict[str, dict], list[str]]:
+    """Each preset on the hover plant (as published): state cost, control energy, ||x(tf)||.
+
+    Returns ({preset: its numbers}, the solves that failed).
+    """
+    out: dict[str, dict] = {}
+    failures: list[str] = []
     for name, cp in COST_PRESETS.items():
         progress(f"part1: preset {name}")
         problem = regulation_problem(trim="hover", preset=name)
         res = solve_riccati(problem, t_grid=_grid())
         failures += failure(f"preset {name} (Riccati)", res)
-        tr = res.trajectory
+        tr = solved_trajectory(f"preset {name} (Riccati)", res)
         out[name] = {
             "state_cost": _quad(problem, tr, np.diag(cp.Q), "state"),
             "control_energy": _quad(problem, tr, np.diag(cp.R), "control"),
             "terminal_state_norm": float(np.linalg.norm(tr.x[:, -1])),
-            "total_cost": float(res.cost),
+            "total_cost": None if res.cost is None else float(res.cost),
             "saturated": bool(res.saturated),
         }
     return out, failures
@@ -93,7 +99,7 @@ def controllability_table() -> dict:
 def gramian_study(horizons=(2.0, 5.0, 10.0, 15.0, 20.0)) -> dict:
     """Minimum energy to displace p_x by 1 m from rest, and lambda_min(W), against the horizon."""
     e_px = np.eye(7)[IX.px]
-    out = {"horizon": list(horizons)}
+    out: dict[str, Any] = {"horizon": list(horizons)}
     for trim in ("hover", "descent"):
         plant = seed_plant(trim, "published")
         energies, lam_min = [], []
@@ -159,6 +165,21 @@ def sensitivity_study(progress=lambda s: None) -> dict:
 
 
 def run(out=None, progress=lambda s: None) -> StudyResult:
+    """Run Part I: presets, controllability, Gramians, sensitivity, validation.
+
+    Parameters
+    ----------
+    out : OutputDir, optional
+        Where the figures go (none drawn when None).
+    progress : callable
+        Called with one line per stage (for stderr).
+
+    Returns
+    -------
+    StudyResult
+        The data (``--json``), the three tables beside the report's numbers, the figures,
+        and the solves that failed.
+    """
     presets, failures = preset_sweep(progress)
     progress("part1: controllability and Gramians")
     ctrb = controllability_table()
@@ -167,14 +188,19 @@ def run(out=None, progress=lambda s: None) -> StudyResult:
     hover = solve_riccati(regulation_problem(trim="hover"), t_grid=_grid())
     descent = solve_riccati(regulation_problem(trim="descent"), t_grid=_grid())
     cheap = solve_riccati(regulation_problem(trim="hover", preset="cheap_th"), t_grid=_grid())
-    hover_flown = held_cost(regulation_problem(trim="hover"), hover.trajectory)
     for what, res in (("hover (balanced)", hover), ("descent (balanced)", descent)):
         failures += failure(f"{what} Riccati", res)
     failures += failure("hover (cheap_th) Riccati", cheap)
+    trajs = {
+        "hover LTI": solved_trajectory("hover (balanced) Riccati", hover),
+        "descent LTV": solved_trajectory("descent (balanced) Riccati", descent),
+    }
+    hover_flown = held_cost(regulation_problem(trim="hover"), trajs["hover LTI"])
+    x_tf = solved_trajectory("hover (cheap_th) Riccati", cheap).x[:, -1]
     validation = {
         "riccati_terminal_residual": hover.stats.extra["terminal_residual"],
-        "terminal_error_cheap_th": float(np.linalg.norm(cheap.trajectory.x[:, -1])),
-        "terminal_error_cheap_th_inf": float(np.abs(cheap.trajectory.x[:, -1]).max()),
+        "terminal_error_cheap_th": float(np.linalg.norm(x_tf)),
+        "terminal_error_cheap_th_inf": float(np.abs(x_tf).max()),
         "value_function_vs_simulated_cost": [hover.predicted_cost, hover_flown],
     }
     data = {
@@ -184,8 +210,14 @@ def run(out=None, progress=lambda s: None) -> StudyResult:
         "sensitivity": sens,
         "validation": validation,
     }
+    tables = _tables(ctrb, presets, validation, hover.predicted_cost, hover_flown)
+    figures = [] if out is None else _figures(out, presets, gram, sens, trajs)
+    return StudyResult(PART, TITLE, data, tables, figures, failures=failures)
 
-    tables = [
+
+def _tables(ctrb, presets, validation, predicted: float, hover_flown: float) -> list[Table]:
+    """Controllability, the preset sweep and the validation, beside the report's numbers."""
+    return [
         Table(
             "Part I - controllability of [B, AB, ..., A^6 B] (report beside ours)",
             ["plant", "rank", "sigma_1", "report", "sigma_6", "report", "sigma_7", "report"],
@@ -232,7 +264,7 @@ def run(out=None, progress=lambda s: None) -> StudyResult:
                     validation["terminal_error_cheap_th"],
                     REPORT_TERMINAL_ERROR,
                 ],
-                ["V(0, x0) vs simulated J (balanced)", hover.predicted_cost, hover_flown],
+                ["V(0, x0) vs simulated J (balanced)", predicted, hover_flown],
             ],  # fmt: skip
             [
                 f"erratum: the report's ||e(tf)|| = {REPORT_TERMINAL_ERROR:.3g} is most likely "
@@ -248,39 +280,40 @@ def run(out=None, progress=lambda s: None) -> StudyResult:
         ),
     ]
 
+
+def _figures(out, presets, gram, sens, trajs) -> list:
+    """Figures 1-6 of the report, redrawn from our solutions (written to ``out``)."""
     figures = []
-    if out is not None:
-        figures.append(out.savefig(plots.bars_figure(
-            list(presets),
-            {m: [v[m] for v in presets.values()]
-             for m in ("state_cost", "control_energy", "terminal_state_norm")},
-            "Figure 1 - cost preset sweep on the hover LTI plant",
-        ), "part1_fig01_presets.png"))  # fmt: skip
-        figures.append(out.savefig(plots.series_figure(
-            gram["horizon"],
-            {f"{trim}: min energy to move p_x 1 m": gram[trim]["px_minimum_energy"]
-             for trim in ("hover", "descent")},
-            "Figure 2 - Gramian: cost of horizontal authority vs horizon",
-            xlabel="horizon T [s]", ylabel="x_f^T W^-1 x_f", logy=True,
-        ), "part1_fig02_gramian.png"))  # fmt: skip
-        figures.append(out.savefig(plots.series_figure(
-            sens["scale"],
-            {f"{k.replace('_', ' law, ')} linearization": v["cost_ratio"]
-             for k, v in sens.items() if isinstance(v, dict)},
-            "Figure 3 - sensitivity to initial error (nonlinear plant, 4 s)",
-            xlabel="initial error scale alpha", ylabel="J_nonlinear / V_linear",
-        ), "part1_fig03_sensitivity.png"))  # fmt: skip
-        trajs = {"hover LTI": hover.trajectory, "descent LTV": descent.trajectory}
-        figures.append(out.savefig(
-            plots.states_figure(trajs, "Figures 4-5 - states, hover vs descent (balanced)"),
-            "part1_fig04_states.png",
-        ))  # fmt: skip
-        box = regulation_problem()
-        figures.append(out.savefig(plots.controls_figure(
-            trajs, "Figure 5 - controls", lower=box.control_lower, upper=box.control_upper,
-        ), "part1_fig05_controls.png"))  # fmt: skip
-        figures.append(out.savefig(
-            plots.mission_plane(trajs, "Figure 6 - mission plane with attitude", ground=None),
-            "part1_fig06_mission_plane.png",
-        ))  # fmt: skip
-    return StudyResult(PART, TITLE, data, tables, figures, failures=failures)
+    figures.append(out.savefig(plots.bars_figure(
+        list(presets),
+        {m: [v[m] for v in presets.values()]
+         for m in ("state_cost", "control_energy", "terminal_state_norm")},
+        "Figure 1 - cost preset sweep on the hover LTI plant",
+    ), "part1_fig01_presets.png"))  # fmt: skip
+    figures.append(out.savefig(plots.series_figure(
+        gram["horizon"],
+        {f"{trim}: min energy to move p_x 1 m": gram[trim]["px_minimum_energy"]
+         for trim in ("hover", "descent")},
+        "Figure 2 - Gramian: cost of horizontal authority vs horizon",
+        xlabel="horizon T [s]", ylabel="x_f^T W^-1 x_f", logy=True,
+    ), "part1_fig02_gramian.png"))  # fmt: skip
+    figures.append(out.savefig(plots.series_figure(
+        sens["scale"],
+        {f"{k.replace('_', ' law, ')} linearization": v["cost_ratio"]
+         for k, v in sens.items() if isinstance(v, dict)},
+        "Figure 3 - sensitivity to initial error (nonlinear plant, 4 s)",
+        xlabel="initial error scale alpha", ylabel="J_nonlinear / V_linear",
+    ), "part1_fig03_sensitivity.png"))  # fmt: skip
+    figures.append(out.savefig(
+        plots.states_figure(trajs, "Figures 4-5 - states, hover vs descent (balanced)"),
+        "part1_fig04_states.png",
+    ))  # fmt: skip
+    box = regulation_problem()
+    figures.append(out.savefig(plots.controls_figure(
+        trajs, "Figure 5 - controls", lower=box.control_lower, upper=box.control_upper,
+    ), "part1_fig05_controls.png"))  # fmt: skip
+    figures.append(out.savefig(
+        plots.mission_plane(trajs, "Figure 6 - mission plane with attitude", ground=None),
+        "part1_fig06_mission_plane.png",
+    ))  # fmt: skip
+    return figures

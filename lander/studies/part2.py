@@ -8,6 +8,8 @@ and the feedforward with the wrong sign. We show both, the optimal one as ours.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from indirect.pmp import PMPSystem, evaluate_on_grid
@@ -32,7 +34,7 @@ PART = "part2"
 TITLE = "Part II: LQ-optimal tracking of the Part I trajectory"
 
 # Source: seed report, Section V, "Analysis" and "Robustness" paragraphs.
-REPORT = {
+REPORT: dict[str, Any] = {
     "reference_control_energy": 86.0,
     "tracker_control_energy": 1041.0,
     "peak_thrust_deviation": 92.0,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -18,7 +19,7 @@ from indirect.mission import solve_mission
 from indirect.pmp import PMPSystem
 from indirect.shooting import ShootingOptions, SingleShooting, solve_shooting
 from lander.output import OutputDir
-from lander.studies import StudyResult, Table, failure
+from lander.studies import StudyResult, Table, failure, solved_trajectory
 from lander.studies._quadrature import extremal_integral, quadratic_form
 from ocp.models.planar import IU, IX
 from ocp.problem import FixedTime
@@ -141,7 +142,9 @@ def _phase_b_summary(prob_b, res, t1: float) -> dict:
     }
 
 
-def _duration_branch(prob_b, res, t1: float, step: float = BRANCH_STEP) -> tuple[list, list]:
+def _duration_branch(
+    prob_b, res, t1: float, step: float = BRANCH_STEP
+) -> tuple[list[dict[str, Any]], list[tuple[Any, dict]], list[str]]:
     """Follow the fixed-duration extremals from the free-time one out to `BRANCH_END`.
 
     With the duration fixed at T the landing has an optimal cost J*(T), and dJ*/dT = H(T)
@@ -153,15 +156,17 @@ def _duration_branch(prob_b, res, t1: float, step: float = BRANCH_STEP) -> tuple
     """
     pmp = PMPSystem(prob_b)
     lam, nu = res.initial_costate, res.nu
-    branch = []
+    branch: list[dict[str, Any]] = []
     T = np.ceil(res.final_time / step) * step
     while T <= BRANCH_END + 1e-9:
         fixed = replace(prob_b, final_time=FixedTime(float(T)))
         r = solve_shooting(fixed, initial_costate=lam, nu=nu)
         if r.status not in (Status.SOLVED, Status.CONSTRAINT_VIOLATED):
             break
-        tr = r.trajectory
-        H_T = float(pmp.hamiltonian_along(tr.t[-1:], tr.x[:, -1:], tr.costate[:, -1:])[0])
+        tr = solved_trajectory(f"fixed-duration extremal T = {T:g} s", r, costate=True)
+        lam_tr = tr.costate
+        assert lam_tr is not None  # solved_trajectory(..., costate=True) checked it
+        H_T = float(pmp.hamiltonian_along(tr.t[-1:], tr.x[:, -1:], lam_tr[:, -1:])[0])
         branch.append(
             {
                 "duration": float(T),
@@ -175,7 +180,8 @@ def _duration_branch(prob_b, res, t1: float, step: float = BRANCH_STEP) -> tuple
         )
         lam, nu = r.initial_costate, r.nu
         T += step
-    extra, missed = [], []
+    extra: list[tuple[Any, dict]] = []
+    missed: list[str] = []
     for a, b in zip(branch, branch[1:]):
         if a["hamiltonian_T"] * b["hamiltonian_T"] < 0:
             # Linear interpolation of the zero of H(T) as the duration guess.
@@ -195,8 +201,45 @@ def _duration_branch(prob_b, res, t1: float, step: float = BRANCH_STEP) -> tuple
 
 
 def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s: None):
-    """Run the Part III study; figures go to ``out`` when given."""
-    ascent_rows, ascent_data, ascent_results, failures = [], [], {}, []
+    """Run the Part III study: minimum-time ascents, then the two missions.
+
+    Parameters
+    ----------
+    out : OutputDir, optional
+        Where the figures go (none drawn when None).
+    progress : callable
+        Called with one line per stage (for stderr).
+
+    Returns
+    -------
+    StudyResult
+        The data (``--json``: ``ascent``, ``landing``), the two tables beside the report's
+        numbers, the figures, and the solves that failed.
+    """
+    ascent_rows, ascent_data, ascent_results, failures = _ascents(progress)
+    landing, missions, branches, mission_failures = _missions(progress)
+    failures += mission_failures
+    tables = [
+        _ascent_table(ascent_rows, ascent_data),
+        _mission_table(landing, missions, branches),
+    ]
+    figures = []
+    if out is not None:
+        from lander.studies._part3_figures import make_figures
+
+        figures = make_figures(out, ascent_results, missions, branches, landing)
+    data = {"ascent": ascent_data, "landing": landing}
+    return StudyResult(
+        part=PART, title=TITLE, data=data, tables=tables, figures=figures, failures=failures
+    )
+
+
+def _ascents(progress):
+    """Phase A for each v_z,sky: (table rows, JSON entries, {vz: (problem, result)}, failures)."""
+    ascent_rows: list[list] = []
+    ascent_data: list[dict[str, Any]] = []
+    ascent_results: dict[float, tuple] = {}
+    failures: list[str] = []
     for vz in VZ_SKY:
         progress(f"Phase A: minimum-time ascent, v_z,sky = {vz:+g} m/s")
         prob = ascent_problem(vz)
@@ -208,25 +251,9 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
             ascent_data.append({"vz_sky": vz, "status": res.status.name})
             continue
         ascent_results[vz] = (prob, res)
-        thrust_switches = [ts for ts, ch in res.switch_times if ch == IU.dT]
-        t_sw = thrust_switches[0] if thrust_switches else None
-        H = _hamiltonian(prob, res, ASCENT_SINGULAR)
-        entry = {
-            "vz_sky": vz,
-            "status": res.status.name,
-            "t1": res.final_time,
-            "switch_time": t_sw,
-            "switch_fraction": None if t_sw is None else t_sw / res.final_time,
-            "thrust_switches": len(thrust_switches),
-            "propellant": _propellant(prob, tr),
-            "hamiltonian_max_abs": float(np.max(np.abs(H))),
-            "residual_norm": res.residual_norm,
-            "starts_converged": res.starts_converged,
-            "starts_tried": res.starts_tried,
-            "singular_channels": [prob.control_names[c] for c in res.singular_channels],
-            "mass_deviation_t1": float(tr.x[IX.m, -1]),
-        }
+        entry = _ascent_entry(vz, prob, res, tr)
         ascent_data.append(entry)
+        t_sw = entry["switch_time"]
         ascent_rows.append(
             [
                 f"{vz:+g}",
@@ -240,46 +267,49 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
                 f"{res.starts_converged}/{res.starts_tried}",
             ]
         )
+    return ascent_rows, ascent_data, ascent_results, failures
 
-    landing, missions, branches = {}, {}, {}
+
+def _ascent_entry(vz: float, prob, res, tr) -> dict[str, Any]:
+    """One ascent's JSON record: t1, the thrust switch, propellant, H, the starts."""
+    thrust_switches = [ts for ts, ch in res.switch_times if ch == IU.dT]
+    t_sw = thrust_switches[0] if thrust_switches else None
+    H = _hamiltonian(prob, res, ASCENT_SINGULAR)
+    return {
+        "vz_sky": vz,
+        "status": res.status.name,
+        "t1": res.final_time,
+        "switch_time": t_sw,
+        "switch_fraction": None if t_sw is None else t_sw / res.final_time,
+        "thrust_switches": len(thrust_switches),
+        "propellant": _propellant(prob, tr),
+        "hamiltonian_max_abs": float(np.max(np.abs(H))),
+        "residual_norm": res.residual_norm,
+        "starts_converged": res.starts_converged,
+        "starts_tried": res.starts_tried,
+        "singular_channels": [prob.control_names[c] for c in res.singular_channels],
+        "mass_deviation_t1": float(tr.x[IX.m, -1]),
+    }
+
+
+def _missions(progress):
+    """Each mission (ascent, then free-time landing) with its duration branch: (JSON entries by
+    manifold, {manifold: (problem, result)}, {manifold: (branch, entry, extra)}, failures)."""
+    landing: dict[str, dict[str, Any]] = {}
+    missions: dict[str, tuple] = {}
+    branches: dict[str, tuple] = {}
+    failures: list[str] = []
     for manifold in ("flat", "platform"):
         progress(f"Mission on manifold {manifold}: ascent, then free-time landing")
         mp = mission_problem(manifold)
         res = solve_mission(mp, phase_options=[_ascent_options(), _landing_options()])
         missions[manifold] = (mp, res)
         failures += failure(f"mission on manifold {manifold}", res)
-        entry = {"status": res.status.name, "message": res.message}
+        entry: dict[str, Any] = {"status": res.status.name, "message": res.message}
         if len(res.phases) == 2 and res.phases[1].trajectory is not None:
             ph_a, ph_b = res.phases
             prob_b = mp.phases[1].with_initial_state(ph_a.trajectory.x[:, -1])
-            tr_b = ph_b.trajectory
-            H_b = _hamiltonian(prob_b, ph_b)
-            entry.update(
-                {
-                    "mission_time": ph_a.final_time + ph_b.final_time,
-                    "ascent_time": ph_a.final_time,
-                    "phase_b_duration": ph_b.final_time,
-                    "control_energy": _control_energy(prob_b, tr_b),
-                    "phase_b_cost": ph_b.cost,
-                    "hamiltonian_tf": float(H_b[-1]),
-                    "hamiltonian_b_max_abs": float(np.max(np.abs(H_b))),
-                    "min_altitude": float(np.min(res.trajectory.x[IX.pz])),
-                    "min_altitude_phase_b": float(np.min(tr_b.x[IX.pz])),
-                    "touchdown": [float(tr_b.x[IX.px, -1]), float(tr_b.x[IX.pz, -1])],
-                    "residual_norm": ph_b.residual_norm,
-                    "nu": ph_b.nu.tolist(),
-                    "starts_converged": ph_b.starts_converged,
-                    "starts_tried": ph_b.starts_tried,
-                    "extremals": sorted(
-                        {
-                            (round(s.final_time, 4), round(s.cost, 3), bool(s.feasible))
-                            for s in ph_b.starts
-                            if s.status.success
-                        }
-                    ),
-                    "terminal_sensitivity": _terminal_sensitivity(prob_b, ph_b),
-                }
-            )
+            entry.update(_mission_entry(prob_b, res, ph_a, ph_b))
             progress(f"  following the fixed-duration extremals of manifold {manifold}")
             branch, extra, missed = _duration_branch(prob_b, ph_b, ph_a.final_time)
             failures += [f"{manifold}: {m}" for m in missed]
@@ -287,33 +317,69 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
             entry["other_free_time_extremals"] = [summary for _, summary in extra]
             branches[manifold] = (branch, entry, extra)
         landing[manifold] = entry
+    return landing, missions, branches, failures
 
-    tables = [
-        Table(
-            "Part III-A: minimum-time ascent (report beside ours)",
-            [
-                "v_z,sky",
-                "t1 report [s]",
-                "t1 ours [s]",
-                "switch report",
-                "switch ours",
-                "propellant report [kg]",
-                "propellant ours [kg]",
-                "max |H_A|",
-                "starts converged",
-            ],
-            ascent_rows,
-            notes=[
-                "torque held at 0 and reported singular (S_tau = lam_omega / I vanishes "
-                "identically on the minimum-norm extremal)",
-                "propellant = alpha * integral (m0 g + dT) dt on the extremal's own "
-                "interpolant; the mass state of the published plant omits the hover burn "
-                "(docs/reference/seed-notes.md), hence its deviation "
-                + ", ".join(f"{e['mass_deviation_t1']:+.3g}" for e in ascent_data if "t1" in e)
-                + " kg at t1",
-            ],
-        )
-    ]
+
+def _mission_entry(prob_b, res, ph_a, ph_b) -> dict[str, Any]:
+    """One mission's JSON record: times, Phase B's energy, H, altitude, touchdown, starts."""
+    tr_b = ph_b.trajectory
+    H_b = _hamiltonian(prob_b, ph_b)
+    return {
+        "mission_time": ph_a.final_time + ph_b.final_time,
+        "ascent_time": ph_a.final_time,
+        "phase_b_duration": ph_b.final_time,
+        "control_energy": _control_energy(prob_b, tr_b),
+        "phase_b_cost": ph_b.cost,
+        "hamiltonian_tf": float(H_b[-1]),
+        "hamiltonian_b_max_abs": float(np.max(np.abs(H_b))),
+        "min_altitude": float(np.min(res.trajectory.x[IX.pz])),
+        "min_altitude_phase_b": float(np.min(tr_b.x[IX.pz])),
+        "touchdown": [float(tr_b.x[IX.px, -1]), float(tr_b.x[IX.pz, -1])],
+        "residual_norm": ph_b.residual_norm,
+        "nu": ph_b.nu.tolist(),
+        "starts_converged": ph_b.starts_converged,
+        "starts_tried": ph_b.starts_tried,
+        "extremals": sorted(
+            {
+                (round(s.final_time, 4), round(s.cost, 3), bool(s.feasible))
+                for s in ph_b.starts
+                if s.status.success
+            }
+        ),
+        "terminal_sensitivity": _terminal_sensitivity(prob_b, ph_b),
+    }
+
+
+def _ascent_table(ascent_rows, ascent_data) -> Table:
+    """Table III-A: each ascent beside the report's t1, switch and propellant."""
+    return Table(
+        "Part III-A: minimum-time ascent (report beside ours)",
+        [
+            "v_z,sky",
+            "t1 report [s]",
+            "t1 ours [s]",
+            "switch report",
+            "switch ours",
+            "propellant report [kg]",
+            "propellant ours [kg]",
+            "max |H_A|",
+            "starts converged",
+        ],
+        ascent_rows,
+        notes=[
+            "torque held at 0 and reported singular (S_tau = lam_omega / I vanishes "
+            "identically on the minimum-norm extremal)",
+            "propellant = alpha * integral (m0 g + dT) dt on the extremal's own "
+            "interpolant; the mass state of the published plant omits the hover burn "
+            "(docs/reference/seed-notes.md), hence its deviation "
+            + ", ".join(f"{e['mass_deviation_t1']:+.3g}" for e in ascent_data if "t1" in e)
+            + " kg at t1",
+        ],
+    )
+
+
+def _mission_table(landing, missions, branches) -> Table:
+    """Table III-B: each mission (and each further free-time extremal) beside the report."""
     rows_b = []
     for manifold, entry in landing.items():
         rep = REPORT_MISSION[manifold]
@@ -353,35 +419,24 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
                 ]
             )
     notes_b = _mission_notes(missions, landing, branches)
-    tables.append(
-        Table(
-            "Part III-B: missions on M1 (flat) and M2 (platform), report beside ours",
-            [
-                "manifold",
-                "t_f report [s]",
-                "t_f ours [s]",
-                "energy report",
-                "energy ours",
-                "H_B(t_f)",
-                "min p_z [m]",
-                "touchdown report",
-                "touchdown ours",
-                "sensitivity report",
-                "sensitivity ours",
-                "status",
-            ],
-            rows_b,
-            notes=notes_b,
-        )
-    )
-    figures = []
-    if out is not None:
-        from lander.studies._part3_figures import make_figures
-
-        figures = make_figures(out, ascent_results, missions, branches, landing)
-    data = {"ascent": ascent_data, "landing": landing}
-    return StudyResult(
-        part=PART, title=TITLE, data=data, tables=tables, figures=figures, failures=failures
+    return Table(
+        "Part III-B: missions on M1 (flat) and M2 (platform), report beside ours",
+        [
+            "manifold",
+            "t_f report [s]",
+            "t_f ours [s]",
+            "energy report",
+            "energy ours",
+            "H_B(t_f)",
+            "min p_z [m]",
+            "touchdown report",
+            "touchdown ours",
+            "sensitivity report",
+            "sensitivity ours",
+            "status",
+        ],
+        rows_b,
+        notes=notes_b,
     )
 
 

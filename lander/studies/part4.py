@@ -34,11 +34,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from crosscheck.certificate import certify
-from indirect.collocation import Collocation, solve_collocation
+from indirect.collocation import Collocation, CollocationResult, solve_collocation
 from indirect.pmp import PMPSystem
 from indirect.riccati import RiccatiResult, simulate_closed_loop, solve_riccati
 from lander.studies import StudyResult, Table, failure
@@ -60,7 +61,7 @@ TITLE = "Part IV - nonlinear optimal control near hover"
 # Source: seed report, Section VII ("Analysis" and "Validation"): control effort J_u of the
 # three scenarios, total-cost reduction of PMP versus scenario 2, H(tf), its drift, the LQR
 # law's H drift on the nonlinear plant, the converged mesh and its interior RMS defect.
-REPORT = {
+REPORT: dict[str, Any] = {
     "effort_lqr_linear": 13.2,
     "effort_lqr_nonlinear": 42.9,
     "effort_pmp": 39.4,
@@ -107,8 +108,8 @@ class Part4Data:
     lqr_linear: dict[str, Scenario]
     lqr_nonlinear: dict[str, Scenario]
     pmp: Scenario
-    pmp_result: object
-    pmp_from_derived: object
+    pmp_result: CollocationResult
+    pmp_from_derived: CollocationResult
     pitch: dict
     certificates: dict
     continuous_effort: dict
@@ -199,7 +200,7 @@ def compute(progress: Callable[[str], None] = lambda s: None) -> Part4Data:
         continuous[name] = _extremal_effort(lq, cont.trajectory, R)
 
     progress("part4: effort versus initial pitch")
-    pitch = {"scale": [], "theta0": [], "pmp": [], "status": []}
+    pitch: dict[str, list] = {"scale": [], "theta0": [], "pmp": [], "status": []}
     pitch.update({f"lqr_nonlinear_{n}": [] for n in LINEARIZATIONS})
     warm = None
     for scale in PITCH_SCALES:
@@ -282,10 +283,17 @@ ERRATUM = (
 
 
 def tables(d: Part4Data) -> list[Table]:
+    """The four Part IV tables: effort and J, the collocation certificate, the PMP conditions
+    on each nonlinear-plant solution, and the pitch sweep."""
+    return [_effort_table(d), _collocation_table(d), _certificate_table(d), _pitch_table(d)]
+
+
+def _effort_table(d: Part4Data) -> Table:
+    """Effort and total cost of each law on each plant (both linearizations)."""
     pub, der = "published", "derived"
     lin, nl, pmp = d.lqr_linear, d.lqr_nonlinear, d.pmp
     cut = {k: 1 - pmp.total_cost / nl[k].total_cost for k in (pub, der)}
-    effort = Table(
+    return Table(
         "Part IV: control effort integral u^T R u dt and total cost J",
         ["quantity", "report", "ours (as published)", "ours (derived by AD)"],
         [
@@ -349,9 +357,15 @@ def tables(d: Part4Data) -> list[Table]:
             f"({d.continuous_effort[pub]:.4g} on the linear plant, as published).",
         ],
     )
+
+
+def _collocation_table(d: Part4Data) -> Table:
+    """The collocation solution's H, mesh and residuals beside the report's."""
+    pub, der = "published", "derived"
+    nl = d.lqr_nonlinear
     res = d.pmp_result
     drift_nl = {k: float(np.ptp(nl[k].hamiltonian)) for k in (pub, der)}
-    cert = Table(
+    return Table(
         "Part IV: PMP certificate of the collocation solution",
         ["quantity", "report", "ours"],
         [
@@ -377,6 +391,10 @@ def tables(d: Part4Data) -> list[Table]:
             f"{REPORT['hamiltonian_drift_lqr_nonlinear']}.",
         ],
     )
+
+
+def _certificate_table(d: Part4Data) -> Table:
+    """Each PMP condition on the PMP and the two LQR nonlinear-plant solutions."""
     certs = d.certificates
     names = [c.name for c in certs["pmp"].checks]
     cert_rows = []
@@ -387,7 +405,7 @@ def tables(d: Part4Data) -> list[Table]:
             row += [c.value, "pass" if c.passed else "FAIL"]
         row.append(certs["pmp"].check(name).tolerance)
         cert_rows.append(row)
-    certificate = Table(
+    return Table(
         "Part IV: PMP necessary conditions checked on each nonlinear-plant solution",
         ["condition", "PMP", "", "LQR nonlin (published)", "", "LQR nonlin (derived)", "",
          "tolerance (PMP)"],
@@ -398,6 +416,10 @@ def tables(d: Part4Data) -> list[Table]:
             "quantitative certificate that the linear law is not an extremal'.",
         ],
     )  # fmt: skip
+
+
+def _pitch_table(d: Part4Data) -> Table:
+    """Control effort against the initial pitch, PMP against both LQR laws."""
     p = d.pitch
     rows = []
     for k, s in enumerate(p["scale"]):
@@ -415,7 +437,7 @@ def tables(d: Part4Data) -> list[Table]:
                 p["status"][k],
             ]
         )
-    sweep = Table(
+    return Table(
         f"Part IV: control effort versus initial pitch theta0 = scale x "
         f"{seed.NONLINEAR_X0[4]:g} rad",
         [
@@ -435,7 +457,6 @@ def tables(d: Part4Data) -> list[Table]:
             "its effort is higher at small pitch while its J is lower (see the first table).",
         ],
     )
-    return [effort, cert, certificate, sweep]
 
 
 def run(out=None, progress: Callable[[str], None] = lambda s: None) -> StudyResult:
