@@ -102,48 +102,11 @@ def problem_figures(report: ProblemReport) -> list[tuple[str, str]]:
         )  # fmt: skip
         out.append((f"{name}: costates", _png(panels, close=False)))
 
-        fig, ax = _single_panel()
         pmp = report.pmp(name, problem)
-        pv = problem.parameter_values
-        kwargs = line_styles(list(runs))
-        scale = 0.0
-        for label, run in runs.items():
-            tr = run.trajectory
-            H = evaluate_on_grid(pmp.H, tr.t, tr.x, tr.u, tr.costate, pv)[0].ravel()
-            ax.plot(tr.t, H, **kwargs[label])
-            scale = max(scale, float(np.max(np.abs(H), initial=0.0)))
-        floor_span(ax, max(scale, 1e-12), relative=1e-6)
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel("H [J/s]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-        panel_title(ax, f"{name}: Hamiltonian along each solution", 10, "center")
-        out.append((f"{name}: Hamiltonian", _png(fig)))
-
+        out.append((f"{name}: Hamiltonian", _hamiltonian_figure(name, problem, runs, pmp)))
         if pmp.structure.affine_channels or pmp.supplied_switching is not None:
-            fig, ax = _single_panel()
-            for label, run in runs.items():
-                tr = run.trajectory
-                if pmp.supplied_switching is not None:  # a SwitchedMinimiser's one S
-                    S = evaluate_on_grid(pmp.supplied_switching, tr.t, tr.x, tr.costate, pv)[0]
-                    ax.plot(tr.t, S[0], **dict(kwargs[label], label=f"{label}: S"))
-                    continue
-                S = evaluate_on_grid(pmp.switching, tr.t, tr.x, tr.costate, pv)[0]
-                for j, ch in enumerate(pmp.structure.affine_channels):
-                    cname = tr.control_names[ch] if tr.control_names else f"u{ch}"
-                    style = dict(kwargs[label], label=f"{label}: S_{cname}")
-                    ax.plot(tr.t, S[j], **style)
-                sw = switching_times(problem, tr, pmp)
-                for ts in sw.values():
-                    for t_s in ts:
-                        ax.axvline(t_s, color="k", ls=":", lw=0.8)
-            ax.axhline(0, color="k", lw=0.5)
-            ax.set_xlabel("t [s]")
-            ax.set_ylabel("S = dH/du [J/(s unit of u)]", fontsize=7)
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize=7)
-            panel_title(ax, f"{name}: switching functions (dotted: switches found)", 10, "center")
-            out.append((f"{name}: switching functions", _png(fig)))
+            png = _switching_figure(name, problem, runs, pmp)
+            out.append((f"{name}: switching functions", png))
 
         panels = states_figure(trajs, f"{name}: states", reuse=panels)
         out.append((f"{name}: states", _png(panels, close=False)))
@@ -159,6 +122,55 @@ def problem_figures(report: ProblemReport) -> list[tuple[str, str]]:
     if panels is not None:
         plt.close(panels)
     return out
+
+
+def _hamiltonian_figure(name: str, problem, runs: dict, pmp) -> str:
+    """H(t) along each solution (a base64 PNG); flat to round-off when H is constant."""
+    fig, ax = _single_panel()
+    pv = problem.parameter_values
+    kwargs = line_styles(list(runs))
+    scale = 0.0
+    for label, run in runs.items():
+        tr = run.trajectory
+        H = evaluate_on_grid(pmp.H, tr.t, tr.x, tr.u, tr.costate, pv)[0].ravel()
+        ax.plot(tr.t, H, **kwargs[label])
+        scale = max(scale, float(np.max(np.abs(H), initial=0.0)))
+    floor_span(ax, max(scale, 1e-12), relative=1e-6)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("H [J/s]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    panel_title(ax, f"{name}: Hamiltonian along each solution", 10, "center")
+    return _png(fig)
+
+
+def _switching_figure(name: str, problem, runs: dict, pmp) -> str:
+    """The switching functions along each solution, the switches found dotted (base64 PNG)."""
+    fig, ax = _single_panel()
+    pv = problem.parameter_values
+    kwargs = line_styles(list(runs))
+    for label, run in runs.items():
+        tr = run.trajectory
+        if pmp.supplied_switching is not None:  # a SwitchedMinimiser's one S
+            S = evaluate_on_grid(pmp.supplied_switching, tr.t, tr.x, tr.costate, pv)[0]
+            ax.plot(tr.t, S[0], **dict(kwargs[label], label=f"{label}: S"))
+            continue
+        S = evaluate_on_grid(pmp.switching, tr.t, tr.x, tr.costate, pv)[0]
+        for j, ch in enumerate(pmp.structure.affine_channels):
+            cname = tr.control_names[ch] if tr.control_names else f"u{ch}"
+            style = dict(kwargs[label], label=f"{label}: S_{cname}")
+            ax.plot(tr.t, S[j], **style)
+        sw = switching_times(problem, tr, pmp)
+        for ts in sw.values():
+            for t_s in ts:
+                ax.axvline(t_s, color="k", ls=":", lw=0.8)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("S = dH/du [J/(s unit of u)]", fontsize=7)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    panel_title(ax, f"{name}: switching functions (dotted: switches found)", 10, "center")
+    return _png(fig)
 
 
 def _arc_structures(problem, runs, pmp) -> dict:
@@ -312,34 +324,42 @@ def html_page(
     parts.append("</table>")
     parts.append(_legend_of_checks(reports))
     for rep in reports:
-        v = rep.verdict.value
-        parts.append(
-            f"<h2 id='{_anchor(rep.problem)}'>{esc(rep.problem)} ({esc(rep.kind)}): "
-            f"<span class='badge {_CLASS[v]}'>{_SHOWN[v]}</span></h2>"
-        )
-        parts.append("<table><tr><th>method</th><th>status</th><th>cost</th><th>final time</th>"
-                     "<th>solve time [s]</th></tr>")  # fmt: skip
-        for name, m in rep.methods.items():
-            cost = "-" if m.cost is None else f"{m.cost:.10g}"
-            parts.append(
-                f"<tr><td>{esc(name)}</td><td>{esc(m.status)}</td><td>{cost}</td>"
-                f"<td>{(m.final_time or 0):.6g}</td><td>{m.solve_time:.3f}</td></tr>"
-            )
-        parts.append("</table><p></p><table><tr><th>check</th><th>method</th><th>value</th>"
-                     "<th>tolerance</th><th>tolerance from</th><th>verdict</th></tr>")  # fmt: skip
-        for c in rep.checks:
-            v = c.verdict.value
-            parts.append(
-                f"<tr class='{_CLASS[v]}'><td>{esc(c.name)}</td><td>{esc(c.method)}</td>"
-                f"<td>{c.value:.3e}</td><td>{c.tolerance:.3e}</td>"
-                f"<td class='src'>{esc(c.tolerance_source)}</td><td>{_SHOWN[v]}</td></tr>"
-            )
-        parts.append("</table>")
-        shown = rep.figures if rep.figures is not None else problem_figures(rep)
-        for caption, png in shown:
-            note = _figure_note(caption)
-            parts.append(f"<h3>{esc(caption)}</h3>"
-                         + (f"<p class='note'>{esc(note)}</p>" if note else "")
-                         + f"<img src='data:image/png;base64,{png}'>")  # fmt: skip
+        parts += _problem_section(rep)
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+def _problem_section(rep: ProblemReport) -> list[str]:
+    """One problem's part of the page: its verdict, methods, checks and figures."""
+    esc = html.escape
+    parts: list[str] = []
+    v = rep.verdict.value
+    parts.append(
+        f"<h2 id='{_anchor(rep.problem)}'>{esc(rep.problem)} ({esc(rep.kind)}): "
+        f"<span class='badge {_CLASS[v]}'>{_SHOWN[v]}</span></h2>"
+    )
+    parts.append("<table><tr><th>method</th><th>status</th><th>cost</th><th>final time</th>"
+                 "<th>solve time [s]</th></tr>")  # fmt: skip
+    for name, m in rep.methods.items():
+        cost = "-" if m.cost is None else f"{m.cost:.10g}"
+        parts.append(
+            f"<tr><td>{esc(name)}</td><td>{esc(m.status)}</td><td>{cost}</td>"
+            f"<td>{(m.final_time or 0):.6g}</td><td>{m.solve_time:.3f}</td></tr>"
+        )
+    parts.append("</table><p></p><table><tr><th>check</th><th>method</th><th>value</th>"
+                 "<th>tolerance</th><th>tolerance from</th><th>verdict</th></tr>")  # fmt: skip
+    for c in rep.checks:
+        v = c.verdict.value
+        parts.append(
+            f"<tr class='{_CLASS[v]}'><td>{esc(c.name)}</td><td>{esc(c.method)}</td>"
+            f"<td>{c.value:.3e}</td><td>{c.tolerance:.3e}</td>"
+            f"<td class='src'>{esc(c.tolerance_source)}</td><td>{_SHOWN[v]}</td></tr>"
+        )
+    parts.append("</table>")
+    shown = rep.figures if rep.figures is not None else problem_figures(rep)
+    for caption, png in shown:
+        note = _figure_note(caption)
+        parts.append(f"<h3>{esc(caption)}</h3>"
+                     + (f"<p class='note'>{esc(note)}</p>" if note else "")
+                     + f"<img src='data:image/png;base64,{png}'>")  # fmt: skip
+    return parts
