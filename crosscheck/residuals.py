@@ -315,18 +315,34 @@ def pmp_residuals(
     out["control_minimality"] = max(mini.gap, 0.0)
     details["control_minimality"] = mini.detail
 
+    if "supplied" not in pmp.structure.kinds:  # not a box: control_minimality says it all
+        # the nodes mid-jump are left out here too: their costate is on neither side of it
+        out["stationarity"] = _stationarity(problem, pmp, u, Hu, keep) / scale_Hu
+    nu_hat = _transversality(problem, pmp, t, x, lam, nu, out, scale_p, scale_H)
+    if problem.is_autonomous:
+        out["hamiltonian_constant"] = float(np.ptp(H)) / scale_H
+    _feasibility(problem, trajectory, interpolant, out, details)
+    return Residuals(out, np.asarray(nu_hat), err_q, details)
+
+
+def _stationarity(problem, pmp: PMPSystem, u, Hu, keep) -> float:
+    """max over nodes ``keep`` of the box KKT residual of dH/du (unscaled).
+
+    On a bound only the sign that would push the control inward counts; on a bang-bang
+    channel a node off both bounds straddles a switch and is no violation of the sign rule.
+    """
     at_lo, at_hi = on_bounds(problem, u)
     kkt = np.where(at_hi, np.maximum(Hu, 0.0), np.where(at_lo, np.maximum(-Hu, 0.0), np.abs(Hu)))
     affine = list(pmp.structure.affine_channels)
     if affine:
-        # On a bang-bang channel the control sits on a bound except at isolated switches;
-        # a node that straddles a switch is not a violation of the sign condition.
         interior = ~(at_hi | at_lo)
         kkt[affine] = np.where(interior[affine], 0.0, kkt[affine])
-    if "supplied" not in pmp.structure.kinds:  # not a box: control_minimality says it all
-        # the nodes mid-jump are left out here too: their costate is on neither side of it
-        out["stationarity"] = float(np.max(kkt[:, keep], initial=0.0)) / scale_Hu
+    return float(np.max(kkt[:, keep], initial=0.0))
 
+
+def _transversality(problem, pmp: PMPSystem, t, x, lam, nu, out, scale_p, scale_H):
+    """Transversality (and free-time H(tf)) residuals into ``out``; returns the nu used
+    (least squares on p(tf) when none is given)."""
     tf, xf, pf = float(t[-1]), x[:, -1], lam[:, -1]
     n_h = pmp.n_nu
     if nu is None and n_h:
@@ -337,8 +353,11 @@ def pmp_residuals(
     out["transversality"] = float(np.max(np.abs(res[n_h : n_h + problem.n_x]))) / scale_p
     if problem.final_time.is_free:
         out["free_time_hamiltonian"] = abs(float(res[-1])) / scale_H
-    if problem.is_autonomous:
-        out["hamiltonian_constant"] = float(np.ptp(H)) / scale_H
+    return nu_hat
+
+
+def _feasibility(problem, trajectory, interpolant, out, details) -> None:
+    """The worst relative path-constraint violation at the nodes and between them."""
     feas = feasibility(problem, trajectory, interpolant=interpolant)
     # A constraint on a state that stays near zero (a pitch angle held at 0) has a vanishing
     # natural scale, and its round-off would read as a 100 % violation: scales are floored at
@@ -352,4 +371,3 @@ def pmp_residuals(
         if worst:
             e = next(e for e in feas.entries if e.name == worst)
             details[key] = f"worst: {worst} {vals[worst]:.2e} near t = {e.time:.6g} s"
-    return Residuals(out, np.asarray(nu_hat), err_q, details)
