@@ -12,6 +12,14 @@ constraint (direct adjoining), so they agree to the direct solution's accuracy.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from crosscheck.certificate import Certificate, Check
+    from guidance.direct.options import IpoptOptions
+    from indirect.pmp import PMPSystem
+
 from dataclasses import dataclass
 
 import casadi as ca
@@ -40,8 +48,9 @@ __all__ = [
 
 
 def arc_structure(
-    problem: OptimalControlProblem, direct_result, *, recovered: RecoveredCostate | None = None,
-    minimiser=None, **detect_options,
+    problem: OptimalControlProblem, direct_result: Any, *,
+    recovered: RecoveredCostate | None = None, minimiser: Callable | None = None,
+    **detect_options: Any,
 ) -> ArcStructure:  # fmt: skip
     """The `ArcStructure` of a direct solution (costate and impulses recovered from its duals).
 
@@ -56,11 +65,11 @@ def arc_structure(
 
 def solve_indirect_from_direct(
     problem: OptimalControlProblem,
-    direct_result,
+    direct_result: Any,
     *,
     structure: ArcStructure | None = None,
     options: MultiArcOptions | None = None,
-    minimiser=None,
+    minimiser: Callable | None = None,
     recovered: RecoveredCostate | None = None,
 ) -> tuple[ArcStructure, MultiArcResult]:
     """Detect the arcs of ``direct_result`` (or take ``structure``) and solve them indirectly.
@@ -149,7 +158,9 @@ def compare_jumps(
     return tuple(out)
 
 
-def junction_impulses(problem: OptimalControlProblem, result: MultiArcResult):
+def junction_impulses(
+    problem: OptimalControlProblem, result: MultiArcResult
+) -> tuple[np.ndarray, np.ndarray]:
     """The multi-arc solution's costate jumps as impulses ``(t_j, J_j = eta_j dg/dx)``.
 
     Shapes (K,) and (n_x, K): the form `crosscheck.certify` takes (``p+ - p- = -J``) and
@@ -166,7 +177,9 @@ def junction_impulses(problem: OptimalControlProblem, result: MultiArcResult):
     return t_j, J
 
 
-def certify_multiarc(problem: OptimalControlProblem, result: MultiArcResult, **kwargs):
+def certify_multiarc(
+    problem: OptimalControlProblem, result: MultiArcResult, **kwargs: Any
+) -> Certificate:
     """The PMP certificate of a multi-arc solution, its costate jumps passed as impulses.
 
     The trajectory holds the value after each jump at its instant (the library's
@@ -186,12 +199,12 @@ def certify_multiarc(problem: OptimalControlProblem, result: MultiArcResult, **k
 
 def solve_direct_on_arcs(
     problem: OptimalControlProblem,
-    direct_result,
+    direct_result: Any,
     *,
     structure: ArcStructure | None = None,
-    options=None,
+    options: IpoptOptions | None = None,
     passes: int = 2,
-):
+) -> Any:
     """Re-solve ``direct_result`` on a mesh with a node at every junction of its arcs.
 
     Mesh refinement as part of the direct method (Betts 2010, Sec. 4.7): the same
@@ -213,7 +226,7 @@ def solve_direct_on_arcs(
 
     from guidance.direct import solve_direct
 
-    current = direct_result
+    current: Any = direct_result  # a DirectResult (single phase)
     previous: tuple[float, ...] = ()
     for k in range(passes):
         if not current.success:
@@ -287,8 +300,9 @@ def _costate_error_by_arcs(problem, result: MultiArcResult, recovered, pmp):
     return richardson(diff, 0.0, 2.0, q) + SAFETY * math.sqrt(acc.solver_tolerance)
 
 
-def compare_multiarc(problem, result: MultiArcResult, recovered: RecoveredCostate, *, pmp=None,
-                     prefix: str = "", label: str | None = None) -> list:  # fmt: skip
+def compare_multiarc(problem: OptimalControlProblem, result: MultiArcResult,
+                     recovered: RecoveredCostate, *, pmp: PMPSystem | None = None,
+                     prefix: str = "", label: str | None = None) -> list[Check]:  # fmt: skip
     """`crosscheck.compare` of a direct solution against a multi-arc one, arc by arc.
 
     ``cost_gap`` and ``final_time_gap`` are `compare`'s. ``costate_error`` is measured by
@@ -325,8 +339,9 @@ def compare_multiarc(problem, result: MultiArcResult, recovered: RecoveredCostat
     return out
 
 
-def jump_check(problem, result: MultiArcResult, direct_result, *, prefix: str = "",
-               label: str = "direct", pmp=None):  # fmt: skip
+def jump_check(problem: OptimalControlProblem, result: MultiArcResult,
+               direct_result: Any, *, prefix: str = "", label: str = "direct",
+               pmp: PMPSystem | None = None) -> Check:  # fmt: skip
     """The multi-arc jump multipliers against the direct impulses summed around them.
 
     Value: ``max_j |eta_j - D_j| / |eta_j|`` with ``D_j`` the impulses of ``direct_result``

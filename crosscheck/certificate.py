@@ -24,7 +24,9 @@ fails, is inconclusive when none fails and some are, and passes otherwise.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -236,16 +238,16 @@ def _unpack(problem, result, pmp, minimiser):
 
 def certify(
     problem: OptimalControlProblem,
-    result,
+    result: Any,
     *,
-    nu=None,
+    nu: np.ndarray | None = None,
     impulses: tuple[np.ndarray, np.ndarray] | None = None,
     accuracy: Accuracy | None = None,
     pmp: PMPSystem | None = None,
-    minimiser=None,
+    minimiser: Callable | None = None,
     reference: Reference | None = None,
     method: str | None = None,
-    interpolant=None,
+    interpolant: Callable | None = None,
 ) -> Certificate:
     """Check the PMP conditions on a solution, with tolerances from its measured accuracy.
 

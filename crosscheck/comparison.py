@@ -15,7 +15,9 @@ error is its Richardson estimate
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -46,7 +48,9 @@ def relative_gap(a: float, b: float) -> float:
     return abs(a - b) / max(abs(a), abs(b), 1e-300)
 
 
-def switching_times(problem: OptimalControlProblem, traj: Trajectory, pmp: PMPSystem | None = None):
+def switching_times(
+    problem: OptimalControlProblem, traj: Trajectory, pmp: PMPSystem | None = None
+) -> dict[int, list[float]]:
     """Zero crossings of each bang-bang channel's switching function S = dH/du along ``traj``.
 
     Returns ``{channel: [t_switch, ...]}`` (linear interpolation between the bracketing nodes);
@@ -121,7 +125,7 @@ def compare_trajectories(
     points: int = 201,
     exclude_switches: float = 0.02,
     pmp: PMPSystem | None = None,
-    minimiser=None,
+    minimiser: Callable | None = None,
 ) -> Comparison:
     """Compare ``b`` against ``a`` on a common normalised grid.
 
@@ -277,8 +281,8 @@ def solution_errors(problem, solution, pmp: PMPSystem | None = None) -> Solution
     if {k: len(v) for k, v in sw_f.items()} != {k: len(v) for k, v in sw_c.items()}:
         switch = float("inf")
     else:
-        gaps = [abs(a - b) for ch in sw_f for a, b in zip(sw_f[ch], sw_c[ch])]
-        switch = max(gaps, default=0.0) / direct.final_time / max(2.0**q_x - 1.0, 1.0)
+        dts = [abs(a - b) for ch in sw_f for a, b in zip(sw_f[ch], sw_c[ch])]
+        switch = max(dts, default=0.0) / direct.final_time / max(2.0**q_x - 1.0, 1.0)
     n = coarse.transcription.method.intervals
     # solver floors: the cost is exact up to the solver tolerance and the constraint violation
     # it left at the nodes (measured); the multipliers, hence the costate, only to about
@@ -322,11 +326,11 @@ def _unpack(problem, x, pmp):
 
 def compare(
     problem: OptimalControlProblem,
-    a,
-    b,
+    a: Any,
+    b: Any,
     *,
     pmp: PMPSystem | None = None,
-    minimiser=None,
+    minimiser: Callable | None = None,
     errors_a: SolutionErrors | None = None,
     errors_b: SolutionErrors | None = None,
     prefix: str = "",

@@ -32,6 +32,15 @@ switch and touch times are checked against LCVX and eta against the direct path 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from crosscheck.certificate import Check
+    from crosscheck.comparison import SolutionErrors
+    from indirect.multiarc import MultiArcResult
+    from indirect.pmp import PMPSystem
+    from ocp.problem import OptimalControlProblem
+
 import numpy as np
 
 from crosscheck._checked import costate_of
@@ -57,7 +66,7 @@ __all__ = [
 SMOOTHING_PATH = (1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7)
 
 
-def socp_costate(problem: PoweredDescentProblem, result) -> Trajectory:
+def socp_costate(problem: PoweredDescentProblem, result: Any) -> Trajectory:
     """The LCVX solution with its costate in the library convention, for `to_ocp`'s states.
 
     Parameters
@@ -168,7 +177,14 @@ def shoot_from_socp(problem: PoweredDescentProblem, ocp, costate: Trajectory):
 MULTIARC_TIME_LIMIT = 60.0
 
 
-def glide_slope_multiarc(problem: PoweredDescentProblem, ocp, seeds, lcvx, lcvx_errors, pmp):
+def glide_slope_multiarc(
+    problem: PoweredDescentProblem,
+    ocp: OptimalControlProblem,
+    seeds: dict,
+    lcvx: Any,
+    lcvx_errors: SolutionErrors,
+    pmp: PMPSystem,
+) -> tuple[MultiArcResult | None, float, list[Check]]:
     """The landing solved indirectly with its glide slope, and its checks against LCVX.
 
     The arc structure (thrust max/min arcs of the `indirect.SwitchedMinimiser` of

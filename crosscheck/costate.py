@@ -18,6 +18,7 @@ nodes resolve only to first order. The recovered `Accuracy` says so.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -60,11 +61,11 @@ class RecoveredCostate:
 
 def recover_costate(
     problem: OptimalControlProblem,
-    result,
+    result: Any,
     *,
     bang_bang: bool | None = None,
     pmp: PMPSystem | None = None,
-    minimiser=None,
+    minimiser: Callable | None = None,
 ) -> RecoveredCostate:
     """The costate of a `guidance.direct` result, on the grid where its map is exact-order.
 

@@ -28,6 +28,14 @@ used by `crosscheck.compare`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from crosscheck.costate import RecoveredCostate
+    from indirect.pmp import PMPSystem
+    from ocp.problem import OptimalControlProblem
+
 import math
 import sys
 import weakref
@@ -47,7 +55,14 @@ def is_scp(result) -> bool:
     return mod is not None and isinstance(result, mod.ScpResult)
 
 
-def scp_costate(problem, result, *, bang_bang: bool | None = None, pmp=None, minimiser=None):
+def scp_costate(
+    problem: OptimalControlProblem,
+    result: Any,
+    *,
+    bang_bang: bool | None = None,
+    pmp: PMPSystem | None = None,
+    minimiser: Callable | None = None,
+) -> RecoveredCostate:
     """An SCP result as a `crosscheck.RecoveredCostate` (its nodes, its dual costate and nu).
 
     Parameters
