@@ -19,7 +19,9 @@ from ocp import seed
 
 
 def _iteration_overhead() -> Benchmark:
-    scp = SuccessiveConvexification(seed.nonlinear_hover_problem(), SCvxOptions(intervals=100))
+    scp = SuccessiveConvexification(
+        seed.nonlinear_hover_problem(), options=SCvxOptions(intervals=100)
+    )
 
     def measure() -> dict:
         res = scp.solve()

@@ -28,9 +28,9 @@ from crosscheck.certificate import Certificate, Check, Verdict, certify, verdict
 from crosscheck.comparison import compare
 from crosscheck.costate import recover_costate
 from guidance.direct import (
+    DirectMultipleShooting,
     HermiteSimpson,
     IpoptOptions,
-    MultipleShooting,
     Radau,
     Trapezoidal,
     solve_direct,
@@ -64,7 +64,7 @@ DIRECT_METHODS: dict[str, Callable[[int], object]] = {
     "hermite-simpson": lambda n: HermiteSimpson(intervals=n),
     "radau": lambda n: Radau(intervals=n, degree=3),
     "trapezoidal": lambda n: Trapezoidal(intervals=n),
-    "multiple-shooting": lambda n: MultipleShooting(intervals=n),
+    "multiple-shooting": lambda n: DirectMultipleShooting(intervals=n),
 }
 DEFAULT_DIRECT = ("hermite-simpson", "radau")
 
@@ -215,7 +215,7 @@ def _direct_runs(problem, names, intervals, progress, guess=None):
 def _solve_scp(problem, name, intervals, guess):
     from guidance.convex import SuccessiveConvexification
 
-    return SuccessiveConvexification(problem, SCP_METHODS[name](intervals)).solve(guess)
+    return SuccessiveConvexification(problem, options=SCP_METHODS[name](intervals)).solve(guess)
 
 
 def direct_run(problem, result, name: str, wall: float = 0.0) -> MethodRun:

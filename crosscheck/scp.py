@@ -103,7 +103,7 @@ def coarse_scp(problem, result):
         return None
     # from the fine solution: no tf scan (`SCvxOptions.tf_scan`), its local search alone
     coarse_opt = replace(opt, intervals=opt.intervals // 2, tf_scan=0)
-    coarse = SuccessiveConvexification(problem, coarse_opt)
+    coarse = SuccessiveConvexification(problem, options=coarse_opt)
     out = coarse.solve(result.trajectory)
     _COARSE[result] = out
     return out

@@ -27,9 +27,9 @@ import numpy as np  # noqa: E402
 
 from crosscheck import catalogue  # noqa: E402
 from guidance.direct import (  # noqa: E402
+    DirectMultipleShooting,
     DirectTranscription,
     HermiteSimpson,
-    MultipleShooting,
     Radau,
     Trapezoidal,
     solve_direct,
@@ -41,7 +41,7 @@ def main(out: Path) -> None:
 
     print("1. nonlinear-hover with every transcription")
     problem = catalogue.get("nonlinear-hover")
-    for method in (Trapezoidal(100), HermiteSimpson(100), Radau(100), MultipleShooting(100)):
+    for method in (Trapezoidal(100), HermiteSimpson(100), Radau(100), DirectMultipleShooting(100)):
         r = solve_direct(problem, method)
         print(
             f"  {method.name:18s} order {method.order}  J = {r.cost:.8f}  "
@@ -62,7 +62,7 @@ def main(out: Path) -> None:
     print(f"  ascent: t1 = {ascent.final_time:.4f} s (report: 2.16 s)")
     mission = solve_direct(catalogue.get("mission-flat"), Radau(100))
     print(
-        f"  mission-flat: t1 = {mission.phase_times[0]:.4f} s, "
+        f"  mission-flat: t1 = {mission.phase_start_times[1]:.4f} s, "
         f"t_f = {mission.final_time:.4f} s (report: 8.097 s), J = {mission.cost:.3f}"
     )
 
@@ -73,7 +73,7 @@ def main(out: Path) -> None:
     axes[1].plot(tr_m.t, tr_m.x[3], label="v_z [m/s]")
     axes[2].plot(tr_m.t, tr_m.u[0], label="dT [N]")
     for ax in axes:
-        ax.axvline(mission.phase_times[0], color="k", ls=":")
+        ax.axvline(mission.phase_start_times[1], color="k", ls=":")
         ax.legend()
     axes[-1].set_xlabel("t [s]")
     axes[0].set_title("mission-flat by Radau collocation: ascent, then landing")

@@ -30,8 +30,8 @@ out.mkdir(parents=True, exist_ok=True)
 
 N = 40
 problem = nonlinear_hover_problem()
-scvx = solve_scvx(problem, SCvxOptions(intervals=N)).raise_if_failed()
-ptr = solve_ptr(problem, PTROptions(intervals=N)).raise_if_failed()
+scvx = solve_scvx(problem, options=SCvxOptions(intervals=N)).raise_if_failed()
+ptr = solve_ptr(problem, options=PTROptions(intervals=N)).raise_if_failed()
 hs = solve_direct(problem, HermiteSimpson(N), initial_guess=scvx.trajectory)
 radau = solve_direct(problem, Radau(N), initial_guess=scvx.trajectory)
 

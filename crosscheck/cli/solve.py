@@ -180,7 +180,7 @@ def _scp(algorithm: str) -> Callable:
             if not convex.success:
                 return convex
             problem, guess = problem.to_ocp(convex.final_time), convex.trajectory
-        return SuccessiveConvexification(problem, options).solve(guess)
+        return SuccessiveConvexification(problem, options=options).solve(guess)
 
     return solve
 
@@ -193,7 +193,7 @@ SOLVERS: dict[str, Callable] = {
     "trapezoidal": _direct("Trapezoidal"),
     "hermite-simpson": _direct("HermiteSimpson"),
     "radau": _direct("Radau"),
-    "multiple-shooting": _direct("MultipleShooting"),
+    "multiple-shooting": _direct("DirectMultipleShooting"),
     "lcvx": _lcvx,
     "scvx": _scp("scvx"),
     "ptr": _scp("ptr"),

@@ -48,12 +48,12 @@ import numpy as np
 
 from ocp.problem import OptimalControlProblem
 
-__all__ = ["Discretization", "Linearization", "HOLDS"]
+__all__ = ["Discretization", "Evaluation", "Linearization", "HOLDS"]
 
 HOLDS = ("foh", "zoh")
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class Linearization:
     """The discrete model about one reference, physical units.
 
@@ -88,6 +88,28 @@ class Linearization:
     h: np.ndarray
     Hx: np.ndarray
     Hs: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """The nonlinear quantities of one trajectory ``(X, U, sigma)`` of the discrete problem.
+
+    Attributes
+    ----------
+    defects : ndarray, shape (n_x, N)
+        ``F(x_k, u_k, u_{k+1}, sigma) - x_{k+1}`` (zero on a dynamically feasible iterate).
+    cost : float
+        The discrete cost ``phi(tf, x_N) + sum_k l_k`` (problem units).
+    g : ndarray, shape (n_g, N+1)
+        Path constraints at the nodes (feasible where <= 0).
+    h : ndarray, shape (n_h,)
+        Terminal constraints (feasible where = 0).
+    """
+
+    defects: np.ndarray
+    cost: float
+    g: np.ndarray
+    h: np.ndarray
 
 
 def _rk4_interval(problem, x, uk, uk1, sigma, s0, ds, steps, hold):
@@ -191,17 +213,17 @@ class Discretization:
             X[:, k + 1] = np.array(step).ravel()
         return X
 
-    def evaluate(self, X: np.ndarray, U: np.ndarray, sigma: float) -> dict:
-        """Nonlinear quantities of a trajectory: defects (n_x, N), cost, g, h."""
+    def evaluate(self, X: np.ndarray, U: np.ndarray, sigma: float) -> Evaluation:
+        """Nonlinear quantities of a trajectory (`Evaluation`)."""
         xn, ln = self._flow(*self._split(X, U, sigma))
         g = np.array(self._g(X, U, float(sigma), self.s)) if self.n_g else np.zeros((0, self.N + 1))
         phi, h = self._terminal_value(X[:, -1], float(sigma))
-        return {
-            "defects": np.array(xn) - X[:, 1:],
-            "cost": float(phi) + float(np.sum(np.array(ln))),
-            "g": g.reshape(self.n_g, self.N + 1),
-            "h": np.array(h).ravel(),
-        }
+        return Evaluation(
+            defects=np.array(xn) - X[:, 1:],
+            cost=float(phi) + float(np.sum(np.array(ln))),
+            g=g.reshape(self.n_g, self.N + 1),
+            h=np.array(h).ravel(),
+        )
 
     def linearize(self, X, U, sigma, y=None, yg=None, yh=None) -> Linearization:
         """The discrete model about the reference ``(X, U, sigma)``: shapes in `Linearization`.

@@ -2,16 +2,24 @@
 
 A mixin of `guidance.convex.scp.SuccessiveConvexification` (its strategy, `SCvxOptions.free_time`,
 is described in that module's docstring); kept apart so that each module stays short. Holds the
-state of one solve, `_Run`, which both use.
+state of one solve, `_Run`, and its internal units, `_Scaling`, which both use.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from guidance.convex._scp_discretize import Evaluation
+from guidance.convex.scp_result import FixedTfSolve, ScpIteration
 from ocp.status import Status
+
+if TYPE_CHECKING:
+    from guidance.convex._scp_subproblem import Subproblem
+    from guidance.convex.scp_result import PTROptions, SCvxOptions
+    from ocp.problem import OptimalControlProblem
 
 __all__: list[str] = []
 
@@ -19,39 +27,103 @@ __all__: list[str] = []
 _TF_RETRIES = 3
 
 
+@dataclass(frozen=True, eq=False)
+class _Scaling:
+    """Internal units: x = Dx * x~, u = Du * u~, sigma = s_sigma sigma~, J = s_J J~, ..."""
+
+    x: np.ndarray
+    u: np.ndarray
+    sigma: float
+    cost: float
+    g: np.ndarray
+    h: np.ndarray
+
+
 @dataclass
 class _Run:
-    """The state of one solve: reference, its evaluation, history, last duals."""
+    """The state of one solve (mutable, updated by every accepted step): the reference, its
+    evaluation, the history, the last duals, the outcome so far."""
 
     X: np.ndarray
     U: np.ndarray
     sigma: float
     x0: np.ndarray
-    sc: object
-    ev: dict = field(default_factory=dict)
+    sc: _Scaling
+    ev: Evaluation | None = None
     worst: float = np.inf
-    history: list = field(default_factory=list)
+    history: list[ScpIteration] = field(default_factory=list)
     duals: dict = field(default_factory=dict)
     multipliers: dict = field(default_factory=dict)
     dcost_dtf: float | None = None
     status: Status = Status.MAX_ITERATIONS
     detail: str = ""
-    tf_search: list = field(default_factory=list)
+    tf_search: list[FixedTfSolve] = field(default_factory=list)
+
+    @property
+    def cost(self) -> float:
+        """The reference's discrete cost (NaN before its first evaluation)."""
+        return self.ev.cost if self.ev is not None else float("nan")
+
+    def record(self, outcome: str | None = None, tf: float | None = None) -> None:
+        """Append the current fixed-tf solve (at ``tf``, default sigma) to ``tf_search``;
+        ``outcome`` defaults to the status's name."""
+        name = self.status.name if outcome is None else outcome
+        at = float(self.sigma if tf is None else tf)
+        self.tf_search.append(FixedTfSolve(at, self.dcost_dtf, self.cost, name))
+
+
+@dataclass(frozen=True, eq=False)
+class _Best:
+    """The best converged fixed-tf solve of a search, to restore into the run."""
+
+    X: np.ndarray
+    U: np.ndarray
+    sigma: float
+    ev: Evaluation | None
+    worst: float
+    duals: dict
+    dcost_dtf: float | None
+
+    @classmethod
+    def of(cls, run: _Run) -> _Best:
+        return cls(run.X, run.U, run.sigma, run.ev, run.worst, run.duals, run.dcost_dtf)
+
+    @property
+    def cost(self) -> float:
+        return self.ev.cost if self.ev is not None else float("nan")
+
+    def restore(self, run: _Run) -> None:
+        run.X, run.U, run.sigma, run.ev = self.X, self.U, self.sigma, self.ev
+        run.worst, run.duals, run.dcost_dtf = self.worst, self.duals, self.dcost_dtf
 
 
 class _FreeTime:
     """Free-final-time strategies (mixin: needs ``options``, ``problem``, ``sub``, ``_iterate``)."""
 
-    def _zeta_bounds(self, sigma: float, sc, trust: float) -> tuple[float, float]:
+    options: SCvxOptions | PTROptions
+    problem: OptimalControlProblem
+    algorithm: str
+    sub: Subproblem
+
+    def _iterate(self, run: _Run, tf: float | None = None, release: bool = False) -> None:
+        raise NotImplementedError  # SuccessiveConvexification._iterate
+
+    def _tf_bounds(self) -> tuple[float, float]:
+        bounds = self.problem.final_time.bounds
+        if bounds is None:  # pragma: no cover - FreeTime.__post_init__ rejects it
+            raise ValueError("a free final time without bounds")
+        return float(bounds[0]), float(bounds[1])
+
+    def _zeta_bounds(self, sigma: float, sc: _Scaling, trust: float) -> tuple[float, float]:
         """Scaled bounds of a released sigma's step: the tf bounds and, for SCvx, the trust
         radius (the bilinear ``sigma f(x, u)`` is trusted as far as the states are)."""
-        lo, hi = self.problem.final_time.bounds
+        lo, hi = self._tf_bounds()
         zlo, zhi = (lo - sigma) / sc.sigma, (hi - sigma) / sc.sigma
         if self.algorithm == "scvx":
             zlo, zhi = max(zlo, -trust), min(zhi, trust)
         return float(min(zlo, 0.0)), float(max(zhi, 0.0))
 
-    def _dcost_dtf(self, sc) -> float:
+    def _dcost_dtf(self, sc: _Scaling) -> float:
         """dJ*/dtf of the fixed-tf discrete problem at the last accepted solve [cost/s].
 
         sigma is held by ``zeta_lo <= zeta <= zeta_hi`` with both bounds at 0; by the
@@ -63,7 +135,9 @@ class _FreeTime:
         y = float(C["final_time_lower"].dual_value) - float(C["final_time_upper"].dual_value)
         return y * sc.cost / sc.sigma
 
-    def _free_time(self, X, U, sigma, x0, sc) -> _Run:
+    def _free_time(
+        self, X: np.ndarray, U: np.ndarray, sigma: float, x0: np.ndarray, sc: _Scaling
+    ) -> _Run:
         """A free tf by the strategy of `SCvxOptions.free_time`: the scan (if asked) and the
         secant search over fixed-tf solves, then, for ``"auto"`` where those did not end
         converged and feasible, time dilation from their best iterate; or dilation alone."""
@@ -82,8 +156,7 @@ class _FreeTime:
         # the held-tf solves did not converge to a feasible point (a minimum-time problem
         # below its optimal tf, or "dilation" asked): release sigma from the best iterate
         if opt.free_time == "auto":
-            run.tf_search.append((float(run.sigma), run.dcost_dtf, run.ev.get("cost"),
-                                  f"{run.status.name}: released"))  # fmt: skip
+            run.record(f"{run.status.name}: released")
         searched = len(run.history)
         self._iterate(run, release=True)
         if run.status is Status.SOLVED:
@@ -92,25 +165,28 @@ class _FreeTime:
                           f"({len(run.history) - searched} iterations with tf free)")  # fmt: skip
         return run
 
-    def _scan_final_time(self, X, U, sigma, x0, sc) -> _Run:
+    def _scan_final_time(
+        self, X: np.ndarray, U: np.ndarray, sigma: float, x0: np.ndarray, sc: _Scaling
+    ) -> _Run:
         """Fixed-tf solves from the guess at its tf and ``tf_scan`` log-spaced final times
         (`SCvxOptions.tf_scan`); returns the cheapest converged one (else the guess's own),
         carrying every scan iteration in its history and each solve in ``tf_search``."""
-        lo, hi = self.problem.final_time.bounds
+        lo, hi = self._tf_bounds()
         grid = np.geomspace(lo, hi, self.options.tf_scan) if self.options.tf_scan > 1 else [lo]
-        history: list = []
-        scans: list = []
+        history: list[ScpIteration] = []
+        scans: list[FixedTfSolve] = []
         best = None
         for tf in [sigma, *grid]:
             r = _Run(X=X.copy(), U=U.copy(), sigma=float(tf), x0=x0, sc=sc, history=history)
             self._iterate(r)
-            scans.append((float(tf), r.dcost_dtf, r.ev["cost"], r.status.name))
+            scans.append(FixedTfSolve(float(tf), r.dcost_dtf, r.cost, r.status.name))
             ok = r.status is Status.SOLVED
             if best is None or (ok and (best.status is not Status.SOLVED
-                                        or r.ev["cost"] < best.ev["cost"])):  # fmt: skip
+                                        or r.cost < best.cost)):  # fmt: skip
                 best = r
             if len(history) >= self.options.max_iterations:
                 break
+        assert best is not None  # the loop runs at least once (the guess's own tf)
         best.tf_search = scans
         return best
 
@@ -123,10 +199,10 @@ class _FreeTime:
         the bounds' width, or at a bound whose derivative points out.
         """
         opt = self.options
-        lo, hi = self.problem.final_time.bounds
+        lo, hi = self._tf_bounds()
         pts = [(run.sigma, run.dcost_dtf)]
-        tol_cost = opt.tol * max(1.0, abs(run.ev["cost"]))
-        best = (run.X, run.U, run.sigma, run.ev, run.worst, run.duals, run.dcost_dtf)
+        tol_cost = opt.tol * max(1.0, abs(run.cost))
+        best = _Best.of(run)
         bracket = [lo, hi]
         width = max(hi - lo, 1e-12)
         failures = 0
@@ -157,9 +233,9 @@ class _FreeTime:
             if abs(g * (tf_new - tf)) <= tol_cost or abs(tf_new - tf) <= opt.tol_step * width:
                 break
             self._iterate(run, tf_new)
-            run.tf_search.append((tf_new, run.dcost_dtf, run.ev["cost"], run.status.name))
+            run.record(tf=tf_new)
             if run.status is not Status.SOLVED:
-                run.X, run.U, run.sigma, run.ev, run.worst, run.duals, run.dcost_dtf = best
+                best.restore(run)
                 failures += 1
                 if failures <= _TF_RETRIES:
                     # a trial tf whose fixed-tf solve fails (a subproblem Clarabel cannot
@@ -176,14 +252,14 @@ class _FreeTime:
                     f"best converged fixed-tf solve, tf = {run.sigma:.6g} s, not stationary in tf"
                 )
                 return
-            if run.ev["cost"] < best[3]["cost"]:
-                best = (run.X, run.U, run.sigma, run.ev, run.worst, run.duals, run.dcost_dtf)
-            elif run.ev["cost"] - best[3]["cost"] <= tol_cost:
+            if run.cost < best.cost:
+                best = _Best.of(run)
+            elif run.cost - best.cost <= tol_cost:
                 break  # no better tf within tol: J(tf) is flat here
             pts.append((run.sigma, run.dcost_dtf))
         # the envelope derivative carries the inner iteration's O(step) error, which on a flat
         # J(tf) can point uphill: the result is the best solve of the search
-        run.X, run.U, run.sigma, run.ev, run.worst, run.duals, run.dcost_dtf = best
+        best.restore(run)
         run.detail = (
             f"converged in {len(run.history)} iterations, tf by {len(run.tf_search)} "
             f"fixed-tf solves (dJ/dtf = {run.dcost_dtf:.2e})"

@@ -32,10 +32,64 @@ tree -- and CVXPY's one-time canonicalisation -- small for any N.
 
 from __future__ import annotations
 
+import warnings
+from dataclasses import dataclass
+
 import cvxpy as cp
 import numpy as np
 
-__all__ = ["Subproblem"]
+__all__ = ["Step", "Subproblem", "SubproblemSolve"]
+
+
+@dataclass(frozen=True, eq=False)
+class Step:
+    """The solution of one subproblem: a step from the reference, in scaled units.
+
+    Attributes
+    ----------
+    xi : ndarray, shape (n_x, N+1)
+        State step ``Dx^-1 (x - xb)``.
+    mu : ndarray, shape (n_u, N+1)
+        Control step ``Du^-1 (u - ub)``.
+    zeta : float
+        Time-dilation step ``(sigma - sigmab) / s_sigma`` (0 with tf held).
+    virtual_control : float
+        ``sum |nu|`` of the dynamics' virtual control.
+    model : float
+        The convex cost model at the step (scaled cost units, without the penalty).
+    penalty : float
+        The l1 penalty's argument: virtual control plus the path and terminal buffers.
+    """
+
+    xi: np.ndarray
+    mu: np.ndarray
+    zeta: float
+    virtual_control: float
+    model: float
+    penalty: float
+
+
+@dataclass(frozen=True, eq=False)
+class SubproblemSolve:
+    """What one Clarabel solve of the subproblem returned.
+
+    Attributes
+    ----------
+    raw_status : str
+        CVXPY's status (``"solver_error"`` when Clarabel raised).
+    solve_time : float
+        Clarabel's own solve time [s].
+    iterations : int or None
+        Clarabel's iterations.
+    step : Step or None
+        The solution, when the status is optimal (or optimal_inaccurate).
+    """
+
+    raw_status: str
+    solve_time: float
+    iterations: int | None
+    step: Step | None
+
 
 # Weight of SCvx's proximal regularisation, in scaled-cost units per unit scaled step.
 _PROXIMAL = 1e-6
@@ -80,92 +134,126 @@ def _packed(M: np.ndarray) -> np.ndarray:
 class Subproblem:
     """The DPP subproblem for one (problem structure, N, algorithm); see the module docstring."""
 
-    def __init__(self, *, n_x, n_u, N, n_g, n_h, free, hold, lower, upper, algorithm, lam):
+    def __init__(
+        self, *, n_x: int, n_u: int, N: int, n_g: int, n_h: int, free: bool, hold: str,
+        lower: np.ndarray, upper: np.ndarray, algorithm: str, lam: float,
+    ) -> None:  # fmt: skip
         self.n_x, self.n_u, self.N, self.n_g, self.n_h = n_x, n_u, N, n_g, n_h
         self.free, self.hold, self.algorithm = free, hold, algorithm
         self.ilo = np.flatnonzero(np.isfinite(lower))
         self.ihi = np.flatnonzero(np.isfinite(upper))
-        P: dict[str, cp.Parameter] = {}
+        self.params: dict[str, cp.Parameter] = {}
+        self.constraints: dict[str, cp.Constraint] = {}
+        self.xi = cp.Variable((n_x, N + 1), name="xi")
+        self.mu = cp.Variable((n_u, N + 1), name="mu")
+        self.nu = cp.Variable((n_x, N), name="nu")
+        self.zeta = cp.Variable(name="zeta") if free else None
+        # the path and terminal buffers, when the problem has those constraints
+        self.sg: cp.Variable | None = None
+        self.nh: cp.Variable | None = None
+        self._dynamics_and_box()
+        penalty = cp.sum(cp.abs(self.nu)) + self._path_and_terminal()
+        self._mass = _interval_mass(n_x, n_u, hold)
+        model = self._cost_model()
+        objective = model + lam * penalty + self._trust_term()
+        self.model, self.penalty, self.lam = model, penalty, lam
+        C = self.constraints
+        self.problem = cp.Problem(cp.Minimize(objective), list(C.values()))
+        if not self.problem.is_dpp():  # pragma: no cover - a modelling error of ours
+            raise RuntimeError("the SCP subproblem is not DPP")
+        # canonicalise once now (placeholder values) so that every solve is a re-solve
+        for prm in self.params.values():
+            prm.value = np.zeros(prm.shape) if prm.shape else 0.0
+        self.problem.get_problem_data(cp.CLARABEL)
 
-        def par(name, shape, **kw):
-            P[name] = cp.Parameter(shape, name=name, **kw)
-            return P[name]
+    # -- construction -----------------------------------------------------------------------
+    def _par(self, name: str, shape: tuple[int, ...] | int, **kw: bool) -> cp.Parameter:
+        self.params[name] = cp.Parameter(shape, name=name, **kw)
+        return self.params[name]
 
-        def packed(name, cols, rows, nodes):
-            """One Parameter (cols * rows, nodes) for a matrix per node, sliced by column:
-            one value assignment (and one validation) per iteration instead of ``cols``."""
-            M = par(name, (cols * rows, nodes))
-            return [M[j * rows : (j + 1) * rows, :] for j in range(cols)]
+    def _packed(self, name: str, cols: int, rows: int, nodes: int) -> list:
+        """One Parameter (cols * rows, nodes) for a matrix per node, sliced by column:
+        one value assignment (and one validation) per iteration instead of ``cols``."""
+        M = self._par(name, (cols * rows, nodes))
+        return [M[j * rows : (j + 1) * rows, :] for j in range(cols)]
 
-        xi = cp.Variable((n_x, N + 1), name="xi")
-        mu = cp.Variable((n_u, N + 1), name="mu")
-        nu = cp.Variable((n_x, N), name="nu")
-        zeta = cp.Variable(name="zeta") if free else None
-        self.xi, self.mu, self.nu, self.zeta = xi, mu, nu, zeta
-        C: dict[str, cp.Constraint] = {}
-
-        rhs = par("d", (n_x, N)) + nu
-        for j, Aj in enumerate(packed("A", n_x, n_x, N)):
+    def _dynamics_and_box(self) -> None:
+        """The linearised dynamics with virtual control, x0, the hold, the control box and
+        the bounds of a free sigma's step."""
+        n_x, n_u, N, C = self.n_x, self.n_u, self.N, self.constraints
+        xi, mu, zeta = self.xi, self.mu, self.zeta
+        rhs = self._par("d", (n_x, N)) + self.nu
+        for j, Aj in enumerate(self._packed("A", n_x, n_x, N)):
             rhs = rhs + cp.multiply(Aj, xi[j : j + 1, :N])
-        for j, Bj in enumerate(packed("Bm", n_u, n_x, N)):
+        for j, Bj in enumerate(self._packed("Bm", n_u, n_x, N)):
             rhs = rhs + cp.multiply(Bj, mu[j : j + 1, :N])
-        if hold == "foh":
-            for j, Bj in enumerate(packed("Bp", n_u, n_x, N)):
+        if self.hold == "foh":
+            for j, Bj in enumerate(self._packed("Bp", n_u, n_x, N)):
                 rhs = rhs + cp.multiply(Bj, mu[j : j + 1, 1:])
-        if free:
-            rhs = rhs + cp.multiply(par("S", (n_x, N)), zeta)
+        if zeta is not None:
+            rhs = rhs + cp.multiply(self._par("S", (n_x, N)), zeta)
         C["dynamics"] = xi[:, 1:] == rhs
-        C["initial"] = xi[:, 0] == par("xi0", n_x)
-        if hold == "zoh":  # the node-N control repeats the last hold (it enters g_N only)
-            C["hold"] = mu[:, N] - mu[:, N - 1] == par("dhold", n_u)
+        C["initial"] = xi[:, 0] == self._par("xi0", n_x)
+        if self.hold == "zoh":  # the node-N control repeats the last hold (it enters g_N only)
+            C["hold"] = mu[:, N] - mu[:, N - 1] == self._par("dhold", n_u)
         if self.ilo.size:
-            C["control_lower"] = mu[self.ilo, :] >= par("mu_lo", (self.ilo.size, N + 1))
+            C["control_lower"] = mu[self.ilo, :] >= self._par("mu_lo", (self.ilo.size, N + 1))
         if self.ihi.size:
-            C["control_upper"] = mu[self.ihi, :] <= par("mu_hi", (self.ihi.size, N + 1))
-        if free:
-            C["final_time_lower"] = zeta >= par("zeta_lo", ())
-            C["final_time_upper"] = zeta <= par("zeta_hi", ())
-        penalty = cp.sum(cp.abs(nu))
-        if n_g:
-            sg = cp.Variable((n_g, N + 1), nonneg=True, name="s_g")
-            lin_g = par("g", (n_g, N + 1))
-            for j, Gj in enumerate(packed("Gx", n_x, n_g, N + 1)):
-                lin_g = lin_g + cp.multiply(Gj, xi[j : j + 1, :])
-            for j, Gj in enumerate(packed("Gu", n_u, n_g, N + 1)):
-                lin_g = lin_g + cp.multiply(Gj, mu[j : j + 1, :])
-            if free:
-                lin_g = lin_g + cp.multiply(par("Gs", (n_g, N + 1)), zeta)
-            C["path"] = lin_g <= sg
-            penalty = penalty + cp.sum(sg)
-            self.sg = sg
-        if n_h:
-            nh = cp.Variable(n_h, name="nu_h")
-            lin_h = par("h", n_h) + par("Hx", (n_h, n_x)) @ xi[:, N]
-            if free:
-                lin_h = lin_h + par("Hs", n_h) * zeta
-            C["terminal"] = lin_h == nh
-            penalty = penalty + cp.sum(cp.abs(nh))
-            self.nh = nh
+            C["control_upper"] = mu[self.ihi, :] <= self._par("mu_hi", (self.ihi.size, N + 1))
+        if zeta is not None:
+            C["final_time_lower"] = zeta >= self._par("zeta_lo", ())
+            C["final_time_upper"] = zeta <= self._par("zeta_hi", ())
 
+    def _path_and_terminal(self) -> cp.Expression | float:
+        """The linearised g <= s and h = nu_h rows; returns the sum of their buffers."""
+        n_x, n_u, N, n_g, n_h = self.n_x, self.n_u, self.N, self.n_g, self.n_h
+        xi, mu, zeta, C = self.xi, self.mu, self.zeta, self.constraints
+        penalty: cp.Expression | float = 0.0
+        if n_g:
+            self.sg = cp.Variable((n_g, N + 1), nonneg=True, name="s_g")
+            lin_g = self._par("g", (n_g, N + 1))
+            for j, Gj in enumerate(self._packed("Gx", n_x, n_g, N + 1)):
+                lin_g = lin_g + cp.multiply(Gj, xi[j : j + 1, :])
+            for j, Gj in enumerate(self._packed("Gu", n_u, n_g, N + 1)):
+                lin_g = lin_g + cp.multiply(Gj, mu[j : j + 1, :])
+            if zeta is not None:
+                lin_g = lin_g + cp.multiply(self._par("Gs", (n_g, N + 1)), zeta)
+            C["path"] = lin_g <= self.sg
+            penalty = penalty + cp.sum(self.sg)
+        if n_h:
+            self.nh = cp.Variable(n_h, name="nu_h")
+            lin_h = self._par("h", n_h) + self._par("Hx", (n_h, n_x)) @ xi[:, N]
+            if zeta is not None:
+                lin_h = lin_h + self._par("Hs", n_h) * zeta
+            C["terminal"] = lin_h == self.nh
+            penalty = penalty + cp.sum(cp.abs(self.nh))
+        return penalty
+
+    def _cost_model(self) -> cp.Expression:
+        """The cost's convex model: exact gradient plus the PSD curvature (module docstring)."""
+        n_x, n_u, N, xi, mu = self.n_x, self.n_u, self.N, self.xi, self.mu
         # interval blocks (z_k, z_{k+1}), z = (xi, mu): the curvature's rows
         rows = [xi[j : j + 1, :N] for j in range(n_x)] + [mu[j : j + 1, :N] for j in range(n_u)]
         rows += [xi[j : j + 1, 1:] for j in range(n_x)] + [mu[j : j + 1, 1:] for j in range(n_u)]
         n_b = 2 * (n_x + n_u)
-        W = 0
-        for Cj, row in zip(packed("C", n_b, n_b, N), rows, strict=True):
+        W: cp.Expression | float = 0.0
+        for Cj, row in zip(self._packed("C", n_b, n_b, N), rows, strict=True):
             W = W + cp.multiply(Cj, row)
-        self._mass = _interval_mass(n_x, n_u, hold)
         model = (
-            cp.sum(cp.multiply(par("cx", (n_x, N + 1)), xi))
-            + cp.sum(cp.multiply(par("cu", (n_u, N + 1)), mu))
+            cp.sum(cp.multiply(self._par("cx", (n_x, N + 1)), xi))
+            + cp.sum(cp.multiply(self._par("cu", (n_u, N + 1)), mu))
             + 0.5 * cp.sum_squares(W)
-            + 0.5 * cp.sum_squares(par("Cf", (n_x, n_x)) @ xi[:, N])
+            + 0.5 * cp.sum_squares(self._par("Cf", (n_x, n_x)) @ xi[:, N])
         )
-        if free:
-            model = model + par("cs", ()) * zeta
-        objective = model + lam * penalty
-        if algorithm == "scvx":
-            r = par("radius", (), nonneg=True)
+        if self.zeta is not None:
+            model = model + self._par("cs", ()) * self.zeta
+        return model
+
+    def _trust_term(self) -> cp.Expression:
+        """SCvx: the hard trust region (and a tiny proximal term); PTR: the step penalty."""
+        xi, mu, N, C = self.xi, self.mu, self.N, self.constraints
+        if self.algorithm == "scvx":
+            r = self._par("radius", (), nonneg=True)
             # two linear inequalities per entry (|.| would add as many auxiliary variables)
             C["trust_xi_upper"], C["trust_xi_lower"] = xi <= r, -r <= xi
             C["trust_mu_upper"], C["trust_mu_lower"] = mu <= r, -r <= mu
@@ -173,27 +261,17 @@ class Subproblem:
             # (Mars: terminal cost -m(tf), no running cost, first iterate) is an LP with
             # degenerate faces on which Clarabel's gap stalls (NumericalError at N = 50);
             # it vanishes with the step, so the fixed point is unchanged
-            objective = objective + _PROXIMAL * (cp.sum_squares(xi) + cp.sum_squares(mu)) / N
-        else:
-            # trapezoidal weights in s (SCPToolbox: w_tr trapz(eta, t)): the penalty is the
-            # integral of the squared scaled step, independent of N
-            wtr = par("w_tr", (), nonneg=True)
-            w = np.full(N + 1, 1.0 / N)
-            w[[0, -1]] *= 0.5
-            sq = np.sqrt(w)[None, :]
-            step = cp.sum_squares(cp.multiply(sq, xi)) + cp.sum_squares(cp.multiply(sq, mu))
-            if free:  # a released sigma's step is penalised like the others (a constant else)
-                step = step + cp.square(zeta)
-            objective = objective + wtr * step
-        self.model, self.penalty, self.lam = model, penalty, lam
-        self.params, self.constraints = P, C
-        self.problem = cp.Problem(cp.Minimize(objective), list(C.values()))
-        if not self.problem.is_dpp():  # pragma: no cover - a modelling error of ours
-            raise RuntimeError("the SCP subproblem is not DPP")
-        # canonicalise once now (placeholder values) so that every solve is a re-solve
-        for prm in P.values():
-            prm.value = np.zeros(prm.shape) if prm.shape else 0.0
-        self.problem.get_problem_data(cp.CLARABEL)
+            return _PROXIMAL * (cp.sum_squares(xi) + cp.sum_squares(mu)) / N
+        # trapezoidal weights in s (SCPToolbox: w_tr trapz(eta, t)): the penalty is the
+        # integral of the squared scaled step, independent of N
+        wtr = self._par("w_tr", (), nonneg=True)
+        w = np.full(N + 1, 1.0 / N)
+        w[[0, -1]] *= 0.5
+        sq = np.sqrt(w)[None, :]
+        step = cp.sum_squares(cp.multiply(sq, xi)) + cp.sum_squares(cp.multiply(sq, mu))
+        if self.zeta is not None:  # a released sigma's step is penalised like the others
+            step = step + cp.square(self.zeta)
+        return wtr * step
 
     # -- parameters from a linearisation ---------------------------------------------------
     def set_reference(
@@ -305,12 +383,8 @@ class Subproblem:
         self.params[key].value = float(value)
 
     # -- solve -----------------------------------------------------------------------------
-    def solve(self, clarabel_kwargs: dict) -> dict:
-        """Solve; returns the raw CVXPY status, Clarabel's time and iterations, and values."""
-        import warnings
-
-        import cvxpy.error
-
+    def solve(self, clarabel_kwargs: dict) -> SubproblemSolve:
+        """Solve with Clarabel (`SubproblemSolve`: its status, time and, if solved, the step)."""
         try:
             # warm_start with presolve off: CVXPY updates the cached Clarabel solver's data in
             # place (the same sparsity every iteration) instead of setting it up again
@@ -318,37 +392,44 @@ class Subproblem:
                 warnings.simplefilter("ignore", UserWarning)  # "inaccurate": the status says so
                 self.problem.solve(solver=cp.CLARABEL, warm_start=True, **clarabel_kwargs)
             raw = self.problem.status
-        except cvxpy.error.SolverError:
+        except cp.error.SolverError:
             raw = "solver_error"
         st = self.problem.solver_stats
-        out = {
-            "raw": raw,
-            "solve_time": float(st.solve_time or 0.0) if st is not None else 0.0,
-            "iterations": st.num_iters if st is not None else None,
-        }
+        step = None
         if raw in ("optimal", "optimal_inaccurate") and self.xi.value is not None:
-            xi, mu = self.xi.value, self.mu.value
-            zeta = float(self.zeta.value) if self.free else 0.0
-            vc = float(np.sum(np.abs(self.nu.value)))
-            out.update(xi=xi, mu=mu, zeta=zeta, vc=vc, model=self._model(xi, mu, zeta))
-            out["penalty"] = vc + sum(
-                float(np.sum(np.abs(v.value))) for v in (getattr(self, "sg", None),
-                getattr(self, "nh", None)) if v is not None
+            xi, mu = np.asarray(self.xi.value), np.asarray(self.mu.value)
+            zeta = float(np.asarray(self.zeta.value)) if self.zeta is not None else 0.0
+            vc = float(np.sum(np.abs(np.asarray(self.nu.value))))
+            penalty = vc
+            for buffer in (self.sg, self.nh):  # the path and terminal buffers, if any
+                if buffer is not None:
+                    penalty += float(np.sum(np.abs(np.asarray(buffer.value))))
+            step = Step(
+                xi=xi, mu=mu, zeta=zeta, virtual_control=vc, model=self._model(xi, mu, zeta),
+                penalty=penalty,
             )  # fmt: skip
-        return out
+        return SubproblemSolve(
+            raw_status=raw,
+            solve_time=float(st.solve_time or 0.0) if st is not None else 0.0,
+            iterations=st.num_iters if st is not None else None,
+            step=step,
+        )
 
-    def _model(self, xi, mu, zeta) -> float:
+    def _model(self, xi: np.ndarray, mu: np.ndarray, zeta: float) -> float:
         """The model cost at the solution, in numpy (CVXPY's expression evaluation of the
         same quantity costs a sixth of Clarabel's solve time)."""
-        P = self.params
+
+        def value(name: str) -> np.ndarray:
+            return np.asarray(self.params[name].value)
+
         z = np.vstack([xi[:, :-1], mu[:, :-1], xi[:, 1:], mu[:, 1:]])
         n_b = z.shape[0]
-        C = P["C"].value.reshape(n_b, n_b, -1)  # [j, i, k] = C_k[i, j]
+        C = value("C").reshape(n_b, n_b, -1)  # [j, i, k] = C_k[i, j]
         W = np.einsum("jik,jk->ik", C, z)
-        out = float(np.sum(P["cx"].value * xi) + np.sum(P["cu"].value * mu))
-        out += 0.5 * float(np.sum(W**2)) + 0.5 * float(np.sum((P["Cf"].value @ xi[:, -1]) ** 2))
+        out = float(np.sum(value("cx") * xi) + np.sum(value("cu") * mu))
+        out += 0.5 * float(np.sum(W**2)) + 0.5 * float(np.sum((value("Cf") @ xi[:, -1]) ** 2))
         if self.free:
-            out += float(P["cs"].value) * zeta
+            out += float(value("cs")) * zeta
         return out
 
     def _assign(self, name: str, value) -> None:

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, fields
+from typing import TYPE_CHECKING
 
 import cvxpy as cp
 import numpy as np
@@ -27,6 +28,9 @@ from ocp.errors import ProblemDefinitionError
 from ocp.limits import check_time_limit
 from ocp.models.point_mass import IZ3
 from ocp.status import Status
+
+if TYPE_CHECKING:
+    from guidance.convex.lcvx import ConvexLandingGuidance
 
 __all__ = ["ClarabelOptions", "HOLDS", "MODES"]
 
@@ -73,8 +77,12 @@ class ClarabelOptions:
         return out
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class _Outcome:
+    """One SOCP solve in the scaled variables: status, solution (None unless solved), the
+    optimal value ``J~``, the duals by constraint name, the envelope derivative ``dJ~/dtf``,
+    Clarabel's iterations and time, and the wall time of the re-solve call [s]."""
+
     status: Status
     raw: str
     tf: float
@@ -92,47 +100,40 @@ class _Outcome:
 class _Socp:
     """One CVXPY problem of the family (mode), built once, with its parameters by name."""
 
-    def __init__(self, guidance, mode: str) -> None:
+    def __init__(self, guidance: ConvexLandingGuidance, mode: str) -> None:
         t0 = time.perf_counter()
         pr = guidance.problem
         N, n_w = pr.intervals, guidance.n_w
-        sc = guidance.scaling
         self.mode = mode
-        P = {
-            "Phi": cp.Parameter((7, 7), name="Phi"),
-            "Gm": cp.Parameter((7, 4), name="Gm"),
-            "Gp": cp.Parameter((7, 4), name="Gp"),
-            "cd": cp.Parameter(7, name="cd"),
-            "mu1": cp.Parameter(n_w, name="mu1"),
-            "a": cp.Parameter(n_w, name="a"),
-            "b": cp.Parameter(n_w, name="b"),
-            "c1": cp.Parameter(n_w, name="c1"),
-            "mu2": cp.Parameter(n_w, name="mu2"),
-            "c2": cp.Parameter(n_w, name="c2"),
-            "zlo": cp.Parameter(N + 1, name="zlo"),
-            "zhi": cp.Parameter(N + 1, name="zhi"),
-            "x0": cp.Parameter(7, name="x0"),
-            "q": cp.Parameter(3, name="q"),
-        }
-        if mode == "within":
-            P["dmax"] = cp.Parameter(name="dmax")
-        self.params = P
-        X = cp.Variable((7, N + 1), name="x")
-        W = cp.Variable((4, n_w), name="w")
-        self.X, self.W = X, W
+        self.params = _parameters(N, n_w, mode)
+        self.X = cp.Variable((7, N + 1), name="x")
+        self.W = cp.Variable((4, n_w), name="w")
+        self.constraints = self._common(guidance)
+        obj = self._terminal(mode, guidance.elastic_weight)
+        self.problem = cp.Problem(cp.Minimize(obj), list(self.constraints.values()))
+        if not self.problem.is_dpp():  # pragma: no cover - a modelling error of ours
+            raise RuntimeError(f"the {mode} SOCP is not DPP")
+        # Canonicalise now (with placeholder values) so that the first solve is a re-solve.
+        for p in self.params.values():
+            p.value = np.zeros(p.shape) if p.shape else 0.0
+        self.problem.get_problem_data(SOLVER)
+        self.tf: float | None = None  # the tf whose coefficients the Parameters hold
+        self.z_init = 0.0  # the initial log-mass offset those coefficients are rebased on
+        self.build_time = time.perf_counter() - t0
+
+    def _common(self, guidance: ConvexLandingGuidance) -> dict[str, cp.Constraint]:
+        """Dynamics, slack cone, thrust and mass bounds and the cones of every mode."""
+        pr, P, X, W = guidance.problem, self.params, self.X, self.W
+        N, n_w, sc = pr.intervals, guidance.n_w, guidance.scaling
         r, v, z = X[0:3, :], X[3:6, :], X[IZ3.z, :]
         u, sig = W[0:3, :], W[3, :]
         zc = z[:n_w]
         ones = np.ones((1, N))
+        cd = cp.reshape(P["cd"], (7, 1), order="F") @ ones
         if guidance.hold == "zoh":
-            rhs = P["Phi"] @ X[:, :N] + P["Gm"] @ W + cp.reshape(P["cd"], (7, 1), order="F") @ ones
+            rhs = P["Phi"] @ X[:, :N] + P["Gm"] @ W + cd
         else:
-            rhs = (
-                P["Phi"] @ X[:, :N]
-                + P["Gm"] @ W[:, :N]
-                + P["Gp"] @ W[:, 1:]
-                + cp.reshape(P["cd"], (7, 1), order="F") @ ones
-            )
+            rhs = P["Phi"] @ X[:, :N] + P["Gm"] @ W[:, :N] + P["Gp"] @ W[:, 1:] + cd
         C: dict[str, cp.Constraint] = {}
         C["dynamics"] = X[:, 1:] == rhs
         C["initial"] = X[:, 0] == P["x0"]
@@ -152,31 +153,35 @@ class _Socp:
             C["pointing"] = u[0, :] >= np.cos(np.deg2rad(pr.pointing_deg)) * sig
         if pr.max_speed is not None:
             C["speed"] = cp.SOC(pr.max_speed / sc.V * np.ones(N + 1), v, axis=0)
+        return C
+
+    def _terminal(self, mode: str, weight: float) -> cp.Expression:
+        """The mode's terminal conditions (added to ``constraints``) and its objective."""
+        P, C, N = self.params, self.constraints, self.X.shape[1] - 1
+        r, v, z = self.X[0:3, :], self.X[3:6, :], self.X[IZ3.z, :]
         fuel_obj = -z[N]
         miss_h = cp.norm(r[1:3, N] - P["q"][1:3])
         if mode == "fuel":
             C["terminal_position"] = r[:, N] == P["q"]
             C["terminal_velocity"] = v[:, N] == 0
-            obj = fuel_obj
-        elif mode == "elastic":
-            w = guidance.elastic_weight
-            obj = fuel_obj + w * (cp.norm(r[:, N] - P["q"]) + cp.norm(v[:, N]))
-        elif mode == "error":
-            C["terminal_altitude"] = r[0, N] == P["q"][0]
-            C["terminal_velocity"] = v[:, N] == 0
-            obj = miss_h
-        else:  # within
-            C["terminal_altitude"] = r[0, N] == P["q"][0]
-            C["terminal_velocity"] = v[:, N] == 0
-            C["terminal_error"] = miss_h <= P["dmax"]
-            obj = fuel_obj
-        self.constraints = C
-        self.problem = cp.Problem(cp.Minimize(obj), list(C.values()))
-        if not self.problem.is_dpp():  # pragma: no cover - a modelling error of ours
-            raise RuntimeError(f"the {mode} SOCP is not DPP")
-        # Canonicalise now (with placeholder values) so that the first solve is a re-solve.
-        for p in P.values():
-            p.value = np.zeros(p.shape) if p.shape else 0.0
-        self.problem.get_problem_data(SOLVER)
-        self.tf: float | None = None  # the tf whose coefficients the Parameters hold
-        self.build_time = time.perf_counter() - t0
+            return fuel_obj
+        if mode == "elastic":
+            return fuel_obj + weight * (cp.norm(r[:, N] - P["q"]) + cp.norm(v[:, N]))
+        C["terminal_altitude"] = r[0, N] == P["q"][0]
+        C["terminal_velocity"] = v[:, N] == 0
+        if mode == "error":
+            return miss_h
+        C["terminal_error"] = miss_h <= P["dmax"]  # within
+        return fuel_obj
+
+
+def _parameters(N: int, n_w: int, mode: str) -> dict[str, cp.Parameter]:
+    """The CVXPY Parameters of a mode's SOCP by name (the tf-dependent coefficients, x0, q)."""
+    shapes: dict[str, tuple[int, ...]] = {
+        "Phi": (7, 7), "Gm": (7, 4), "Gp": (7, 4), "cd": (7,),
+        **{k: (n_w,) for k in ("mu1", "a", "b", "c1", "mu2", "c2")},
+        "zlo": (N + 1,), "zhi": (N + 1,), "x0": (7,), "q": (3,),
+    }  # fmt: skip
+    if mode == "within":
+        shapes["dmax"] = ()
+    return {name: cp.Parameter(shape, name=name) for name, shape in shapes.items()}

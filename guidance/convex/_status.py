@@ -29,7 +29,9 @@ _MAP = {
 }
 
 
-def status_from_cvxpy(raw: str | None, iterations: int | None = None, max_iter: int | None = None):
+def status_from_cvxpy(
+    raw: str | None, iterations: int | None = None, max_iter: int | None = None
+) -> Status:
     """Map a CVXPY status string (Clarabel backend) to `Status`.
 
     ``user_limit`` is `Status.MAX_ITERATIONS` when the iteration count reached ``max_iter``,
@@ -40,7 +42,7 @@ def status_from_cvxpy(raw: str | None, iterations: int | None = None, max_iter: 
         if iterations is not None and max_iter is not None and iterations >= max_iter:
             return Status.MAX_ITERATIONS
         return Status.TIME_LIMIT
-    try:
-        return _MAP[raw]
-    except KeyError:
-        raise SolverError("clarabel", raw, "unrecognised CVXPY status") from None
+    status = _MAP.get(raw) if raw is not None else None
+    if status is None:
+        raise SolverError("clarabel", raw, "unrecognised CVXPY status")
+    return status

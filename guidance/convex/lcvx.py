@@ -32,11 +32,14 @@ from __future__ import annotations
 
 import time
 import warnings
+from dataclasses import replace
 
 import casadi as ca
 import cvxpy as cp
 import numpy as np
+from numpy.typing import ArrayLike
 
+from guidance.convex import _lcvx_result, _tf_search
 from guidance.convex._clarabel import SOLVER
 from guidance.convex._discretize import (
     PARAM_NAMES,
@@ -46,14 +49,10 @@ from guidance.convex._discretize import (
 )
 from guidance.convex._socp import HOLDS, MODES, ClarabelOptions, _Outcome, _Socp
 from guidance.convex._status import SOLVER_ERROR, status_from_cvxpy
-from guidance.convex.results import LcvxResult, TfEvaluation, TfSearch, constraint_violation
-from ocp.accuracy import Accuracy
+from guidance.convex.results import LcvxResult, SocpSolve, TfSearch
 from ocp.errors import ProblemDefinitionError
 from ocp.landing import PoweredDescentProblem
-from ocp.models.point_mass import IZ3, PointMassLander
-from ocp.result import SolverStats
-from ocp.status import Status
-from ocp.trajectory import Trajectory
+from ocp.models.point_mass import IZ3
 
 __all__ = ["ConvexLandingGuidance", "P4_ERROR_MARGIN", "solve_lcvx"]
 
@@ -116,8 +115,8 @@ class ConvexLandingGuidance:
         self._disc = discretization_function(problem, self.scaling, hold, self._tf_max)
         self._dLdtf = self._lagrangian_derivative()
         self._socps: dict[str, _Socp] = {}
-        # every SOCP solved by the current `solve` call, in order (LcvxResult.stats.extra)
-        self._trace: list[dict] = []
+        # every SOCP solved by the current `solve` call, in order (LcvxResult.socps)
+        self._trace: list[SocpSolve] = []
         self.build_time = time.perf_counter() - t0
 
     # -- construction helpers -------------------------------------------------------------
@@ -172,25 +171,15 @@ class ConvexLandingGuidance:
         return self
 
     # -- one SOCP -------------------------------------------------------------------------
-    def _solve_socp(self, mode, tf, x0, q, dmax=None) -> _Outcome:
+    def _solve_socp(
+        self, mode: str, tf: float, x0: np.ndarray, q: np.ndarray, dmax: float | None = None
+    ) -> _Outcome:
+        """Solve the SOCP ``mode`` at ``tf`` from ``x0`` (6 or 7 values) to ``q`` (scaled)."""
         t_wall = time.perf_counter()
-        sc = self.scaling
         if not 0 < tf <= self._tf_max:
             raise ProblemDefinitionError("tf", f"a final time in (0, {self._tf_max:.6g}] s", tf)
         socp = self._socp(mode)
-        P = socp.params
-        # x0 may carry the initial mass as a 7th entry (a re-plan); z~_0 = ln m0 - ln m_wet.
-        z_init = float(np.log(x0[6]) - sc.ln_m_wet) if x0.size == 7 else 0.0
-        # The coefficients are only re-set when tf or the initial mass changes.
-        if socp.tf != tf or getattr(socp, "z_init", 0.0) != z_init:
-            vals = dict(zip(PARAM_NAMES, (np.array(v) for v in self._disc(tf, z_init))))
-            for name in PARAM_NAMES:
-                P[name].value = vals[name].reshape(P[name].shape)
-            socp.tf, socp.z_init = tf, z_init
-        P["x0"].value = np.concatenate([x0[:3] / sc.L, x0[3:6] / sc.V, [z_init]])
-        P["q"].value = q / sc.L
-        if dmax is not None:
-            P["dmax"].value = dmax / sc.L
+        z_init = self._set_parameters(socp, tf, x0, q, dmax)
         try:
             with warnings.catch_warnings():
                 # "Solution may be inaccurate": the status (SOLVED_INACCURATE) says so.
@@ -202,44 +191,57 @@ class ConvexLandingGuidance:
         st = socp.problem.solver_stats
         iters = getattr(st, "num_iters", None) if st is not None else None
         status = status_from_cvxpy(raw, iters, self.options.max_iter)
-        out = _Outcome(status=status, raw=raw, tf=tf, mode=mode, iterations=iters)
-        out.solver_time = float(getattr(st, "solve_time", 0.0) or 0.0) if st else 0.0
+        solver_time = float(getattr(st, "solve_time", 0.0) or 0.0) if st else 0.0
+        solution = {}
         if status.success and socp.X.value is not None:
-            out.X, out.W = np.array(socp.X.value), np.array(socp.W.value)
-            out.value = float(socp.problem.value)
-            out.duals = {
-                k: np.array(c.dual_value)
-                for k, c in socp.constraints.items()
-                if c.dual_value is not None and not isinstance(c.dual_value, list)
-            }
-            C = socp.constraints
-            try:
-                d = self._dLdtf(
-                    tf,
-                    z_init,
-                    out.X,
-                    out.W,
-                    C["dynamics"].dual_value,
-                    C["thrust_lower"].dual_value,
-                    C["thrust_upper"].dual_value,
-                    C["mass_lower"].dual_value,
-                    C["mass_upper"].dual_value,
-                )
-                out.derivative = float(d)
-            except (TypeError, RuntimeError):  # pragma: no cover - duals missing
-                out.derivative = None
-        out.wall_time = time.perf_counter() - t_wall
-        self._trace.append(
-            {"mode": mode, "tf": tf, "status": status.name, "iterations": iters,
-             "solver_time": out.solver_time, "wall_time": out.wall_time}
-        )  # fmt: skip
-        return out
+            solution = self._solution(socp, tf, z_init)
+        wall = time.perf_counter() - t_wall
+        self._trace.append(SocpSolve(mode, tf, status, iters, solver_time, wall))
+        return _Outcome(status=status, raw=raw, tf=tf, mode=mode, iterations=iters,
+                        solver_time=solver_time, wall_time=wall, **solution)  # fmt: skip
+
+    def _set_parameters(
+        self, socp: _Socp, tf: float, x0: np.ndarray, q: np.ndarray, dmax: float | None
+    ) -> float:
+        """Write the SOCP's parameter values; returns the initial log-mass offset z~_0."""
+        sc, P = self.scaling, socp.params
+        # x0 may carry the initial mass as a 7th entry (a re-plan); z~_0 = ln m0 - ln m_wet.
+        z_init = float(np.log(x0[6]) - sc.ln_m_wet) if x0.size == 7 else 0.0
+        # The coefficients are only re-set when tf or the initial mass changes.
+        if socp.tf != tf or socp.z_init != z_init:
+            vals = dict(zip(PARAM_NAMES, (np.array(v) for v in self._disc(tf, z_init))))
+            for name in PARAM_NAMES:
+                P[name].value = vals[name].reshape(P[name].shape)
+            socp.tf, socp.z_init = tf, z_init
+        P["x0"].value = np.concatenate([x0[:3] / sc.L, x0[3:6] / sc.V, [z_init]])
+        P["q"].value = q / sc.L
+        if dmax is not None:
+            P["dmax"].value = dmax / sc.L
+        return z_init
+
+    def _solution(self, socp: _Socp, tf: float, z_init: float) -> dict:
+        """The solved SOCP's values, duals and envelope derivative (`_Outcome` fields)."""
+        X, W = np.array(socp.X.value), np.array(socp.W.value)
+        C = socp.constraints
+        duals = {
+            k: np.array(c.dual_value)
+            for k, c in C.items()
+            if c.dual_value is not None and not isinstance(c.dual_value, list)
+        }
+        names = ("dynamics", "thrust_lower", "thrust_upper", "mass_lower", "mass_upper")
+        try:
+            d = self._dLdtf(tf, z_init, X, W, *(C[k].dual_value for k in names))
+            derivative: float | None = float(d)
+        except (TypeError, RuntimeError):  # pragma: no cover - duals missing
+            derivative = None
+        value = float(socp.problem.value)
+        return {"X": X, "W": W, "value": value, "duals": duals, "derivative": derivative}
 
     # -- tf search ------------------------------------------------------------------------
     def search_tf(
         self,
-        x0=None,
-        q=None,
+        x0: ArrayLike | None = None,
+        q: ArrayLike | None = None,
         *,
         tol: float = 0.01,
         max_solves: int = 30,
@@ -259,173 +261,65 @@ class ConvexLandingGuidance:
         the bracket from above. ``guess`` [s] is the first tf tried (default 40 % into the
         bracket). From a solve outside the landing window (the target missed, the propellant
         spent) the derivative is the exact penalty's, so the next tf is a Newton step on
-        ``penalty(tf) = 0`` (times `_EDGE_OVERSHOOT`), which lands inside the window rather
-        than across it (mars-min-fuel, N = 100: 7 solves, 9 with the fixed 10 % step before).
+        ``penalty(tf) = 0`` (times 1.5, `guidance.convex._tf_search`), which lands inside the
+        window rather than across it (mars-min-fuel, N = 100: 7 solves, 9 with the fixed 10 %
+        step before).
+
+        Parameters
+        ----------
+        x0 : array_like, shape (6,) or (7,), optional
+            ``[r (m), v (m/s)]`` (and m [kg]); default the problem's initial state.
+        q : array_like, shape (3,), optional
+            Target [m]; default the problem's.
+        tol : float
+            Width [s] of the final bracket.
+        max_solves : int
+            SOCPs solved at most.
+        guess : float, optional
+            First tf [s].
+
+        Returns
+        -------
+        TfSearch
+            Every SOCP of the search, the chosen tf (None if none was feasible) and its width.
         """
-        x0, q = self._state_and_target(x0, q)
-        lo, hi = self.problem.bracket
+        x0v, qv = self._state_and_target(x0, q)
         if guess is not None and not np.isfinite(guess):
             raise ProblemDefinitionError("guess", "a finite time [s]", guess)
-        evals: list[TfEvaluation] = []
-        penalty: list[float | None] = []
-        a, b = lo, hi
-        pts: list[tuple[float, float]] = []  # (tf, derivative) of feasible solves
-
-        def evaluate(t: float) -> _Outcome:
-            o = self._solve_socp("elastic", t, x0, q)
-            miss = None
-            if o.X is not None:
-                rN, vN = o.X[0:3, -1] * self.scaling.L, o.X[3:6, -1] * self.scaling.V
-                miss = float(np.linalg.norm(rN - q) + np.linalg.norm(vN))
-            evals.append(TfEvaluation(t, o.value, o.derivative, miss, o.status, o.solver_time))
-            # the penalty part of the elastic objective J~ = -z~_N + penalty
-            penalty.append(None if o.X is None else float(o.value + o.X[IZ3.z, -1]))
-            return o
-
-        # A step inside the landing window (no terminal miss) has a smooth derivative; one
-        # outside it mostly carries the penalty's, good for its sign only.
-        inside: list[tuple[float, float]] = []
-        da = db = None
-        last_side = None
-        t_next = lo + 0.4 * (hi - lo) if guess is None else float(np.clip(guess, lo, hi))
-        step = None
-        while len(evals) < max_solves:
-            o = evaluate(t_next)
-            miss = evals[-1].miss
-            if o.derivative is None:
-                b, db = t_next, None
-            else:
-                pts.append((t_next, o.derivative))
-                if miss is not None and miss <= 1e-6 * self.scaling.L:
-                    inside.append((t_next, o.derivative))
-                side = "a" if o.derivative < 0 else "b"
-                if side == "a":
-                    a, da = t_next, o.derivative
-                    if last_side == "a" and db is not None:
-                        db *= 0.5  # Illinois: the retained end's weight halves
-                else:
-                    b, db = t_next, o.derivative
-                    if last_side == "b" and da is not None:
-                        da *= 0.5
-                last_side = side
-            # Keeps a step off a bracket end; bounded by tol so a wide, one-sided bracket does
-            # not turn a good secant step next to its known end into a bisection.
-            margin = min(1e-3 * (b - a), 0.25 * tol)
-            cand = None
-            if len(inside) >= 2:
-                (t1, d1), (t2, d2) = inside[-2], inside[-1]
-                if d2 != d1:
-                    cand = t2 - d2 * (t2 - t1) / (d2 - d1)
-            elif len(inside) == 1:
-                t1, d1 = inside[0]
-                cand = t1 - np.sign(d1) * min(1.0, 0.05 * (hi - lo))
-            elif da is not None and db is not None:
-                cand = a - da * (b - a) / (db - da)
-            elif pts:
-                t1, d1 = pts[-1]
-                cand = t1 - np.sign(d1) * 0.1 * (hi - lo)
-                if penalty[-1] is not None and penalty[-1] > 0 and d1 != 0:
-                    # Outside the window the propellant is spent (-z~_N at its bound), so the
-                    # derivative is the penalty's: a Newton step towards penalty = 0, pushed
-                    # past it because the penalty is convex there and Newton falls short.
-                    cand = t1 - _EDGE_OVERSHOOT * penalty[-1] / d1
-            inside_ab = cand is not None and a <= cand <= b
-            if da is not None and db is not None and b - a <= tol:
-                # Solves on both sides of the root within tol: any point between is within tol.
-                t_next, step = (float(cand) if inside_ab else 0.5 * (a + b)), b - a
-                break
-            if b - a <= tol:  # the root sits against an infeasible end of the bracket
-                t_next, step = a, b - a
-                break
-            if inside_ab and abs(cand - t_next) < 0.5 * tol:
-                # Converging: close the bracket with a solve just beyond the estimate.
-                d_last = pts[-1][1] if pts else -1.0
-                sgn = np.sign(cand - t_next) or -np.sign(d_last) or 1.0
-                cand = float(np.clip(cand + sgn * 0.5 * tol, a, b))
-            elif cand is None or not (a + margin < cand < b - margin):
-                cand = 0.5 * (a + b)
-            step = abs(cand - t_next)
-            t_next = float(cand)
-        tf = t_next if pts else None
-        return TfSearch((lo, hi), tuple(evals), tf, step)
-
-    def _refine_p3(self, o3: _Outcome, x0, q, tol: float = 0.01, max_solves: int = 20):
-        """Secant iteration on d(error)/dtf = 0 from a feasible P3 solve ``o3``.
-
-        Infeasible P3 solves (no stop possible, or too long a burn) shrink the bracket on their
-        side of the best point. Returns the best P3 outcome and the extra evaluations.
-        """
-        lo, hi = self.problem.bracket
-        a, b = lo, hi
-        best = o3
-        pts = [(o3.tf, o3.derivative)]
-        evals: list[TfEvaluation] = []
-        t_next = None
-        for _ in range(max_solves):
-            (t1, d1) = pts[-1]
-            if d1 is None:
-                break
-            if d1 < 0:
-                a = max(a, t1)
-            else:
-                b = min(b, t1)
-            if len(pts) >= 2 and pts[-2][1] is not None and pts[-2][1] != d1:
-                t0, d0 = pts[-2]
-                cand = t1 - d1 * (t1 - t0) / (d1 - d0)
-            else:
-                cand = t1 - np.sign(d1) * min(1.0, 0.05 * (hi - lo))
-            if a <= cand <= b and abs(cand - t1) < tol:
-                break
-            margin = 1e-3 * (b - a)
-            if not (a + margin < cand < b - margin):
-                cand = 0.5 * (a + b) if t_next is None else 0.5 * (best.tf + (a if d1 < 0 else b))
-            if abs(cand - best.tf) < tol or b - a < tol:
-                break
-            t_next = float(cand)
-            o = self._solve_socp("error", t_next, x0, q)
-            miss = None if o.value is None else o.value * self.scaling.L
-            evals.append(
-                TfEvaluation(t_next, o.value, o.derivative, miss, o.status, o.solver_time, "P3")
-            )
-            if not o.status.success or o.derivative is None:
-                if t_next > best.tf:
-                    b = t_next
-                else:
-                    a = t_next
-                pts.append((best.tf, best.derivative))
-                continue
-            if o.value < best.value:
-                best = o
-            pts.append((t_next, o.derivative))
-        return best, tuple(evals)
+        return _tf_search.search_tf(self._solve_socp, x0v, qv, self.problem.bracket, self.scaling,
+                                    tol=tol, max_solves=max_solves, guess=guess)  # fmt: skip
 
     # -- public solve ---------------------------------------------------------------------
-    def _state_and_target(self, x0, q):
+    def _state_and_target(
+        self, x0: ArrayLike | None, q: ArrayLike | None
+    ) -> tuple[np.ndarray, np.ndarray]:
         pr = self.problem
-        if x0 is None:
-            x0 = np.concatenate([pr.initial_position, pr.initial_velocity])
-        x0 = np.asarray(x0, dtype=float).ravel()
-        if x0.size not in (6, 7) or not np.all(np.isfinite(x0)):
+        x = (
+            np.concatenate([pr.initial_position, pr.initial_velocity])
+            if x0 is None
+            else np.asarray(x0, dtype=float).ravel()
+        )
+        if x.size not in (6, 7) or not np.all(np.isfinite(x)):
             raise ProblemDefinitionError(
                 "initial_state", "six finite numbers [r (m), v (m/s)] (and m [kg])", x0
             )
         veh = pr.vehicle
-        if x0.size == 7 and not veh.dry_mass < x0[6] <= veh.wet_mass:
+        if x.size == 7 and not veh.dry_mass < x[6] <= veh.wet_mass:
             raise ProblemDefinitionError(
-                "initial_mass", f"a mass in ({veh.dry_mass}, {veh.wet_mass}] kg", x0[6]
+                "initial_mass", f"a mass in ({veh.dry_mass}, {veh.wet_mass}] kg", x[6]
             )
-        q = pr.target if q is None else np.asarray(q, dtype=float).ravel()
-        if q.size != 3 or not np.all(np.isfinite(q)):
-            raise ProblemDefinitionError("target", "three finite numbers [m]", q)
-        return x0, q
+        target = pr.target if q is None else np.asarray(q, dtype=float).ravel()
+        if target.size != 3 or not np.all(np.isfinite(target)):
+            raise ProblemDefinitionError("target", "three finite numbers [m]", target)
+        return x, target
 
     def solve(
         self,
         tf: float | None = None,
         *,
-        initial_position=None,
-        initial_velocity=None,
-        target=None,
+        initial_position: ArrayLike | None = None,
+        initial_velocity: ArrayLike | None = None,
+        target: ArrayLike | None = None,
         tf_guess: float | None = None,
         initial_mass: float | None = None,
     ) -> LcvxResult:
@@ -456,258 +350,93 @@ class ConvexLandingGuidance:
         """
         t_start = time.perf_counter()
         self._trace = []
-        pr = self.problem
-        r0 = pr.initial_position if initial_position is None else initial_position
-        v0 = pr.initial_velocity if initial_velocity is None else initial_velocity
-        try:
-            x0 = np.concatenate([np.asarray(r0, float).ravel(), np.asarray(v0, float).ravel()])
-            if initial_mass is not None:
-                x0 = np.append(x0, float(initial_mass))
-        except (TypeError, ValueError):
-            raise ProblemDefinitionError(
-                "initial_position", "three finite numbers [m]", r0
-            ) from None
+        x0 = self._initial_state(initial_position, initial_velocity, initial_mass)
         x0, q = self._state_and_target(x0, target)
-        if tf is None:
-            tf = pr.final_time
-        search = None
-        if tf is None:
-            if tf_guess is not None and not np.isfinite(tf_guess):
-                raise ProblemDefinitionError("tf_guess", "a finite time [s]", tf_guess)
-            empty = self._empty_bracket(t_start)
-            if empty is not None:
-                return empty
-            search = self.search_tf(x0, q, guess=tf_guess)
-            if search.tf is None:
-                return self._failed_result(search, t_start)
-            tf = search.tf
-        else:
+        tf = self.problem.final_time if tf is None else tf
+        if tf is not None:
             tf = float(tf)
             if not (np.isfinite(tf) and tf > 0):
                 raise ProblemDefinitionError("tf", "a final time > 0 [s]", tf)
-        n_search = search.solves if search else 0
-        if pr.objective == "min-fuel":
-            o = self._solve_socp("fuel", tf, x0, q)
-            res = self._result(o, x0, q, "P4", search, n_search + 1, t_start)
-            if search is not None and not res.success:
-                best = min(
-                    (e for e in search.evaluations if e.miss is not None),
-                    key=lambda e: e.miss,
-                    default=None,
-                )
-                if best is not None and best.miss > 1e-6 * self.scaling.L:
-                    res = _replace(
-                        res,
-                        detail=res.detail
-                        + f"; the target looks out of reach (the closest elastic solve "
-                        f"missed it by {best.miss:.4g} m); objective 'min-error' "
-                        "lands as close as possible",
-                    )
+            return self._at(tf, None, x0, q, t_start)
+        if tf_guess is not None and not np.isfinite(tf_guess):
+            raise ProblemDefinitionError("tf_guess", "a finite time [s]", tf_guess)
+        empty = _lcvx_result.empty_bracket(self, t_start)
+        if empty is not None:
+            return empty
+        search = self.search_tf(x0, q, guess=tf_guess)
+        if search.tf is None:
+            return _lcvx_result.failed_search(self, search, self._trace, t_start)
+        return self._at(search.tf, search, x0, q, t_start)
+
+    def _initial_state(
+        self, r0: ArrayLike | None, v0: ArrayLike | None, m0: float | None
+    ) -> np.ndarray:
+        pr = self.problem
+        r = pr.initial_position if r0 is None else r0
+        v = pr.initial_velocity if v0 is None else v0
+        try:
+            x0 = np.concatenate([np.asarray(r, float).ravel(), np.asarray(v, float).ravel()])
+            return x0 if m0 is None else np.append(x0, float(m0))
+        except (TypeError, ValueError):
+            raise ProblemDefinitionError(
+                "initial_position", "three finite numbers [m]", r
+            ) from None
+
+    def _at(
+        self, tf: float, search: TfSearch | None, x0: np.ndarray, q: np.ndarray, t_start: float
+    ) -> LcvxResult:
+        """P4 at ``tf`` (min-fuel) or P3 then P4 within its error (min-error)."""
+        if self.problem.objective == "min-fuel":
+            return self._min_fuel(tf, search, x0, q, t_start)
+        return self._min_error(tf, search, x0, q, t_start)
+
+    def _min_fuel(
+        self, tf: float, search: TfSearch | None, x0: np.ndarray, q: np.ndarray, t_start: float
+    ) -> LcvxResult:
+        o = self._solve_socp("fuel", tf, x0, q)
+        solves = (search.solves if search else 0) + 1
+        res = _lcvx_result.build(self, o, x0, q, "P4", search, solves, t_start, self._trace)
+        if search is None or res.success:
             return res
+        best = min(
+            (e for e in search.evaluations if e.miss is not None),
+            key=lambda e: e.miss or 0.0,
+            default=None,
+        )
+        if best is None or best.miss is None or best.miss <= 1e-6 * self.scaling.L:
+            return res
+        return replace(
+            res,
+            detail=res.detail + f"; the target looks out of reach (the closest elastic solve "
+            f"missed it by {best.miss:.4g} m); objective 'min-error' lands as close as possible",
+        )
+
+    def _min_error(
+        self, tf: float, search: TfSearch | None, x0: np.ndarray, q: np.ndarray, t_start: float
+    ) -> LcvxResult:
         o3 = self._solve_socp("error", tf, x0, q)
         n_p3 = 1
-        if search is not None and o3.status.success and o3.value > 1e-6:
+        if search is not None and o3.status.success and o3.value is not None and o3.value > 1e-6:
             # Out of reach: the elastic optimum trades miss for fuel, so refine tf on the P3
             # landing error itself (its tf-derivative comes from the same envelope theorem).
-            o3, extra = self._refine_p3(o3, x0, q)
+            o3, extra = _tf_search.refine_p3(
+                self._solve_socp, o3, x0, q, self.problem.bracket, self.scaling.L
+            )
             n_p3 = len(extra) + 1
             search = TfSearch(search.bracket, search.evaluations + extra, o3.tf, search.step)
             tf = o3.tf
         n_search = (search.solves if search else 0) - n_p3 + 1
-        p3 = self._result(o3, x0, q, "P3", search, n_search + n_p3, t_start)
-        if not o3.status.success:
+        p3 = _lcvx_result.build(self, o3, x0, q, "P3", search, n_search + n_p3, t_start,
+                                list(self._trace))  # fmt: skip
+        if not o3.status.success or o3.value is None:
             return p3
         d_star = float(o3.value) * self.scaling.L
         # At the P3 optimum the P4 feasible set has (nearly) empty interior (typically the
         # propellant is exhausted exactly), which an interior-point method solves only
         # inaccurately; P4 is therefore given the bound d* (1 + P4_ERROR_MARGIN).
         o4 = self._solve_socp("within", tf, x0, q, dmax=d_star * (1 + P4_ERROR_MARGIN) + 1e-9)
-        return self._result(o4, x0, q, "P4-within", search, n_search + n_p3 + 1, t_start, p3=p3)
-
-    # -- results --------------------------------------------------------------------------
-    def _empty_bracket(self, t_start: float) -> LcvxResult | None:
-        """INFEASIBLE without a solve when A&P's tf bracket is empty (too little propellant).
-
-        ``t_min = m_dry ||v0|| / rho2`` is the shortest burn that can cancel v0 and
-        ``t_max = m_fuel / (alpha rho1)`` the longest the propellant allows at minimum thrust;
-        ``t_min > t_max`` means no landing exists (A&P 2007, Sec. IV).
-        """
-        pr = self.problem
-        if pr.tf_bracket is not None:
-            return None
-        t_min, t_max = pr.paper_bracket
-        if t_min < t_max:
-            return None
-        veh = pr.vehicle
-        detail = (
-            f"not enough propellant to land: stopping from |v0| = "
-            f"{np.linalg.norm(pr.initial_velocity):.4g} m/s needs a burn of at least "
-            f"t_min = m_dry |v0| / rho2 = {t_min:.4g} s, but the propellant "
-            f"(wet_mass - dry_mass = {veh.fuel_mass:.4g} kg) lasts at most "
-            f"t_max = m_fuel / (alpha rho1) = {t_max:.4g} s"
-        )
-        return LcvxResult(
-            problem_name=pr.name,
-            method="lcvx",
-            status=Status.INFEASIBLE,
-            trajectory=None,
-            cost=None,
-            stats=SolverStats(
-                backend="clarabel", raw_status=None, wall_time=time.perf_counter() - t_start
-            ),
-            detail=detail,
-            tf_search=None,
-            solves=0,
-            hold=self.hold,
-        )
-
-    def _failed_result(self, search: TfSearch, t_start: float) -> LcvxResult:
-        last = search.evaluations[-1].status if search.evaluations else Status.INFEASIBLE
-        status = last if not last.success else Status.INFEASIBLE
-        return LcvxResult(
-            problem_name=self.problem.name,
-            method="lcvx",
-            status=status,
-            trajectory=None,
-            cost=None,
-            stats=SolverStats(
-                backend="clarabel",
-                raw_status=None,
-                wall_time=time.perf_counter() - t_start,
-                solver_time=sum(s["solver_time"] for s in self._trace),
-                extra={"socps": list(self._trace), "socp_solves": len(self._trace)},
-            ),
-            detail=f"no feasible tf found in the bracket {search.bracket} s",
-            tf_search=search,
-            solves=search.solves,
-            hold=self.hold,
-        )
-
-    def _result(self, o: _Outcome, x0, q, stage, search, solves, t_start, p3=None) -> LcvxResult:
-        sc = self.scaling
-        pr = self.problem
-        N = pr.intervals
-        # Every SOCP of this solve (tf search, P3, P4), not only the last one: solver_time and
-        # iterations are their totals, extra["socps"] lists each (mode, tf, status,
-        # iterations, Clarabel's solve_time, wall time of the re-solve call).
-        trace = list(self._trace)
-        total = sum(s["solver_time"] for s in trace) if trace else o.solver_time
-        stats = SolverStats(
-            backend="clarabel",
-            raw_status=o.raw,
-            iterations=sum(s["iterations"] or 0 for s in trace) if trace else o.iterations,
-            wall_time=time.perf_counter() - t_start,
-            solver_time=total,
-            build_time=self.build_time + sum(s.build_time for s in self._socps.values()),
-            extra={
-                "socp_solves": solves,
-                "socps": trace,
-                "last_solver_time": o.solver_time,
-                "last_wall_time": o.wall_time,
-                "solver_time_total": total,
-                "total_time": time.perf_counter() - t_start,
-                "scaling": {"L": sc.L, "V": sc.V, "T": sc.T, "A": sc.A},
-            },
-        )
-        common = dict(
-            problem_name=pr.name,
-            method="lcvx",
-            stats=stats,
-            stage=stage,
-            p3=p3,
-            tf_search=search,
-            solves=solves,
-            hold=self.hold,
-            final_time=o.tf,
-            dual_scaling={"L": sc.L, "V": sc.V, "T": sc.T, "A": sc.A, "ln_m_wet": sc.ln_m_wet},
-        )
-        if not o.status.success or o.X is None:
-            detail = {
-                "P3": f"no landing with zero final velocity exists at tf = {o.tf:.6g} s",
-            }.get(stage, f"no landing satisfies every constraint at tf = {o.tf:.6g} s")
-            if o.status is not Status.INFEASIBLE:
-                detail = f"CVXPY/Clarabel status {o.raw!r} at tf = {o.tf:.6g} s"
-            return LcvxResult(status=o.status, trajectory=None, cost=None, detail=detail, **common)
-        X, W = o.X, o.W
-        t = np.linspace(0.0, o.tf, N + 1)
-        r, v = X[0:3] * sc.L, X[3:6] * sc.V
-        m = np.exp(X[IZ3.z] + sc.ln_m_wet)
-        acc, sig = W[0:3] * sc.A, W[3] * sc.A
-        n_w = self.n_w
-        thrust = acc * m[:n_w]
-        if self.hold == "zoh":
-            thrust = np.hstack([thrust, thrust[:, -1:]])
-        traj = Trajectory(
-            t=t,
-            x=np.vstack([r, v, m]),
-            u=thrust,
-            state_names=PointMassLander.state_names,
-            control_names=PointMassLander.control_names,
-            state_units=PointMassLander.state_units,
-            control_units=PointMassLander.control_units,
-            meta={"hold": self.hold, "stage": stage},
-        )
-        gap = float(np.max((sig - np.linalg.norm(acc, axis=0)) / sig))
-        fuel = float(m[0] - m[-1])
-        err = float(np.linalg.norm(r[:, -1] - q))
-        dfuel = None
-        if o.derivative is not None and o.mode in ("fuel", "within"):
-            # J~ = -z~_N so fuel = m_wet (1 - exp(-J~)); d fuel / d tf = m_N dJ~/dtf.
-            dfuel = float(m[-1] * o.derivative)
-        viol = constraint_violation(pr, traj, x0=x0, target=q, stage=stage, hold=self.hold)
-        status, detail = o.status, ""
-        worst = max(viol.values())
-        if worst > _VIOLATION_TOL or (stage != "P3" and gap > _GAP_TOL):
-            status = Status.CONSTRAINT_VIOLATED
-            detail = (
-                f"largest relative constraint violation {worst:.3g}, lossless gap {gap:.3g}; "
-                "the trajectory is withheld"
-            )
-            traj = None
-        cost = float(o.value) * (sc.L if stage == "P3" else 1.0)
-        if stage != "P3":
-            cost = fuel
-        return LcvxResult(
-            status=status,
-            trajectory=traj,
-            cost=cost,
-            detail=detail,
-            fuel=fuel,
-            landing_error=err,
-            lossless_gap=gap,
-            dfuel_dtf=dfuel,
-            duals=o.duals,
-            acceleration=acc,
-            sigma=sig,
-            constraint_violation=viol,
-            # a held control and a costate from the discrete duals: first order in the step
-            accuracy=Accuracy(
-                method="lcvx",
-                state_order=1,
-                costate_order=1,
-                control_order=1,
-                step=float(o.tf) / N,
-                solver_tolerance=max(self.options.tol_gap_rel, self.options.tol_feas),
-            ),
-            **common,
-        )
-
-
-#: Factor on the tf search's Newton step from outside the landing window to its edge (the
-#: penalty is convex in tf there, so the plain step stops short of the edge; on mars-min-fuel
-#: it lands 0.5-0.8 s outside from either side, and 1.5 puts the next solve inside).
-_EDGE_OVERSHOOT = 1.5
-#: Relative violation above which a trajectory is withheld (Clarabel solves the scaled problem
-#: to ~1e-9; the conservative thrust bounds add no violation).
-_VIOLATION_TOL = 1e-6
-#: Lossless gap above which the relaxation is not tight and the trajectory is withheld.
-_GAP_TOL = 1e-5
-
-
-def _replace(res: LcvxResult, **kw) -> LcvxResult:
-    from dataclasses import replace
-
-    return replace(res, **kw)
+        return _lcvx_result.build(self, o4, x0, q, "P4-within", search, n_search + n_p3 + 1,
+                                  t_start, self._trace, p3=p3)  # fmt: skip
 
 
 def solve_lcvx(

@@ -5,13 +5,42 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocp.landing import PoweredDescentProblem
 from ocp.result import SolveResult
 from ocp.status import Status
 from ocp.trajectory import Trajectory
 
-__all__ = ["LcvxResult", "TfEvaluation", "TfSearch", "constraint_violation"]
+__all__ = ["LcvxResult", "SocpSolve", "TfEvaluation", "TfSearch", "constraint_violation"]
+
+
+@dataclass(frozen=True)
+class SocpSolve:
+    """One SOCP solved for a result (tf search, P3 or P4), in order of solution.
+
+    Attributes
+    ----------
+    mode : {"fuel", "elastic", "error", "within"}
+        Which SOCP of the family (`guidance.convex._socp`).
+    tf : float
+        Its final time [s].
+    status : Status
+        Its status.
+    iterations : int or None
+        Clarabel's iterations.
+    solver_time : float
+        Clarabel's own solve time [s].
+    wall_time : float
+        Wall time of the re-solve call (parameters, CVXPY, Clarabel, duals) [s].
+    """
+
+    mode: str
+    tf: float
+    status: Status
+    iterations: int | None
+    solver_time: float
+    wall_time: float
 
 
 @dataclass(frozen=True)
@@ -102,6 +131,9 @@ class LcvxResult(SolveResult):
         Largest relative violation of each constraint at the nodes (`constraint_violation`);
         above 1e-6 (or a lossless gap above 1e-5 outside P3) the status becomes
         ``CONSTRAINT_VIOLATED`` and the trajectory is withheld.
+    socps : tuple of SocpSolve
+        Every SOCP solved for this result (search, P3, P4), in order; ``stats.solver_time``
+        and ``stats.iterations`` are their totals.
     """
 
     final_time: float | None = None
@@ -119,14 +151,15 @@ class LcvxResult(SolveResult):
     sigma: np.ndarray | None = None
     hold: str = "foh"
     constraint_violation: dict = field(default_factory=dict)
+    socps: tuple[SocpSolve, ...] = ()
 
 
 def constraint_violation(
     problem: PoweredDescentProblem,
     trajectory: Trajectory,
     *,
-    x0=None,
-    target=None,
+    x0: ArrayLike | None = None,
+    target: ArrayLike | None = None,
     stage: str = "P4",
     hold: str = "foh",
 ) -> dict[str, float]:
@@ -137,13 +170,17 @@ def constraint_violation(
     to m_wet. Returns ``{name: violation >= 0}``.
     """
     pr, veh = problem, problem.vehicle
-    x0 = np.concatenate([pr.initial_position, pr.initial_velocity]) if x0 is None else x0
+    x0 = (
+        np.concatenate([pr.initial_position, pr.initial_velocity])
+        if x0 is None
+        else np.asarray(x0, dtype=float)
+    )
     q = pr.target if target is None else np.asarray(target, float)
     x, T = trajectory.x, trajectory.u
     r, v, m = x[0:3], x[3:6], x[6]
     tn = np.linalg.norm(T, axis=0)
-    dist = max(np.linalg.norm(x0[:3] - q), 1.0)
-    speed = max(np.linalg.norm(x0[3:6]), 1.0)
+    dist = max(float(np.linalg.norm(x0[:3] - q)), 1.0)
+    speed = max(float(np.linalg.norm(x0[3:6])), 1.0)
     out = {
         "thrust_min": max(0.0, np.max(veh.thrust_min - tn)) / veh.thrust_max,
         "thrust_max": max(0.0, np.max(tn - veh.thrust_max)) / veh.thrust_max,

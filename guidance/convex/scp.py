@@ -61,14 +61,15 @@ SCPToolbox.jl (UW-ACL), src/solvers/scvx.jl, ptr.jl.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
-from guidance.convex._scp_discretize import Discretization
-from guidance.convex._scp_free_time import _FreeTime, _Run
-from guidance.convex._scp_subproblem import Subproblem
+from guidance.convex._scp_discretize import Discretization, Evaluation
+from guidance.convex._scp_free_time import _FreeTime, _Run, _Scaling
+from guidance.convex._scp_subproblem import Step, Subproblem
 from guidance.convex._status import status_from_cvxpy
 from guidance.convex.scp_result import PTROptions, ScpIteration, ScpResult, SCvxOptions
 from ocp.accuracy import Accuracy
@@ -81,16 +82,19 @@ from ocp.trajectory import Trajectory
 __all__ = ["SuccessiveConvexification", "solve_scvx", "solve_ptr", "straight_line_guess"]
 
 
-@dataclass(frozen=True)
-class _Scaling:
-    """Internal units: x = Dx * x~, u = Du * u~, sigma = s_sigma sigma~, J = s_J J~, ..."""
+@dataclass(frozen=True, eq=False)
+class _Trial:
+    """A candidate iterate of one subproblem and the verdict on it (`_trial`)."""
 
-    x: np.ndarray
-    u: np.ndarray
+    X: np.ndarray
+    U: np.ndarray
     sigma: float
-    cost: float
-    g: np.ndarray
-    h: np.ndarray
+    ev: Evaluation
+    merit: float
+    worst: float
+    record: ScpIteration  # iteration, solver and wall times filled in by _iterate
+    trust: float  # the next trust radius (SCvx) or weight (PTR)
+    converged: bool
 
 
 def _terminal_point(problem: OptimalControlProblem) -> np.ndarray:
@@ -143,7 +147,9 @@ class SuccessiveConvexification(_FreeTime):
     `solve` may be called repeatedly (new initial guesses, new initial states).
     """
 
-    def __init__(self, problem: OptimalControlProblem, options=None) -> None:
+    def __init__(
+        self, problem: OptimalControlProblem, *, options: SCvxOptions | PTROptions | None = None
+    ) -> None:
         if not isinstance(problem, OptimalControlProblem):
             raise ProblemDefinitionError(
                 "problem", "an OptimalControlProblem", type(problem).__name__
@@ -156,10 +162,13 @@ class SuccessiveConvexification(_FreeTime):
         self.algorithm = "scvx" if isinstance(options, SCvxOptions) else "ptr"
         self.disc = Discretization(problem, options.intervals, options.hold, options.rk4_steps)
         self.free = problem.final_time.is_free
+        # the control box as arrays (OptimalControlProblem fills in +-inf where unbounded)
+        self._lower = np.asarray(problem.control_lower, dtype=float)
+        self._upper = np.asarray(problem.control_upper, dtype=float)
         self.sub = Subproblem(
             n_x=problem.n_x, n_u=problem.n_u, N=options.intervals, n_g=self.disc.n_g,
-            n_h=self.disc.n_h, free=self.free, hold=options.hold, lower=problem.control_lower,
-            upper=problem.control_upper, algorithm=self.algorithm, lam=options.penalty,
+            n_h=self.disc.n_h, free=self.free, hold=options.hold, lower=self._lower,
+            upper=self._upper, algorithm=self.algorithm, lam=options.penalty,
         )  # fmt: skip
         st, ctl, prm = problem.state, problem.control, problem.parameters
         self._gx = ca.Function("scp_gx", [problem.time, st, ctl, prm],
@@ -169,7 +178,9 @@ class SuccessiveConvexification(_FreeTime):
         self.build_time = time.perf_counter() - t0
 
     # -- setup -----------------------------------------------------------------------------
-    def _reference(self, guess) -> tuple[np.ndarray, np.ndarray, float]:
+    def _reference(
+        self, guess: Trajectory | SolveResult | None
+    ) -> tuple[np.ndarray, np.ndarray, float]:
         pr, N = self.problem, self.options.intervals
         if guess is None:
             guess = straight_line_guess(pr, N)
@@ -179,18 +190,16 @@ class SuccessiveConvexification(_FreeTime):
             raise ProblemDefinitionError(
                 "initial_guess", f"a Trajectory with {pr.n_x} states and {pr.n_u} controls", guess
             )
-        lo, hi = pr.final_time.bounds
-        sigma = float(np.clip(guess.tf - guess.t0, lo, hi)) if self.free else pr.final_time.tf
+        lo, hi = self._tf_bounds() if self.free else (0.0, np.inf)
+        sigma = float(np.clip(guess.tf - guess.t0, lo, hi)) if self.free else pr.final_time.guess
         t = guess.t0 + (guess.tf - guess.t0) * self.disc.s
         X = guess(t)
-        U = np.clip(guess.control_at(t), pr.control_lower[:, None], pr.control_upper[:, None])
+        U = np.clip(guess.control_at(t), self._lower[:, None], self._upper[:, None])
         if self.options.hold == "zoh":
             U[:, -1] = U[:, -2]
         return X, U, sigma
 
-    def _scaling(self, X, U, sigma) -> _Scaling:
-        pr = self.problem
-
+    def _scaling(self, X: np.ndarray, U: np.ndarray, sigma: float) -> _Scaling:
         def unit(v):
             # a range at rounding level (a warm start whose symmetric states are 1e-20, not 0)
             # is no scale: it would make the unit 1e-20 and the dual costate p = s_J y~ / Dx
@@ -205,7 +214,7 @@ class SuccessiveConvexification(_FreeTime):
             flown = np.abs(self.disc.simulate(X[:, 0], U, sigma)).max(axis=1)
         flown = np.where(np.isfinite(flown), flown, 0.0)
         Dx = unit(np.maximum(line, np.minimum(flown, 10 * np.maximum(line, 1.0))))
-        width = pr.control_upper - pr.control_lower
+        width = self._upper - self._lower
         Du = unit(np.where(np.isfinite(width), width / 2, np.abs(U).max(axis=1)))
         ev = self.disc.evaluate(X, U, sigma)
         lin = self.disc.linearize(X, U, sigma)
@@ -214,7 +223,7 @@ class SuccessiveConvexification(_FreeTime):
             for k, v in vars(lin).items()
             if isinstance(v, np.ndarray) and not np.isfinite(v).all()
         ]
-        if bad or not np.isfinite(ev["cost"]):
+        if bad or not np.isfinite(ev.cost):
             raise ProblemDefinitionError(
                 "initial_guess",
                 "a trajectory where f, L, phi, g and h are differentiable",
@@ -228,22 +237,34 @@ class SuccessiveConvexification(_FreeTime):
         # sigma's unit is a tenth of the guess: sigma multiplies f, so a unit step in the
         # scaled time and the states at once is a bilinear change the linear model mispredicts
         return _Scaling(
-            x=Dx, u=Du, sigma=0.1 * float(sigma), cost=max(abs(ev["cost"]), 1.0), g=sg, h=sh
+            x=Dx, u=Du, sigma=0.1 * float(sigma), cost=max(abs(ev.cost), 1.0), g=sg, h=sh
         )
 
-    def _merit(self, ev: dict, sc: _Scaling) -> tuple[float, float]:
+    def _merit(self, ev: Evaluation, sc: _Scaling) -> tuple[float, float]:
         """(penalised scaled cost, largest scaled violation) of an evaluated iterate."""
-        d = np.abs(ev["defects"]) / sc.x[:, None]
-        g = np.maximum(ev["g"], 0.0) / sc.g[:, None]
-        h = np.abs(ev["h"]) / sc.h
+        d = np.abs(ev.defects) / sc.x[:, None]
+        g = np.maximum(ev.g, 0.0) / sc.g[:, None]
+        h = np.abs(ev.h) / sc.h
         pen = float(d.sum() + g.sum() + h.sum())
         worst = float(max(d.max(initial=0.0), g.max(initial=0.0), h.max(initial=0.0)))
-        return ev["cost"] / sc.cost + self.options.penalty * pen, worst
+        return ev.cost / sc.cost + self.options.penalty * pen, worst
 
     # -- the iteration ---------------------------------------------------------------------
-    def solve(self, initial_guess=None, *, initial_state=None) -> ScpResult:
-        """Run SCvx / PTR from ``initial_guess`` (a Trajectory or result; default a straight
-        line, `straight_line_guess`). ``initial_state`` replaces the problem's x0.
+    def solve(
+        self,
+        initial_guess: Trajectory | SolveResult | None = None,
+        *,
+        initial_state: ArrayLike | None = None,
+    ) -> ScpResult:
+        """Run SCvx / PTR from ``initial_guess``.
+
+        Parameters
+        ----------
+        initial_guess : Trajectory or SolveResult, optional
+            Any trajectory or result with one (default a straight line,
+            `straight_line_guess`), resampled on the mesh.
+        initial_state : array_like, shape (n_x,), optional
+            Replaces the problem's x0.
 
         Returns
         -------
@@ -271,14 +292,14 @@ class SuccessiveConvexification(_FreeTime):
             backend="clarabel", raw_status=run.status.name, iterations=len(run.history),
             wall_time=time.perf_counter() - start, solver_time=solver_time,
             build_time=self.build_time,
-            extra={"algorithm": self.algorithm, "tf_search": run.tf_search},
+            extra={"algorithm": self.algorithm},
         )  # fmt: skip
         return ScpResult(
             problem_name=pr.name, method=self.algorithm, status=run.status, trajectory=traj,
-            cost=run.ev["cost"], stats=stats, detail=run.detail, final_time=float(run.sigma),
+            cost=run.cost, stats=stats, detail=run.detail, final_time=float(run.sigma),
             history=tuple(run.history), defect=run.worst, algorithm=self.algorithm,
             options=opt, duals=run.duals, dcost_dtf=run.dcost_dtf, nu=nu,
-            accuracy=self._accuracy(run),
+            tf_search=tuple(run.tf_search), accuracy=self._accuracy(run),
         )  # fmt: skip
 
     def _iterate(self, run: _Run, tf: float | None = None, release: bool = False) -> None:
@@ -289,92 +310,117 @@ class SuccessiveConvexification(_FreeTime):
         a variable of every subproblem instead (time dilation), within the tf bounds and,
         for SCvx, the trust region.
         """
-        opt, pr, disc, sub = self.options, self.problem, self.disc, self.sub
+        opt, disc, sub = self.options, self.disc, self.sub
         sc = run.sc
-        ev = disc.evaluate(run.X, run.U, run.sigma)
-        merit, worst = self._merit(ev, sc)
-        run.ev, run.worst = ev, worst
-        trust = opt.trust_radius if self.algorithm == "scvx" else opt.trust_weight
+        run.ev = disc.evaluate(run.X, run.U, run.sigma)
+        merit, run.worst = self._merit(run.ev, sc)
+        trust = opt.trust_radius if isinstance(opt, SCvxOptions) else opt.trust_weight
         kwargs = opt.clarabel.as_kwargs()
-        lin, mult = None, run.multipliers
-        X, U, sigma = run.X, run.U, run.sigma
+        lin = None
         run.status, run.detail = Status.MAX_ITERATIONS, ""
-        budget = opt.max_iterations - len(run.history)
-        for _ in range(max(budget, 0)):
+        for _ in range(max(opt.max_iterations - len(run.history), 0)):
             k = len(run.history)
             t_it = time.perf_counter()
             if lin is None:  # a rejected step keeps the reference and its linearisation
-                lin = disc.linearize(X, U, sigma, **mult)
-            dz = 0.0 if tf is None else (tf - sigma) / sc.sigma
-            sub.set_reference(lin, X, U, sigma, run.x0, sc, pr.control_lower, pr.control_upper,
-                              zeta_fixed=dz, zeta_bounds=self._zeta_bounds(sigma, sc, trust)
-                              if release else None)  # fmt: skip
+                lin = disc.linearize(run.X, run.U, run.sigma, **run.multipliers)
+            dz = 0.0 if tf is None else (tf - run.sigma) / sc.sigma
+            bounds = self._zeta_bounds(run.sigma, sc, trust) if release else None
+            sub.set_reference(lin, run.X, run.U, run.sigma, run.x0, sc, self._lower,
+                              self._upper, zeta_fixed=dz, zeta_bounds=bounds)  # fmt: skip
             sub.set_weight(trust)
-            out = sub.solve(kwargs)
-            if "xi" not in out:
-                status = status_from_cvxpy(out["raw"])
+            solved = sub.solve(kwargs)
+            if solved.step is None:
+                status = status_from_cvxpy(solved.raw_status)
                 run.status = Status.NUMERICAL_ERROR if status.success else status
-                run.detail = f"subproblem {k}: {out['raw']}"
+                run.detail = f"subproblem {k}: {solved.raw_status}"
                 return
-            Xc = X + sc.x[:, None] * out["xi"]
-            Uc = U + sc.u[:, None] * out["mu"]
-            if release:
-                dz, tf = out["zeta"], None  # the step's own change of sigma; no predictor
-            sigma_c = sigma + sc.sigma * dz
-            evc = disc.evaluate(Xc, Uc, sigma_c)
-            merit_c, worst_c = self._merit(evc, sc)
-            model = ev["cost"] / sc.cost + out["model"] + opt.penalty * out["penalty"]
-            predicted = merit - model
-            step = float(max(np.abs(out["xi"]).max(), np.abs(out["mu"]).max(), abs(out["zeta"])
-                             if release else 0.0))  # fmt: skip
-            ratio = (merit - merit_c) / predicted if predicted > 0 else np.nan
-            # PTR's proximal term shortens every step, so its predicted decrease is small long
-            # before the optimum: it stops on the step alone
-            small = predicted <= opt.tol * max(1.0, abs(merit)) and self.algorithm == "scvx"
-            converged = (release or dz == 0) and (small or step <= opt.tol_step)
-            accept, new_trust = self._update(ratio, trust)
-            if dz != 0 and not release:  # the predictor to a new tf is a new problem's
-                # reference: no ratio test
-                accept, new_trust = True, trust
-            run.history.append(ScpIteration(
-                iteration=k, final_time=float(sigma_c), cost=evc["cost"], defect=worst_c,
-                virtual_control=out["vc"], trust=trust,
-                ratio=float(ratio) if self.algorithm == "scvx" else np.nan,
-                predicted=float(predicted), step=step, accepted=accept,
-                solver_time=out["solve_time"], wall_time=time.perf_counter() - t_it,
-            ))  # fmt: skip
-            if accept:
-                X, U, sigma, ev, merit, worst = Xc, Uc, sigma_c, evc, merit_c, worst_c
-                lin, tf = None, None
-                mult = sub.multipliers(sc) if opt.curvature == "lagrangian" else {}
-                run.X, run.U, run.sigma, run.ev, run.worst = X, U, sigma, ev, worst
-                run.duals, run.multipliers = self._duals(), mult
-                run.dcost_dtf = self._dcost_dtf(sc) if self.free else None
-            trust = new_trust
-            if converged:
-                if not accept and not run.duals:
-                    # a null step from a reference that is already the fixed point (a warm
-                    # start at a converged solution): this subproblem, linearised about it,
-                    # holds its duals (the costate), which no accepted step has set
-                    run.duals = self._duals()
-                    run.dcost_dtf = self._dcost_dtf(sc) if self.free else None
-                if worst <= opt.feasibility_tol:
-                    run.status = Status.SOLVED
-                    run.detail = f"converged in {k + 1} iterations"
-                else:
-                    run.status = Status.INFEASIBLE
-                    run.detail = f"converged to an infeasible point (scaled violation {worst:.2e})"
+            trial = self._trial(run, solved.step, merit, dz, release, trust)
+            run.history.append(replace(trial.record, iteration=k, solver_time=solved.solve_time,
+                                       wall_time=time.perf_counter() - t_it))  # fmt: skip
+            if trial.record.accepted:
+                merit, lin, tf = trial.merit, None, None
+                self._accept(run, trial)
+            trust = trial.trust
+            if trial.converged:
+                self._converged(run, k, trial.record.accepted)
                 return
-            if self.algorithm == "scvx" and trust < opt.radius_min:
+            if isinstance(opt, SCvxOptions) and trust < opt.radius_min:
                 run.status = Status.NOT_CONVERGED
                 run.detail = f"trust region collapsed (r = {trust:.2e} < {opt.radius_min:g})"
                 return
         run.detail = f"{opt.max_iterations} iterations, scaled violation {run.worst:.2e}"
 
+    def _trial(
+        self, run: _Run, step: Step, merit: float, dz: float, release: bool, trust: float
+    ) -> _Trial:
+        """The candidate of ``step`` from run's reference: its merit, the ratio test (SCvx) or
+        acceptance (PTR), the next trust radius or weight, and whether the iteration has
+        converged. ``dz``: the subproblem's held change of sigma (a released sigma's own
+        ``step.zeta`` instead)."""
+        opt, sc = self.options, run.sc
+        assert run.ev is not None  # evaluated by _iterate before the first subproblem
+        if release:
+            dz = step.zeta  # the step's own change of sigma; no predictor
+        X = run.X + sc.x[:, None] * step.xi
+        U = run.U + sc.u[:, None] * step.mu
+        sigma = run.sigma + sc.sigma * dz
+        ev = self.disc.evaluate(X, U, sigma)
+        merit_c, worst = self._merit(ev, sc)
+        model = run.ev.cost / sc.cost + step.model + opt.penalty * step.penalty
+        predicted = merit - model
+        size = float(max(np.abs(step.xi).max(), np.abs(step.mu).max(),
+                         abs(step.zeta) if release else 0.0))  # fmt: skip
+        ratio = (merit - merit_c) / predicted if predicted > 0 else np.nan
+        # PTR's proximal term shortens every step, so its predicted decrease is small long
+        # before the optimum: it stops on the step alone
+        small = predicted <= opt.tol * max(1.0, abs(merit)) and self.algorithm == "scvx"
+        converged = (release or dz == 0) and (small or size <= opt.tol_step)
+        accept, new_trust = self._update(ratio, trust)
+        if dz != 0 and not release:  # the predictor to a new tf is a new problem's
+            # reference: no ratio test
+            accept, new_trust = True, trust
+        record = ScpIteration(
+            iteration=0, final_time=float(sigma), cost=ev.cost, defect=worst,
+            virtual_control=step.virtual_control, trust=trust,
+            ratio=float(ratio) if self.algorithm == "scvx" else np.nan,
+            predicted=float(predicted), step=size, accepted=accept, solver_time=0.0,
+            wall_time=0.0,
+        )  # fmt: skip
+        return _Trial(X, U, sigma, ev, merit_c, worst, record, new_trust, converged)
+
+    def _accept(self, run: _Run, trial: _Trial) -> None:
+        """The candidate becomes the reference, with the subproblem's duals."""
+        run.X, run.U, run.sigma, run.ev, run.worst = (
+            trial.X,
+            trial.U,
+            trial.sigma,
+            trial.ev,
+            trial.worst,
+        )
+        lagrangian = self.options.curvature == "lagrangian"
+        run.multipliers = self.sub.multipliers(run.sc) if lagrangian else {}
+        run.duals = self._duals()
+        run.dcost_dtf = self._dcost_dtf(run.sc) if self.free else None
+
+    def _converged(self, run: _Run, k: int, accepted: bool) -> None:
+        """The outcome of a converged iteration k: SOLVED if feasible, else INFEASIBLE."""
+        if not accepted and not run.duals:
+            # a null step from a reference that is already the fixed point (a warm start at
+            # a converged solution): this subproblem, linearised about it, holds its duals
+            # (the costate), which no accepted step has set
+            run.duals = self._duals()
+            run.dcost_dtf = self._dcost_dtf(run.sc) if self.free else None
+        if run.worst <= self.options.feasibility_tol:
+            run.status = Status.SOLVED
+            run.detail = f"converged in {k + 1} iterations"
+        else:
+            run.status = Status.INFEASIBLE
+            run.detail = f"converged to an infeasible point (scaled violation {run.worst:.2e})"
+
     def _update(self, ratio: float, trust: float) -> tuple[bool, float]:
         """(accept, next trust radius / weight): Mao et al. 2016's rule; PTR accepts all."""
         opt = self.options
-        if self.algorithm != "scvx":
+        if not isinstance(opt, SCvxOptions):
             return True, trust
         accept = bool(np.isfinite(ratio) and ratio >= opt.rho0)
         if not np.isfinite(ratio) or ratio < opt.rho1:
@@ -460,15 +506,20 @@ class SuccessiveConvexification(_FreeTime):
 
 
 def solve_scvx(
-    problem: OptimalControlProblem, options: SCvxOptions | None = None, *, initial_guess=None
+    problem: OptimalControlProblem,
+    *,
+    options: SCvxOptions | None = None,
+    initial_guess: Trajectory | SolveResult | None = None,
 ) -> ScpResult:
     """Solve ``problem`` by SCvx (`SCvxOptions`); see the module docstring.
 
     Parameters
     ----------
     problem : OptimalControlProblem
+        Any problem the vocabulary states (nonconvex included).
     options : SCvxOptions, optional
-    initial_guess : Trajectory or ScpResult, optional
+        Discretisation, trust region and tolerances (default ``SCvxOptions()``).
+    initial_guess : Trajectory or SolveResult, optional
         Default `straight_line_guess`.
 
     Returns
@@ -484,14 +535,37 @@ def solve_scvx(
     options = SCvxOptions() if options is None else options
     if not isinstance(options, SCvxOptions):
         raise ProblemDefinitionError("options", "SCvxOptions", options)
-    return SuccessiveConvexification(problem, options).solve(initial_guess)
+    return SuccessiveConvexification(problem, options=options).solve(initial_guess)
 
 
 def solve_ptr(
-    problem: OptimalControlProblem, options: PTROptions | None = None, *, initial_guess=None
+    problem: OptimalControlProblem,
+    *,
+    options: PTROptions | None = None,
+    initial_guess: Trajectory | SolveResult | None = None,
 ) -> ScpResult:
-    """Solve ``problem`` by PTR (`PTROptions`, penalised trust region); as `solve_scvx`."""
+    """Solve ``problem`` by PTR (`PTROptions`, penalised trust region); see the module docstring.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        Any problem the vocabulary states (nonconvex included).
+    options : PTROptions, optional
+        Discretisation, trust weight and tolerances (default ``PTROptions()``).
+    initial_guess : Trajectory or SolveResult, optional
+        Default `straight_line_guess`.
+
+    Returns
+    -------
+    ScpResult
+        Never raises on non-convergence (status and last iterate instead).
+
+    Raises
+    ------
+    ProblemDefinitionError
+        Bad input, before any solve.
+    """
     options = PTROptions() if options is None else options
     if not isinstance(options, PTROptions):
         raise ProblemDefinitionError("options", "PTROptions", options)
-    return SuccessiveConvexification(problem, options).solve(initial_guess)
+    return SuccessiveConvexification(problem, options=options).solve(initial_guess)

@@ -11,7 +11,15 @@ from guidance.convex._socp import ClarabelOptions
 from ocp.errors import ProblemDefinitionError
 from ocp.result import SolveResult
 
-__all__ = ["SCvxOptions", "PTROptions", "ScpIteration", "ScpResult", "CURVATURES", "FREE_TIMES"]
+__all__ = [
+    "SCvxOptions",
+    "PTROptions",
+    "ScpIteration",
+    "ScpResult",
+    "FixedTfSolve",
+    "CURVATURES",
+    "FREE_TIMES",
+]
 
 #: Curvature of the subproblem's cost model (`SCvxOptions.curvature`).
 CURVATURES = ("lagrangian", "cost")
@@ -193,6 +201,29 @@ class ScpIteration:
     wall_time: float
 
 
+@dataclass(frozen=True)
+class FixedTfSolve:
+    """One fixed-tf SCP solve of a free-final-time search (`SCvxOptions.free_time`).
+
+    Attributes
+    ----------
+    final_time : float
+        The held tf [s].
+    dcost_dtf : float or None
+        dJ*/dtf there (envelope theorem), when the solve converged.
+    cost : float or None
+        The discrete cost of the solve's last iterate.
+    outcome : str
+        The solve's status name; ``"<STATUS>: released"`` for the iterate from which a
+        minimum-time search released tf (time dilation).
+    """
+
+    final_time: float
+    dcost_dtf: float | None
+    cost: float | None
+    outcome: str
+
+
 @dataclass(frozen=True, kw_only=True, eq=False)
 class ScpResult(SolveResult):
     """Outcome of a successive-convexification solve (the fields of `SolveResult`, and more).
@@ -235,17 +266,19 @@ class ScpResult(SolveResult):
         `crosscheck.compare`, which measure the error by the same solve on N/2 intervals.
     dcost_dtf : float or None
         Free tf: dJ*/dtf of the discrete problem at the returned tf (envelope theorem; ~0 at
-        an interior optimum) [cost units / s]; ``stats.extra["tf_search"]`` lists the
-        fixed-tf solves ``(tf, dJ/dtf, cost, status)``.
+        an interior optimum) [cost units / s].
+    tf_search : tuple of FixedTfSolve
+        Free tf: every fixed-tf solve of the scan and the search, in order (empty otherwise).
     """
 
     final_time: float = 0.0
     history: tuple[ScpIteration, ...] = ()
     defect: float = 0.0
     algorithm: str = "scvx"
-    options: object = None
+    options: SCvxOptions | PTROptions | None = None
     duals: dict = field(default_factory=dict)
     dcost_dtf: float | None = None
+    tf_search: tuple[FixedTfSolve, ...] = ()
     nu: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property

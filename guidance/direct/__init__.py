@@ -11,36 +11,50 @@ Subclass the abstract `TranscriptionMethod` to add a transcription.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from guidance.direct.joint import solve_joint
 from guidance.direct.methods import (
+    DirectMultipleShooting,
     HermiteSimpson,
-    MultipleShooting,
     Radau,
     TranscriptionMethod,
     Trapezoidal,
     mesh_nodes,
 )
 from guidance.direct.multiphase import MultiPhaseResult, solve_phases
-from guidance.direct.options import IpoptOptions, ipopt_status
-from guidance.direct.result import DirectResult, MultiplierBlock, Multipliers
+from guidance.direct.options import IpoptOptions, status_from_ipopt
+from guidance.direct.result import (
+    DirectResult,
+    IpoptAttempt,
+    MultiplierBlock,
+    Multipliers,
+    NlpPoint,
+)
 from guidance.direct.transcription import DirectTranscription, clear_cache
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import MultiPhaseProblem, OptimalControlProblem
+from ocp.trajectory import Trajectory
+
+#: What may start a direct solve: a trajectory, a previous result (a warm start), or nothing.
+Guess = Trajectory | DirectResult | None
 
 __all__ = [
     "DirectResult",
     "DirectTranscription",
     "HermiteSimpson",
+    "IpoptAttempt",
     "IpoptOptions",
     "MultiPhaseResult",
-    "MultipleShooting",
+    "DirectMultipleShooting",
     "MultiplierBlock",
     "Multipliers",
+    "NlpPoint",
     "Radau",
     "TranscriptionMethod",
     "Trapezoidal",
     "clear_cache",
-    "ipopt_status",
+    "status_from_ipopt",
     "mesh_nodes",
     "solve_direct",
     "solve_joint",
@@ -52,7 +66,7 @@ def solve_direct(
     problem: OptimalControlProblem | MultiPhaseProblem,
     method: TranscriptionMethod | None = None,
     *,
-    initial_guess=None,
+    initial_guess: Guess | Sequence[Guess] = None,
     options: IpoptOptions | None = None,
     phases: str = "sequential",
 ) -> DirectResult | MultiPhaseResult:
@@ -63,7 +77,7 @@ def solve_direct(
     problem : OptimalControlProblem or MultiPhaseProblem
         A multi-phase problem is solved phase by phase with the state handoff
         ``x_{k+1}(0) = x_k(tf_k)`` (`guidance.direct.multiphase`).
-    method : Trapezoidal, HermiteSimpson, Radau or MultipleShooting, optional
+    method : Trapezoidal, HermiteSimpson, Radau or DirectMultipleShooting, optional
         Default ``HermiteSimpson(intervals=100)``.
     initial_guess : Trajectory or DirectResult (or a sequence of them, one per phase), optional
     options : IpoptOptions, optional
@@ -85,15 +99,21 @@ def solve_direct(
         Bad input, before any solve.
     """
     if isinstance(problem, MultiPhaseProblem):
-        guesses = initial_guess
-        if guesses is not None and len(guesses) != len(problem.phases):
-            raise ProblemDefinitionError(
-                "initial_guess", f"{len(problem.phases)} guesses (one per phase)", len(guesses)
-            )
+        guesses = None
+        if initial_guess is not None:
+            if not isinstance(initial_guess, Sequence):
+                raise ProblemDefinitionError(
+                    "initial_guess", "a sequence of guesses (one per phase)", initial_guess
+                )
+            guesses = list(initial_guess)
+            if len(guesses) != len(problem.phases):
+                raise ProblemDefinitionError(
+                    "initial_guess", f"{len(problem.phases)} guesses (one per phase)", len(guesses)
+                )
         if phases not in ("sequential", "joint"):
             raise ProblemDefinitionError("phases", "'sequential' or 'joint'", phases)
 
-        def transcribe(phase):
+        def transcribe(phase: OptimalControlProblem) -> DirectTranscription:
             return DirectTranscription(phase, method, options=options)
 
         if phases == "joint":
@@ -102,5 +122,9 @@ def solve_direct(
     if not isinstance(problem, OptimalControlProblem):
         raise ProblemDefinitionError(
             "problem", "an OptimalControlProblem or MultiPhaseProblem", type(problem).__name__
+        )
+    if isinstance(initial_guess, Sequence):
+        raise ProblemDefinitionError(
+            "initial_guess", "one Trajectory or DirectResult (one phase)", initial_guess
         )
     return DirectTranscription(problem, method, options=options).solve(initial_guess=initial_guess)

@@ -34,87 +34,33 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import casadi as ca
 import numpy as np
 
+from guidance.direct._mesh import _check_int, mesh_nodes
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import on_grid
+from ocp.problem import OptimalControlProblem
+from ocp.trajectory import Trajectory
+
+if TYPE_CHECKING:
+    from guidance.direct.result import DirectResult
+
+#: ``(t, x, u, p)`` of a costate map: times (K,), states (n_x, K), controls (n_u, K),
+#: costates (n_x, K)
+_Map = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
 
 __all__ = [
     "HermiteSimpson",
-    "MultipleShooting",
+    "DirectMultipleShooting",
     "Radau",
     "TranscriptionMethod",
     "Trapezoidal",
     "mesh_nodes",
 ]
-
-
-def _check_int(name: str, value, lo: int, hi: int | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ProblemDefinitionError(name, "an integer", value)
-    if value < lo or (hi is not None and value > hi):
-        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
-        raise ProblemDefinitionError(name, f"an integer {rng}", value)
-    return int(value)
-
-
-def mesh_nodes(intervals: int, breakpoints=(), density=()) -> np.ndarray:
-    """Normalized mesh nodes (N + 1,) with a node at every breakpoint, uniform in between.
-
-    Parameters
-    ----------
-    intervals : int
-        N, the number of intervals.
-    breakpoints : sequence of float, shape (K,)
-        Normalized times in (0, 1), strictly increasing, that must be nodes.
-    density : sequence of float, shape (K + 1,), optional
-        Relative node density of each piece ``[s_j, s_{j+1}]`` (default: equal).
-
-    Returns
-    -------
-    numpy.ndarray, shape (N + 1,)
-        The nodes. The N intervals are shared among the K + 1 pieces in proportion to
-        ``length x density`` (largest remainder, at least one each), so with equal densities
-        the steps of neighbouring pieces differ by no more than rounding. No breakpoints:
-        ``linspace(0, 1, N + 1)``.
-
-    Raises
-    ------
-    ProblemDefinitionError
-        Breakpoints not strictly increasing inside (0, 1), more pieces than intervals, or
-        densities not K + 1 positive numbers.
-    """
-    bp = np.asarray(breakpoints, dtype=float).ravel()
-    if bp.size == 0 and len(density) in (0, 1):
-        if len(density) and not (np.isfinite(density[0]) and density[0] > 0):
-            raise ProblemDefinitionError("density", "1 positive weight (one piece)", density)
-        return np.linspace(0.0, 1.0, intervals + 1)
-    edges = np.concatenate([[0.0], bp, [1.0]])
-    if not (np.all(np.isfinite(bp)) and np.all(np.diff(edges) > 0)):
-        raise ProblemDefinitionError(
-            "breakpoints", "strictly increasing normalized times in (0, 1)", tuple(bp)
-        )
-    if bp.size + 1 > intervals:
-        raise ProblemDefinitionError(
-            "breakpoints", f"at most intervals - 1 = {intervals - 1} breakpoints", bp.size
-        )
-    w = np.ones(bp.size + 1) if len(density) == 0 else np.asarray(density, dtype=float)
-    if w.shape != (bp.size + 1,) or not np.all(np.isfinite(w) & (w > 0)):
-        raise ProblemDefinitionError(
-            "density", f"{bp.size + 1} positive weights (one per piece)", tuple(np.ravel(w))
-        )
-    share = np.diff(edges) * w / np.dot(np.diff(edges), w) * intervals
-    n = np.maximum(1, np.floor(share).astype(int))
-    while n.sum() < intervals:  # largest remainder first
-        n[np.argmax(share - n)] += 1
-    while n.sum() > intervals:  # pieces forced up to one interval push the others down
-        k = np.argmax(np.where(n > 1, n - share, -np.inf))
-        n[k] -= 1
-    pieces = [np.linspace(a, b, m + 1)[:-1] for a, b, m in zip(edges[:-1], edges[1:], n)]
-    return np.concatenate([*pieces, [1.0]])
 
 
 def _steps(tf, mesh: np.ndarray):
@@ -127,16 +73,17 @@ def _cols(expr, row):
     return expr * ca.repmat(row, expr.shape[0], 1)
 
 
-def _node_jacobians(problem, t, x, u):
+def _node_jacobians(
+    problem: OptimalControlProblem, t: np.ndarray, x: np.ndarray, u: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """``f_x^T`` (N, n, n) and ``L_x`` (N, n) at each node, by CasADi AD."""
     ts, xs, us, ps = problem.time, problem.state, problem.control, problem.parameters
-    pv = np.repeat(problem.parameter_values.reshape(-1, 1), t.size, axis=1)
     fx_T = ca.Function("fx_T", [ts, xs, us, ps], [ca.jacobian(problem.dynamics, xs).T])
     Lx = ca.Function("Lx", [ts, xs, us, ps], [ca.gradient(problem.running_cost, xs)])
     n = problem.n_x
-    FX = np.array(fx_T.map(t.size)(t[None, :], x, u, pv)).reshape(n, t.size, n).transpose(1, 0, 2)
-    LX = np.array(Lx.map(t.size)(t[None, :], x, u, pv)).T
-    return FX, LX
+    nodes = Trajectory(t=t, x=x, u=u)
+    FX = on_grid(fx_T, nodes, problem).reshape(n, t.size, n).transpose(1, 0, 2)
+    return FX, on_grid(Lx, nodes, problem).T
 
 
 def _node_costate(problem, result, every: int, c: float, eta_weight: float):
@@ -146,7 +93,7 @@ def _node_costate(problem, result, every: int, c: float, eta_weight: float):
     ``p(t_N) = -[mu_{N-1} - eta_{N-1}/2 - c h (f_x,N^T mu_{N-1} - L_x,N) + w h f_x,N^T eta]``
     with ``eta = 0, w = 0`` for the trapezoid and ``w = 1/8`` for Hermite-Simpson.
     """
-    tr, mult = result.trajectory, result.multipliers
+    tr, mult = _trajectory(result), result.multipliers
     t, x, u = tr.t[::every], tr.x[:, ::every], tr.u[:, ::every]
     lam = mult["defects"].values
     eta = mult["defects_hermite"].values if "defects_hermite" in mult else np.zeros_like(lam)
@@ -161,6 +108,13 @@ def _node_costate(problem, result, every: int, c: float, eta_weight: float):
     P[:, N] = -(lam[:, k] - eta[:, k] / 2 - c * h[k] * (FX[N] @ lam[:, k] - LX[N])
                 + eta_weight * h[k] * (FX[N] @ eta[:, k]))  # fmt: skip
     return t, x, u, P
+
+
+def _trajectory(result: DirectResult) -> Trajectory:
+    """The result's trajectory (a costate map of a result without one is a usage error)."""
+    if result.trajectory is None:
+        raise ValueError("this result carries no trajectory")
+    return result.trajectory
 
 
 def _after_impulses(result, t: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -211,8 +165,9 @@ class TranscriptionMethod(ABC):
     def __post_init__(self) -> None:
         object.__setattr__(self, "intervals", _check_int("intervals", self.intervals, 1))
         if "breakpoints" in getattr(self, "__dataclass_fields__", {}):
-            bp = tuple(float(b) for b in np.asarray(self.breakpoints, dtype=float).ravel())
-            dn = tuple(float(w) for w in np.asarray(self.density, dtype=float).ravel())
+            # the subclass's own fields (getattr: the base class declares neither)
+            bp = tuple(float(b) for b in np.ravel(getattr(self, "breakpoints", ())))
+            dn = tuple(float(w) for w in np.ravel(getattr(self, "density", ())))
             object.__setattr__(self, "breakpoints", bp)
             object.__setattr__(self, "density", dn)
             mesh_nodes(self.intervals, bp, dn)  # validates
@@ -248,7 +203,8 @@ class TranscriptionMethod(ABC):
         return np.ones(self.intervals)
 
     def key(self) -> tuple:
-        return (type(self).__name__, *(getattr(self, f) for f in self.__dataclass_fields__))
+        names = getattr(self, "__dataclass_fields__", {})  # every subclass is a dataclass
+        return (type(self).__name__, *(getattr(self, f) for f in names))
 
     def accuracy(self, final_time: float, solver_tolerance: float) -> Accuracy:
         """The accuracy record of a solution by this method over ``[0, final_time]``."""
@@ -262,12 +218,14 @@ class TranscriptionMethod(ABC):
         )
 
     @abstractmethod
-    def discretize(self, f, L, tf, X, U, P, tgrid):
+    def discretize(
+        self, f: ca.Function, L: ca.Function, tf: Any, X: Any, U: Any, P: Any, tgrid: Any
+    ) -> tuple[list[tuple[str, Any, np.ndarray]], Any]:
         """Defect blocks ``[(name, expr, tau), ...]`` (block ``"defects"`` first) and the cost
         quadrature, from the CasADi functions ``f(t, x, u, p)``, ``L(t, x, u, p)``."""
 
     @abstractmethod
-    def costate_map(self, problem, result) -> tuple[np.ndarray, ...]:
+    def costate_map(self, problem: OptimalControlProblem, result: DirectResult) -> _Map:
         """``(t, x, u, p)``: the solution on the map's grid with the costate from the duals.
 
         Convention: minimisation, ``H = L + p^T f``, ``p = dV/dx``; at a point carrying a
@@ -299,7 +257,8 @@ class Trapezoidal(TranscriptionMethod):
     # 50 and 100 intervals on the LQ descent)
     control_order: ClassVar[int] = 1
 
-    def discretize(self, f, L, tf, X, U, P, tgrid):
+    def discretize(self, f: ca.Function, L: ca.Function, tf: Any, X: Any, U: Any, P: Any,
+                   tgrid: Any) -> tuple[list[tuple[str, Any, np.ndarray]], Any]:  # fmt: skip
         h = _steps(tf, self.mesh)
         F = _on(f, tgrid, X, U, P)
         Lv = _on(L, tgrid, X, U, P)
@@ -308,7 +267,7 @@ class Trapezoidal(TranscriptionMethod):
         mid = (self.state_grid[:-1] + self.state_grid[1:]) / 2
         return [("defects", d, mid)], quad
 
-    def costate_map(self, problem, result):
+    def costate_map(self, problem: OptimalControlProblem, result: DirectResult) -> _Map:
         """Node costates from the defect multipliers (second order, like the states).
 
         Defects ``x_{k+1} - x_k - h/2 (f_k + f_{k+1})``, cost ``h/2 sum (L_k + L_{k+1})``.
@@ -358,7 +317,8 @@ class HermiteSimpson(TranscriptionMethod):
         grid[0::2], grid[1::2] = m, (m[:-1] + m[1:]) / 2
         return grid
 
-    def discretize(self, f, L, tf, X, U, P, tgrid):
+    def discretize(self, f: ca.Function, L: ca.Function, tf: Any, X: Any, U: Any, P: Any,
+                   tgrid: Any) -> tuple[list[tuple[str, Any, np.ndarray]], Any]:  # fmt: skip
         h = _steps(tf, self.mesh)
         F = _on(f, tgrid, X, U, P)
         Lv = _on(L, tgrid, X, U, P)
@@ -370,7 +330,7 @@ class HermiteSimpson(TranscriptionMethod):
         mid = self.state_grid[1::2]
         return [("defects", simpson, mid), ("defects_hermite", hermite, mid)], quad
 
-    def costate_map(self, problem, result):
+    def costate_map(self, problem: OptimalControlProblem, result: DirectResult) -> _Map:
         """Node costates from the Simpson and Hermite multipliers (fourth order at the nodes).
 
         The raw ``-mu_k`` of the Simpson defect is only a second-order estimate of p at the
@@ -477,7 +437,8 @@ class Radau(TranscriptionMethod):
         u0 = U[:, : self.degree] @ e
         return np.column_stack([u0, U])
 
-    def discretize(self, f, L, tf, X, U, P, tgrid):
+    def discretize(self, f: ca.Function, L: ca.Function, tf: Any, X: Any, U: Any, P: Any,
+                   tgrid: Any) -> tuple[list[tuple[str, Any, np.ndarray]], Any]:  # fmt: skip
         N, d = self.intervals, self.degree
         _, D, w, _ = self._tables()
         dm = np.diff(self.mesh)
@@ -492,7 +453,7 @@ class Radau(TranscriptionMethod):
         quad = tf * ca.mtimes(Lv, ca.DM(np.repeat(dm, d) * np.tile(w, N)))
         return [("defects", defects, self.state_grid[1:])], quad
 
-    def costate_map(self, problem, result):
+    def costate_map(self, problem: OptimalControlProblem, result: DirectResult) -> _Map:
         """Costates at t0 and the collocation points (order = degree there, measured).
 
         Defect j of segment k is ``sum_r D[j, r] x_{k,r} - h f_{k,j}``; stationarity in
@@ -503,7 +464,7 @@ class Radau(TranscriptionMethod):
         multiplier of the same point, so ``-lam / w_j`` there is the value *before* the
         point's jump; the map returns the value after it (``p+ = p- - J``).
         """
-        tr, mult = result.trajectory, result.multipliers
+        tr, mult = _trajectory(result), result.multipliers
         block = mult["defects"]
         t_c = block.t
         if tr.t.size != t_c.size + 1 or not np.allclose(tr.t[1:], t_c):
@@ -514,7 +475,7 @@ class Radau(TranscriptionMethod):
 
 
 @dataclass(frozen=True)
-class MultipleShooting(TranscriptionMethod):
+class DirectMultipleShooting(TranscriptionMethod):
     """Direct multiple shooting with RK4 and ``substeps`` steps per interval.
 
     States at the N + 1 nodes; the control is piecewise linear between its node values (so
@@ -566,20 +527,21 @@ class MultipleShooting(TranscriptionMethod):
             q = q + dt / 6 * (l1 + 2 * l2 + 2 * l3 + l4)
         return ca.Function("rk4", [t0, h, x0, ua, ub, p], [x, q])
 
-    def discretize(self, f, L, tf, X, U, P, tgrid):
+    def discretize(self, f: ca.Function, L: ca.Function, tf: Any, X: Any, U: Any, P: Any,
+                   tgrid: Any) -> tuple[list[tuple[str, Any, np.ndarray]], Any]:  # fmt: skip
         N = self.intervals
         h = _steps(tf, self.mesh)
         step = self._step_function(f, L).map(N)
         Xn, Q = step(tgrid[:, :-1], h, X[:, :-1], U[:, :-1], U[:, 1:], P)
         return [("defects", X[:, 1:] - Xn, self.state_grid[1:])], ca.sum2(Q)
 
-    def costate_map(self, problem, result):
+    def costate_map(self, problem: OptimalControlProblem, result: DirectResult) -> _Map:
         """Node costates: ``p(t_{k+1}) = -lam_k``, ``p(0) = -lam_initial`` (order 4, RK4).
 
         The multiplier of the continuity defect ``x_{k+1} - Phi_h(x_k, u_k)`` is the costate
         at the interval's end node, just *before* a path multiplier at that node adds its
         jump; the map returns the value after it (``p+ = p- - J``).
         """
-        tr, mult = result.trajectory, result.multipliers
+        tr, mult = _trajectory(result), result.multipliers
         P = np.column_stack([-mult["initial"].values[:, 0], -mult["defects"].values])
         return tr.t, tr.x, tr.u, _after_impulses(result, tr.t, P)

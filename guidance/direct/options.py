@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, replace
+from typing import Any
 
 from ocp.errors import ProblemDefinitionError, SolverError
 from ocp.limits import check_time_limit
 from ocp.status import Status
 
-__all__ = ["IpoptOptions", "ipopt_status"]
+__all__ = ["IpoptOptions", "status_from_ipopt"]
 
 _MU_STRATEGIES = ("monotone", "adaptive")
 
@@ -39,7 +40,7 @@ class IpoptOptions:
         When True, a failed solve (numerical error or non-convergence, not infeasibility or
         an iteration limit) is retried along a ladder: ``mu_strategy="adaptive"``, then a
         relaxed solve (tol 1e-5) whose iterate and multipliers warm-start a strict one. Every
-        attempt is recorded in ``stats.extra["attempts"]``.
+        attempt is recorded in `DirectResult.attempts`.
     extra : dict
         Raw IPOPT options (names without the ``ipopt.`` prefix), passed as given.
     """
@@ -90,7 +91,8 @@ class IpoptOptions:
                 "options.extra", "a dict of IPOPT option names", self.extra
             )
 
-    def replace(self, **changes) -> IpoptOptions:
+    def replace(self, **changes: Any) -> IpoptOptions:
+        """A copy with the given fields changed (validated again)."""
         return replace(self, **changes)
 
     def casadi(self, *, warm: bool = False) -> dict:
@@ -154,7 +156,7 @@ _IPOPT_STATUS: dict[str, Status] = {
 }
 
 
-def ipopt_status(return_status: str) -> Status:
+def status_from_ipopt(return_status: str) -> Status:
     """Map IPOPT's return status string to a `Status`.
 
     Raises

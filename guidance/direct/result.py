@@ -25,14 +25,71 @@ point (`DirectResult.path_impulses`).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
+from ocp.evaluation import on_grid
 from ocp.result import SolveResult
+from ocp.status import Status
 from ocp.trajectory import Trajectory
 
-__all__ = ["DirectResult", "MultiplierBlock", "Multipliers"]
+if TYPE_CHECKING:
+    from guidance.direct.transcription import DirectTranscription
+
+__all__ = ["DirectResult", "IpoptAttempt", "MultiplierBlock", "Multipliers", "NlpPoint"]
+
+
+@dataclass(frozen=True)
+class IpoptAttempt:
+    """One IPOPT run of a solve (the first, or a step of the fallback ladder).
+
+    Attributes
+    ----------
+    stage : str
+        ``"default"``, ``"mu_strategy=adaptive"``, ``"relaxed"``, ``"restart-from-relaxed"``
+        (`IpoptOptions.fallback`) or ``"joint"`` (`guidance.direct.solve_joint`).
+    status : Status
+        The run's own status (`status_from_ipopt` of ``raw_status``).
+    raw_status : str
+        IPOPT's return status.
+    iterations : int
+        IPOPT iterations of the run.
+    solver_time : float
+        IPOPT's own wall time [s] (CasADi ``t_wall_total``).
+    wall_time : float
+        Wall time of the solver call [s].
+    """
+
+    stage: str
+    status: Status
+    raw_status: str
+    iterations: int
+    solver_time: float
+    wall_time: float
+
+
+@dataclass(frozen=True, eq=False)
+class NlpPoint:
+    """The NLP's primal-dual point in problem units, which a warm start reads back.
+
+    `DirectTranscription.solve` with the result as ``initial_guess`` restarts IPOPT from it
+    when the structure is the same.
+
+    Attributes
+    ----------
+    z : ndarray, shape (n_z,)
+        Decision vector ``[X (column-major), U (column-major), tf if free]``.
+    lam_g : ndarray, shape (n_g,)
+        Constraint multipliers, blocks stacked in the order of `Multipliers`.
+    lam_x : ndarray, shape (n_z,)
+        Variable-bound multipliers.
+    """
+
+    z: np.ndarray
+    lam_g: np.ndarray
+    lam_x: np.ndarray
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -85,17 +142,20 @@ class DirectResult(SolveResult):
         NLP multipliers by named block, in problem units, with their time grids.
     final_time : float
         tf [s] (the optimised one for a free final time).
-    transcription : object
+    transcription : DirectTranscription
         The `DirectTranscription` that produced it (for warm starts and re-solves).
-    raw : dict
-        Scaled primal and dual vectors as IPOPT returned them (``z``, ``lam_g``, ``lam_x``),
-        used to warm-start a re-solve of the same structure.
+    raw : NlpPoint or None
+        The NLP's primal and dual vectors, used to warm-start a re-solve of the same
+        structure.
+    attempts : tuple of IpoptAttempt
+        Every IPOPT run of the solve, in order (more than one after a fallback).
     """
 
     multipliers: Multipliers = field(default_factory=Multipliers)
     final_time: float = 0.0
-    transcription: object = None
-    raw: dict = field(default_factory=dict)
+    transcription: DirectTranscription | None = None
+    raw: NlpPoint | None = None
+    attempts: tuple[IpoptAttempt, ...] = ()
 
     def costate_trajectory(self) -> Trajectory:
         """The solution on its costate map's grid with the costate recovered from the duals.
@@ -105,11 +165,15 @@ class DirectResult(SolveResult):
         Radau), where the map has the method's ``costate_order``. Convention: minimisation,
         ``H = L + p^T f``, ``p = dV/dx``; at a path-constraint point, the value after its jump.
         """
-        if self.trajectory is None:
+        traj, tr = self._solved()
+        t, x, u, p = tr.method.costate_map(tr.problem, self)
+        return Trajectory.labelled(traj, t=t, x=x, u=u, costate=p)
+
+    def _solved(self) -> tuple[Trajectory, DirectTranscription]:
+        """The trajectory and the transcription behind it (a result without them: ValueError)."""
+        if self.trajectory is None or self.transcription is None:
             raise ValueError("this result carries no trajectory")
-        method = self.transcription.method
-        t, x, u, p = method.costate_map(self.transcription.problem, self)
-        return Trajectory.labelled(self.trajectory, t=t, x=x, u=u, costate=p)
+        return self.trajectory, self.transcription
 
     def path_impulses(self) -> tuple[tuple[np.ndarray, np.ndarray], np.ndarray]:
         """Costate impulses ``J_j = (dg/dx)^T nu_j`` of the path-constraint multipliers.
@@ -120,9 +184,10 @@ class DirectResult(SolveResult):
         and the sum of those at tf (n_x,), which belongs to the transversality condition.
         No path block: empty arrays.
         """
-        problem, tr = self.transcription.problem, self.trajectory
+        tr, transcription = self._solved()
+        problem = transcription.problem
         n_x = problem.n_x
-        if "path" not in self.multipliers or not problem.path_constraints.shape[0]:
+        if "path" not in self.multipliers or not problem.functions.g.size1_out(0):
             return (np.zeros(0), np.zeros((n_x, 0))), np.zeros(n_x)
         blk = self.multipliers["path"]
         scale = 1e-9 * max(1.0, tr.tf)
@@ -132,9 +197,9 @@ class DirectResult(SolveResult):
         x, u = problem.state, problem.control
         gx_T = ca.Function("gx_T", [problem.time, x, u, problem.parameters],
                            [ca.jacobian(problem.path_constraints, x).T])  # fmt: skip
-        pv = np.repeat(problem.parameter_values.reshape(-1, 1), idx.size, axis=1)
-        G = np.array(gx_T.map(idx.size)(tr.t[idx][None, :], tr.x[:, idx], tr.u[:, idx], pv))
-        G = G.reshape(n_x, idx.size, -1).transpose(1, 0, 2)  # (K, n_x, n_g)
+        # (n_x, N n_g) at every point of the trajectory, then those of the path block
+        G = on_grid(gx_T, tr, problem).reshape(n_x, tr.t.size, -1)[:, idx, :]
+        G = G.transpose(1, 0, 2)  # (K, n_x, n_g)
         J = np.einsum("kij,jk->ik", G, blk.values)
         at_end = np.isclose(blk.t, tr.tf, rtol=0, atol=scale)
         inside = (blk.t > tr.t[0]) & ~at_end

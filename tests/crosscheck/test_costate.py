@@ -10,9 +10,9 @@ import pytest
 from crosscheck.certificate import Verdict, certify
 from crosscheck.costate import recover_costate
 from guidance.direct import (
+    DirectMultipleShooting,
     HermiteSimpson,
     IpoptOptions,
-    MultipleShooting,
     Radau,
     Trapezoidal,
     solve_direct,
@@ -20,7 +20,7 @@ from guidance.direct import (
 from indirect import solve_riccati
 from ocp.seed import regulation_problem
 
-METHODS = [Trapezoidal, HermiteSimpson, Radau, MultipleShooting]
+METHODS = [Trapezoidal, HermiteSimpson, Radau, DirectMultipleShooting]
 MESHES = (25, 50, 100)
 
 

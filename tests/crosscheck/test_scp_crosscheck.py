@@ -21,7 +21,7 @@ from ocp import FixedTime, OptimalControlProblem, TargetState, seed
 @pytest.fixture(scope="module")
 def hover():
     problem = seed.nonlinear_hover_problem()
-    return problem, solve_scvx(problem, SCvxOptions(intervals=50))
+    return problem, solve_scvx(problem, options=SCvxOptions(intervals=50))
 
 
 def test_scp_result_carries_its_accuracy(hover):
@@ -30,7 +30,7 @@ def test_scp_result_carries_its_accuracy(hover):
     assert acc.method == "scvx" and acc.state_order == acc.costate_order == 2.0
     np.testing.assert_allclose(acc.step, res.final_time / 50, rtol=1e-12)
     assert 0 < acc.solver_tolerance <= 1e-7
-    zoh = solve_scvx(seed.nonlinear_hover_problem(), SCvxOptions(intervals=10, hold="zoh"))
+    zoh = solve_scvx(seed.nonlinear_hover_problem(), options=SCvxOptions(intervals=10, hold="zoh"))
     assert zoh.accuracy.state_order == zoh.accuracy.control_order == 1.0
 
 
@@ -44,7 +44,7 @@ def test_nu_from_the_terminal_dual_has_the_library_sign():
         initial_state=[0.0], final_time=FixedTime(1.0),
         terminal=TargetState(indices=(0,), values=(1.0,)),
     )  # fmt: skip
-    res = solve_scvx(problem, SCvxOptions(intervals=10))
+    res = solve_scvx(problem, options=SCvxOptions(intervals=10))
     assert res.success, res.message
     np.testing.assert_allclose(res.nu, [-2.0], rtol=1e-6)
     np.testing.assert_allclose(res.trajectory.costate[0], -2.0, rtol=1e-6)

@@ -15,11 +15,17 @@ import pytest
 
 from crosscheck.certificate import Verdict, certify
 from crosscheck.costate import recover_costate
-from guidance.direct import HermiteSimpson, IpoptOptions, MultipleShooting, Radau, solve_direct
+from guidance.direct import (
+    DirectMultipleShooting,
+    HermiteSimpson,
+    IpoptOptions,
+    Radau,
+    solve_direct,
+)
 from tests.problems import BrysonDenham
 
 # An even interval count puts t = 1/2 on a node (or a Radau segment end).
-METHODS = [HermiteSimpson(40), Radau(20, degree=3), MultipleShooting(40)]
+METHODS = [HermiteSimpson(40), Radau(20, degree=3), DirectMultipleShooting(40)]
 
 
 @pytest.fixture(scope="module")

@@ -337,19 +337,19 @@ def test_search_steps_from_outside_the_window_into_it(optimum):
 def test_stats_report_every_socp_of_the_solve(optimum):
     # issue 12: stats.solver_time used to be the last SOCP's only (23 of 306 ms)
     stats = optimum.stats
-    socps = stats.extra["socps"]
+    socps = optimum.socps
     search = optimum.tf_search
     assert len(socps) == optimum.solves == search.solves + 1  # the search, then P4
-    assert [s["mode"] for s in socps] == ["elastic"] * search.solves + ["fuel"]
-    np.testing.assert_allclose([s["tf"] for s in socps[:-1]], [e.tf for e in search.evaluations])
-    assert socps[-1]["tf"] == optimum.final_time
-    np.testing.assert_allclose(stats.solver_time, sum(s["solver_time"] for s in socps))
-    assert stats.iterations == sum(s["iterations"] for s in socps)
-    assert all(s["solver_time"] > 0 and s["iterations"] > 0 for s in socps)
+    assert [s.mode for s in socps] == ["elastic"] * search.solves + ["fuel"]
+    np.testing.assert_allclose([s.tf for s in socps[:-1]], [e.tf for e in search.evaluations])
+    assert socps[-1].tf == optimum.final_time
+    np.testing.assert_allclose(stats.solver_time, sum(s.solver_time for s in socps))
+    assert stats.iterations == sum(s.iterations for s in socps)
+    assert all(s.solver_time > 0 and s.iterations > 0 for s in socps)
     assert stats.solver_time <= stats.wall_time <= stats.extra["total_time"]
 
 
 def test_stats_of_a_fixed_tf_solve_are_its_one_socp(mars50, optimum):
     res = mars50.solve(optimum.final_time)
-    (socp,) = res.stats.extra["socps"]
-    assert socp["mode"] == "fuel" and res.stats.solver_time == socp["solver_time"]
+    (socp,) = res.socps
+    assert socp.mode == "fuel" and res.stats.solver_time == socp.solver_time

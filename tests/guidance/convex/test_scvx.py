@@ -48,7 +48,7 @@ def riccati_value() -> float:
 def test_sensitivities_are_the_derivatives_of_the_discrete_map():
     """A_k, Bm_k, Bp_k, S_k (AD through RK4) against central differences of the same map."""
     pr = replace(seed.nonlinear_hover_problem(), final_time=FixedTime(4.0))
-    scp = SuccessiveConvexification(pr, SCvxOptions(intervals=8))
+    scp = SuccessiveConvexification(pr, options=SCvxOptions(intervals=8))
     rng = np.random.default_rng(1)
     X = 0.3 * rng.standard_normal((7, 9))
     U = np.vstack([20 * rng.standard_normal(9), 3 * rng.standard_normal(9)])
@@ -56,7 +56,7 @@ def test_sensitivities_are_the_derivatives_of_the_discrete_map():
     eps, k = 1e-6, 3
 
     def defect(Xp, Up, sigma=4.0):
-        return scp.disc.evaluate(Xp, Up, sigma)["defects"][:, k] + Xp[:, k + 1]
+        return scp.disc.evaluate(Xp, Up, sigma).defects[:, k] + Xp[:, k + 1]
 
     for j in range(7):
         dX = np.zeros_like(X)
@@ -77,7 +77,7 @@ def test_discrete_map_is_the_flow_under_the_held_control():
     """The RK4 map (4 steps per interval) against solve_ivp of f with the FOH control."""
     pr = seed.nonlinear_hover_problem()
     N = 20
-    scp = SuccessiveConvexification(pr, SCvxOptions(intervals=N))
+    scp = SuccessiveConvexification(pr, options=SCvxOptions(intervals=N))
     rng = np.random.default_rng(2)
     U = np.vstack([10 * rng.standard_normal(N + 1), 2 * rng.standard_normal(N + 1)])
     X = scp.disc.simulate(pr.initial_state, U, 4.0)
@@ -102,7 +102,7 @@ def test_cost_converges_to_the_riccati_value_at_the_hold_order(hold, order):
     V = riccati_value()
     errors = []
     for N in (10, 20, 40):
-        res = solve_scvx(scalar_lq(), SCvxOptions(intervals=N, hold=hold))
+        res = solve_scvx(scalar_lq(), options=SCvxOptions(intervals=N, hold=hold))
         assert res.status is Status.SOLVED, res.message
         errors.append(res.cost - V)
     errors = np.array(errors)
@@ -112,8 +112,8 @@ def test_cost_converges_to_the_riccati_value_at_the_hold_order(hold, order):
 
 
 def test_ptr_reaches_the_same_optimum_as_scvx():
-    a = solve_scvx(scalar_lq(), SCvxOptions(intervals=20))
-    b = solve_ptr(scalar_lq(), PTROptions(intervals=20))
+    a = solve_scvx(scalar_lq(), options=SCvxOptions(intervals=20))
+    b = solve_ptr(scalar_lq(), options=PTROptions(intervals=20))
     assert a.success and b.success, (a.message, b.message)
     np.testing.assert_allclose(b.cost, a.cost, rtol=1e-9)
     np.testing.assert_allclose(b.trajectory.u, a.trajectory.u, rtol=0, atol=1e-5)
@@ -123,7 +123,7 @@ def test_ptr_reaches_the_same_optimum_as_scvx():
 @pytest.fixture(scope="module")
 def hover():
     pr = seed.nonlinear_hover_problem()
-    res = solve_scvx(pr, SCvxOptions(intervals=50))
+    res = solve_scvx(pr, options=SCvxOptions(intervals=50))
     return pr, res
 
 
@@ -153,7 +153,7 @@ def test_history_records_convergence(hover):
 
 def test_landing_flat_free_time_agrees_with_the_direct_methods():
     pr = seed.landing_problem("flat", initial_state=HANDOFF)
-    res = solve_scvx(pr, SCvxOptions(intervals=50))
+    res = solve_scvx(pr, options=SCvxOptions(intervals=50))
     assert res.status is Status.SOLVED, res.message
     hs = solve_direct(pr, HermiteSimpson(50), initial_guess=res.trajectory)
     ra = solve_direct(pr, Radau(50), initial_guess=res.trajectory)
@@ -164,13 +164,15 @@ def test_landing_flat_free_time_agrees_with_the_direct_methods():
     # not compared; the returned one is the best of the search and within the bounds
     lo, hi = pr.final_time.bounds
     assert lo <= res.final_time <= hi
-    assert res.cost <= min(c for _, _, c, _ in res.stats.extra["tf_search"]) + 1e-9
+    assert res.cost <= min(solve.cost for solve in res.tf_search) + 1e-9
     _assert_certified(pr, res)
 
 
 # -- statuses and failure paths ---------------------------------------------------------
 def test_iteration_limit_returns_the_last_iterate():
-    res = solve_scvx(seed.nonlinear_hover_problem(), SCvxOptions(intervals=20, max_iterations=2))
+    res = solve_scvx(
+        seed.nonlinear_hover_problem(), options=SCvxOptions(intervals=20, max_iterations=2)
+    )
     assert res.status is Status.MAX_ITERATIONS and not res.success
     assert res.iterations == 2 and res.trajectory is not None
     assert res.trajectory.x.shape == (7, 21)
@@ -179,7 +181,7 @@ def test_iteration_limit_returns_the_last_iterate():
 def test_trust_region_collapse_is_reported():
     # radius_min above the first shrink: a rejected or mediocre first step ends the solve
     opt = SCvxOptions(intervals=20, trust_radius=1.0, radius_min=0.9, rho1=0.999, rho2=0.9999)
-    res = solve_scvx(seed.nonlinear_hover_problem(), opt)
+    res = solve_scvx(seed.nonlinear_hover_problem(), options=opt)
     assert res.status is Status.NOT_CONVERGED
     assert "trust region collapsed" in res.detail
 
@@ -193,7 +195,7 @@ def test_unreachable_target_converges_to_an_infeasible_point():
         terminal=TargetState(indices=(0,), values=(10.0,)), control_lower=[-1.0],
         control_upper=[1.0],
     )  # fmt: skip
-    res = solve_scvx(pr, SCvxOptions(intervals=10))
+    res = solve_scvx(pr, options=SCvxOptions(intervals=10))
     assert res.status is Status.INFEASIBLE, res.message
     # the l1 penalty spreads the 9 m that cannot be flown over the 10 intervals (scale 10 m)
     assert res.trajectory is not None and res.defect > 1e-2
@@ -218,7 +220,7 @@ def test_bad_guess_and_problem_raise():
     with pytest.raises(ProblemDefinitionError, match="problem"):
         solve_scvx("not a problem")
     with pytest.raises(ProblemDefinitionError, match="options"):
-        solve_scvx(scalar_lq(), PTROptions())
+        solve_scvx(scalar_lq(), options=PTROptions())
     guess = straight_line_guess(seed.nonlinear_hover_problem(), 10)
     with pytest.raises(ProblemDefinitionError, match="initial_guess"):
         solve_scvx(scalar_lq(), initial_guess=guess)
@@ -226,7 +228,7 @@ def test_bad_guess_and_problem_raise():
 
 def test_costate_from_the_duals_is_the_riccati_costate():
     """p(t) = 2 S(t) x(t) (no 1/2 factors) against the duals' costate, FOH N = 40."""
-    res = solve_scvx(scalar_lq(), SCvxOptions(intervals=40))
+    res = solve_scvx(scalar_lq(), options=SCvxOptions(intervals=40))
     tr = res.trajectory
     sol = solve_ivp(lambda t, S: -(2 + 1.4 * S - 3.38 * S**2), (2.0, 0.0), [3.0],
                     rtol=1e-12, atol=1e-12, dense_output=True)  # fmt: skip
@@ -244,7 +246,7 @@ def test_landing_platform_free_time_from_a_straight_line_agrees_with_the_direct_
     the local search on the right branch; the optimum is at tf ~ 1.81 s, J ~ 1558.06
     (Hermite-Simpson from its own default guess finds the same)."""
     pr = seed.landing_problem("platform", initial_state=HANDOFF)
-    res = solve_scvx(pr, SCvxOptions(intervals=50, tf_scan=6, max_iterations=200))
+    res = solve_scvx(pr, options=SCvxOptions(intervals=50, tf_scan=6, max_iterations=200))
     assert res.status is Status.SOLVED, res.message
     hs = solve_direct(pr, HermiteSimpson(50), initial_guess=res.trajectory)
     ra = solve_direct(pr, Radau(50), initial_guess=res.trajectory)
@@ -253,7 +255,7 @@ def test_landing_platform_free_time_from_a_straight_line_agrees_with_the_direct_
     np.testing.assert_allclose(res.cost, ra.cost, rtol=1e-6)
     np.testing.assert_allclose(res.final_time, hs.final_time, rtol=1e-4)
     # the guess's own branch is the worse local optimum: without the scan it is not reached
-    assert min(c for tf, _, c, s in res.stats.extra["tf_search"] if tf > 5) > 1.3 * res.cost
+    assert min(solve.cost for solve in res.tf_search if solve.final_time > 5) > 1.3 * res.cost
     _assert_certified(pr, res)
 
 

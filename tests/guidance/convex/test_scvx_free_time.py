@@ -23,7 +23,7 @@ RUNNER = {"tf_scan": 6, "max_iterations": 200}
 @pytest.fixture(scope="module")
 def ascent():
     pr = seed.ascent_problem()
-    return pr, solve_scvx(pr, SCvxOptions(intervals=50, **RUNNER))
+    return pr, solve_scvx(pr, options=SCvxOptions(intervals=50, **RUNNER))
 
 
 def test_minimum_time_ascent_converges_to_the_closed_form(ascent):
@@ -55,7 +55,9 @@ def test_minimum_time_ascent_costate_is_the_pmp_costate(ascent):
 @pytest.mark.slow
 def test_minimum_time_ascent_dilation_alone_and_hermite_simpson_agree(ascent):
     pr, res = ascent
-    alone = solve_scvx(pr, SCvxOptions(intervals=50, free_time="dilation", max_iterations=200))
+    alone = solve_scvx(
+        pr, options=SCvxOptions(intervals=50, free_time="dilation", max_iterations=200)
+    )
     assert alone.status is Status.SOLVED, alone.message
     # two routes to the same discrete optimum (the scan/search's start, or the straight line)
     np.testing.assert_allclose(alone.final_time, res.final_time, rtol=1e-9)
@@ -70,14 +72,14 @@ def test_minimum_time_search_alone_cannot_converge():
     """Why dilation: every fixed-tf problem below the optimal tf is infeasible and dJ*/dtf = 1
     above it, so the secant search never reaches a tf-stationary solve."""
     pr = seed.ascent_problem()
-    res = solve_scvx(pr, SCvxOptions(intervals=20, free_time="search", max_iterations=100))
+    res = solve_scvx(pr, options=SCvxOptions(intervals=20, free_time="search", max_iterations=100))
     assert res.status is not Status.SOLVED
 
 
 @pytest.fixture(scope="module")
 def fuel_flat():
     pr = seed.landing_problem("flat", initial_state=HANDOFF, cost="fuel")
-    return pr, solve_scvx(pr, SCvxOptions(intervals=50, **RUNNER))
+    return pr, solve_scvx(pr, options=SCvxOptions(intervals=50, **RUNNER))
 
 
 @pytest.mark.parametrize(
@@ -93,7 +95,7 @@ def test_minimum_fuel_landing_from_a_straight_line(manifold, altitude, request):
         pr, res = request.getfixturevalue("fuel_flat")
     else:
         pr = seed.landing_problem(manifold, initial_state=HANDOFF, cost="fuel")
-        res = solve_scvx(pr, SCvxOptions(intervals=50, **RUNNER))
+        res = solve_scvx(pr, options=SCvxOptions(intervals=50, **RUNNER))
     assert res.status is Status.SOLVED, res.message
     fuel, tf, ts = landing_fuel_reference(pr, altitude)
     # thrust off, then full (bang-bang, one switch), no torque: the closed form's structure

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from guidance.direct import (
+    DirectMultipleShooting,
     HermiteSimpson,
     IpoptOptions,
-    MultipleShooting,
     Radau,
     Trapezoidal,
     solve_direct,
@@ -24,7 +24,7 @@ ORDER_TOLERANCE = 0.5
 CASES = [
     (Trapezoidal, (10, 20, 40, 80)),
     (HermiteSimpson, (4, 8, 16, 32)),
-    (MultipleShooting, (4, 8, 16, 32)),
+    (DirectMultipleShooting, (4, 8, 16, 32)),
     (lambda n: Radau(n, degree=2), (2, 4, 8, 16)),
     (lambda n: Radau(n, degree=3), (2, 4, 8, 16)),
 ]
@@ -51,14 +51,14 @@ def test_declared_orders():
     # Source: Betts 2010 Sec. 4.5 (trapezoidal 2, Hermite-Simpson 4); RK4 (4); Radau IIA 2d-1.
     assert Trapezoidal().order == 2
     assert HermiteSimpson().order == 4
-    assert MultipleShooting().order == 4
+    assert DirectMultipleShooting().order == 4
     assert [Radau(degree=d).order for d in (1, 2, 3, 4)] == [1, 3, 5, 7]
 
 
 COSTATE_CASES = [
     (Trapezoidal, (20, 40, 80)),
     (HermiteSimpson, (20, 40, 80)),
-    (MultipleShooting, (10, 20, 40)),
+    (DirectMultipleShooting, (10, 20, 40)),
     (lambda n: Radau(n, degree=2), (10, 20, 40)),
     (lambda n: Radau(n, degree=3), (10, 20, 40)),
 ]

@@ -66,11 +66,11 @@ def test_fallback_ladder_is_tried_and_recorded(monkeypatch):
     options = IpoptOptions(max_iter=2)
     result = solve_direct(problem, HermiteSimpson(50), options=options)
     assert result.status is Status.MAX_ITERATIONS
-    stages = [a["stage"] for a in result.stats.extra["attempts"]]
+    stages = [a.stage for a in result.attempts]
     assert stages[:3] == ["default", "mu_strategy=adaptive", "relaxed"]
-    assert result.stats.iterations == sum(a["iterations"] for a in result.stats.extra["attempts"])
+    assert result.stats.iterations == sum(a.iterations for a in result.attempts)
     # every attempt is bounded by the user's own iteration limit
-    assert all(a["iterations"] <= 2 for a in result.stats.extra["attempts"])
+    assert all(a.iterations <= 2 for a in result.attempts)
     assert "fallback" in result.detail
 
 
@@ -81,7 +81,7 @@ def test_fallback_can_be_switched_off(monkeypatch):
         HermiteSimpson(50),
         options=IpoptOptions(max_iter=2, fallback=False),
     )
-    assert [a["stage"] for a in result.stats.extra["attempts"]] == ["default"]
+    assert [a.stage for a in result.attempts] == ["default"]
 
 
 @pytest.mark.parametrize(
@@ -142,12 +142,12 @@ def test_bad_solve_inputs():
         tr.solve(initial_guess=np.zeros(3))
     assert err.value.field == "initial_guess"
     with pytest.raises(ProblemDefinitionError) as err:
-        tr.solve(final_time=-1.0)
-    assert err.value.field == "final_time"
+        tr.solve(tf=-1.0)
+    assert err.value.field == "tf"
     free = DirectTranscription(MinimumTimeDoubleIntegrator().problem(), Trapezoidal(10))
     with pytest.raises(ProblemDefinitionError) as err:
-        free.solve(final_time=2.0)
-    assert err.value.field == "final_time"
+        free.solve(tf=2.0)
+    assert err.value.field == "tf"
 
 
 def test_unknown_ipopt_option_names_the_field():

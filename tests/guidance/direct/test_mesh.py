@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from guidance.direct import (
+    DirectMultipleShooting,
     HermiteSimpson,
     IpoptOptions,
-    MultipleShooting,
     Radau,
     Trapezoidal,
     mesh_nodes,
@@ -77,7 +77,7 @@ def test_breakpoints_are_part_of_the_method_and_of_its_halving():
 CASES = [
     (lambda n: Trapezoidal(n, BREAKPOINTS), (20, 40, 80)),
     (lambda n: HermiteSimpson(n, BREAKPOINTS), (20, 40, 80)),
-    (lambda n: MultipleShooting(n, 2, BREAKPOINTS), (20, 40, 80)),
+    (lambda n: DirectMultipleShooting(n, 2, BREAKPOINTS), (20, 40, 80)),
     (lambda n: Radau(n, 3, BREAKPOINTS), (10, 20, 40)),
 ]
 

@@ -9,9 +9,9 @@ import pytest
 
 from crosscheck import catalogue
 from guidance.direct import (
+    DirectMultipleShooting,
     HermiteSimpson,
     MultiPhaseResult,
-    MultipleShooting,
     Radau,
     Trapezoidal,
     solve_direct,
@@ -25,7 +25,7 @@ from tests.ascent_reference import ascent_reference
 METHODS = {
     "hermite-simpson": HermiteSimpson(100),
     "radau": Radau(100),
-    "multiple-shooting": MultipleShooting(100),
+    "multiple-shooting": DirectMultipleShooting(100),
     "trapezoidal": Trapezoidal(200),
 }
 
@@ -55,6 +55,11 @@ def test_mission_phases_link_and_satisfy_their_constraints(name, method):
     np.testing.assert_allclose(result.cost, a.cost + b.cost, rtol=1e-14)
     np.testing.assert_allclose(result.final_time, a.final_time + b.final_time, rtol=1e-14)
     np.testing.assert_allclose(result.trajectory.tf, result.final_time, rtol=1e-14)
+    # the mission clock: phase B starts at phase A's end, where the trajectory's handoff is
+    assert result.phase_start_times[0] == 0.0
+    np.testing.assert_allclose(result.phase_start_times[1], a.final_time, rtol=1e-14)
+    handoff = np.flatnonzero(np.diff(result.trajectory.t) == 0)
+    np.testing.assert_allclose(result.trajectory.t[handoff], result.phase_start_times[1:])
     # p_z >= 0 on both phases, and phase B ends on its manifold
     assert result.trajectory.x[IX.pz].min() >= -1e-7
     h = mission.phases[1].functions.h

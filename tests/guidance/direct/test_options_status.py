@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from guidance.direct import IpoptOptions, ipopt_status
+from guidance.direct import IpoptOptions, status_from_ipopt
 from guidance.direct.options import _IPOPT_STATUS
 from ocp import SolverError, Status
 
@@ -36,7 +36,7 @@ EXPECTED = {
 
 @pytest.mark.parametrize("code", sorted(EXPECTED))
 def test_each_ipopt_code_maps_to_its_status(code):
-    assert ipopt_status(code) is EXPECTED[code]
+    assert status_from_ipopt(code) is EXPECTED[code]
 
 
 def test_the_table_covers_exactly_the_tested_codes():
@@ -46,7 +46,7 @@ def test_the_table_covers_exactly_the_tested_codes():
 @pytest.mark.parametrize("code", ["Invalid_Option", "Something_New", ""])
 def test_unknown_codes_raise_solver_error(code):
     with pytest.raises(SolverError) as err:
-        ipopt_status(code)
+        status_from_ipopt(code)
     assert err.value.raw_status == code
 
 
@@ -78,4 +78,4 @@ def test_ipopt_wall_time_limit_comes_back_as_time_limit():
     assert opts.casadi()["ipopt"]["max_wall_time"] == 1e-9
     res = solve_direct(ScalarLQ().problem(), options=opts)
     assert res.status is Status.TIME_LIMIT and res.stats.raw_status == "Maximum_WallTime_Exceeded"
-    assert len(res.stats.extra.get("attempts", [])) <= 1  # no fallback after the deadline
+    assert len(res.attempts) <= 1  # no fallback after the deadline

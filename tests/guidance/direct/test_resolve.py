@@ -5,6 +5,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+import guidance.direct._structure as structure_module
 import guidance.direct.transcription as transcription_module
 from crosscheck import catalogue
 from guidance.direct import (
@@ -37,7 +38,7 @@ def test_second_build_of_the_same_structure_is_cached():
 def test_resolve_with_a_new_initial_state_does_not_rebuild():
     lq = ScalarLQ()
     tr = DirectTranscription(lq.problem(), HermiteSimpson(30), options=TIGHT)
-    n_structures = len(transcription_module._STRUCTURES)
+    n_structures = len(structure_module._STRUCTURES)
     solver_ids = {id(s) for s in tr._s._solvers.values()}
     for x0 in (0.3, -1.0, 2.5):
         res = tr.solve(initial_state=[x0])
@@ -46,7 +47,7 @@ def test_resolve_with_a_new_initial_state_does_not_rebuild():
         )
         np.testing.assert_allclose(res.cost, fresh.cost, rtol=1e-10)
         np.testing.assert_allclose(res.trajectory.x[0, 0], x0, rtol=1e-12)
-    assert len(transcription_module._STRUCTURES) == n_structures
+    assert len(structure_module._STRUCTURES) == n_structures
     assert {id(s) for s in tr._s._solvers.values()} == solver_ids
 
 
@@ -69,7 +70,7 @@ def test_resolve_with_new_parameters_and_horizon_matches_the_closed_form():
     # Radau(40), order 5: discretization error ~1e-8 relative here (2e-7 at 20 segments)
     tr = DirectTranscription(problem, Radau(40), options=TIGHT)
     for a_value, T in ((base.a, base.T), (-0.7, base.T), (1.1, 3.0)):
-        res = tr.solve(parameters=[a_value], final_time=T)
+        res = tr.solve(parameters=[a_value], tf=T)
         # Source: closed-form scalar Riccati cost (tests/problems.py) for these a and T
         exact = ScalarLQ(a=a_value, T=T).cost()
         np.testing.assert_allclose(res.cost, exact, rtol=1e-7)
@@ -174,12 +175,12 @@ def test_warm_start_instance_shares_the_cold_instances_derivatives(monkeypatch):
     s = tr._s
     fresh = real("fresh", "ipopt", s.nlp_dict, TIGHT.casadi(warm=True))
     raw = cold.raw
-    sol = fresh(x0=raw["z"] / tr._z_scale, p=tr._parameters(None, None), lbx=tr._bounds[0],
+    sol = fresh(x0=raw.z / tr._z_scale, p=tr._parameters(None, None), lbx=tr._bounds[0],
                 ubx=tr._bounds[1], lbg=s.lbg, ubg=s.ubg,
-                lam_g0=raw["lam_g"] * tr._g_scale / tr._scales[3],
-                lam_x0=raw["lam_x"] * tr._z_scale / tr._scales[3])  # fmt: skip
+                lam_g0=raw.lam_g * tr._g_scale / tr._scales.cost,
+                lam_x0=raw.lam_x * tr._z_scale / tr._scales.cost)  # fmt: skip
     assert warm.stats.iterations == fresh.stats()["iter_count"]
     np.testing.assert_allclose(
-        warm.raw["z"], sol["x"].full().ravel() * tr._z_scale, rtol=1e-12, atol=1e-12
+        warm.raw.z, sol["x"].full().ravel() * tr._z_scale, rtol=1e-12, atol=1e-12
     )
     np.testing.assert_allclose(warm.cost, cold.cost, rtol=1e-10)

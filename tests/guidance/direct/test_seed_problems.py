@@ -20,8 +20,8 @@ import pytest
 
 from crosscheck import catalogue
 from guidance.direct import (
+    DirectMultipleShooting,
     HermiteSimpson,
-    MultipleShooting,
     Radau,
     Trapezoidal,
     solve_direct,
@@ -69,7 +69,7 @@ def _gap(cost, ref):
 METHODS = {
     "hermite-simpson": (HermiteSimpson(100), SMOOTH_GAP),
     "radau": (Radau(100), SMOOTH_GAP),
-    "multiple-shooting": (MultipleShooting(100), MS_GAP),
+    "multiple-shooting": (DirectMultipleShooting(100), MS_GAP),
     "trapezoidal": (Trapezoidal(100), TRAPEZOIDAL_GAP),
 }
 
@@ -129,7 +129,7 @@ def test_nonlinear_hover_matches_the_reported_pmp_solution():
 ASCENT_METHODS = {
     "hermite-simpson": HermiteSimpson(100),
     "radau": Radau(100),
-    "multiple-shooting": MultipleShooting(100),
+    "multiple-shooting": DirectMultipleShooting(100),
     # second order: needs twice the intervals for the same gap (measured 1.0e-4 at 100, 2e-5 at 200)
     "trapezoidal": Trapezoidal(200),
 }

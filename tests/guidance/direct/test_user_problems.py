@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from guidance.direct import (
+    DirectMultipleShooting,
     HermiteSimpson,
     IpoptOptions,
-    MultipleShooting,
     Radau,
     Trapezoidal,
     solve_direct,
@@ -28,7 +28,7 @@ TIGHT = IpoptOptions(tol=1e-12)
         (Trapezoidal(100), 1e-3),
         (HermiteSimpson(100), 1e-6),
         (Radau(100), 1e-6),
-        (MultipleShooting(100), 1e-6),
+        (DirectMultipleShooting(100), 1e-6),
     ],
     ids=lambda v: getattr(v, "name", str(v)),
 )
@@ -52,7 +52,7 @@ def test_scalar_lq_agrees_with_the_closed_form(method, gap):
         (Trapezoidal(50), 6e-3),
         (HermiteSimpson(50), 1.2e-3),
         (Radau(50), 3e-5),
-        (MultipleShooting(50), 1e-7),
+        (DirectMultipleShooting(50), 1e-7),
     ],
     ids=lambda v: getattr(v, "name", str(v)),
 )
@@ -99,7 +99,7 @@ def test_new_initial_state_rescales_the_lq_cost_quadratically():
 @pytest.mark.parametrize(
     # trapezoidal is second order: twice the intervals (measured 1.0e-4 at 100)
     "method",
-    [Trapezoidal(200), HermiteSimpson(100), Radau(50), MultipleShooting(100)],
+    [Trapezoidal(200), HermiteSimpson(100), Radau(50), DirectMultipleShooting(100)],
     ids=lambda m: m.name,
 )
 def test_minimum_time_double_integrator(method):
@@ -119,7 +119,7 @@ def test_minimum_time_double_integrator(method):
 
 @pytest.mark.parametrize(
     "method",
-    [Trapezoidal(100), HermiteSimpson(100), Radau(50), MultipleShooting(100)],
+    [Trapezoidal(100), HermiteSimpson(100), Radau(50), DirectMultipleShooting(100)],
     ids=lambda m: m.name,
 )
 def test_costate_of_the_minimum_time_double_integrator(method):
@@ -162,7 +162,7 @@ def test_issue3_scalar_lq_by_its_own_closed_form():
 
 @pytest.mark.parametrize(
     "method",
-    [Trapezoidal(100), HermiteSimpson(100), Radau(50), MultipleShooting(100)],
+    [Trapezoidal(100), HermiteSimpson(100), Radau(50), DirectMultipleShooting(100)],
     ids=lambda m: m.name,
 )
 def test_issue3_free_final_time_double_integrator(method):
