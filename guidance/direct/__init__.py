@@ -37,7 +37,7 @@ from ocp.problem import MultiPhaseProblem, OptimalControlProblem
 from ocp.trajectory import Trajectory
 
 #: What may start a direct solve: a trajectory, a previous result (a warm start), or nothing.
-Guess = Trajectory | DirectResult | None
+_Guess = Trajectory | DirectResult | None
 
 __all__ = [
     "DirectResult",
@@ -66,7 +66,7 @@ def solve_direct(
     problem: OptimalControlProblem | MultiPhaseProblem,
     method: TranscriptionMethod | None = None,
     *,
-    initial_guess: Guess | Sequence[Guess] = None,
+    initial_guess: _Guess | Sequence[_Guess] = None,
     options: IpoptOptions | None = None,
     phases: str = "sequential",
 ) -> DirectResult | MultiPhaseResult:
