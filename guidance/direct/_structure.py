@@ -77,8 +77,11 @@ def structure(
     return _STRUCTURES[key], cached
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _Block:
+    """One named constraint block of g: ``rows x cols`` values (column-major) from ``offset``,
+    column j at normalized time ``tau[j]`` (`guidance.direct.MultiplierBlock` of the result)."""
+
     name: str
     offset: int
     rows: int
@@ -91,7 +94,7 @@ class _Block:
 class _Structure:
     """The expanded NLP of one (problem structure, method) and its IPOPT solvers by options."""
 
-    def __init__(self, problem: OptimalControlProblem, method) -> None:
+    def __init__(self, problem: OptimalControlProblem, method: TranscriptionMethod) -> None:
         n_x, n_u, n_p = problem.n_x, problem.n_u, problem.n_p
         fn = problem.functions
         self.method = method
