@@ -21,7 +21,13 @@
     propellant_reserve = 0.0      # kg the plans keep
     max_touchdown_speed = 2.0     # m/s: faster is HARD_LANDING, not a landing
     terminal = "e-guidance"       # last min_horizon s: "open-loop" (default) or D'Souza's law
-    terminal_period = 0.1         # s, the terminal law's evaluation period
+    terminal_period = 0.1         # s, the terminal law's (and the descent's) period
+    descent = "constant-rate"     # to contact after the guidance: or "engine-cut" (a fall)
+    descent_rate = 1.0            # m/s held to contact
+    descent_gain = 2.0            # 1/s, vertical velocity-error gain
+    descent_horizontal_gain = 1.0 # 1/s
+    descent_gate_altitude = 50.0  # m: below it a failed re-plan hands over to the descent
+    descent_coast = true          # engine off while the descent asks for less than rho1
 
     [problem.vehicle]             # optional overrides of the catalogue problem (lander land keys)
     wet_mass = 1965.0
@@ -129,7 +135,8 @@ DEFAULT_DISPERSIONS = DispersionSpec()
 class GuidanceSpec:
     """Closed-loop guidance settings: mesh ``intervals`` and `ClosedLoopOptions` fields
     (``thrust_margin``: plan at ``rho2 (1 - margin)``; ``propellant_reserve`` [kg]: plan to
-    land with that much left; see `guidance.convex.planning_problem`)."""
+    land with that much left; see `guidance.convex.planning_problem`; ``descent*``: the
+    terminal descent to contact, `guidance.convex.touchdown`)."""
 
     intervals: int = 30
     period: float = 4.0
@@ -141,9 +148,33 @@ class GuidanceSpec:
     max_touchdown_speed: float = 2.0
     terminal: str = "open-loop"
     terminal_period: float = 0.1
+    descent: str = "constant-rate"
+    descent_rate: float = 1.0
+    descent_gain: float = 2.0
+    descent_horizontal_gain: float = 1.0
+    descent_gate_altitude: float = 50.0
+    descent_coast: bool = True
 
     def __post_init__(self) -> None:
         from guidance.convex.terminal import TERMINAL_LAWS
+        from guidance.convex.touchdown import DESCENT_MODES
+
+        if self.descent not in DESCENT_MODES:
+            raise ProblemDefinitionError(
+                "guidance.descent", f"one of {DESCENT_MODES}", self.descent
+            )
+        if not isinstance(self.descent_coast, bool):
+            raise ProblemDefinitionError(
+                "guidance.descent_coast", "true or false", self.descent_coast
+            )
+        for name in ("descent_rate", "descent_gain", "descent_horizontal_gain"):
+            v = _number(f"guidance.{name}", getattr(self, name), positive=True)
+            object.__setattr__(self, name, v)
+        object.__setattr__(
+            self,
+            "descent_gate_altitude",
+            _number("guidance.descent_gate_altitude", self.descent_gate_altitude, lo=0.0),
+        )
 
         if self.terminal not in TERMINAL_LAWS:
             raise ProblemDefinitionError(
@@ -270,11 +301,19 @@ class CampaignConfig:
                 d["guidance"].pop(name)
         # the touchdown limit classifies a flight, it does not change it: no new samples
         d["guidance"].pop("max_touchdown_speed")
-        # the terminal law changes the flights; flown open loop (the default) its period is
-        # unused, and a campaign written before the law existed keeps its fingerprint
-        if d["guidance"]["terminal"] == "open-loop":
-            d["guidance"].pop("terminal")
-            d["guidance"].pop("terminal_period")
+        # the terminal law changes the flights; flown open loop (the default) it is unused; the
+        # descent changes the flights that end above the ground (and, below its gate, the
+        # failed re-plans); the engine cut is the flight of the campaigns written before it.
+        # terminal_period is the period of both. A campaign written before either keeps its
+        # fingerprint.
+        gd = d["guidance"]
+        if gd["terminal"] == "open-loop":
+            gd.pop("terminal")
+        if gd["descent"] == "engine-cut":
+            for name in [k for k in gd if k.startswith("descent")]:
+                gd.pop(name)
+        if "terminal" not in gd and "descent" not in gd:
+            gd.pop("terminal_period")
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 

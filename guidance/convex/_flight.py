@@ -40,13 +40,18 @@ class FlightLog:
 
 
 def violations(pr: PoweredDescentProblem, traj: Trajectory) -> dict[str, float]:
-    """Relative violations along the truth trajectory (see `ClosedLoopResult.violations`)."""
+    """Relative violations along the truth trajectory (see `ClosedLoopResult.violations`);
+    the thrust lower bound over the samples where the engine is on."""
     veh = pr.vehicle
     r, m, T = traj.x[0:3], traj.x[IX3.m], traj.u
     tn = np.linalg.norm(T, axis=0)
     dist = max(float(np.linalg.norm(pr.initial_position - pr.target)), 1.0)
+    # The engine off (the fall after the guidance, the descent's coast) is not a throttle
+    # below rho1: the lower bound is judged where the engine burns.
+    on = tn[tn > 0.0]
+    low = float(np.max(veh.thrust_min - on)) if on.size else 0.0
     out = {
-        "thrust_min": max(0.0, float(np.max(veh.thrust_min - tn))) / veh.thrust_max,
+        "thrust_min": max(0.0, low) / veh.thrust_max,
         "thrust_max": max(0.0, float(np.max(tn - veh.thrust_max))) / veh.thrust_max,
         "dry_mass": max(0.0, veh.dry_mass - float(np.min(m))) / veh.wet_mass,
     }

@@ -19,10 +19,11 @@ the E-guidance correction of the deviation from it at ``terminal_period``
 (``"e-guidance"``, `guidance.convex.terminal`), which also takes over when the last re-plan
 before the terminal phase fails. The flight ends at touchdown (``r_1`` reaching the target's
 altitude) or when the true mass reaches the dry mass. A plan that ends with the vehicle still
-above the ground (dispersions, navigation error) does not count as a landing: the guidance
-has ended, the engine is cut, and the vehicle falls to the ground, where the contact speed is
-judged (`ClosedLoopStatus.HARD_LANDING` above ``max_touchdown_speed``). Before this, such
-flights, ending 1.2 m up in the median, were counted as landings.
+above the ground (dispersions, navigation error) is followed by the terminal descent to
+contact (constant descent rate, horizontal velocity nulled, `guidance.convex.touchdown`; or,
+``descent = "engine-cut"``, a fall), and below ``descent_gate_altitude`` the descent also
+takes over a re-plan that has no solution. The contact is judged by its speed
+(`ClosedLoopStatus.HARD_LANDING` above ``max_touchdown_speed``).
 
 References
 ----------
@@ -34,21 +35,21 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
-from enum import Enum
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from guidance.convex import terminal
+from guidance.convex import terminal, touchdown
 from guidance.convex._flight import FlightLog, violations
 from guidance.convex._socp import HOLDS, ClarabelOptions
+from guidance.convex.closed_loop_result import ClosedLoopResult, ClosedLoopStatus, PlanRecord
 from guidance.convex.lcvx import ConvexLandingGuidance
 from guidance.convex.plant import Dispersion, Navigation, TruthPlant
 from guidance.convex.results import LcvxResult
+from guidance.convex.touchdown import DESCENT_MODES, DescentContext
 from ocp.errors import ProblemDefinitionError
 from ocp.landing import PoweredDescentProblem
 from ocp.models.point_mass import IX3
-from ocp.trajectory import Trajectory
 
 __all__ = [
     "TF_POLICIES",
@@ -62,21 +63,6 @@ __all__ = [
 ]
 
 TF_POLICIES = ("previous", "search")
-
-
-class ClosedLoopStatus(Enum):
-    """Outcome of a closed-loop landing; ``value`` is the message."""
-
-    LANDED = "landed; every re-plan was a minimum-fuel pinpoint landing (P4)"
-    LANDED_FALLBACK = "landed after falling back to minimum landing error (P3, then P4 within)"
-    HARD_LANDING = "reached the ground faster than ClosedLoopOptions.max_touchdown_speed"
-    ABORTED = "aborted: neither P4 nor P3 had a solution at a re-plan"
-    OUT_OF_PROPELLANT = "the true mass reached the dry mass before touchdown"
-
-    @property
-    def success(self) -> bool:
-        """True when the vehicle reached the ground under guidance."""
-        return self in (ClosedLoopStatus.LANDED, ClosedLoopStatus.LANDED_FALLBACK)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -118,9 +104,29 @@ class ClosedLoopOptions:
         over, instead of an abort, when the last re-plan before the terminal phase (``t_go
         <= min_horizon + period``) has no solution; the flight is then a fallback.
     terminal_period : float
-        Period [s] (> 0) at which the terminal law is evaluated from the navigated state and
-        held (the navigation rate of the last seconds; the navigation error is the one drawn
-        at the last re-plan, `guidance.convex.plant.Navigation`).
+        Period [s] (> 0) at which the terminal law and the descent are evaluated from the
+        navigated state and held (the navigation rate of the last seconds; the navigation
+        error is the one drawn at the last re-plan, `guidance.convex.plant.Navigation`).
+    descent : {"constant-rate", "engine-cut"}
+        How a flight whose guidance ends above the ground reaches it: the terminal descent of
+        `guidance.convex.touchdown` (the default: hold ``descent_rate`` down, null the
+        horizontal velocity, cut the engine at contact) or the engine cut at the guidance's
+        end and a fall (the behaviour before the descent existed). Without dispersion a plan
+        ends on the ground and neither is flown.
+    descent_rate : float
+        Descent rate ``v_d`` [m/s] (> 0) held to contact (default 1 m/s, half the default
+        touchdown limit: room for the navigation error and the law's transient).
+    descent_gain, descent_horizontal_gain : float
+        Velocity-error gains ``k_v``, ``k_h`` [1/s] (> 0) of the vertical and horizontal
+        channels; each ``k * terminal_period < 2`` (the held law's stability).
+    descent_gate_altitude : float
+        Altitude [m] (>= 0) above the target below which a re-plan with no solution hands the
+        flight to the descent (a fallback) instead of aborting: near the ground the SOCP's
+        shrinking horizon has no feasible plan (see docs/campaigns.md), and an abort is not
+        something a lander can do there. 0 (or ``descent = "engine-cut"``): abort as before.
+    descent_coast : bool
+        True (default): the descent cuts the engine while its law asks for less than the
+        lowest thrust rho1 (an engine that relights); False: it flies rho1 then.
     """
 
     period: float = 2.0
@@ -135,9 +141,16 @@ class ClosedLoopOptions:
     max_touchdown_speed: float = 2.0
     terminal: str = "open-loop"
     terminal_period: float = 0.1
+    descent: str = "constant-rate"
+    descent_rate: float = 1.0
+    descent_gain: float = 2.0
+    descent_horizontal_gain: float = 1.0
+    descent_gate_altitude: float = 50.0
+    descent_coast: bool = True
 
     def __post_init__(self) -> None:
-        for name in ("period", "rtol", "atol", "max_touchdown_speed", "terminal_period"):
+        positive = ("period", "rtol", "atol", "max_touchdown_speed", "terminal_period")
+        for name in (*positive, "descent_rate", "descent_gain", "descent_horizontal_gain"):
             v = getattr(self, name)
             if isinstance(v, bool) or not (
                 isinstance(v, (int, float)) and np.isfinite(v) and v > 0
@@ -153,6 +166,19 @@ class ClosedLoopOptions:
             raise ProblemDefinitionError(
                 "terminal", f"one of {terminal.TERMINAL_LAWS}", self.terminal
             )
+        if not isinstance(self.descent_coast, bool):
+            raise ProblemDefinitionError("descent_coast", "True or False", self.descent_coast)
+        if self.descent not in DESCENT_MODES:
+            raise ProblemDefinitionError("descent", f"one of {DESCENT_MODES}", self.descent)
+        for name in ("descent_gain", "descent_horizontal_gain"):
+            if getattr(self, name) * self.terminal_period >= 2.0:
+                limit = 2.0 / self.terminal_period
+                raise ProblemDefinitionError(
+                    name, f"a gain < 2 / terminal_period = {limit:g} 1/s", getattr(self, name)
+                )
+        h = self.descent_gate_altitude
+        if isinstance(h, bool) or not isinstance(h, (int, float)) or not np.isfinite(h) or h < 0:
+            raise ProblemDefinitionError("descent_gate_altitude", "an altitude >= 0 [m]", h)
         if not isinstance(self.options, ClarabelOptions):
             raise ProblemDefinitionError("options", "ClarabelOptions", self.options)
         m = self.thrust_margin
@@ -201,100 +227,6 @@ def planning_problem(
         )
     planned = replace(veh, thrust_max=rho2, dry_mass=veh.dry_mass + propellant_reserve)
     return replace(problem, vehicle=planned)
-
-
-@dataclass(frozen=True)
-class PlanRecord:
-    """One re-plan of a closed-loop flight.
-
-    Time [s], stage (``P4``, ``P4-within``, ``P3``, ``failed`` or ``terminal``: the terminal
-    law took over after a failed re-plan), horizon [s], predicted fuel [kg] and landing error
-    [m], SOCPs solved and Clarabel time [s], and the authority it was planned with:
-    ``"margin"`` (the options' margins; the only one without margins) or ``"full"`` (the
-    margins released, see `ClosedLoopLanding`).
-    """
-
-    t: float
-    stage: str
-    horizon: float | None
-    fuel: float | None
-    landing_error: float | None
-    solves: int
-    solver_time: float
-    authority: str = "margin"
-
-
-@dataclass(frozen=True, kw_only=True, eq=False)
-class ClosedLoopResult:
-    """A closed-loop landing (SI units).
-
-    Attributes
-    ----------
-    status : ClosedLoopStatus
-    detail : str
-        The specific reason (the failing solves' messages for an abort).
-    trajectory : Trajectory
-        Truth ``x = [r, v, m]`` (7, K) and the true thrust ``u`` (3, K) [N] at the start and end
-        of every integration piece (a repeated time marks a command change).
-    final_time : float
-        Time of the last state [s] (touchdown, plan end, abort or propellant exhaustion).
-    landing_error : float
-        ``||r(t_f) - q||`` [m] at the last state.
-    touchdown_speed : float
-        ``||v(t_f)||`` [m/s].
-    fuel : float
-        True propellant used, ``m(0) - m(t_f)`` [kg].
-    plans : tuple of PlanRecord
-    socp_solves, solver_time : int, float
-        Every SOCP of the run and Clarabel's own time over them [s].
-    violations : dict of str -> float
-        Largest relative violation of each constraint along the truth trajectory (nominal
-        thrust bounds / rho2, glide slope / initial distance, dry mass / m_wet).
-    abort_state : ndarray (7,) or None
-        The truth state when the run aborted.
-    first_plan : LcvxResult or None
-        The plan made at t = 0 (its ``fuel`` is the open-loop prediction).
-    wall_time : float
-        Wall time of the run [s].
-    """
-
-    status: ClosedLoopStatus
-    detail: str
-    trajectory: Trajectory
-    final_time: float
-    landing_error: float
-    touchdown_speed: float
-    fuel: float
-    plans: tuple[PlanRecord, ...]
-    socp_solves: int
-    solver_time: float
-    violations: dict
-    abort_state: np.ndarray | None = None
-    first_plan: LcvxResult | None = None
-    wall_time: float = 0.0
-
-    @property
-    def success(self) -> bool:
-        return self.status.success
-
-    @property
-    def message(self) -> str:
-        return self.status.value + (f": {self.detail}" if self.detail else "")
-
-    @property
-    def max_violation(self) -> float:
-        return float(max(self.violations.values(), default=0.0))
-
-    @property
-    def margin_releases(self) -> int:
-        """Number of re-plans that needed the vehicle's full authority (margins released)."""
-        return sum(p.authority == "full" for p in self.plans)
-
-    @property
-    def fallbacks(self) -> int:
-        """Number of re-plans that used P3, plus a hand-over to the terminal law after a
-        failed re-plan."""
-        return sum(p.stage in ("P4-within", "P3", "terminal") for p in self.plans)
 
 
 class ClosedLoopLanding:
@@ -434,115 +366,157 @@ class ClosedLoopLanding:
             piece=lambda a, b, y, u: self._piece(a, b, y, lambda s: u, log),
         )
 
+    def _descent_context(self, log) -> DescentContext:
+        pr, opt = self.problem, self.options
+        return DescentContext(
+            gravity=np.asarray(pr.vehicle.gravity, float),
+            ground=float(pr.target[0]),
+            thrust_min=pr.vehicle.thrust_min,
+            thrust_max=pr.vehicle.thrust_max,
+            pointing_deg=pr.pointing_deg,
+            period=opt.terminal_period,
+            rate=opt.descent_rate,
+            gain=opt.descent_gain,
+            horizontal_gain=opt.descent_horizontal_gain,
+            coast=opt.descent_coast,
+            piece=lambda a, b, y, u: self._piece(a, b, y, lambda s: u, log),
+        )
+
+    def _to_ground(self, t, y, nav_error, log):
+        """The guidance has ended: the descent (or the engine cut) to the ground.
+        Returns ``(y, t, end, note)`` (`guidance.convex.touchdown`)."""
+        ctx = self._descent_context(log)
+        if self.options.descent == "engine-cut":
+            return touchdown.fall(t, y, ctx)
+        return touchdown.fly_descent(t, y, nav_error, ctx)
+
+    def _gate(self, xhat: np.ndarray) -> bool:
+        """True when a failed re-plan at the navigated state hands over to the descent."""
+        opt = self.options
+        height = float(xhat[IX3.r1] - self.problem.target[0])
+        return opt.descent != "engine-cut" and height < opt.descent_gate_altitude
+
     # -- the flight -----------------------------------------------------------------------
     def fly(self, dispersion: Dispersion | None = None) -> ClosedLoopResult:
         """Fly one closed-loop landing under ``dispersion`` (default: none)."""
-        t_wall = time.perf_counter()
         d = Dispersion() if dispersion is None else dispersion
         pr, opt = self.problem, self.options
         plant = TruthPlant(pr.vehicle, d)
-        nav = Navigation(d)
         y = plant.initial_state(pr.initial_position, pr.initial_velocity)
-        m_start = float(y[IX3.m])
-        log = FlightLog(plant, y)
-        records: list[PlanRecord] = []
-        solves, solver_time = 0, 0.0
-        t, plan, t_plan, end, handover = 0.0, None, 0.0, None, ""
-        status, detail, abort_state, first = None, "", None, None
-        while status is None:
+        run = _Run(Navigation(d), FlightLog(plant, y))
+        t, plan, t_plan, end = 0.0, None, 0.0, None
+        while True:
             t_go = None if plan is None else plan.final_time - (t - t_plan)
             if plan is None or t_go > opt.min_horizon:
-                xhat = np.concatenate([y[:6] + nav.draw(), [min(y[7], pr.vehicle.wet_mass)]])
-                fallback = plan is not None and plan.stage != "P4"
-                new, tried, why = self._replan(xhat, t_go, fallback)
-                solves += sum(r.solves for r in tried)
-                solver_time += sum(_solver_time(r) for r in tried)
-                if new is None:
-                    records.append(
-                        PlanRecord(t, "failed", t_go, None, None, len(tried), 0.0, authority="")
-                    )
-                    last_plan = plan is not None and t_go <= opt.min_horizon + opt.period
-                    if not last_plan or opt.terminal == "open-loop":
-                        status, abort_state = ClosedLoopStatus.ABORTED, y[:7].copy()
-                        detail = f"at t = {t:.4g} s: {why}"
-                        break
-                    # the last re-plan before the terminal phase failed (short horizons are
-                    # ill-conditioned): the terminal law, due next anyway, takes over now;
-                    # it needs no feasible plan, only the last plan's time to go
-                    handover = f"terminal guidance from t = {t:.4g} s after: {why}"
-                    records.append(PlanRecord(t, "terminal", t_go, None, None, 0, 0.0, ""))
+                new, xhat = self._replan_at(t, y, plan, t_go, run)
+                if new is not None:
+                    plan, t_plan, t_go = new, t, new.final_time
+                elif run.handover:  # a failed last re-plan: the terminal law takes over
+                    pass
+                elif self._gate(xhat):  # below the gate the descent takes over
+                    run.handover = f"descent from t = {t:.4g} s after: {run.why}"
+                    run.records.append(PlanRecord(t, "descent", t_go, None, None, 0, 0.0, ""))
+                    break
                 else:
-                    plan, t_plan = new, t
-                    first = new if first is None else first
-                    records.append(
-                        PlanRecord(
-                            t,
-                            new.stage,
-                            new.final_time,
-                            new.fuel,
-                            new.landing_error,
-                            new.solves,
-                            _solver_time(new),
-                            authority=why,
-                        )
-                    )
-                    t_go = plan.final_time
-            if opt.terminal != "open-loop" and (handover or t_go <= opt.min_horizon):
+                    run.notes.append(f"at t = {t:.4g} s: {run.why}")
+                    return self._result(y, t, "abort", run)
+            if opt.terminal != "open-loop" and (run.handover or t_go <= opt.min_horizon):
                 y, t, end = terminal.fly_terminal(
-                    plan, t_plan, t, y, nav.error, self._terminal_context(log)
+                    plan, t_plan, t, y, run.nav.error, self._terminal_context(run.log)
                 )
-                done = True
-            else:
-                t_stop = t + (t_go if t_go <= opt.min_horizon else min(opt.period, t_go))
-                y, t, end = self._integrate(plan, t_plan, t, t_stop, y, log)
-                done = t >= t_plan + plan.final_time - 1e-9
-            if end == "propellant":
-                status = ClosedLoopStatus.OUT_OF_PROPELLANT
-            elif end == "touchdown" or done:
-                fall = ""
-                if end != "touchdown":  # the guidance has ended above the ground
-                    y, t, end, fall = self._fall(t, y, log)
-                status, detail = _verdict(records, y, opt.max_touchdown_speed, handover)
-                if end is None:  # still up after the fall window: not a landing
-                    status = ClosedLoopStatus.ABORTED
-                detail = "; ".join(filter(None, [detail, fall]))
-        traj = log.trajectory()
+                break
+            t_stop = t + (t_go if t_go <= opt.min_horizon else min(opt.period, t_go))
+            y, t, end = self._integrate(plan, t_plan, t, t_stop, y, run.log)
+            if end is not None or t >= t_plan + plan.final_time - 1e-9:
+                break
+        if end is None:  # the guidance has ended above the ground
+            y, t, end, note = self._to_ground(t, y, run.nav.error, run.log)
+            run.notes.append(note)
+        return self._result(y, t, end, run)
+
+    def descend(self, state: np.ndarray, dispersion: Dispersion | None = None) -> ClosedLoopResult:
+        """Fly only the end of a flight: the descent (or engine cut) from a gate state.
+
+        ``state`` (7,) is the truth ``[r, v, m]`` [m, m/s, kg] where the guidance hands over;
+        the flight software's mass estimate starts at ``m``, the navigation error is one
+        draw of ``dispersion``'s (held). Returns the `ClosedLoopResult` of that end alone
+        (``fuel`` from ``m``, time from 0, no plans), judged as `fly` judges a flight.
+
+        Raises
+        ------
+        ProblemDefinitionError
+            ``state`` not seven finite numbers with a mass above the dry mass.
+        """
+        x = np.asarray(state, dtype=float).ravel()
+        dry = self.problem.vehicle.dry_mass
+        if x.size != 7 or not np.all(np.isfinite(x)) or x[IX3.m] <= dry:
+            raise ProblemDefinitionError(
+                "state", f"[r (3), v (3), m] finite, m > m_dry = {dry:g} kg", state
+            )
+        d = Dispersion() if dispersion is None else dispersion
+        y = np.append(x, x[IX3.m])
+        run = _Run(Navigation(d), FlightLog(TruthPlant(self.problem.vehicle, d), y))
+        run.nav.draw()
+        y, t, end, note = self._to_ground(0.0, y, run.nav.error, run.log)
+        run.notes.append(note)
+        return self._result(y, t, end, run)
+
+    def _replan_at(self, t, y, plan, t_go, run: _Run):
+        """Re-plan from the navigated state at time t; record it in ``run``. Returns the new
+        plan (or None, with ``run.why`` and perhaps the terminal law's ``run.handover``) and
+        the navigated state."""
+        pr, opt = self.problem, self.options
+        xhat = np.concatenate([y[:6] + run.nav.draw(), [min(y[7], pr.vehicle.wet_mass)]])
+        fallback = plan is not None and plan.stage != "P4"
+        new, tried, why = self._replan(xhat, t_go, fallback)
+        run.solves += sum(r.solves for r in tried)
+        run.solver_time += sum(_solver_time(r) for r in tried)
+        if new is not None:
+            run.first = new if run.first is None else run.first
+            run.records.append(_record(t, new, why))
+            return new, xhat
+        run.why = why
+        run.records.append(PlanRecord(t, "failed", t_go, None, None, len(tried), 0.0, ""))
+        last_plan = plan is not None and t_go <= opt.min_horizon + opt.period
+        if last_plan and opt.terminal != "open-loop":
+            # the last re-plan before the terminal phase failed (short horizons are
+            # ill-conditioned): the terminal law, due next anyway, takes over now; it needs
+            # no feasible plan, only the last plan's time to go
+            run.handover = f"terminal guidance from t = {t:.4g} s after: {why}"
+            run.records.append(PlanRecord(t, "terminal", t_go, None, None, 0, 0.0, ""))
+        return None, xhat
+
+    def _result(self, y, t, end, run: _Run) -> ClosedLoopResult:
+        pr = self.problem
+        if end == "abort":
+            status, detail = ClosedLoopStatus.ABORTED, "; ".join(run.notes)
+        else:
+            status, detail = touchdown.verdict(
+                [r.stage for r in run.records],
+                y,
+                end,
+                max_speed=self.options.max_touchdown_speed,
+                target=pr.target,
+                notes=run.notes,
+                handover=run.handover,
+            )
+        traj = run.log.trajectory()
         return ClosedLoopResult(
             status=status,
-            detail=detail or (f"flight ended by {end}" if end in ("touchdown",) else ""),
+            detail=detail,
             trajectory=traj,
             final_time=float(t),
             landing_error=float(np.linalg.norm(y[:3] - pr.target)),
             touchdown_speed=float(np.linalg.norm(y[3:6])),
-            fuel=m_start - float(y[IX3.m]),
-            plans=tuple(records),
-            socp_solves=int(solves),
-            solver_time=float(solver_time),
+            fuel=float(run.log.y0[IX3.m] - y[IX3.m]),
+            plans=tuple(run.records),
+            socp_solves=int(run.solves),
+            solver_time=float(run.solver_time),
             violations=violations(pr, traj),
-            abort_state=abort_state,
-            first_plan=first,
-            wall_time=time.perf_counter() - t_wall,
+            abort_state=None if end == "touchdown" else np.array(y[:7]),
+            first_plan=run.first,
+            wall_time=time.perf_counter() - run.t_wall,
         )
-
-    def _fall(self, t, y, log):
-        """Engine cut at the end of the guidance: fall to the ground.
-
-        Returns ``(y, t, end, note)``: ``end`` "touchdown" (or None, still up after four
-        vacuum fall times) and a note of the height it fell from. Within a millimetre of the
-        ground (a plan's own end, to rounding) it is down already.
-        """
-        height = float(y[IX3.r1] - self.problem.target[0])
-        if height <= 1e-3:
-            return y, t, "touchdown", ""
-        g = float(np.linalg.norm(self.problem.vehicle.gravity))
-        v_up = float(y[IX3.v1])
-        # the fall time from `height` at `v_up` in vacuum, with room for the disturbances
-        t_fall = (v_up + np.sqrt(v_up**2 + 2.0 * g * height)) / g
-        y, t_end, end = self._piece(t, t + 4.0 * t_fall + 1.0, y, lambda s: np.zeros(3), log)
-        why = f"guidance ended {height:.3g} m above the ground; the engine cut, it fell"
-        if end is None:  # not down within four vacuum fall times (a lifting disturbance)
-            why += f", and was still {y[IX3.r1] - self.problem.target[0]:.3g} m up"
-        return y, t_end, end, why
 
     def _integrate(self, plan, t_plan, t0, t1, y, log):
         """Integrate the plant on [t0, t1] with the plan's hold, piece by piece (the hold's
@@ -595,15 +569,33 @@ class ClosedLoopLanding:
         return y, t, None
 
 
-def _verdict(records, y, max_speed: float, handover: str):
-    """(status, detail) of a flight that reached the ground or the end of its guidance."""
-    fell_back = bool(handover) or any(r.stage in ("P4-within", "P3") for r in records)
-    status = ClosedLoopStatus.LANDED_FALLBACK if fell_back else ClosedLoopStatus.LANDED
-    speed = float(np.linalg.norm(y[3:6]))
-    if speed > max_speed:
-        why = f"touchdown at {speed:.3g} m/s > max_touchdown_speed {max_speed:g} m/s"
-        return ClosedLoopStatus.HARD_LANDING, "; ".join(filter(None, [why, handover]))
-    return status, handover
+@dataclass
+class _Run:
+    """The bookkeeping of one flight (`ClosedLoopLanding.fly`)."""
+
+    nav: Navigation
+    log: FlightLog
+    records: list[PlanRecord] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    solves: int = 0
+    solver_time: float = 0.0
+    first: LcvxResult | None = None
+    handover: str = ""
+    why: str = ""
+    t_wall: float = field(default_factory=time.perf_counter)
+
+
+def _record(t: float, plan: LcvxResult, authority: str) -> PlanRecord:
+    return PlanRecord(
+        t,
+        plan.stage,
+        plan.final_time,
+        plan.fuel,
+        plan.landing_error,
+        plan.solves,
+        _solver_time(plan),
+        authority=authority,
+    )
 
 
 def _solver_time(res: LcvxResult) -> float:

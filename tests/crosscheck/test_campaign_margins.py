@@ -66,17 +66,24 @@ def test_problem_overrides_need_a_landing_problem():
 def test_a_campaign_without_the_new_keys_keeps_its_fingerprint():
     # Campaigns written before the margins existed must still --resume: their fingerprint is
     # the hash of the fields they had (the definition of CampaignConfig.fingerprint then).
-    cfg = parse_config({"campaign": {"seed": 7}})
+    # They cut the engine at the guidance's end: the descent, the default now, flies
+    # differently (test_campaign_terminal), so they resume with descent = "engine-cut".
+    cfg = parse_config({"campaign": {"seed": 7}, "guidance": {"descent": "engine-cut"}})
     d = cfg.as_dict()
     for k in ("samples", "chunk_size", "problem_overrides", "crosscheck"):
         d.pop(k)
     for k in ("thrust_margin", "propellant_reserve", "max_touchdown_speed", "terminal"):
         d["guidance"].pop(k)
     d["guidance"].pop("terminal_period")
+    for k in [k for k in d["guidance"] if k.startswith("descent")]:
+        d["guidance"].pop(k)
     old = hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert cfg.fingerprint() == old
-    margin = parse_config({"campaign": {"seed": 7}, "guidance": {"thrust_margin": 0.05}})
-    roomy = parse_config({"campaign": {"seed": 7}, "problem": {"vehicle": {"dry_mass": 1455.0}}})
+    cut = {"descent": "engine-cut"}
+    margin = parse_config({"campaign": {"seed": 7}, "guidance": {**cut, "thrust_margin": 0.05}})
+    roomy = parse_config(
+        {"campaign": {"seed": 7}, "guidance": cut, "problem": {"vehicle": {"dry_mass": 1455.0}}}
+    )
     assert len({cfg.fingerprint(), margin.fingerprint(), roomy.fingerprint()}) == 3
 
 

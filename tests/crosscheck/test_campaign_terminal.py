@@ -37,18 +37,57 @@ def test_bad_terminal_keys_are_rejected_by_name(guidance, key):
 
 
 def test_the_terminal_law_is_in_the_fingerprint_only_when_it_flies():
-    # open loop (the default) flies the samples as before: same fingerprint, so a campaign
-    # written before the law existed resumes; the law changes the flights, and so its period
-    base = parse_config({"campaign": {"seed": 3}})
+    # open loop flies the samples as before: with the engine cut at the guidance's end (the
+    # flights of the campaigns written before the law and the descent), same fingerprint, so
+    # such a campaign resumes; the law changes the flights, and so does its period
+    cut = {"descent": "engine-cut"}
+    base = parse_config({"campaign": {"seed": 3}, "guidance": cut})
     explicit = parse_config(
-        {"campaign": {"seed": 3}, "guidance": {"terminal": "open-loop", "terminal_period": 0.5}}
+        {
+            "campaign": {"seed": 3},
+            "guidance": {**cut, "terminal": "open-loop", "terminal_period": 0.5},
+        }
     )
-    law = parse_config({"campaign": {"seed": 3}, "guidance": {"terminal": "e-guidance"}})
+    law = parse_config({"campaign": {"seed": 3}, "guidance": {**cut, "terminal": "e-guidance"}})
     faster = parse_config(
-        {"campaign": {"seed": 3}, "guidance": {"terminal": "e-guidance", "terminal_period": 0.05}}
+        {
+            "campaign": {"seed": 3},
+            "guidance": {**cut, "terminal": "e-guidance", "terminal_period": 0.05},
+        }
     )
     assert base.fingerprint() == explicit.fingerprint()
     assert len({base.fingerprint(), law.fingerprint(), faster.fingerprint()}) == 3
+
+
+def test_the_descent_is_in_the_fingerprint_unless_the_engine_is_cut():
+    # The descent (the default) changes the flights that end above the ground: a campaign
+    # written before it does not resume into it; with the engine cut its keys are unused.
+    cut = parse_config({"campaign": {"seed": 3}, "guidance": {"descent": "engine-cut"}})
+    cut_rate = parse_config(
+        {"campaign": {"seed": 3}, "guidance": {"descent": "engine-cut", "descent_rate": 0.5}}
+    )
+    default = parse_config({"campaign": {"seed": 3}})
+    slower = parse_config({"campaign": {"seed": 3}, "guidance": {"descent_rate": 0.5}})
+    period = parse_config({"campaign": {"seed": 3}, "guidance": {"terminal_period": 0.05}})
+    assert cut.fingerprint() == cut_rate.fingerprint()
+    prints = {cut.fingerprint(), default.fingerprint(), slower.fingerprint(), period.fingerprint()}
+    assert len(prints) == 4
+
+
+@pytest.mark.parametrize(
+    "guidance, key",
+    [
+        ({"descent": "fall"}, "guidance.descent"),
+        ({"descent_rate": 0.0}, "guidance.descent_rate"),
+        ({"descent_gain": "high"}, "guidance.descent_gain"),
+        ({"descent_horizontal_gain": -1.0}, "guidance.descent_horizontal_gain"),
+        ({"descent_gate_altitude": -1.0}, "guidance.descent_gate_altitude"),
+        ({"descent_coast": 1}, "guidance.descent_coast"),
+    ],
+)
+def test_bad_descent_keys_are_rejected_by_name(guidance, key):
+    with pytest.raises(ProblemDefinitionError, match=key.replace(".", r"\.")):
+        parse_config({"guidance": guidance})
 
 
 @pytest.mark.slow

@@ -156,27 +156,20 @@ def test_bad_options_are_rejected(kw):
 
 @pytest.mark.parametrize("height", [0.2, 2.0])
 def test_a_plan_ending_above_the_ground_falls_and_is_judged_at_contact(zero_dispersion, height):
-    """Guidance that ends above the ground is not a landing: the engine is cut and the
-    vehicle falls. From rest at h the contact speed is sqrt(2 g h): 1.22 m/s from 0.2 m (a
-    soft landing), 3.85 m/s from 2 m (hard). The campaigns used to count flights ending 1.2 m
-    up (the median) as landed."""
-    from guidance.convex._flight import FlightLog
-    from guidance.convex.closed_loop import _verdict
-    from ocp.models.point_mass import IX3
-
+    """With ``descent = "engine-cut"`` guidance that ends above the ground is not a landing:
+    the engine is cut and the vehicle falls. From rest at h the contact speed is sqrt(2 g h):
+    1.22 m/s from 0.2 m (a soft landing), 3.85 m/s from 2 m (hard). The campaigns used to
+    count flights ending 1.2 m up (the median) as landed."""
     loop, _ = zero_dispersion
     pr = loop.problem
-    y = np.zeros(8)
-    y[IX3.r1] = pr.target[0] + height
-    y[IX3.m] = y[7] = pr.vehicle.dry_mass + 50.0
-    log = FlightLog(TruthPlant(pr.vehicle, Dispersion()), y)
-    y_end, t_end, end, note = loop._fall(0.0, y, log)
+    cut = ClosedLoopLanding(pr, ClosedLoopOptions(period=4.0, descent="engine-cut"))
+    m = pr.vehicle.dry_mass + 50.0
+    res = cut.descend(np.array([pr.target[0] + height, 0, 0, 0, 0, 0, m]))
     g = float(np.linalg.norm(pr.vehicle.gravity))
     # Source: closed form of a vacuum fall (the planet's rotation moves it by ~1e-4)
-    assert end == "touchdown" and f"{height:.3g} m above the ground" in note
-    np.testing.assert_allclose(np.linalg.norm(y_end[3:6]), np.sqrt(2 * g * height), rtol=1e-3)
-    np.testing.assert_allclose(t_end, np.sqrt(2 * height / g), rtol=1e-3)
-    assert y_end[IX3.m] == y[IX3.m]  # the engine is off: no propellant burnt
-    status, _ = _verdict((), y_end, 2.0, "")
+    assert f"{height:.3g} m above the ground" in res.detail
+    np.testing.assert_allclose(res.touchdown_speed, np.sqrt(2 * g * height), rtol=1e-3)
+    np.testing.assert_allclose(res.final_time, np.sqrt(2 * height / g), rtol=1e-3)
+    assert res.fuel == 0.0  # the engine is off: no propellant burnt
     expected = ClosedLoopStatus.LANDED if height < 0.5 else ClosedLoopStatus.HARD_LANDING
-    assert status is expected
+    assert res.status is expected
