@@ -22,6 +22,7 @@
     max_touchdown_speed = 2.0     # m/s: faster is HARD_LANDING, not a landing
     terminal = "e-guidance"       # last min_horizon s: "open-loop" (default) or D'Souza's law
     terminal_period = 0.1         # s, the terminal law's (and the descent's) period
+    terminal_tgo = "re-estimated" # the law's t_go: "plan" (default) or D'Souza's, re-estimated
     descent = "constant-rate"     # to contact after the guidance: or "engine-cut" (a fall)
     descent_rate = 1.0            # m/s held to contact
     descent_gain = 2.0            # 1/s, vertical velocity-error gain
@@ -148,6 +149,7 @@ class GuidanceSpec:
     max_touchdown_speed: float = 2.0
     terminal: str = "open-loop"
     terminal_period: float = 0.1
+    terminal_tgo: str = "plan"
     descent: str = "constant-rate"
     descent_rate: float = 1.0
     descent_gain: float = 2.0
@@ -156,9 +158,13 @@ class GuidanceSpec:
     descent_coast: bool = True
 
     def __post_init__(self) -> None:
-        from guidance.convex.terminal import TERMINAL_LAWS
+        from guidance.convex.terminal import TERMINAL_LAWS, TGO_POLICIES
         from guidance.convex.touchdown import DESCENT_MODES
 
+        if self.terminal_tgo not in TGO_POLICIES:
+            raise ProblemDefinitionError(
+                "guidance.terminal_tgo", f"one of {TGO_POLICIES}", self.terminal_tgo
+            )
         if self.descent not in DESCENT_MODES:
             raise ProblemDefinitionError(
                 "guidance.descent", f"one of {DESCENT_MODES}", self.descent
@@ -307,6 +313,8 @@ class CampaignConfig:
         # terminal_period is the period of both. A campaign written before either keeps its
         # fingerprint.
         gd = d["guidance"]
+        if gd["terminal"] == "open-loop" or gd["terminal_tgo"] == "plan":
+            gd.pop("terminal_tgo")  # unused, or the law as it was before the re-estimate
         if gd["terminal"] == "open-loop":
             gd.pop("terminal")
         if gd["descent"] == "engine-cut":

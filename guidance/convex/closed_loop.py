@@ -107,6 +107,11 @@ class ClosedLoopOptions:
         Period [s] (> 0) at which the terminal law and the descent are evaluated from the
         navigated state and held (the navigation rate of the last seconds; the navigation
         error is the one drawn at the last re-plan, `guidance.convex.plant.Navigation`).
+    terminal_tgo : {"plan", "re-estimated"}
+        The E-guidance law's time to go: the plan's remaining time, the law flying the
+        deviation from the plan (the default), or D'Souza's optimal t_go re-estimated from the
+        navigated state at every update, the law flying the whole state to the target
+        (`guidance.convex.terminal.fly_reestimated`).
     descent : {"constant-rate", "engine-cut"}
         How a flight whose guidance ends above the ground reaches it: the terminal descent of
         `guidance.convex.touchdown` (the default: hold ``descent_rate`` down, null the
@@ -141,6 +146,7 @@ class ClosedLoopOptions:
     max_touchdown_speed: float = 2.0
     terminal: str = "open-loop"
     terminal_period: float = 0.1
+    terminal_tgo: str = "plan"
     descent: str = "constant-rate"
     descent_rate: float = 1.0
     descent_gain: float = 2.0
@@ -165,6 +171,10 @@ class ClosedLoopOptions:
         if self.terminal not in terminal.TERMINAL_LAWS:
             raise ProblemDefinitionError(
                 "terminal", f"one of {terminal.TERMINAL_LAWS}", self.terminal
+            )
+        if self.terminal_tgo not in terminal.TGO_POLICIES:
+            raise ProblemDefinitionError(
+                "terminal_tgo", f"one of {terminal.TGO_POLICIES}", self.terminal_tgo
             )
         if not isinstance(self.descent_coast, bool):
             raise ProblemDefinitionError("descent_coast", "True or False", self.descent_coast)
@@ -364,6 +374,8 @@ class ClosedLoopLanding:
             period=self.options.terminal_period,
             command=self._command,
             piece=lambda a, b, y, u: self._piece(a, b, y, lambda s: u, log),
+            target=np.asarray(pr.target, float),
+            tgo=self.options.terminal_tgo,
         )
 
     def _descent_context(self, log) -> DescentContext:

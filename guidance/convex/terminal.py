@@ -27,6 +27,17 @@ linear in time, cannot fly on the same horizon without exceeding rho2. The last 
 (``T <= terminal_period``) is `velocity_nulling` of the deviation, and every command is
 `project_thrust`-ed onto what the engine can give.
 
+t_go re-estimated (``terminal_tgo = "re-estimated"``). Flown on the deviation the law's
+``T`` is the plan's time to go; flown on the whole state instead it needs its own. D'Souza's
+free-final-time problem, ``min Gamma T + 1/2 int |a|^2``, adds ``H(T) = 0``, which for the
+law above is the quartic in ``T`` (rho = r - q)::
+
+    T^4 - 2 |v|^2 T^2 / k - 12 (v . rho) T / k - 18 |rho|^2 / k = 0,  k = Gamma + |g|^2 / 2
+
+(`optimal_tgo`). Re-solved from the navigated state at every law update it re-estimates the
+time to go; ``Gamma`` is set once, at the hand-over, so that the first estimate is the plan's
+remaining time (`tgo_weight`: the quartic solved for k, ``k = 2 |v T + 3 rho|^2 / T^4``).
+
 References
 ----------
 C. N. D'Souza, "An optimal guidance law for planetary landing", AIAA GNC Conference,
@@ -44,16 +55,23 @@ import numpy as np
 
 __all__ = [
     "TERMINAL_LAWS",
+    "TGO_POLICIES",
     "TerminalContext",
     "e_guidance",
+    "fly_reestimated",
     "fly_terminal",
+    "optimal_tgo",
     "plan_state",
     "project_thrust",
+    "tgo_weight",
     "velocity_nulling",
 ]
 
 #: ``ClosedLoopOptions.terminal``: fly the last plan open loop, or correct it by E-guidance.
 TERMINAL_LAWS = ("open-loop", "e-guidance")
+#: ``ClosedLoopOptions.terminal_tgo``: the plan's time to go (the law on the deviation from
+#: the plan), or D'Souza's re-estimated at every update (the law on the whole state).
+TGO_POLICIES = ("plan", "re-estimated")
 
 
 def e_guidance(r, v, target, gravity, t_go: float) -> np.ndarray:
@@ -71,6 +89,47 @@ def e_guidance(r, v, target, gravity, t_go: float) -> np.ndarray:
     )
     zev = -(np.asarray(v, float) + np.asarray(gravity, float) * T)
     return 6.0 * zem / T**2 - 2.0 * zev / T
+
+
+def _energy(rho, v, gravity, T: float) -> float:
+    """``1/2 int_0^T |a|^2`` of the fixed-time law: ``a = w + c tau``, ``w = p - g``."""
+    p = -6.0 * rho / T**2 - 4.0 * v / T
+    c = 12.0 * rho / T**3 + 6.0 * v / T**2
+    w = p - gravity
+    return 0.5 * float(w @ w * T + w @ c * T**2 + c @ c * T**3 / 3.0)
+
+
+def optimal_tgo(r, v, target, gravity, gamma: float) -> float:
+    """D'Souza's optimal time to go [s] of ``min Gamma T + 1/2 int |a|^2`` (module docstring).
+
+    ``r``, ``v``, ``target``, ``gravity``: (3,) [m], [m/s], [m], [m/s^2]; ``gamma`` the time
+    weight [m^2/s^4] with ``k = gamma + |g|^2 / 2 > 0``. Of the quartic's positive real roots
+    the one of least cost (the quartic is only ``H(T) = 0``; with ``v . rho < 0`` it can have
+    three). Raises ValueError when ``k <= 0`` or no root is positive (at the target at rest).
+    """
+    # Source: D'Souza 1997 (the t_go quartic of the free-time minimum-energy problem).
+    rho = np.asarray(r, float) - np.asarray(target, float)
+    v, g = np.asarray(v, float), np.asarray(gravity, float)
+    k = float(gamma) + 0.5 * float(g @ g)
+    if not k > 0:
+        raise ValueError(f"gamma + |g|^2 / 2 = {k:g} must be > 0")
+    roots = np.roots([1.0, 0.0, -2.0 * (v @ v) / k, -12.0 * (v @ rho) / k, -18.0 * (rho @ rho) / k])
+    pos = [float(z.real) for z in roots if abs(z.imag) <= 1e-9 * abs(z) and z.real > 0]
+    if not pos:
+        raise ValueError("no positive time to go: the state is the target at rest")
+    return min(pos, key=lambda T: float(gamma) * T + _energy(rho, v, g, T))
+
+
+def tgo_weight(r, v, target, gravity, t_go: float) -> float:
+    """The time weight ``Gamma`` [m^2/s^4] for which ``t_go`` [s] solves D'Souza's quartic.
+
+    ``Gamma = 2 |v T + 3 rho|^2 / T^4 - |g|^2 / 2`` (the quartic solved for k; module
+    docstring). ``r``, ``v``, ``target``, ``gravity``: (3,) as in `optimal_tgo`.
+    """
+    rho = np.asarray(r, float) - np.asarray(target, float)
+    g, T = np.asarray(gravity, float), float(t_go)
+    w = np.asarray(v, float) * T + 3.0 * rho
+    return 2.0 * float(w @ w) / T**4 - 0.5 * float(g @ g)
 
 
 def velocity_nulling(v, gravity, t_go: float) -> np.ndarray:
@@ -154,6 +213,8 @@ class TerminalContext:
     period: float
     command: Callable
     piece: Callable
+    target: np.ndarray | None = None
+    tgo: str = "plan"
 
 
 def fly_terminal(plan, t_plan: float, t: float, y: np.ndarray, nav_error, ctx: TerminalContext):
@@ -168,7 +229,12 @@ def fly_terminal(plan, t_plan: float, t: float, y: np.ndarray, nav_error, ctx: T
     until the next evaluation, split at the plan's nodes, and `project_thrust`-ed with the
     flight software's mass estimate ``y[7]``. Returns (y, t, end) at touchdown, at the dry
     mass or at the plan's end.
+
+    With ``ctx.tgo == "re-estimated"`` the law flies the whole state instead, to the target,
+    with D'Souza's ``t_go`` re-estimated at every update (`fly_reestimated`).
     """
+    if ctx.tgo == "re-estimated":
+        return fly_reestimated(t, y, nav_error, t_plan + plan.final_time - t, ctx)
     t_final = t_plan + plan.final_time
     N = plan.trajectory.t.size - 1
     nodes = t_plan + plan.final_time / N * np.arange(N + 1)
@@ -195,3 +261,33 @@ def fly_terminal(plan, t_plan: float, t: float, y: np.ndarray, nav_error, ctx: T
                 return y, t, end
         if last:
             return y, t_final, None
+
+
+def fly_reestimated(t: float, y: np.ndarray, nav_error, t_go: float, ctx: TerminalContext):
+    """Fly E-guidance on the whole state with ``t_go`` re-estimated at every update.
+
+    At the hand-over (time ``t`` [s], plant state ``y`` (8,), the plan's time to go ``t_go``
+    [s]) the time weight is set by `tgo_weight` so that the first estimate is ``t_go``;
+    every ``ctx.period`` after, ``T = optimal_tgo(r^, v^, q, g, Gamma)`` from the navigated
+    state and ``a = e_guidance(r^, v^, q, g, T)`` (the last period: `velocity_nulling`),
+    `project_thrust`-ed and held. Returns (y, t, end) at touchdown, at the dry mass, or when
+    the estimate reaches zero (or after ``3 t_go + 5`` s, if it never does).
+    """
+    q, g = np.asarray(ctx.target, float), np.asarray(ctx.gravity, float)
+    nav = np.asarray(nav_error, float)
+    gamma = tgo_weight(y[:3] + nav[:3], y[3:6] + nav[3:6], q, g, t_go)
+    t_limit = t + 3.0 * t_go + 5.0
+    while t < t_limit:
+        r_hat, v_hat = y[:3] + nav[:3], y[3:6] + nav[3:6]
+        try:
+            T = optimal_tgo(r_hat, v_hat, q, g, gamma)
+        except ValueError:  # at the target at rest: nothing left to fly
+            return y, t, None
+        last = T <= ctx.period * (1 + 1e-9)
+        step = T if last else ctx.period
+        a = velocity_nulling(v_hat, g, T) if last else e_guidance(r_hat, v_hat, q, g, T)
+        u = project_thrust(a, y[7], ctx.thrust_min, ctx.thrust_max, ctx.pointing_deg)
+        y, t, end = ctx.piece(t, t + step, y, u)
+        if end is not None or last:
+            return y, t, end
+    return y, t, None

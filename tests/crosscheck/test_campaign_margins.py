@@ -75,6 +75,7 @@ def test_a_campaign_without_the_new_keys_keeps_its_fingerprint():
     for k in ("thrust_margin", "propellant_reserve", "max_touchdown_speed", "terminal"):
         d["guidance"].pop(k)
     d["guidance"].pop("terminal_period")
+    d["guidance"].pop("terminal_tgo")
     for k in [k for k in d["guidance"] if k.startswith("descent")]:
         d["guidance"].pop(k)
     old = hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
