@@ -29,6 +29,7 @@
     descent_horizontal_gain = 1.0 # 1/s
     descent_gate_altitude = 50.0  # m: below it a failed re-plan hands over to the descent
     descent_coast = true          # engine off while the descent asks for less than rho1
+    replan_scan = [0.95, 1.05]    # P3 at these multiples of t_go before an abort ([]: none)
 
     [problem.vehicle]             # optional overrides of the catalogue problem (lander land keys)
     wet_mass = 1965.0
@@ -156,9 +157,18 @@ class GuidanceSpec:
     descent_horizontal_gain: float = 1.0
     descent_gate_altitude: float = 50.0
     descent_coast: bool = True
+    replan_scan: tuple[float, ...] = (0.95, 1.05, 0.9, 1.1, 1.2, 0.8)
 
     def __post_init__(self) -> None:
         from guidance.convex.terminal import TERMINAL_LAWS, TGO_POLICIES
+
+        scan = self.replan_scan
+        if not isinstance(scan, (list, tuple)):
+            raise ProblemDefinitionError("guidance.replan_scan", "a list of factors > 0", scan)
+        scan = tuple(
+            _number(f"guidance.replan_scan[{i}]", s, positive=True) for i, s in enumerate(scan)
+        )
+        object.__setattr__(self, "replan_scan", scan)
         from guidance.convex.touchdown import DESCENT_MODES
 
         if self.terminal_tgo not in TGO_POLICIES:
@@ -322,6 +332,10 @@ class CampaignConfig:
                 gd.pop(name)
         if "terminal" not in gd and "descent" not in gd:
             gd.pop("terminal_period")
+        # the horizon scan changes only flights that would have aborted; none: as before
+        gd["replan_scan"] = list(gd["replan_scan"])
+        if not gd["replan_scan"]:
+            gd.pop("replan_scan")
         return hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
 

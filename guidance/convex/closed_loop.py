@@ -132,6 +132,11 @@ class ClosedLoopOptions:
     descent_coast : bool
         True (default): the descent cuts the engine while its law asks for less than the
         lowest thrust rho1 (an engine that relights); False: it flies rho1 then.
+    replan_scan : tuple of float
+        Factors s > 0 of the last horizon: a re-plan whose P4 and P3 (horizon, then tf
+        search) have no solution tries P3 at the fixed horizons ``s * t_go``, in this order,
+        before it aborts (empty: abort as before). Near the ground the feasible tf window is
+        narrow and a search can miss it (docs/campaigns.md).
     """
 
     period: float = 2.0
@@ -153,6 +158,7 @@ class ClosedLoopOptions:
     descent_horizontal_gain: float = 1.0
     descent_gate_altitude: float = 50.0
     descent_coast: bool = True
+    replan_scan: tuple[float, ...] = (0.95, 1.05, 0.9, 1.1, 1.2, 0.8)
 
     def __post_init__(self) -> None:
         positive = ("period", "rtol", "atol", "max_touchdown_speed", "terminal_period")
@@ -172,6 +178,13 @@ class ClosedLoopOptions:
             raise ProblemDefinitionError(
                 "terminal", f"one of {terminal.TERMINAL_LAWS}", self.terminal
             )
+        scan = self.replan_scan
+        if not isinstance(scan, tuple) or not all(
+            isinstance(s, (int, float)) and not isinstance(s, bool) and np.isfinite(s) and s > 0
+            for s in scan
+        ):
+            raise ProblemDefinitionError("replan_scan", "a tuple of factors > 0", scan)
+        object.__setattr__(self, "replan_scan", tuple(float(s) for s in scan))
         if self.terminal_tgo not in terminal.TGO_POLICIES:
             raise ProblemDefinitionError(
                 "terminal_tgo", f"one of {terminal.TGO_POLICIES}", self.terminal_tgo
@@ -329,6 +342,10 @@ class ClosedLoopLanding:
         # P3 only with the most authority: a fallback is about landing as close as possible,
         # and the margins would only move its landing further from the target.
         order += [(families[-1], "P3", tf) for tf in (first, None)]
+        # then fixed horizons around the last one: at a few seconds to go the feasible tf
+        # window is ~0.5 s wide and the search from the previous horizon can miss it
+        if t_go is not None:
+            order += [(families[-1], "P3", s * t_go) for s in self.options.replan_scan]
         tried, seen = [], set()
         for (name, p4, p3), which, tf in order:
             if (name, which, tf) in seen:

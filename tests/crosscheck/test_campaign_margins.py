@@ -67,8 +67,10 @@ def test_a_campaign_without_the_new_keys_keeps_its_fingerprint():
     # Campaigns written before the margins existed must still --resume: their fingerprint is
     # the hash of the fields they had (the definition of CampaignConfig.fingerprint then).
     # They cut the engine at the guidance's end: the descent, the default now, flies
-    # differently (test_campaign_terminal), so they resume with descent = "engine-cut".
-    cfg = parse_config({"campaign": {"seed": 7}, "guidance": {"descent": "engine-cut"}})
+    # differently (test_campaign_terminal), so they resume with descent = "engine-cut"; the
+    # horizon scan before an abort changes the flights that aborted: replan_scan = [].
+    cut = {"descent": "engine-cut", "replan_scan": []}
+    cfg = parse_config({"campaign": {"seed": 7}, "guidance": cut})
     d = cfg.as_dict()
     for k in ("samples", "chunk_size", "problem_overrides", "crosscheck"):
         d.pop(k)
@@ -76,11 +78,11 @@ def test_a_campaign_without_the_new_keys_keeps_its_fingerprint():
         d["guidance"].pop(k)
     d["guidance"].pop("terminal_period")
     d["guidance"].pop("terminal_tgo")
+    d["guidance"].pop("replan_scan")
     for k in [k for k in d["guidance"] if k.startswith("descent")]:
         d["guidance"].pop(k)
     old = hashlib.sha256(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
     assert cfg.fingerprint() == old
-    cut = {"descent": "engine-cut"}
     margin = parse_config({"campaign": {"seed": 7}, "guidance": {**cut, "thrust_margin": 0.05}})
     roomy = parse_config(
         {"campaign": {"seed": 7}, "guidance": cut, "problem": {"vehicle": {"dry_mass": 1455.0}}}

@@ -74,6 +74,15 @@ def test_the_descent_is_in_the_fingerprint_unless_the_engine_is_cut():
     assert len(prints) == 4
 
 
+def test_the_horizon_scan_is_in_the_fingerprint_unless_empty():
+    base = {"descent": "engine-cut"}
+    none = parse_config({"campaign": {"seed": 3}, "guidance": {**base, "replan_scan": []}})
+    default = parse_config({"campaign": {"seed": 3}, "guidance": base})
+    short = parse_config({"campaign": {"seed": 3}, "guidance": {**base, "replan_scan": [1.1]}})
+    assert len({none.fingerprint(), default.fingerprint(), short.fingerprint()}) == 3
+    assert default.guidance.replan_scan == (0.95, 1.05, 0.9, 1.1, 1.2, 0.8)
+
+
 @pytest.mark.parametrize(
     "guidance, key",
     [
@@ -83,6 +92,8 @@ def test_the_descent_is_in_the_fingerprint_unless_the_engine_is_cut():
         ({"descent_horizontal_gain": -1.0}, "guidance.descent_horizontal_gain"),
         ({"descent_gate_altitude": -1.0}, "guidance.descent_gate_altitude"),
         ({"descent_coast": 1}, "guidance.descent_coast"),
+        ({"replan_scan": 1.1}, "guidance.replan_scan"),
+        ({"replan_scan": [1.1, 0.0]}, "guidance.replan_scan"),
     ],
 )
 def test_bad_descent_keys_are_rejected_by_name(guidance, key):

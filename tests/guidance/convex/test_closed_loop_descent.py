@@ -127,6 +127,8 @@ def test_the_command_is_gravity_plus_the_velocity_error_feedback():
         ({"descent_gate_altitude": -5.0}, "descent_gate_altitude"),
         ({"descent_gate_altitude": True}, "descent_gate_altitude"),
         ({"descent_coast": "yes"}, "descent_coast"),
+        ({"replan_scan": (1.0, -1.0)}, "replan_scan"),
+        ({"replan_scan": [1.0]}, "replan_scan"),
     ],
 )
 def test_bad_descent_options_are_refused_by_name(kw, name):
