@@ -47,7 +47,7 @@ def _nominal(problem) -> np.ndarray:
 
 def _bounds(problem: OptimalControlProblem) -> np.ndarray:
     """The control bounds [lower, upper] (2 n_u,), inf where absent."""
-    n_u = int(problem.control.numel())
+    n_u = int(problem.control.numel())  # type: ignore[attr-defined]  # SX and MX both have it
     lo = problem.control_lower if problem.control_lower is not None else np.full(n_u, -np.inf)
     hi = problem.control_upper if problem.control_upper is not None else np.full(n_u, np.inf)
     return np.concatenate([np.asarray(lo, float).ravel(), np.asarray(hi, float).ravel()])
@@ -160,9 +160,11 @@ def crosscheck_row(config: CampaignConfig, values: dict) -> dict:
         intervals=config.crosscheck_intervals,
         problem=dispersed_problem(config, values),
     )
-    costs = [m.cost for m in report.methods.values() if m.success and m.cost is not None]
-    ref = max(abs(c) for c in costs) if costs else None
-    gap = (max(costs) - min(costs)) / max(ref, 1e-12) if costs else None
+    costs = [float(m.cost) for m in report.methods.values() if m.success and m.cost is not None]
+    gap = None
+    if costs:
+        ref = max(abs(c) for c in costs)
+        gap = (max(costs) - min(costs)) / max(ref, 1e-12)
     worst = max((c.value / c.tolerance for c in report.checks if c.tolerance > 0), default=None)
     verdict = str(report.verdict)  # pass / fail / inconclusive (crosscheck.Verdict)
     worst_first = sorted(report.checks, key=lambda c: c.verdict != "fail")

@@ -16,6 +16,7 @@ import html
 import io
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -41,7 +42,7 @@ def summarize(frame: pd.DataFrame) -> dict:
         return {"samples": 0}
     ok = frame[frame["success"].fillna(False).astype(bool)]
     reasons = frame.loc[~frame.index.isin(ok.index), "reason"].fillna("unknown")
-    out = {
+    out: dict[str, Any] = {
         "samples": n,
         "succeeded": int(len(ok)),
         "failure_rate": float(1 - len(ok) / n),

@@ -23,7 +23,10 @@ class ClosedLoopStatus(Enum):
     )
     HARD_LANDING = "reached the ground faster than ClosedLoopOptions.max_touchdown_speed"
     ABORTED = "aborted: neither P4 nor P3 had a solution at a re-plan"
-    OUT_OF_PROPELLANT = "the true mass reached the dry mass before touchdown"
+    OUT_OF_PROPELLANT = (
+        "the true mass reached the dry mass before touchdown, and the fall from there was not "
+        "a soft landing"
+    )
 
     @property
     def success(self) -> bool:

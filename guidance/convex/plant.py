@@ -209,8 +209,9 @@ class TruthPlant:
         flat = ca.Function("truth_flat", [ca.vertcat(t, y, u)], [ca.vertcat(dx, dmhat, thrust)])
         self._arg, self._res = np.zeros(12), np.zeros(11)
         self._buffer, self._eval = flat.buffer()
-        self._buffer.set_arg(0, memoryview(self._arg))
-        self._buffer.set_res(0, memoryview(self._res))
+        # numpy arrays export the buffer protocol; numpy's stubs do not declare it to mypy
+        self._buffer.set_arg(0, memoryview(self._arg))  # type: ignore[arg-type]
+        self._buffer.set_res(0, memoryview(self._res))  # type: ignore[arg-type]
 
     def _call(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
         self._arg[0], self._arg[1:9], self._arg[9:12] = t, y, u

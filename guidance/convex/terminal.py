@@ -171,10 +171,10 @@ def project_thrust(u, mass: float, rho1: float, rho2: float, pointing_deg=None) 
         return u
     if u[0] <= 0:  # no upward part to put first (a cone wider than 90 deg): keep the direction
         return u * hi / n
-    up = min(u[0], hi)
-    h = float(np.linalg.norm(u[1:]))
+    up = float(min(u[0], hi))
+    side_norm = float(np.linalg.norm(u[1:]))
     room = np.sqrt(hi**2 - up**2)
-    side = u[1:] * (min(room, h) / h) if h > 0 else np.zeros(2)
+    side = u[1:] * (min(room, side_norm) / side_norm) if side_norm > 0 else np.zeros(2)
     return np.concatenate([[up], side])
 
 

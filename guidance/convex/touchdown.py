@@ -31,8 +31,9 @@ burns::
     Delta m = m0 (1 - exp(-alpha ||g|| h / v_d)),    alpha = 1 / (Isp g0)    (constant rate)
 
 The flight ends at contact (the plant's ``r_1`` reaching the target's altitude, where the
-engine is cut), at the dry mass (`ClosedLoopStatus.OUT_OF_PROPELLANT`), or, if the ground is
-not reached within ``2 h / v_d + 5 / k_v + 5`` seconds (a vehicle whose lowest thrust exceeds
+engine is cut); at the dry mass the engine stops and the vehicle falls (`fall`), a hard
+contact then being `ClosedLoopStatus.OUT_OF_PROPELLANT`; or, if the ground is not reached
+within ``2 h / v_d + 5 / k_v + 5`` seconds (a vehicle whose lowest thrust exceeds
 its weight cannot descend), still up: not a landing. `verdict` then judges the contact: its
 speed against ``max_touchdown_speed``; its landing error is reported with it. The point-mass
 model has no attitude, so there is no tilt to judge.
@@ -150,8 +151,8 @@ def fly_descent(t: float, y: np.ndarray, nav_error, ctx: DescentContext):
     return y, t, None, note + f", and still {up:.3g} m up after {t_limit - t:.3g} s"
 
 
-def fall(t: float, y: np.ndarray, ctx: DescentContext):
-    """Cut the engine at the end of the guidance: fall to the ground.
+def fall(t: float, y: np.ndarray, ctx: DescentContext, cause: str = "guidance ended"):
+    """Cut the engine (at the end of the guidance, or the propellant gone): fall to the ground.
 
     Returns ``(y, t, end, note)``: ``end`` "touchdown" (or None, still up after four vacuum
     fall times) and a note of the height it fell from. Within a millimetre of the ground (a
@@ -165,7 +166,7 @@ def fall(t: float, y: np.ndarray, ctx: DescentContext):
     # the fall time from `height` at `v_up` in vacuum, with room for the disturbances
     t_fall = (v_up + np.sqrt(v_up**2 + 2.0 * g * height)) / g
     y, t_end, end = ctx.piece(t, t + 4.0 * t_fall + 1.0, y, np.zeros(3))
-    why = f"guidance ended {height:.3g} m above the ground; the engine cut, it fell"
+    why = f"{cause} {height:.3g} m above the ground; the engine cut, it fell"
     if end is None:  # not down within four vacuum fall times (a lifting disturbance)
         why += f", and was still {y[IX3.r1] - ctx.ground:.3g} m up"
     return y, t_end, end, why
@@ -180,6 +181,7 @@ def verdict(
     target: np.ndarray,
     notes: Sequence[str] = (),
     handover: str = "",
+    burnout: bool = False,
 ) -> tuple[ClosedLoopStatus, str]:
     """``(status, detail)`` of a flight that has ended in state ``y`` (8,) by ``end``.
 
@@ -187,13 +189,15 @@ def verdict(
     guidance or descent ended above the ground). A contact is judged by its speed
     ``||v||`` against ``max_speed`` [m/s]; a soft one is `ClosedLoopStatus.LANDED`, or
     ``LANDED_FALLBACK`` when a re-plan used P3 (``stages``: the `PlanRecord` stages) or a
-    failed re-plan was handed over (``handover``, its reason). The detail joins the contact
+    failed re-plan was handed over (``handover``, its reason). After a burn-out (``burnout``:
+    the propellant ran out and the vehicle fell) a hard contact or none is
+    `ClosedLoopStatus.OUT_OF_PROPELLANT`, a soft one a landing. The detail joins the contact
     (speed, distance to ``target`` (3,) [m]), the reasons and ``notes``.
     """
     speed = float(np.linalg.norm(y[3:6]))
     error = float(np.linalg.norm(y[:3] - np.asarray(target, float)))
     reasons = [handover, *notes]
-    if end == "propellant":
+    if end == "propellant" or (burnout and (end is None or speed > max_speed)):
         status = ClosedLoopStatus.OUT_OF_PROPELLANT
     elif end is None:
         status = ClosedLoopStatus.ABORTED

@@ -99,16 +99,31 @@ def test_the_law_is_thrust_limited_and_lands_the_campaigns_hard_case_softly(loop
 
 def test_a_gate_reached_without_propellant_is_out_of_propellant_with_the_last_state(loops):
     # 0.5 kg left at 20 m on the rate: the hover-like burn empties the tank after
-    # t = ln(m0 / m_dry) / (alpha g) (the closed form above, solved for m(t) = m_dry).
+    # t = ln(m0 / m_dry) / (alpha g) (the closed form above, solved for m(t) = m_dry); then
+    # the engine stops and the vehicle falls the rest, reaching sqrt(v^2 + 2 g h) (vacuum).
     m0 = M_DRY + 0.5
     res = loops[0].descend(_state(20.0, [-1.0, 0.0, 0.0], m0))
     assert res.status is ClosedLoopStatus.OUT_OF_PROPELLANT and not res.success
     t_out = np.log(m0 / M_DRY) / (ALPHA * G)
-    np.testing.assert_allclose(res.final_time, t_out, rtol=1e-6)
-    last = np.array([20.0 - t_out, 0, 0, -1.0, 0, 0, M_DRY])
+    h_out = 20.0 - t_out
+    last = np.array([h_out, 0, 0, -1.0, 0, 0, M_DRY])
     np.testing.assert_allclose(res.abort_state, last, rtol=1e-6, atol=1e-6)
-    np.testing.assert_allclose(res.trajectory.x[:, -1], res.abort_state)
-    assert "terminal descent" in res.message
+    np.testing.assert_allclose(res.touchdown_speed, np.sqrt(1.0 + 2 * G * h_out), rtol=1e-6)
+    np.testing.assert_allclose(res.fuel, 0.5, rtol=1e-6)
+    t_fall = (-1.0 + np.sqrt(1.0 + 2 * G * h_out)) / G
+    np.testing.assert_allclose(res.final_time, t_out + t_fall, rtol=1e-6)
+    assert "terminal descent" in res.message and "propellant ran out" in res.message
+
+
+def test_a_burn_out_a_few_decimetres_up_falls_to_a_soft_landing(loops):
+    # 0.05 kg left at 0.3 m descending at 1 m/s: the tank empties after ~0.02 s and the fall
+    # from ~0.28 m reaches ~1.7 m/s, under the 2 m/s limit: a landing, said to be a burn-out.
+    res = loops[0].descend(_state(0.3, [-1.0, 0.0, 0.0], M_DRY + 0.05))
+    assert res.status is ClosedLoopStatus.LANDED, res.message
+    h_out = res.abort_state[0]
+    assert 0.25 < h_out < 0.3 and res.abort_state[6] == pytest.approx(M_DRY, abs=1e-6)
+    np.testing.assert_allclose(res.touchdown_speed, np.sqrt(1.0 + 2 * G * h_out), rtol=1e-6)
+    assert "propellant ran out" in res.detail
 
 
 def test_the_command_is_gravity_plus_the_velocity_error_feedback():
