@@ -5,8 +5,11 @@ new initial state, target or tf (DPP). `resimulate` integrates the held accelera
 nonlinear point-mass dynamics. `ClosedLoopLanding` re-plans from a navigated state while a
 dispersed `TruthPlant` flies (`Dispersion`: initial state, mass, thrust, pointing, Isp,
 disturbance, navigation noise); its last seconds fly open loop or with the E-guidance terminal
-law of `guidance.convex.terminal`. `solve_scvx` / `solve_ptr` (successive convexification) solve any
-`ocp.OptimalControlProblem`, nonconvex ones included, as a sequence of convex programs.
+law of `guidance.convex.terminal` (time to go the plan's or D'Souza's, re-estimated), and a
+flight whose guidance ends above the ground flies the constant-rate terminal descent of
+`guidance.convex.touchdown` to contact. `solve_scvx` / `solve_ptr` (successive
+convexification) solve any `ocp.OptimalControlProblem`, nonconvex ones included, as a
+sequence of convex programs.
 """
 
 from __future__ import annotations
@@ -38,6 +41,14 @@ _EXPORTS = {
     "plan_state": "guidance.convex.terminal",
     "project_thrust": "guidance.convex.terminal",
     "velocity_nulling": "guidance.convex.terminal",
+    "TGO_POLICIES": "guidance.convex.terminal",
+    "fly_reestimated": "guidance.convex.terminal",
+    "optimal_tgo": "guidance.convex.terminal",
+    "tgo_weight": "guidance.convex.terminal",
+    "DESCENT_MODES": "guidance.convex.touchdown",
+    "DescentContext": "guidance.convex.touchdown",
+    "descent_acceleration": "guidance.convex.touchdown",
+    "fly_descent": "guidance.convex.touchdown",
     "HELD_QUANTITIES": "guidance.convex.resimulation",
     "Resimulation": "guidance.convex.resimulation",
     "resimulate": "guidance.convex.resimulation",
