@@ -162,7 +162,8 @@ def feasibility(
     interpolant : callable, optional
         ``interpolant(t) -> (x, u)`` for times ``t`` of shape (M,), returning arrays (n_x, M) and
         (n_u, M): the method's own between-node representation (a collocation polynomial, a
-        spline). Default: the trajectory's linear interpolation.
+        spline). Default: the trajectory's own evaluation (its `Trajectory.dense`
+        interpolant when the producing method attached one, else linear).
     samples : int
         Interior sample points per interval (>= 0; 0 measures the nodes only).
 

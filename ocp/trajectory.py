@@ -5,13 +5,18 @@ Array layout follows scipy: time on the last axis, ``x.shape == (n_x, N)``, ``t.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ocp.errors import ProblemDefinitionError
 
-__all__ = ["Trajectory"]
+__all__ = ["Dense", "Trajectory"]
+
+#: A method's own interpolant between its nodes: ``dense(t) -> (x, u)`` or ``(x, u, p)`` for
+#: times ``t`` of shape (M,) inside the grid, arrays of shape (n_x, M), (n_u, M), (n_x, M).
+Dense = Callable[[np.ndarray], tuple[np.ndarray, ...]]
 
 
 def _as_2d(name: str, value: np.ndarray | None, n_time: int) -> np.ndarray | None:
@@ -44,6 +49,14 @@ class Trajectory:
         ``p(t) = dV/dx`` along the optimum (LQR: ``p = 2 S x``).
     state_names, control_names, state_units, control_units : tuple of str
         Labels; empty tuples mean "x0, x1, ..." and no unit.
+    meta : dict
+        Free-form annotations of the producing method.
+    dense : callable, optional
+        The producing method's own interpolant (`Dense`): ``dense(t) -> (x, u)`` or
+        ``(x, u, p)``, e.g. ``solve_bvp``'s C1 cubic for collocation or each arc's control law
+        for the multi-arc solver. Evaluation between the nodes (`__call__`, `control_at`,
+        `costate_at`, `resample`) goes through it; without it, through linear interpolation
+        of the samples (the costate too when ``dense`` returns no costate).
     """
 
     t: np.ndarray
@@ -55,8 +68,11 @@ class Trajectory:
     state_units: tuple[str, ...] = ()
     control_units: tuple[str, ...] = ()
     meta: dict = field(default_factory=dict)
+    dense: Dense | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
+        if self.dense is not None and not callable(self.dense):
+            raise ProblemDefinitionError("dense", "a callable t -> (x, u[, p]) or None", self.dense)
         t = np.asarray(self.t, dtype=float).ravel()
         if t.size < 2:
             raise ProblemDefinitionError("t", "at least two time points", t.size)
@@ -79,11 +95,11 @@ class Trajectory:
                 raise ProblemDefinitionError(label, f"{arr.shape[0]} labels", names)
 
     @classmethod
-    def labelled(cls, source, *, t, x, u, costate=None, meta=None) -> Trajectory:
+    def labelled(cls, source, *, t, x, u, costate=None, meta=None, dense=None) -> Trajectory:
         """A trajectory carrying the state/control names and units of ``source``.
 
         ``source`` is anything with ``state_names``, ``control_names``, ``state_units`` and
-        ``control_units`` (a problem, a model, another trajectory).
+        ``control_units`` (a problem, a model, another trajectory); ``dense`` as in the class.
         """
         return cls(
             t=t,
@@ -95,6 +111,7 @@ class Trajectory:
             state_units=source.state_units,
             control_units=source.control_units,
             meta={} if meta is None else dict(meta),
+            dense=dense,
         )
 
     @classmethod
@@ -116,7 +133,8 @@ class Trajectory:
         Trajectory
             Every sample of every piece; a boundary instant appears twice (the value at the
             end of one piece, then at the start of the next), which marks it as a phase
-            boundary. The costate is joined when every piece has one, else None.
+            boundary. The costate is joined when every piece has one, else None. The joint
+            trajectory interpolates linearly: the pieces' own interpolants are not joined.
 
         Raises
         ------
@@ -166,32 +184,56 @@ class Trajectory:
         return float(self.t[-1])
 
     # -- interpolation -------------------------------------------------------------------
+    @property
+    def interpolation(self) -> str:
+        """``"dense"`` (the producing method's own interpolant) or ``"linear"``."""
+        return "linear" if self.dense is None else "dense"
+
     @staticmethod
     def _interp(t_grid: np.ndarray, values: np.ndarray, t: np.ndarray | float) -> np.ndarray:
         tq = np.atleast_1d(np.asarray(t, dtype=float))
         out = np.vstack([np.interp(tq, t_grid, row) for row in values])
         return out[:, 0] if np.ndim(t) == 0 else out
 
+    def _dense(self, t: np.ndarray | float, part: int) -> np.ndarray | None:
+        """Part ``part`` (0 x, 1 u, 2 p) of the dense interpolant at ``t`` (clipped to the
+        grid, as the linear interpolation clamps), None when there is none for that part."""
+        if self.dense is None:
+            return None
+        tq = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), self.t0, self.tf)
+        parts = self.dense(tq)
+        if part >= len(parts):
+            return None
+        out = np.asarray(parts[part], dtype=float).reshape(-1, tq.size)
+        return out[:, 0] if np.ndim(t) == 0 else out
+
     def __call__(self, t: np.ndarray | float) -> np.ndarray:
-        """State at ``t`` by linear interpolation, shape (n_x,) or (n_x, len(t))."""
-        return self._interp(self.t, self.x, t)
+        """State at ``t`` by the method's interpolant (`interpolation`), shape (n_x,) or
+        (n_x, len(t))."""
+        out = self._dense(t, 0)
+        return self._interp(self.t, self.x, t) if out is None else out
 
     def control_at(self, t: np.ndarray | float) -> np.ndarray:
-        """Control at ``t`` by linear interpolation, shape (n_u,) or (n_u, len(t))."""
-        return self._interp(self.t, self.u, t)
+        """Control at ``t`` by the method's interpolant, shape (n_u,) or (n_u, len(t))."""
+        out = self._dense(t, 1)
+        return self._interp(self.t, self.u, t) if out is None else out
 
     def costate_at(self, t: np.ndarray | float) -> np.ndarray:
-        """Costate at ``t`` by linear interpolation; raises if the trajectory has none."""
+        """Costate at ``t`` (the method's interpolant when it gives one, else linear); raises
+        if the trajectory has none."""
         if self.costate is None:
             raise ValueError("this trajectory carries no costate")
-        return self._interp(self.t, self.costate, t)
+        out = self._dense(t, 2)
+        return self._interp(self.t, self.costate, t) if out is None else out
 
     def resample(self, t: np.ndarray) -> Trajectory:
-        """The same trajectory linearly interpolated onto the grid ``t``."""
+        """The same trajectory evaluated on the grid ``t`` (by `interpolation`); it keeps the
+        interpolant."""
         costate = None if self.costate is None else self.costate_at(t)
         return Trajectory.labelled(
-            self, t=t, x=self(t), u=self.control_at(t), costate=costate, meta=self.meta
-        )
+            self, t=t, x=self(t), u=self.control_at(t), costate=costate, meta=self.meta,
+            dense=self.dense,
+        )  # fmt: skip
 
     def to_dict(self) -> dict[str, np.ndarray]:
         """Arrays by name, for ``np.savez`` (costate included when present)."""
