@@ -29,8 +29,9 @@ import numpy as np
 from _harness import Benchmark
 from scipy.integrate import solve_bvp
 
-from indirect import Collocation, CollocationSolver, PMPSystem, evaluate_on_grid, solve_riccati
+from indirect import CollocationOptions, CollocationSolver, PMPSystem, solve_riccati
 from ocp import seed
+from ocp.evaluation import evaluate_on_grid
 
 TOL = 1e-6  # Source: seed-notes.md, Part IV: collocation tolerance 1e-6, 201 nodes, tf = 4 s
 
@@ -259,7 +260,7 @@ def _check_same(sol, ours, name):
 
 
 def _ours(prob, ric):
-    solver = CollocationSolver(prob, Collocation(tol=TOL))  # built once, outside the timing
+    solver = CollocationSolver(prob, options=CollocationOptions(tol=TOL))  # built once, untimed
     return solver, (lambda: solver.solve(ric))
 
 

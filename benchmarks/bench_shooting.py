@@ -29,7 +29,7 @@ from _harness import Benchmark
 from scipy.integrate import solve_ivp
 from scipy.optimize import least_squares
 
-from indirect import PMPSystem, ShootingOptions, ShootingSolver, SingleShooting
+from indirect import PMPSystem, ShootingOptions, ShootingSolver
 from ocp.models.planar import IU
 from ocp.seed import ascent_problem, seed_plant
 
@@ -88,10 +88,8 @@ def _report_approach(lam0s, t1s):
 
 
 def _solver(prob):
-    method = SingleShooting(
-        options=ShootingOptions(homotopy=(0.01,), stall_iterations=10, integrator="cvodes")
-    )
-    return ShootingSolver(prob, method, singular_controls={int(IU.tau): 0.0})
+    options = ShootingOptions(homotopy=(0.01,), stall_iterations=10, integrator="cvodes")
+    return ShootingSolver(prob, options=options, singular_controls={int(IU.tau): 0.0})
 
 
 def _ours(solver, lam0s, t1s):

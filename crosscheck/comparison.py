@@ -23,8 +23,9 @@ from scipy.interpolate import CubicSpline
 from crosscheck.certificate import ASYMPTOTIC, SAFETY, Check
 from crosscheck.measure import MARGIN, coarse_direct, extremal_rate, richardson
 from crosscheck.residuals import outside
-from indirect import PMPSystem, evaluate_on_grid, pmp_system
+from indirect import PMPSystem, pmp_system
 from ocp.accuracy import Accuracy
+from ocp.evaluation import evaluate_on_grid
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 

@@ -228,7 +228,7 @@ def _against_lcvx(problem, ocp, res, lcvx, lcvx_errors, pmp) -> list:
     from crosscheck.certificate import SAFETY, Check
     from crosscheck.comparison import compare
     from crosscheck.measure import MARGIN
-    from indirect import evaluate_on_grid
+    from ocp.evaluation import evaluate_on_grid
 
     label, tr = "multi-arc", lcvx.trajectory
     acc = res.accuracy

@@ -43,8 +43,8 @@ import numpy as np
 from scipy.stats import qmc
 
 from crosscheck.violations import check_sizes
-from indirect import evaluate_on_grid
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 

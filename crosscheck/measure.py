@@ -38,7 +38,7 @@ def extremal_rate(problem, traj, pmp) -> float:
     """
     import numpy as np
 
-    from indirect import evaluate_on_grid
+    from ocp.evaluation import evaluate_on_grid
 
     t = traj.t
     sample = np.unique(np.linspace(0, t.size - 1, min(t.size, 11)).astype(int))

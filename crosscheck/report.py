@@ -23,7 +23,7 @@ from crosscheck.plots import (  # noqa: E402
     states_figure,
 )
 from crosscheck.residuals import DESCRIPTIONS  # noqa: E402
-from indirect import evaluate_on_grid  # noqa: E402
+from ocp.evaluation import evaluate_on_grid  # noqa: E402
 
 __all__ = ["problem_figures", "html_page"]
 

@@ -42,7 +42,8 @@ from scipy.integrate import cumulative_simpson
 
 from crosscheck.hamiltonian_minimum import minimality
 from crosscheck.violations import feasibility
-from indirect import PMPSystem, evaluate_on_grid
+from indirect import PMPSystem
+from ocp.evaluation import evaluate_on_grid
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 

@@ -38,8 +38,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from indirect import evaluate_on_grid
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 

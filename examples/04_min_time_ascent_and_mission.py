@@ -19,7 +19,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from indirect import PMPSystem, ShootingOptions, SingleShooting, solve_mission, solve_shooting  # noqa: E402
+from indirect import PhaseSetup, PMPSystem, ShootingOptions, solve_mission, solve_shooting  # noqa: E402
 from ocp.models.planar import IU, IX  # noqa: E402
 from ocp.seed import ascent_problem, mission_problem  # noqa: E402
 
@@ -28,13 +28,10 @@ def main(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     # Phase A: bang-bang thrust found from 12 seeded starts with a smoothing homotopy; the
     # torque is singular in vertical ascent and held at 0.
-    method = SingleShooting(
-        options=ShootingOptions(homotopy=(0.01,), stall_iterations=10, integrator="cvodes")
-    )
-    ascent = dict(method=method, starts=12, seed=0, singular_controls={int(IU.tau): 0.0})
+    options = ShootingOptions(homotopy=(0.01,), stall_iterations=10, integrator="cvodes")
+    ascent = PhaseSetup(options=options, starts=12, seed=0, singular_controls={int(IU.tau): 0.0})
     prob = ascent_problem(0.0)
-    opts = dict(ascent)
-    res = solve_shooting(prob, opts.pop("method"), **opts)
+    res = solve_shooting(prob, options=options, starts=12, seed=0, singular_controls={1: 0.0})
     print(f"ascent: {res.message}; t1 = {res.final_time:.4f} s, switches {res.switch_times}")
     print(
         f"  starts converged {res.starts_converged}/{res.starts_tried}, "
@@ -45,8 +42,8 @@ def main(out: Path) -> None:
     print(f"  max |H| along the arc = {np.max(np.abs(H)):.2e}")
 
     # The mission: the same ascent, then a free-time landing on flat ground (manifold M1).
-    mission = solve_mission(mission_problem("flat"), phase_options=[ascent, {"starts": 8}])
-    print(f"mission: {mission.message}; mission time {mission.mission_time:.4f} s")
+    mission = solve_mission(mission_problem("flat"), phases=[ascent, PhaseSetup(starts=8)])
+    print(f"mission: {mission.message}; mission time {mission.final_time:.4f} s")
     mt = mission.trajectory
     fig, axes = plt.subplots(1, 2, figsize=(11, 4))
     axes[0].plot(mt.t, mt.x[IX.pz])

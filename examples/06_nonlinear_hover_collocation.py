@@ -20,7 +20,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from indirect import Collocation, solve_collocation, solve_riccati  # noqa: E402
+from indirect import CollocationOptions, solve_collocation, solve_riccati  # noqa: E402
 from ocp.seed import (  # noqa: E402
     NONLINEAR_HORIZON,
     NONLINEAR_X0,
@@ -38,7 +38,7 @@ lqr = solve_riccati(
 )
 
 problem = nonlinear_hover_problem()
-result = solve_collocation(problem, Collocation(tol=1e-6), initial_guess=lqr)
+result = solve_collocation(problem, options=CollocationOptions(tol=1e-6), initial_guess=lqr)
 result.raise_if_failed()  # strict mode: a failed solve would come back as data otherwise
 tr = result.trajectory
 R = problem.meta["R"]

@@ -33,59 +33,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from indirect.pmp import PMPSystem
-
-
-class FastFunction:
-    """A CasADi Function evaluated through preallocated buffers (no DM conversion).
-
-    Calling a CasADi Function from Python converts every argument to a DM (~50 us a call);
-    the integrator calls the canonical field thousands of times per solve, so the hot
-    functions are evaluated through `Function.buffer` on dense float64 arrays (~2 us).
-    """
-
-    def __init__(self, fun: ca.Function, *, matrices: bool = False) -> None:
-        self._matrices = matrices
-        ins = fun.sx_in()
-        self.fun = ca.Function(fun.name() + "_dense", ins, [ca.densify(o) for o in fun.call(ins)])
-        self._buf, self._eval = self.fun.buffer()
-        self._args = [np.zeros(self.fun.nnz_in(i)) for i in range(self.fun.n_in())]
-        self._outs = [np.zeros(self.fun.nnz_out(i)) for i in range(self.fun.n_out())]
-        self._shapes = [self.fun.size_out(i) for i in range(self.fun.n_out())]
-        for i, a in enumerate(self._args):
-            self._buf.set_arg(i, memoryview(a))
-        for i, o in enumerate(self._outs):
-            self._buf.set_res(i, memoryview(o))
-
-    def bind(self, *fixed):
-        """A fast ``g(t, y)`` for a Function of ``(t, y, *fixed)`` with single column outputs:
-        the fixed arguments are copied into the buffers once (valid until the next call or
-        bind on this object)."""
-        a_t, a_y = self._args[0], self._args[1]
-        out, ev = self._outs[0], self._eval
-
-        def g(t, y):
-            a_t[0] = t
-            a_y[:] = y
-            for buf, a in zip(self._args[2:], fixed):
-                buf[:] = a
-            ev()
-            return out.copy()
-
-        return g
-
-    def __call__(self, *args):
-        """Outputs as fresh arrays: vectors (n,) for column outputs, else (rows, cols)
-        (always (rows, cols) with ``matrices=True``)."""
-        for buf, a in zip(self._args, args):
-            buf[:] = np.ravel(a) if np.ndim(a) else a
-        self._eval()
-        res = []
-        for o, shape in zip(self._outs, self._shapes):
-            if shape[1] == 1 and not self._matrices:
-                res.append(o.copy())
-            else:
-                res.append(o.reshape(shape, order="F").copy())
-        return res[0] if len(res) == 1 else res
+from ocp.evaluation import NumericFunction
 
 
 class PropagationError(RuntimeError):
@@ -154,21 +102,21 @@ class CanonicalArcs:
         F = ca.vertcat(f, -Hx)
         self._sym = (t, z, p, v, F)
         self._L = prob.functions.L(t, x, u_arc, p)
-        self.field = FastFunction(ca.Function("F_arc", [t, z, p, v], [F]))
-        self.control = FastFunction(ca.Function("u_arc", [t, z, p, v], [u_arc]))
-        self.hamiltonian = FastFunction(
+        self.field = NumericFunction(ca.Function("F_arc", [t, z, p, v], [F]))
+        self.control = NumericFunction(ca.Function("u_arc", [t, z, p, v], [u_arc]))
+        self.hamiltonian = NumericFunction(
             ca.Function("H_arc", [t, z, p, v], [pmp.H(t, x, u_arc, lam, p)])
         )
         S_all = pmp.switching(t, x, lam, p)
         S = ca.vertcat(*[S_all[r] for r in self.rows]) if self.rows else sym(0, 1)
-        self.switching = FastFunction(ca.Function("S_sw", [t, z, p], [S]))
-        self.switching_jac = FastFunction(
+        self.switching = NumericFunction(ca.Function("S_sw", [t, z, p], [S]))
+        self.switching_jac = NumericFunction(
             ca.Function("S_sw_jac", [t, z, p], [ca.jacobian(S, z), ca.jacobian(S, t)])
         )
         self._rhs = {}
 
     # ------------------------------------------------------------------------------------
-    def rhs(self, m: int, with_cost: bool) -> FastFunction:
+    def rhs(self, m: int, with_cost: bool) -> NumericFunction:
         """``y = [z; vec(Phi) (2n*m); q]`` -> dy/dt, built once per (m, with_cost)."""
         key = (m, with_cost)
         if key not in self._rhs:
@@ -184,14 +132,14 @@ class CanonicalArcs:
                 parts.append(self._L)
                 ins.append(ca.SX.sym("q"))
             y = ca.vertcat(*ins)
-            self._rhs[key] = FastFunction(ca.Function("rhs", [t, y, p, v], [ca.vertcat(*parts)]))
+            self._rhs[key] = NumericFunction(ca.Function("rhs", [t, y, p, v], [ca.vertcat(*parts)]))
         return self._rhs[key]
 
     def initial_values(self, t0: float, z0: np.ndarray) -> np.ndarray:
         """Bang-bang values at the start of an arc: hi where S < 0, lo where S > 0."""
         if not self.switched:
             return np.zeros(0)
-        S = np.atleast_1d(self.switching(t0, z0, self.p))
+        S = self.switching.column(t0, z0, self.p)
         v = np.where(S < 0, self.hi, self.lo)
         band = self._band(z0)
         v = np.where(np.abs(S) <= band, 0.5 * (self.lo + self.hi), v)
@@ -255,7 +203,7 @@ class CanonicalArcs:
         if method == "cvodes":
             method = "DOP853"
         t = t0
-        band_mode = np.abs(np.atleast_1d(self.switching(t0, z0, self.p))) <= self._band(z0)
+        band_mode = np.abs(self.switching.column(t0, z0, self.p)) <= self._band(z0)
         n_switch = 0
         while True:
             events = self._events(v, band_mode, z0)
@@ -305,7 +253,7 @@ class CanonicalArcs:
                 raise PropagationError(f"more than {max_switches} switches (chattering?)")
             k = hit
             z = y[:n2]
-            S = float(np.atleast_1d(self.switching(t, z, self.p))[k])
+            S = float((self.switching.column(t, z, self.p))[k])
             v_new = v.copy()
             if band_mode[k]:
                 # Leaving a singular band: the sign of S now decides.
@@ -334,7 +282,7 @@ class CanonicalArcs:
             tau, ta, tb = ca.SX.sym("tau"), ca.SX.sym("ta"), ca.SX.sym("tb")
             p = ca.SX.sym("p", rhs.size1_in(2))
             # Time scaled to tau in [0, 1]: t = ta + (tb - ta) tau, one integrator for any span.
-            ode = (tb - ta) * rhs(ta + (tb - ta) * tau, y, p, ca.SX(0, 1))
+            ode = ca.densify((tb - ta) * rhs(ta + (tb - ta) * tau, y, p, ca.SX(0, 1)))
             dae = {"x": y, "t": tau, "p": ca.vertcat(ta, tb, p), "ode": ode}
             opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000}
             self._rhs[key] = ca.integrator("arc", "cvodes", dae, 0.0, 1.0, opts)
@@ -350,8 +298,8 @@ class CanonicalArcs:
     def _jump(self, t, z, v_old, v_new, k, phi_flat, m) -> np.ndarray:
         n2 = 2 * self.n
         Phi = phi_flat.reshape((n2, m), order="F")
-        F_minus = self.field(t, z, self.p, v_old)
-        F_plus = self.field(t, z, self.p, v_new)
+        F_minus = self.field.column(t, z, self.p, v_old)
+        F_plus = self.field.column(t, z, self.p, v_new)
         Sz, St = self.switching_jac(t, z, self.p)
         Sz = np.atleast_2d(Sz)[k]
         S_dot = float(Sz @ F_minus + float(np.ravel(St)[k]))
@@ -366,7 +314,7 @@ class CanonicalArcs:
         for k in range(len(self.switched)):
 
             def ev(t, y, k=k):
-                return float(np.atleast_1d(self.switching(t, y[: 2 * self.n], self.p))[k])
+                return float((self.switching.column(t, y[: 2 * self.n], self.p))[k])
 
             if band_mode[k]:
 
@@ -383,7 +331,7 @@ class CanonicalArcs:
         return events
 
 
-def _wrap(rhs: FastFunction, p, v):
+def _wrap(rhs: NumericFunction, p, v):
     return rhs.bind(np.asarray(p, float), np.asarray(v, float))
 
 

@@ -21,6 +21,7 @@ from indirect.pmp import PMPSystem
 from indirect.singular import arc_controls, singular_arc
 from indirect.state_constraints import boundary_arc, constraint_order
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
 
 BANG = ("upper", "lower")
 
@@ -479,8 +480,8 @@ class ResidualSystem:
             ta = a + (b - a) * np.arange(m) / m
             tb = np.append(ta[1:], b)  # the last segment ends at b exactly (no 1-ulp overshoot)
             Zk = np.column_stack(Z[k])
-            z1, _, nodes = (np.array(v) for v in seg.map(m)(Zk, ta[None, :], tb[None, :], pv))
-            z2 = np.array(seg2.map(m)(Zk, ta[None, :], tb[None, :], pv)[0])
+            z1, _, nodes = evaluate_on_grid(seg, Zk, ta[None, :], tb[None, :], pv)
+            z2 = evaluate_on_grid(seg2, Zk, ta[None, :], tb[None, :], pv)[0]
             err = max(err, float(np.max(np.abs(z1 - z2))))
             n_nodes = nodes.shape[1] // m
             for j in range(m):
@@ -495,8 +496,7 @@ class ResidualSystem:
         u = np.zeros((self.problem.n_u, t.size))
         for k, piece in enumerate(self.pieces):
             sel = owner == k
-            u[:, sel] = np.array(piece.law.u.map(int(sel.sum()))(t[sel][None, :], z[:, sel],
-                                 np.repeat(pv.reshape(-1, 1), sel.sum(), axis=1)))  # fmt: skip
+            u[:, sel] = evaluate_on_grid(piece.law.u, t[sel], z[:, sel], pv)[0]
         return t, z, u, owner, err
 
     def cost(self, w) -> float:
@@ -511,12 +511,10 @@ class ResidualSystem:
         affine = pmp.structure.affine_channels
         S = None
         if affine:
-            S = np.array(pmp.switching.map(t.size)(t[None, :], z[:n], z[n:],
-                         np.repeat(pv.reshape(-1, 1), t.size, axis=1)))  # fmt: skip
+            S = evaluate_on_grid(pmp.switching, t, z[:n], z[n:], pv)[0]
         S_sup = None
         if pmp.supplied_switching is not None:
-            S_sup = np.array(pmp.supplied_switching.map(t.size)(t[None, :], z[:n], z[n:],
-                             np.repeat(pv.reshape(-1, 1), t.size, axis=1))).ravel()  # fmt: skip
+            S_sup = evaluate_on_grid(pmp.supplied_switching, t, z[:n], z[n:], pv)[0].ravel()
         for k, piece in enumerate(self.pieces):
             sel = owner == k
             bang = {c for i, c in enumerate(piece.law.key[0]) if _switched(pmp, i) and c in BANG}
@@ -531,16 +529,13 @@ class ResidualSystem:
                     out["switching_sign"] = max(out["switching_sign"], float(worst))
                 if law == "singular" and i in piece.law.singular:
                     glc = piece.law.singular[i][1]
-                    vals = np.array(glc.map(int(sel.sum()))(t[sel][None, :], z[:, sel],
-                                    np.repeat(pv.reshape(-1, 1), sel.sum(), axis=1)))  # fmt: skip
+                    vals = evaluate_on_grid(glc, t[sel], z[:, sel], pv)[0]
                     out["legendre_clebsch"] = min(out["legendre_clebsch"], float(vals.min()))
             if piece.law.boundary is not None:
                 mu = piece.law.boundary[3]
-                vals = np.array(mu.map(int(sel.sum()))(t[sel][None, :], z[:, sel],
-                                np.repeat(pv.reshape(-1, 1), sel.sum(), axis=1)))  # fmt: skip
+                vals = evaluate_on_grid(mu, t[sel], z[:, sel], pv)[0]
                 out["mu"] = min(out["mu"], float(vals.min()))
         if prob.path_constraints.shape[0]:
-            g = np.array(prob.functions.g.map(t.size)(t[None, :], z[:n], u,
-                         np.repeat(pv.reshape(-1, 1), t.size, axis=1)))  # fmt: skip
+            g = evaluate_on_grid(prob.functions.g, t, z[:n], u, pv)[0]
             out["path"] = float(g.max())
         return out

@@ -5,11 +5,15 @@ Used by `indirect.shooting`; see there for the boundary-value problem and the un
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
-from indirect._arcs import CanonicalArcs, FastFunction, PropagationError
-from indirect.pmp import PMPSystem, evaluate_on_grid
+from indirect._arcs import CanonicalArcs, PropagationError
+from indirect.pmp import PMPSystem
+from indirect.shooting_methods import ShootingMethod, ShootingOptions
+from ocp.evaluation import NumericFunction, evaluate_on_grid
 from ocp.limits import Deadline, TimeLimitReached
 from ocp.status import Status
 from ocp.trajectory import Trajectory
@@ -18,12 +22,41 @@ from ocp.trajectory import Trajectory
 SAMPLING_ALLOWANCE = 0.05
 
 
-class Shooter:
-    """Shooting residual and exact Jacobian of one problem for one method."""
+@dataclass(frozen=True, kw_only=True, eq=False)
+class NewtonOutcome:
+    """What one damped Newton run (`Shooter.solve_start`) ends with.
 
-    def __init__(self, problem, method, pmp: PMPSystem):
+    Attributes
+    ----------
+    w : ndarray, shape (n_w,)
+        The returned unknowns (the best iterate seen when not converged).
+    residual : ndarray or None
+        The shooting residual at ``w``; None when it could not be evaluated there (a failed
+        propagation, or the time limit reached before any evaluation).
+    status : Status
+    detail : str
+        Why it stopped, for the result's message ("" when converged).
+    iterations : int
+        Newton steps taken.
+    raw : str
+        The iteration's own stop reason: "converged", "max-iterations", "stagnated",
+        "propagation-error", "numerical-error" or "time-limit".
+    """
+
+    w: np.ndarray
+    residual: np.ndarray | None
+    status: Status
+    detail: str
+    iterations: int
+    raw: str
+
+
+class Shooter:
+    """Shooting residual and exact Jacobian of one problem for one method and its options."""
+
+    def __init__(self, problem, method: ShootingMethod, pmp: PMPSystem, options: ShootingOptions):
         self.problem, self.method, self.pmp = problem, method, pmp
-        self.opts = method.options  # ShootingOptions
+        self.opts = options
         self.arcs = CanonicalArcs(pmp)
         self.n = problem.n_x
         self.n_nu = pmp.n_nu
@@ -36,13 +69,12 @@ class Shooter:
         nu, p = sym.sym("nu", self.n_nu), sym.sym("p", problem.n_p)
         R = pmp.terminal(tf, x, lam, nu, p)
         z = ca.vertcat(x, lam)
-        self.terminal_jac = FastFunction(
+        self.terminal_jac = NumericFunction(
             ca.Function(
                 "terminal_jac",
                 [tf, z, nu, p],
                 [R, ca.jacobian(R, tf), ca.jacobian(R, z), ca.jacobian(R, nu)],
-            ),
-            matrices=True,
+            )
         )
         self.g = problem.functions.g
         self._cache = None
@@ -99,7 +131,7 @@ class Shooter:
                 seed = np.eye(n2)
             pr = self.arcs.propagate(tk[k], z_start, tk[k + 1], seed=seed, **self.prop_kwargs())
             Phi = pr.phi_end
-            F_end = self.arcs.field(tk[k + 1], pr.z_end, self.p, pr.v_end)
+            F_end = self.arcs.field.column(tk[k + 1], pr.z_end, self.p, pr.v_end)
             # d z_end / d w for this segment
             D = np.zeros((n2, w.size))
             if k == 0:
@@ -111,7 +143,7 @@ class Shooter:
                 dz_dtf = F_end * s[k + 1]
                 if k > 0:
                     v0 = self.arcs.initial_values(tk[k], z_start)
-                    F_start = self.arcs.field(tk[k], z_start, self.p, v0)
+                    F_start = self.arcs.field.column(tk[k], z_start, self.p, v0)
                     dz_dtf = dz_dtf - Phi @ F_start * s[k]
                 D[:, col_tf] = dz_dtf
             if k < K - 1:
@@ -173,8 +205,8 @@ class Shooter:
         return lo, hi
 
     # -- one start -----------------------------------------------------------------------
-    def solve_start(self, w0):
-        """Damped Newton from w0; returns (w, r, status, detail, iterations, raw).
+    def solve_start(self, w0: np.ndarray) -> NewtonOutcome:
+        """Damped Newton from w0, ending in a `NewtonOutcome`.
 
         The step is the minimum-norm least-squares solution of ``J dw = -r`` (a rank-deficient
         Jacobian, e.g. costates that only drive a held singular channel, leaves those
@@ -235,18 +267,41 @@ class Shooter:
                 w, r = self.best[1], self.best[2]
             else:
                 r = None
-            return w, r, Status.TIME_LIMIT, str(err), it, "time-limit"
+            return NewtonOutcome(
+                w=w,
+                residual=r,
+                status=Status.TIME_LIMIT,
+                detail=str(err),
+                iterations=it,
+                raw="time-limit",
+            )
         if self.best is not None and self._norm_at(w) > self.best[0]:
             w = self.best[1]
         r = self._residual_at(w)
         if r is None and self.deadline is not None and self.deadline.expired:
-            return w, None, Status.TIME_LIMIT, self.deadline.message(), it, "time-limit"
+            return NewtonOutcome(
+                w=w,
+                residual=None,
+                status=Status.TIME_LIMIT,
+                detail=self.deadline.message(),
+                iterations=it,
+                raw="time-limit",
+            )
         if r is None:
-            return w, None, Status.NUMERICAL_ERROR, detail or "propagation failed", it, raw
+            return NewtonOutcome(
+                w=w,
+                residual=None,
+                status=Status.NUMERICAL_ERROR,
+                detail=detail or "propagation failed",
+                iterations=it,
+                raw=raw,
+            )
         norm = float(np.max(np.abs(r))) if r.size else 0.0
         if norm <= self.opts.tolerance:
             w, r = self._minimum_norm(w, r)
-            return w, r, Status.SOLVED, "", it, "converged"
+            return NewtonOutcome(
+                w=w, residual=r, status=Status.SOLVED, detail="", iterations=it, raw="converged"
+            )
         if raw == "max-iterations":
             status = Status.MAX_ITERATIONS
         elif raw in ("propagation-error", "numerical-error"):
@@ -255,7 +310,7 @@ class Shooter:
             status = Status.NOT_CONVERGED
         detail = detail or f"||residual||_inf = {norm:.3g} > tolerance {self.opts.tolerance:g}"
         detail += f" (||residual||_inf = {norm:.3g})" if "residual" not in detail else ""
-        return w, r, status, detail, it, raw
+        return NewtonOutcome(w=w, residual=r, status=status, detail=detail, iterations=it, raw=raw)
 
     def _residual_at(self, w):
         try:
@@ -328,9 +383,7 @@ class Shooter:
             zs.append(a.z)
             ctrl = self.arcs.control
             us.append(
-                np.array(
-                    [np.atleast_1d(ctrl(t, a.z[:, j], self.p, a.v)) for j, t in enumerate(a.t)]
-                ).T
+                np.array([ctrl.column(t, a.z[:, j], self.p, a.v) for j, t in enumerate(a.t)]).T
             )
         t = np.concatenate(ts)
         Z = np.hstack(zs)

@@ -38,8 +38,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from indirect.pmp import PMPSystem, evaluate_on_grid
+from indirect.pmp import PMPSystem
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
 from ocp.trajectory import Trajectory
 
 __all__ = ["LAWS", "Arc", "ArcStructure", "TouchPoint", "detect_arc_structure"]

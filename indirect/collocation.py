@@ -40,166 +40,59 @@ their multipliers, free final time, H constant along autonomous extremals).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
 
-import casadi as ca
 import numpy as np
 from scipy.integrate import solve_bvp
 from scipy.interpolate import CubicHermiteSpline
 
-from indirect._compiled import compile_mapped
-from indirect.pmp import PMPSystem, evaluate_on_grid
+from indirect._bvp_functions import BVPFunctions, build_bvp_functions, bvp_callbacks
+from indirect.collocation_options import (
+    Collocation,
+    CollocationOptions,
+    _positive,
+    status_from_bvp,
+)
+from indirect.pmp import PMPSystem
 from ocp.accuracy import Accuracy
-from ocp.errors import ProblemDefinitionError, SolverError
-from ocp.limits import Deadline, TimeLimitReached, check_time_limit
+from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
+from ocp.limits import Deadline, TimeLimitReached
 from ocp.problem import OptimalControlProblem
 from ocp.result import SolveResult, SolverStats
 from ocp.status import Status
 from ocp.trajectory import Trajectory
 
-__all__ = [
-    "Collocation",
-    "CollocationResult",
-    "CollocationSolver",
-    "solve_collocation",
-    "bvp_status",
-]
-
-# The one place where solve_bvp's termination codes become a `Status` (scipy docs,
-# `solve_bvp`, "status", and its TERMINATION_MESSAGES, which add code 3): every code has a
-# test in tests/indirect/test_collocation.py.
-_BVP_STATUS = {
-    0: Status.SOLVED,
-    1: Status.MAX_MESH_NODES,
-    2: Status.NUMERICAL_ERROR,  # singular Jacobian of the collocation system
-    3: Status.NOT_CONVERGED,  # boundary conditions not met within the Newton iterations
-}
-
-
-def bvp_status(code: int) -> Status:
-    """Map a `scipy.integrate.solve_bvp` status code to a `Status`.
-
-    ``0`` SOLVED, ``1`` MAX_MESH_NODES, ``2`` NUMERICAL_ERROR (singular collocation
-    Jacobian), ``3`` NOT_CONVERGED (boundary-condition tolerance not met).
-
-    Raises
-    ------
-    SolverError
-        For a code scipy does not document (a backend outcome we cannot interpret).
-    """
-    try:
-        return _BVP_STATUS[int(code)]
-    except (KeyError, TypeError, ValueError):
-        raise SolverError("solve_bvp", code, "undocumented solve_bvp status") from None
-
-
-def _positive(name: str, value, *, integer: bool = False, allow_zero: bool = False):
-    kinds = (int, np.integer) if integer else (int, float, np.integer, np.floating)
-    ok = isinstance(value, kinds) and not isinstance(value, bool)  # 4.0 is not an integer
-    if ok:
-        ok = np.isfinite(value) and (value >= 0 if allow_zero else value > 0)
-    if not ok:
-        kind = "an integer" if integer else "a finite number"
-        raise ProblemDefinitionError(name, f"{kind} {'>= 0' if allow_zero else '> 0'}", value)
-    return int(value) if integer else float(value)
+__all__ = ["ContinuationStep", "CollocationResult", "CollocationSolver", "solve_collocation"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class Collocation:
-    """Indirect collocation by `scipy.integrate.solve_bvp` (options; immutable).
+class ContinuationStep:
+    """One solve of the smoothing continuation (`CollocationOptions.smoothing`).
 
-    Parameters
+    Attributes
     ----------
-    tol : float, default 1e-6
-        solve_bvp's tolerance on the relative RMS collocation residual of each interval
-        (the seed report's 1e-6).
-    bc_tol : float, optional
-        Tolerance on each boundary residual (solve_bvp's default: ``tol``).
-    max_nodes : int, default 5000
-        Mesh-node limit; reaching it gives `Status.MAX_MESH_NODES` with the last iterate.
-    nodes : int, default 101
-        Size of the uniform initial mesh when no initial guess supplies one.
-    smoothing : tuple of float, default ()
-        Continuation schedule ``(eps_1, eps_2, ...)`` for bang-bang channels, each solve
-        warm-starting the next (e.g. ``(1.0, 0.3, 0.1, 0.03)``); empty for the exact law.
-        Irrelevant (but harmless) when no channel is affine in H.
-    constraint_tol : float, default 1e-6
-        A path constraint above this on the solution gives `Status.CONSTRAINT_VIOLATED`.
-    evaluator : {"auto", "compiled", "map"}
-        How the AD-derived right-hand side and Jacobians are evaluated over the mesh:
-        ``"map"``, one `casadi.Function.map` call per evaluation; ``"compiled"``, the same
-        Functions emitted as C by CasADi's code generator and looped over the nodes natively
-        (needs a C compiler; built once per problem and cached on disk), which avoids the
-        per-entry numpy/CasADi conversion; ``"auto"``, compiled when a compiler is found.
-    verbose : {0, 1, 2}
-        solve_bvp's verbosity.
-    time_limit : float or None
-        Wall-time limit of one `CollocationSolver.solve` call, continuation stages included
-        [s] (None: no limit). solve_bvp has no callback, so the clock is checked in each of
-        its evaluations of the right-hand side, its Jacobian and the boundary conditions;
-        reaching it returns `Status.TIME_LIMIT` with the last iterate solve_bvp evaluated
-        the Jacobian at (its current mesh and solution).
-
-    Raises
-    ------
-    TypeError
-        An unknown option name, at construction.
-    ProblemDefinitionError
-        An invalid value, naming the option.
+    smoothing : float
+        eps of the step (0: the exact bang-bang law).
+    raw_status : int or str
+        solve_bvp's status code (``"time-limit"`` when the clock stopped it).
+    mesh_nodes : int
+        Nodes of the step's final mesh.
     """
 
-    tol: float = 1e-6
-    bc_tol: float | None = None
-    max_nodes: int = 5000
-    nodes: int = 101
-    smoothing: tuple[float, ...] = ()
-    constraint_tol: float = 1e-6
-    evaluator: str = "auto"
-    verbose: int = 0
-    time_limit: float | None = None
+    smoothing: float
+    raw_status: int | str
+    mesh_nodes: int
 
-    def __post_init__(self) -> None:
-        object.__setattr__(
-            self, "time_limit", check_time_limit("Collocation.time_limit", self.time_limit)
-        )
-        object.__setattr__(self, "tol", _positive("Collocation.tol", self.tol))
-        if self.bc_tol is not None:
-            object.__setattr__(self, "bc_tol", _positive("Collocation.bc_tol", self.bc_tol))
-        max_nodes = _positive("Collocation.max_nodes", self.max_nodes, integer=True)
-        nodes = _positive("Collocation.nodes", self.nodes, integer=True)
-        if nodes < 2:
-            raise ProblemDefinitionError("Collocation.nodes", "at least 2 nodes", nodes)
-        object.__setattr__(self, "max_nodes", max_nodes)
-        object.__setattr__(self, "nodes", nodes)
-        try:
-            raw = np.atleast_1d(np.asarray(self.smoothing, dtype=object)).ravel()
-            # No bool, string or complex read as a number (float(True) == 1.0).
-            if isinstance(self.smoothing, (str, bytes)) or not all(
-                isinstance(e, (int, float, np.integer, np.floating)) and not isinstance(e, bool)
-                for e in raw
-            ):
-                raise TypeError
-            eps = tuple(float(e) for e in raw)
-        except (TypeError, ValueError):
-            raise ProblemDefinitionError(
-                "Collocation.smoothing", "a sequence of eps >= 0", self.smoothing
-            ) from None
-        if any(not (np.isfinite(e) and e >= 0) for e in eps):
-            raise ProblemDefinitionError(
-                "Collocation.smoothing", "a sequence of finite eps >= 0", self.smoothing
-            )
-        object.__setattr__(self, "smoothing", eps)
-        object.__setattr__(
-            self,
-            "constraint_tol",
-            _positive("Collocation.constraint_tol", self.constraint_tol, allow_zero=True),
-        )
-        if self.evaluator not in ("auto", "compiled", "map"):
-            raise ProblemDefinitionError(
-                "Collocation.evaluator", "'auto', 'compiled' or 'map'", self.evaluator
-            )
-        if isinstance(self.verbose, bool) or self.verbose not in (0, 1, 2):
-            raise ProblemDefinitionError("Collocation.verbose", "0, 1 or 2", self.verbose)
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class _WarmStart:
+    """A converged step's mesh, solution and parameters, the next step's initial iterate."""
+
+    mesh: np.ndarray
+    y: np.ndarray
+    p: np.ndarray
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -225,6 +118,8 @@ class CollocationResult(SolveResult):
         Largest absolute boundary residual (initial state, transversality, free-tf condition).
     hamiltonian : ndarray, shape (N,)
         H(t, x, u*, lam) on the mesh; constant on an autonomous extremal.
+    continuation : tuple of ContinuationStep
+        The smoothing continuation's steps, in order (one step without smoothing).
     """
 
     nu: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -233,6 +128,7 @@ class CollocationResult(SolveResult):
     max_residual: float = float("inf")
     bc_residual: float = float("inf")
     hamiltonian: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    continuation: tuple[ContinuationStep, ...] = ()
 
     @property
     def hamiltonian_drift(self) -> float:
@@ -262,7 +158,11 @@ class CollocationSolver:
     Parameters
     ----------
     problem : OptimalControlProblem
-    method : Collocation
+    method : Collocation, optional
+        The initial mesh (default ``Collocation()``).
+    options : CollocationOptions, optional
+        Tolerances, mesh limit, continuation, evaluator and time limit (default
+        ``CollocationOptions()``).
     minimiser : callable, optional
         ``minimiser(t, x, lam, p) -> u`` in CasADi symbols, passed to `PMPSystem`: needed where
         H's pointwise minimum is not the projected stationary point or bang-bang (a control
@@ -274,167 +174,32 @@ class CollocationSolver:
         problem: OptimalControlProblem,
         method: Collocation | None = None,
         *,
-        minimiser=None,
+        options: CollocationOptions | None = None,
+        minimiser: Callable | None = None,
     ) -> None:
         if not isinstance(problem, OptimalControlProblem):
             raise ProblemDefinitionError("problem", "an OptimalControlProblem", problem)
         method = Collocation() if method is None else method
         if not isinstance(method, Collocation):
             raise ProblemDefinitionError("method", "a Collocation(...)", method)
-        self.problem = problem
-        self.method = method
-        self.free_time = problem.final_time.is_free
-        schedule = method.smoothing or (0.0,)
+        options = CollocationOptions() if options is None else options
+        if not isinstance(options, CollocationOptions):
+            raise ProblemDefinitionError("options", "a CollocationOptions(...)", options)
         if minimiser is not None and not callable(minimiser):
             raise ProblemDefinitionError("minimiser", "a callable (t, x, lam, p) -> u", minimiser)
+        self.problem, self.method, self.options = problem, method, options
+        self.free_time = problem.final_time.is_free
         self.minimiser = minimiser
         self._systems = [
-            self._build(PMPSystem(problem, smoothing=eps, minimiser=minimiser)) for eps in schedule
+            build_bvp_functions(
+                problem,
+                PMPSystem(problem, smoothing=eps, minimiser=minimiser),
+                free_time=self.free_time,
+                evaluator=options.evaluator,
+            )
+            for eps in options.smoothing or (0.0,)
         ]
-        self.n_nu = self._systems[0]["pmp"].n_nu
-
-    # -- functions ----------------------------------------------------------------------
-    def _build(self, pmp: PMPSystem) -> dict:
-        prob = self.problem
-        sym = type(prob.state)
-        n_x, n_nu = prob.n_x, pmp.n_nu
-        k = n_nu + (1 if self.free_time else 0)
-        pv = ca.DM(prob.parameter_values)
-        s = sym.sym("s")
-        z = sym.sym("z", 2 * n_x)
-        P = sym.sym("P", k)
-        nu = P[:n_nu]
-        if self.free_time:
-            T = P[n_nu]
-            t, scale = s * T, T
-        else:
-            T = ca.DM(prob.final_time.tf)
-            t, scale = s, 1.0
-        F = scale * pmp.canonical(t, z, pv)
-        rhs = ca.Function("bvp_rhs", [s, z, P], [ca.densify(F)])
-        # The Jacobians are returned as their structural nonzeros only (a dense column), and
-        # scattered into solve_bvp's (n, n, m) array with the triplets kept here: converting
-        # CasADi matrices to numpy costs per entry, and most entries are structural zeros.
-        jac_z, jac_p = ca.jacobian(F, z), ca.jacobian(F, P)
-        triplets = [jac.sparsity().get_triplet() for jac in (jac_z, jac_p)]
-        nonzeros = [ca.vertcat(sym(0, 1), *jac.nonzeros()) for jac in (jac_z, jac_p)]
-        rhs_jac = ca.Function("bvp_rhs_jac", [s, z, P], nonzeros)
-        ya, yb = sym.sym("ya", 2 * n_x), sym.sym("yb", 2 * n_x)
-        res = ca.vertcat(
-            ya[:n_x] - ca.DM(prob.initial_state),
-            pmp.terminal(T, yb[:n_x], yb[n_x:], nu, pv),
-        )
-        bc = ca.Function("bvp_bc", [ya, yb, P], [res])
-        bc_jac = ca.Function(
-            "bvp_bc_jac",
-            [ya, yb, P],
-            [ca.jacobian(res, ya), ca.jacobian(res, yb), ca.jacobian(res, P)],
-        )
-        # Along the solution: u*, H and L at physical time tt (one evaluation for all three).
-        tt = sym.sym("tt")
-        x_, lam_ = z[:n_x], z[n_x:]
-        u_star = pmp.control(tt, x_, lam_, pv)
-        post = ca.Function(
-            "bvp_post",
-            [tt, z],
-            [
-                ca.densify(u_star),
-                ca.densify(pmp.H(tt, x_, u_star, lam_, pv)),
-                ca.densify(prob.functions.L(tt, x_, u_star, pv)),
-            ],
-        )
-        compiled = None
-        if self.method.evaluator != "map":
-            compiled = compile_mapped([rhs, rhs_jac, post])
-            if compiled is None and self.method.evaluator == "compiled":
-                raise ProblemDefinitionError(
-                    "Collocation.evaluator",
-                    "'compiled' only with a working C compiler (set CC), else 'auto' or 'map'",
-                    self.method.evaluator,
-                )
-        return {
-            "pmp": pmp,
-            "compiled": compiled,
-            "post": post,
-            "rhs": rhs,
-            "rhs_jac": rhs_jac,
-            "jac_triplets": triplets,
-            "bc": bc,
-            "bc_jac": bc_jac,
-            "k": k,
-            "cache": {},  # mapped Functions by mesh size, kept across solves
-        }
-
-    @staticmethod
-    def _mapped(cache: dict, fun: ca.Function, n: int) -> ca.Function:
-        key = (fun.name(), n)
-        out = cache.get(key)
-        if out is None:
-            out = cache[key] = fun.map(n, "serial")
-        return out
-
-    def _callbacks(self, system: dict, deadline: Deadline, last: dict):
-        """solve_bvp's fun, fun_jac, bc, bc_jac, all vectorised CasADi evaluations.
-
-        Each checks ``deadline``; ``fun_jac`` records solve_bvp's current iterate in ``last``
-        (it is evaluated at the mesh and solution of every Newton step).
-        """
-        check = deadline.check
-        cache = system["cache"]
-        n = 2 * self.problem.n_x
-        k = system["k"]
-        rhs, rhs_jac, bcf, bcj = (system[key] for key in ("rhs", "rhs_jac", "bc", "bc_jac"))
-        (rz, cz), (rp, cp) = system["jac_triplets"]
-        compiled = system["compiled"]
-        mapped = self._mapped
-        if compiled is not None:
-            c_rhs, c_jac = compiled["bvp_rhs"], compiled["bvp_rhs_jac"]
-
-            def rhs_eval(s, y, p):
-                return c_rhs(s[None, :], y, params(p))[0]
-
-            def jac_eval(s, y, p):
-                return c_jac(s[None, :], y, params(p))
-        else:
-
-            def rhs_eval(s, y, p):
-                # Fortran order is CasADi's own (column-major): the conversion is a copy.
-                out = mapped(cache, rhs, y.shape[1])(s[None, :], np.asfortranarray(y), params(p))
-                return out.full()
-
-            def jac_eval(s, y, p):
-                f = mapped(cache, rhs_jac, y.shape[1])
-                return [v.full() for v in f(s[None, :], np.asfortranarray(y), params(p))]
-
-        def params(p):
-            return np.zeros((0, 1)) if p is None else np.asarray(p, float).reshape(k, 1)
-
-        def fun(s, y, p=None):
-            check()
-            return rhs_eval(s, y, p)
-
-        def fun_jac(s, y, p=None):
-            check()
-            last.update(x=s.copy(), y=y.copy(), p=None if p is None else np.array(p, float))
-            m = y.shape[1]
-            nz_z, nz_p = jac_eval(s, y, p)
-            dy = np.zeros((n, n, m))
-            dy[rz, cz, :] = nz_z
-            if p is None:
-                return dy
-            dp = np.zeros((n, k, m))
-            dp[rp, cp, :] = nz_p
-            return dy, dp
-
-        def bc(ya, yb, p=None):
-            check()
-            return np.array(bcf(ya, yb, params(p))).ravel()
-
-        def bc_jac(ya, yb, p=None):
-            da, db, dp = (np.array(v) for v in bcj(ya, yb, params(p)))
-            return (da, db) if p is None else (da, db, dp)
-
-        return fun, fun_jac, bc, bc_jac
+        self.n_nu = self._systems[0].pmp.n_nu
 
     # -- initial guess --------------------------------------------------------------------
     def _initial(self, initial_guess, nu, tf):
@@ -491,155 +256,152 @@ class CollocationSolver:
         return mesh, np.vstack([x, lam]), p
 
     # -- solve ----------------------------------------------------------------------------
-    def solve(self, initial_guess=None, *, nu=None, tf=None) -> CollocationResult:
+    def solve(self, initial_guess=None, *, nu=None, tf: float | None = None) -> CollocationResult:
         """Solve from a warm start (see `solve_collocation` for the arguments)."""
         mesh, y, p = self._initial(initial_guess, nu, tf)
         n_x = self.problem.n_x
         t_guess = mesh * p[-1] if self.free_time else mesh
         # a curvature in u that depends on (t, x, lam) is checked where it is known: here on
         # the warm start, and on the solution below (`PMPSystem.check_curvature`)
-        self._systems[-1]["pmp"].check_curvature(t_guess, y[:n_x], y[n_x:])
-        history = []
+        self._systems[-1].pmp.check_curvature(t_guess, y[:n_x], y[n_x:])
+        history: list[ContinuationStep] = []
         wall = 0.0
-        result = None
-        deadline = Deadline(self.method.time_limit)
+        deadline = Deadline(self.options.time_limit)
+        warm: _WarmStart | None = _WarmStart(mesh=mesh, y=y, p=p)
         for system in self._systems:
-            result = self._solve_one(system, mesh, y, p, deadline)
+            assert warm is not None  # the loop breaks as soon as a step gives none
+            result, warm = self._solve_one(system, warm, deadline)
             wall += result.stats.wall_time
             history.append(
-                {
-                    "smoothing": system["pmp"].smoothing,
-                    "status": result.stats.raw_status,
-                    "mesh_nodes": result.mesh_nodes,
-                }
+                ContinuationStep(
+                    smoothing=system.pmp.smoothing,
+                    raw_status=result.stats.raw_status,
+                    mesh_nodes=result.mesh_nodes,
+                )
             )
             # A converged step warm-starts the next, even if its extremal violates a path
             # constraint (only the last step's verdict counts); anything else ends the homotopy.
             converged = result.status in (Status.SOLVED, Status.CONSTRAINT_VIOLATED)
-            if not converged or result.trajectory is None:
+            if not converged or warm is None:
                 break
-            mesh, y, p = result.stats.extra.pop("_warm")
-        result.stats.extra.pop("_warm", None)
-        result.stats.extra["continuation"] = history
         if result.trajectory is not None:
             tr = result.trajectory
-            self._systems[-1]["pmp"].check_curvature(tr.t, tr.x, tr.costate)
+            self._systems[-1].pmp.check_curvature(tr.t, tr.x, tr.costate)
+        detail = result.detail
         if len(history) < len(self._systems):
-            detail = f"continuation stopped at smoothing eps = {history[-1]['smoothing']:g}"
-            result = _replace(result, detail=_join(result.detail, detail))
-        return _replace(result, stats=_replace(result.stats, wall_time=wall))
+            stopped = f"continuation stopped at smoothing eps = {history[-1].smoothing:g}"
+            detail = _join(detail, stopped)
+        stats = replace(result.stats, wall_time=wall)
+        return replace(result, detail=detail, stats=stats, continuation=tuple(history))
 
-    def _solve_one(self, system, mesh, y, p, deadline) -> CollocationResult:
-        prob, method = self.problem, self.method
-        last = {"x": mesh, "y": y, "p": p if system["k"] else None}
-        fun, fun_jac, bc, bc_jac = self._callbacks(system, deadline, last)
-        k = system["k"]
-        t0 = time.perf_counter()
+    def _run_bvp(self, system: BVPFunctions, warm: _WarmStart, deadline: Deadline):
+        """solve_bvp from ``warm``: its solution (or the last iterate when the clock stopped
+        it, as an `_Iterate` with solve_bvp's own C1 interpolant), and the status."""
+        k, n = system.k, 2 * self.problem.n_x
+        last = {"x": warm.mesh, "y": warm.y, "p": warm.p if k else None}
+        fun, fun_jac, bc, bc_jac = bvp_callbacks(system, n, deadline, last)
+        o = self.options
         try:
-            sol = solve_bvp(
-                fun,
-                bc,
-                mesh,
-                y,
-                p=p if k else None,
-                fun_jac=fun_jac,
-                bc_jac=bc_jac,
-                tol=method.tol,
-                bc_tol=method.bc_tol,
-                max_nodes=method.max_nodes,
-                verbose=method.verbose,
-            )
-            status = bvp_status(sol.status)
+            sol = solve_bvp(fun, bc, warm.mesh, warm.y, p=warm.p if k else None, fun_jac=fun_jac,
+                            bc_jac=bc_jac, tol=o.tol, bc_tol=o.bc_tol, max_nodes=o.max_nodes,
+                            verbose=o.verbose)  # fmt: skip
+            return sol, status_from_bvp(sol.status)
         except TimeLimitReached as err:
-            sol = _Iterate(**last, message=str(err))
-            status = Status.TIME_LIMIT
+            it = _Iterate(**last, message=str(err))
             # The iterate is sampled without the clock (one vectorised evaluation), with the
             # C1 cubic interpolant solve_bvp itself would return for it.
-            fun, fun_jac, bc, bc_jac = self._callbacks(system, Deadline(None), {})
-            f_nodes = fun(sol.x, sol.y, sol.p if k else None)
-            sol.sol = CubicHermiteSpline(sol.x, sol.y, f_nodes, axis=1)
+            fun = bvp_callbacks(system, n, Deadline(None), {})[0]
+            f_nodes = fun(it.x, it.y, it.p if k else None)
+            it.sol = CubicHermiteSpline(it.x, it.y, f_nodes, axis=1)
+            return it, Status.TIME_LIMIT
+
+    def _solve_one(
+        self, system: BVPFunctions, warm: _WarmStart, deadline: Deadline
+    ) -> tuple[CollocationResult, _WarmStart | None]:
+        """One step of the continuation: its result, and the warm start of the next step
+        (None when the iterate carries no trajectory)."""
+        prob = self.problem
+        t0 = time.perf_counter()
+        sol, status = self._run_bvp(system, warm, deadline)
         wall = time.perf_counter() - t0
         p_out = np.zeros(0) if sol.p is None else np.asarray(sol.p, float)
         nu = p_out[: self.n_nu]
         T = float(p_out[self.n_nu]) if self.free_time else prob.final_time.tf
-        detail = sol.message
-        stats = dict(
-            backend="solve_bvp",
-            raw_status=sol.status if isinstance(sol, _Iterate) else int(sol.status),
-            iterations=int(sol.niter),
+        raw = sol.status if isinstance(sol, _Iterate) else int(sol.status)
+        stats = SolverStats(
+            backend="solve_bvp", raw_status=raw, iterations=int(sol.niter), wall_time=wall
         )
         finite = np.all(np.isfinite(sol.y)) and np.all(np.isfinite(p_out)) and np.isfinite(T)
         if not finite or T <= 0:
-            # No trajectory can carry this iterate: a non-finite one, or a free final time
-            # that went non-positive (the other root of H(tf) = 0, typically).
-            if not finite:
-                bad, why = Status.NUMERICAL_ERROR, "the last iterate is not finite"
-            else:
-                bad, why = Status.CONSTRAINT_VIOLATED, f"tf = {T:.6g} s <= 0"
-            return CollocationResult(
-                problem_name=prob.name,
-                method="collocation",
-                status=bad if status.success else status,
-                trajectory=None,
-                cost=None,
-                stats=SolverStats(wall_time=wall, **stats),
-                detail=_join(detail, why),
-                nu=nu if finite else np.zeros(self.n_nu),
-                final_time=T if np.isfinite(T) else 0.0,
-                mesh_nodes=int(sol.x.size),
-            )
-        pmp: PMPSystem = system["pmp"]
+            return self._no_trajectory(sol, status, stats, nu, T, bool(finite)), None
         t = sol.x * T if self.free_time else sol.x
         x, lam = sol.y[: prob.n_x], sol.y[prob.n_x :]
-        u, H, L_nodes = self._post(system, t, sol.y)
-        H = H.ravel()
+        u, H, L_nodes = system.along(t, sol.y)
         cost = self._cost(system, sol, t, T, L_nodes.ravel())
-        bc_res = float(np.max(np.abs(bc(sol.y[:, 0], sol.y[:, -1], sol.p if k else None))))
+        bc = bvp_callbacks(system, 2 * prob.n_x, Deadline(None), {})[2]
+        bc_res = float(np.max(np.abs(bc(sol.y[:, 0], sol.y[:, -1], sol.p if system.k else None))))
         max_res = float(np.max(sol.rms_residuals)) if sol.rms_residuals.size else np.inf
+        detail = sol.message
         if status is Status.SOLVED:
             violation = self._violation(t, x, u, T)
             if violation:
                 status, detail = Status.CONSTRAINT_VIOLATED, violation
         traj = Trajectory.labelled(
             prob, t=t, x=x, u=u, costate=lam,
-            meta={"method": "collocation", "smoothing": pmp.smoothing},
+            meta={"method": "collocation", "smoothing": system.pmp.smoothing},
         )  # fmt: skip
-        extra = {"rms_residuals": np.asarray(sol.rms_residuals), "_warm": (sol.x, sol.y, sol.p)}
-        return CollocationResult(
+        stats = replace(stats, extra={"rms_residuals": np.asarray(sol.rms_residuals)})
+        result = CollocationResult(
             problem_name=prob.name,
-            method="collocation",
+            method=self.method.name,
             status=status,
             trajectory=traj,
             cost=cost,
-            stats=SolverStats(wall_time=wall, extra=extra, **stats),
+            stats=stats,
             detail=detail,
             nu=nu,
             final_time=T,
             mesh_nodes=int(sol.x.size),
             max_residual=max_res,
             bc_residual=bc_res,
-            hamiltonian=H,
+            hamiltonian=H.ravel(),
             # solve_bvp: fourth-order collocation whose mesh adapts until every interval's
             # relative RMS residual is below tol; the largest one is its error estimate
             accuracy=Accuracy(
-                method="collocation",
+                method=self.method.name,
                 state_order=4,
                 costate_order=4,
                 control_order=4,
                 step=float(np.max(np.diff(t))),
-                solver_tolerance=self.method.tol,
+                solver_tolerance=self.options.tol,
                 error_estimate=max(max_res, bc_res),
                 error_source="solve_bvp residual",
             ),
         )
+        p_warm = np.zeros(0) if sol.p is None else np.asarray(sol.p, float)
+        return result, _WarmStart(mesh=sol.x, y=sol.y, p=p_warm)
 
-    def _post(self, system, t, z):
-        """(u*, H, L) on the columns of z at times t, with the system's evaluator."""
-        if system["compiled"] is not None:
-            return system["compiled"]["bvp_post"](t[None, :], z)
-        return evaluate_on_grid(system["post"], t, z)
+    def _no_trajectory(self, sol, status, stats, nu, T, finite: bool) -> CollocationResult:
+        """The result of an iterate no trajectory can carry: a non-finite one, or a free final
+        time that went non-positive (the other root of H(tf) = 0, typically)."""
+        if not finite:
+            bad, why = Status.NUMERICAL_ERROR, "the last iterate is not finite"
+        else:
+            bad, why = Status.CONSTRAINT_VIOLATED, f"tf = {T:.6g} s <= 0"
+        return CollocationResult(
+            problem_name=self.problem.name,
+            method=self.method.name,
+            status=bad if status.success else status,
+            trajectory=None,
+            cost=None,
+            stats=stats,
+            detail=_join(sol.message, why),
+            nu=nu if finite else np.zeros(self.n_nu),
+            final_time=T if np.isfinite(T) else 0.0,
+            mesh_nodes=int(sol.x.size),
+        )
 
-    def _cost(self, system, sol, t, T, L_nodes) -> float:
+    def _cost(self, system: BVPFunctions, sol, t, T, L_nodes) -> float:
         """J = phi(tf, x(tf)) + integral L dt by Simpson's rule on each mesh interval.
 
         The interval midpoints come from solve_bvp's C1 cubic interpolant, so the quadrature
@@ -648,7 +410,7 @@ class CollocationSolver:
         prob = self.problem
         s_mid = 0.5 * (sol.x[1:] + sol.x[:-1])
         t_mid = s_mid * T if self.free_time else s_mid
-        L_mid = self._post(system, t_mid, sol.sol(s_mid))[2].ravel()
+        L_mid = system.along(t_mid, sol.sol(s_mid))[2].ravel()
         h = np.diff(t)
         integral = float(np.sum(h / 6.0 * (L_nodes[:-1] + 4.0 * L_mid + L_nodes[1:])))
         phi = float(prob.functions.phi(T, sol.y[: prob.n_x, -1], prob.parameter_values))
@@ -656,7 +418,7 @@ class CollocationSolver:
 
     def _violation(self, t, x, u, T) -> str:
         prob = self.problem
-        tol = self.method.constraint_tol
+        tol = self.options.constraint_tol
         msgs = []
         if prob.path_constraints.shape[0]:
             g = evaluate_on_grid(prob.functions.g, t, x, u, prob.parameter_values)[0]
@@ -676,10 +438,11 @@ def solve_collocation(
     problem: OptimalControlProblem,
     method: Collocation | None = None,
     *,
+    options: CollocationOptions | None = None,
     initial_guess=None,
     nu=None,
     tf: float | None = None,
-    minimiser=None,
+    minimiser: Callable | None = None,
 ) -> CollocationResult:
     """Solve the PMP boundary-value problem of ``problem`` by indirect collocation.
 
@@ -689,7 +452,10 @@ def solve_collocation(
         Any problem whose Hamiltonian `PMPSystem` can minimise (box-projected quadratic with
         positive curvature, or bang-bang channels), or any problem with ``minimiser``.
     method : Collocation, optional
-        Options (default ``Collocation()``).
+        The initial mesh (default ``Collocation()``).
+    options : CollocationOptions, optional
+        Tolerances, mesh limit, continuation, evaluator and time limit (default
+        ``CollocationOptions()``).
     initial_guess : Trajectory, result with ``.trajectory``, or None
         Warm start: its time grid becomes the initial mesh (repeated instants dropped), its
         states and costates the initial iterate (a trajectory without costate gives
@@ -708,16 +474,16 @@ def solve_collocation(
     Returns
     -------
     CollocationResult
-        ``status`` from solve_bvp's code (`bvp_status`), then `Status.CONSTRAINT_VIOLATED`
+        ``status`` from solve_bvp's code (`status_from_bvp`), then `Status.CONSTRAINT_VIOLATED`
         if a path constraint or the tf bounds fail on a converged solution. On failure the
         last iterate is returned with its residuals; no exception.
 
     Raises
     ------
     ProblemDefinitionError
-        Bad problem, method or warm start (before any solve); a stationary-point control law
-        whose curvature in u is not positive (constant: before any solve; state- or
-        costate-dependent: on the warm start or the solution), asking for ``minimiser=``.
+        Bad problem, method, options or warm start (before any solve); a stationary-point
+        control law whose curvature in u is not positive (constant: before any solve; state-
+        or costate-dependent: on the warm start or the solution), asking for ``minimiser=``.
     SolverError
         solve_bvp returned an undocumented status.
 
@@ -725,7 +491,7 @@ def solve_collocation(
     -----
     The costate convention: ``H = L + lam^T f``, ``lam(t) = dV/dx`` (LQR: ``lam = 2 S x``).
     """
-    return CollocationSolver(problem, method, minimiser=minimiser).solve(
+    return CollocationSolver(problem, method, options=options, minimiser=minimiser).solve(
         initial_guess, nu=nu, tf=tf
     )
 
@@ -742,12 +508,6 @@ class _Iterate:
     niter: int = 0
     rms_residuals: np.ndarray = field(default_factory=lambda: np.zeros(0))
     sol: object = None
-
-
-def _replace(obj, **changes):
-    from dataclasses import replace
-
-    return replace(obj, **changes)
 
 
 def _join(a: str, b: str) -> str:

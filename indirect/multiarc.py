@@ -44,6 +44,7 @@ from indirect.arcs_structure import ArcStructure, TouchPoint
 from indirect.pmp import PMPSystem
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
 from ocp.limits import Deadline, check_time_limit
 from ocp.problem import OptimalControlProblem
 from ocp.result import SolveResult, SolverStats
@@ -299,9 +300,7 @@ def _interpolant(system, t, z, owner):
                 continue
             zk = z[:, owner == k]
             zq = np.vstack([np.interp(tq[sel], ts, row) for row in zk])
-            law = system.pieces[k].law.u.map(int(sel.sum()))
-            u[:, sel] = np.array(law(tq[sel][None, :], zq, np.repeat(pv.reshape(-1, 1),
-                                 sel.sum(), axis=1)))  # fmt: skip
+            u[:, sel] = evaluate_on_grid(system.pieces[k].law.u, tq[sel], zq, pv)[0]
             x[:, sel] = zq[:n]
         return x, u
 

@@ -43,10 +43,11 @@ import casadi as ca
 import numpy as np
 
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
 from ocp.minimiser import SwitchedMinimiser
 from ocp.problem import OptimalControlProblem
 
-__all__ = ["PMPSystem", "ControlStructure", "evaluate_on_grid", "pmp_system"]
+__all__ = ["PMPSystem", "ControlStructure", "pmp_system"]
 
 
 @dataclass(frozen=True)
@@ -58,32 +59,6 @@ class ControlStructure:
     @property
     def affine_channels(self) -> tuple[int, ...]:
         return tuple(i for i, k in enumerate(self.kinds) if k == "affine")
-
-
-def evaluate_on_grid(fun: ca.Function, *args) -> list[np.ndarray]:
-    """Evaluate a CasADi Function column-wise over a grid in one vectorised call.
-
-    Each argument is either a (rows, N) array (one column per grid point) or a constant
-    (broadcast). Returns one (rows_out, N) array per output.
-    """
-    n = max(
-        np.shape(a)[-1] if np.ndim(a) == 2 else (np.size(a) if np.ndim(a) == 1 else 1)
-        for a in args[:1]
-    )
-    cols = []
-    for k, a in enumerate(args):
-        arr = np.asarray(a, dtype=float)
-        rows = fun.size1_in(k)
-        if arr.ndim == 2 and arr.shape[1] == n and arr.shape[0] == rows:
-            cols.append(arr)
-        elif arr.ndim == 1 and rows == 1 and arr.size == n:
-            cols.append(arr[None, :])
-        else:
-            cols.append(np.repeat(arr.reshape(rows, 1), n, axis=1))
-    mapped = fun.map(n, "serial")
-    out = mapped(*cols)
-    out = out if isinstance(out, (list, tuple)) else [out]
-    return [np.array(o) for o in out]
 
 
 class PMPSystem:

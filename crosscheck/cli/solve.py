@@ -99,7 +99,7 @@ def _indirect(name: str) -> Callable:
     def solve(problem, args):
         from crosscheck.runner import direct_run, indirect_from_direct
         from guidance.direct import HermiteSimpson, solve_direct
-        from indirect import PMPSystem, solve_mission
+        from indirect import PhaseSetup, PMPSystem, solve_mission
         from ocp.problem import MultiPhaseProblem
 
         if isinstance(problem, MultiPhaseProblem):
@@ -121,11 +121,11 @@ def _indirect(name: str) -> Callable:
                 run = direct_run(phase, res, "hermite-simpson")
                 tr = run.trajectory
                 singular = PMPSystem(phase).singular_channels(tr.t, tr.x, tr.costate, tol=1e-6)
-                options.append(dict(
+                options.append(PhaseSetup(
                     initial_costate=tr.costate[:, 0], nu=run.nu, tf=run.final_time,
                     singular_controls={ch: float(np.median(tr.u[ch])) for ch in singular} or None,
                 ))  # fmt: skip
-            return solve_mission(problem, phase_options=options)
+            return solve_mission(problem, phases=options)
         kind = "nonlinear" if name == "collocation" else "shooting"
         res = solve_direct(problem, HermiteSimpson(_intervals(args)))
         if not res.success:

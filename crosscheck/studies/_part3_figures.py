@@ -12,7 +12,8 @@ from crosscheck.studies.part3 import (
     REPORT_SENSITIVITY,
     _hamiltonian,
 )
-from indirect import PMPSystem, evaluate_on_grid
+from indirect import PMPSystem
+from ocp.evaluation import evaluate_on_grid
 from ocp.models.planar import IU, IX
 
 __all__ = ["make_figures"]

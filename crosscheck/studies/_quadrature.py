@@ -26,7 +26,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from indirect import PMPSystem, evaluate_on_grid, pmp_system
+from indirect import PMPSystem, pmp_system
+from ocp.evaluation import evaluate_on_grid
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 

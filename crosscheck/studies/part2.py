@@ -13,8 +13,8 @@ import numpy as np
 from crosscheck import plots
 from crosscheck.studies import StudyResult, Table, failure
 from crosscheck.studies._quadrature import held_cost, held_integral, quadratic_form
-from indirect import PMPSystem, evaluate_on_grid, riccati_sweep, simulate_closed_loop, solve_riccati
-from ocp.evaluation import integrate
+from indirect import PMPSystem, riccati_sweep, simulate_closed_loop, solve_riccati
+from ocp.evaluation import evaluate_on_grid, integrate
 from ocp.models import IU, IX
 from ocp.seed import (
     COST_PRESETS,

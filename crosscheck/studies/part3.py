@@ -18,9 +18,9 @@ from crosscheck.output import OutputDir
 from crosscheck.studies import StudyResult, Table, failure
 from crosscheck.studies._quadrature import extremal_integral, quadratic_form
 from indirect import (
+    PhaseSetup,
     PMPSystem,
     ShootingOptions,
-    SingleShooting,
     solve_mission,
     solve_shooting,
 )
@@ -56,22 +56,20 @@ BRANCH_END = 8.0
 # Solver settings of the study (our choices; the report gives only "12 random multi-starts").
 ASCENT_STARTS = 12
 LANDING_STARTS = 8
-ASCENT_METHOD = SingleShooting(
-    options=ShootingOptions(homotopy=(0.01,), stall_iterations=10, integrator="cvodes")
-)
+ASCENT_OPTIONS = ShootingOptions(homotopy=(0.01,), stall_iterations=10, integrator="cvodes")
 # The torque is singular in vertical ascent (S_tau = lam_omega / I = 0): held at 0 as in the
 # report ("tau* = 0 throughout"); the solver then reports it among singular_channels.
 ASCENT_SINGULAR = {int(IU.tau): 0.0}
 
 
-def _ascent_options() -> dict:
-    return dict(
-        method=ASCENT_METHOD, starts=ASCENT_STARTS, seed=0, singular_controls=ASCENT_SINGULAR
+def _ascent_setup() -> PhaseSetup:
+    return PhaseSetup(
+        options=ASCENT_OPTIONS, starts=ASCENT_STARTS, seed=0, singular_controls=ASCENT_SINGULAR
     )
 
 
-def _landing_options() -> dict:
-    return dict(starts=LANDING_STARTS, seed=0)
+def _landing_setup() -> PhaseSetup:
+    return PhaseSetup(starts=LANDING_STARTS, seed=0)
 
 
 def _propellant(problem, traj) -> float:
@@ -204,8 +202,9 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
     for vz in VZ_SKY:
         progress(f"Phase A: minimum-time ascent, v_z,sky = {vz:+g} m/s")
         prob = ascent_problem(vz)
-        opts = _ascent_options()
-        res = solve_shooting(prob, opts.pop("method"), **opts)
+        a = _ascent_setup()
+        res = solve_shooting(prob, options=a.options, starts=a.starts, seed=a.seed,
+                             singular_controls=a.singular_controls)  # fmt: skip
         failures += failure(f"Phase A ascent, v_z,sky = {vz:+g} m/s", res)
         tr = res.trajectory
         if tr is None:  # counted in failures; nothing to measure or draw
@@ -249,7 +248,7 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
     for manifold in ("flat", "platform"):
         progress(f"Mission on manifold {manifold}: ascent, then free-time landing")
         mp = mission_problem(manifold)
-        res = solve_mission(mp, phase_options=[_ascent_options(), _landing_options()])
+        res = solve_mission(mp, phases=[_ascent_setup(), _landing_setup()])
         missions[manifold] = (mp, res)
         failures += failure(f"mission on manifold {manifold}", res)
         entry = {"status": res.status.name, "message": res.message}

@@ -8,7 +8,7 @@ import pytest
 
 from crosscheck import catalogue
 from guidance.direct import HermiteSimpson, Radau, solve_direct
-from indirect import solve_collocation, solve_mission, solve_shooting
+from indirect import PhaseSetup, solve_collocation, solve_mission, solve_shooting
 from ocp.models.planar import IU
 
 # Issue 4, "Must show": 1e-6 on smooth problems, 1e-4 on the bang-bang ascent.
@@ -43,9 +43,9 @@ def test_missions_agree_with_indirect_shooting(name):
     mission = catalogue.get(name)
     pmp = solve_mission(
         mission,
-        phase_options=[
-            dict(starts=12, seed=0, singular_controls={int(IU.tau): 0.0}),
-            dict(starts=8, seed=0),
+        phases=[
+            PhaseSetup(starts=12, seed=0, singular_controls={int(IU.tau): 0.0}),
+            PhaseSetup(starts=8, seed=0),
         ],
     )
     assert pmp.success, pmp.message

@@ -26,7 +26,8 @@ from crosscheck.convex import socp_costate, thrust_switches
 from crosscheck.costate import recover_costate
 from guidance.convex import solve_lcvx
 from guidance.direct import HermiteSimpson, IpoptOptions, Radau, solve_direct
-from indirect import ArcStructure, evaluate_on_grid, pmp_system, solve_multiarc
+from indirect import ArcStructure, pmp_system, solve_multiarc
+from ocp.evaluation import evaluate_on_grid
 from ocp.seed.mars import mars_min_error, mars_min_fuel
 from ocp.status import Status
 

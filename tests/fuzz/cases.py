@@ -373,7 +373,12 @@ def _len(v) -> int:
 def model_and_option_cases(draw):
     from guidance.convex import ClarabelOptions
     from guidance.direct import IpoptOptions
-    from indirect import Collocation, MultipleShooting, ShootingOptions, SingleShooting
+    from indirect import (
+        Collocation,
+        CollocationOptions,
+        IndirectMultipleShooting,
+        ShootingOptions,
+    )
     from ocp.landing import PoweredDescentProblem
     from ocp.models.point_mass import PointMassParameters
 
@@ -391,8 +396,9 @@ def model_and_option_cases(draw):
             "path_tolerance": "pos", "smoothing": "num", "max_iterations": "int1",
             "max_switches": "int0", "samples": "int2", "stall_iterations": "int0",
             "integrator": "str", "time_limit": "opt", "homotopy": "seq"}),
-        "Collocation": (Collocation, "Collocation.", {
-            "tol": "pos", "bc_tol": "opt", "max_nodes": "int1", "nodes": "int2",
+        "Collocation": (Collocation, "Collocation.", {"nodes": "int2"}),
+        "CollocationOptions": (CollocationOptions, "options.", {
+            "tol": "pos", "bc_tol": "opt", "max_nodes": "int1",
             "constraint_tol": "num", "evaluator": "str", "verbose": "enum",
             "time_limit": "opt", "smoothing": "seq"}),
         "IpoptOptions": (IpoptOptions, "options.", {
@@ -401,8 +407,7 @@ def model_and_option_cases(draw):
         "ClarabelOptions": (ClarabelOptions, "options.", {
             "tol_gap_abs": "pos", "tol_gap_rel": "pos", "tol_feas": "pos", "max_iter": "int1",
             "time_limit": "opt"}),
-        "MultipleShooting": (MultipleShooting, "", {"segments": "int2", "options": "obj"}),
-        "SingleShooting": (SingleShooting, "", {"options": "obj"}),
+        "IndirectMultipleShooting": (IndirectMultipleShooting, "", {"segments": "int2"}),
     }  # fmt: skip
     cls_name = draw(st.sampled_from(sorted(table)))
     cls, prefix, spec = table[cls_name]

@@ -10,11 +10,12 @@ from scipy.integrate import solve_ivp
 
 from indirect import (
     Collocation,
+    CollocationOptions,
     CollocationSolver,
-    bvp_status,
     simulate_closed_loop,
     solve_collocation,
     solve_riccati,
+    status_from_bvp,
 )
 from ocp import (
     FixedTime,
@@ -159,14 +160,14 @@ def test_bang_bang_minimum_time_by_smoothing_continuation():
     prob = min_time_double_integrator(x0)
     # A guess with the right switching structure: lam2 > 0 (u = -1) first, H(0) = 0.
     guess = linear_guess(prob, 4.0, (lambda t: 0.5, lambda t: 0.5 * (2 - t)), n=41)
-    method = Collocation(smoothing=(1.0, 0.3, 0.1, 0.03, 0.01))
-    res = solve_collocation(prob, method, initial_guess=guess, nu=[0.5, -1.0], tf=3.5)
+    options = CollocationOptions(smoothing=(1.0, 0.3, 0.1, 0.03, 0.01))
+    res = solve_collocation(prob, options=options, initial_guess=guess, nu=[0.5, -1.0], tf=3.5)
     assert res.status is Status.SOLVED, res.message
     SMOOTHING_TOL = 1e-3
     tf = 2 * np.sqrt(x0)
     np.testing.assert_allclose(res.final_time, tf, atol=SMOOTHING_TOL)
-    steps = res.stats.extra["continuation"]
-    assert [s["smoothing"] for s in steps] == list(method.smoothing)
+    assert [s.smoothing for s in res.continuation] == list(options.smoothing)
+    assert all(s.raw_status == 0 for s in res.continuation)  # solve_bvp's "converged"
     traj = res.trajectory
     # 0.1 s from the switch |S| = |lam2| ~ 0.05 = 5 eps, so |u| >= tanh(5) = 1 - 9.1e-5.
     away = np.abs(traj.t - tf / 2) > 0.1
@@ -204,7 +205,7 @@ def part4():
     lq = seed.regulation_problem(trim="hover", linearization="published", initial_state=x0, tf=tf)
     ric = solve_riccati(lq, t_grid=grid)
     prob = seed.nonlinear_hover_problem()
-    res = solve_collocation(prob, Collocation(tol=1e-6), initial_guess=ric)
+    res = solve_collocation(prob, options=CollocationOptions(tol=1e-6), initial_guess=ric)
     return prob, ric, res
 
 
@@ -264,18 +265,18 @@ def test_lqr_on_the_nonlinear_plant_is_not_an_extremal(part4):
         (3, Status.NOT_CONVERGED),
     ],
 )
-def test_bvp_status_mapping(code, status):
-    assert bvp_status(code) is status
+def test_status_from_bvp_mapping(code, status):
+    assert status_from_bvp(code) is status
 
 
 def test_undocumented_bvp_status_is_a_solver_error():
     with pytest.raises(SolverError):
-        bvp_status(7)
+        status_from_bvp(7)
 
 
 def test_node_limit_returns_best_iterate_and_residual():
     prob = seed.nonlinear_hover_problem()
-    res = solve_collocation(prob, Collocation(nodes=20, max_nodes=30))
+    res = solve_collocation(prob, Collocation(nodes=20), options=CollocationOptions(max_nodes=30))
     assert res.status is Status.MAX_MESH_NODES
     assert not res.success and "mesh-node limit" in res.message
     assert res.trajectory is not None and np.all(np.isfinite(res.trajectory.x))
@@ -306,25 +307,35 @@ def test_violated_path_constraint_is_reported():
 @pytest.mark.parametrize(
     "kwargs, field",
     [
-        ({"tol": -1.0}, "Collocation.tol"),
-        ({"tol": float("nan")}, "Collocation.tol"),
-        ({"max_nodes": 2.5}, "Collocation.max_nodes"),
-        ({"nodes": 1}, "Collocation.nodes"),
-        ({"smoothing": (0.1, -0.1)}, "Collocation.smoothing"),
-        ({"verbose": 5}, "Collocation.verbose"),
-        ({"bc_tol": 0.0}, "Collocation.bc_tol"),
-        ({"evaluator": "jit"}, "Collocation.evaluator"),
+        ({"tol": -1.0}, "options.tol"),
+        ({"tol": float("nan")}, "options.tol"),
+        ({"max_nodes": 2.5}, "options.max_nodes"),
+        ({"smoothing": (0.1, -0.1)}, "options.smoothing"),
+        ({"verbose": 5}, "options.verbose"),
+        ({"bc_tol": 0.0}, "options.bc_tol"),
+        ({"evaluator": "jit"}, "options.evaluator"),
     ],
 )
 def test_bad_options_name_the_field(kwargs, field):
     with pytest.raises(ProblemDefinitionError) as err:
-        Collocation(**kwargs)
+        CollocationOptions(**kwargs)
     assert err.value.field == field
+
+
+def test_bad_method_names_the_field():
+    with pytest.raises(ProblemDefinitionError) as err:
+        Collocation(nodes=1)
+    assert err.value.field == "Collocation.nodes"
+    with pytest.raises(ProblemDefinitionError) as err:
+        solve_collocation(scalar_lq(), options={"tol": 1e-6})
+    assert err.value.field == "options"
 
 
 def test_option_typo_fails_at_construction():
     with pytest.raises(TypeError):
-        Collocation(tolerance=1e-6)
+        CollocationOptions(tolerance=1e-6)
+    with pytest.raises(TypeError):
+        Collocation(tol=1e-6)  # a solver tolerance is an option, not the method's
 
 
 def test_bad_warm_starts_name_the_field():
@@ -369,8 +380,10 @@ def test_map_and_compiled_evaluators_agree_on_part4():
     if compiler() is None:
         pytest.skip("no C compiler: only the map evaluator is available")
     prob = seed.nonlinear_hover_problem()
-    a = solve_collocation(prob, Collocation(nodes=201, evaluator="map"))
-    b = solve_collocation(prob, Collocation(nodes=201, evaluator="compiled"))
+    a = solve_collocation(prob, Collocation(nodes=201), options=CollocationOptions(evaluator="map"))
+    b = solve_collocation(
+        prob, Collocation(nodes=201), options=CollocationOptions(evaluator="compiled")
+    )
     assert a.status is b.status is Status.SOLVED
     assert a.mesh_nodes == b.mesh_nodes
     # Same CasADi expressions, evaluated by CasADi's VM or by the C it generates: the only
@@ -389,7 +402,7 @@ def test_map_evaluator_on_free_final_time():
         u=guess.u,
         costate=guess.costate,
     )
-    res = solve_collocation(prob, Collocation(evaluator="map"), initial_guess=guess)
+    res = solve_collocation(prob, options=CollocationOptions(evaluator="map"), initial_guess=guess)
     assert res.status is Status.SOLVED
     np.testing.assert_allclose(res.final_time, np.sqrt(6 * D), rtol=SOLUTION_TOL)
 
@@ -400,9 +413,9 @@ def test_without_a_compiler_auto_falls_back_and_compiled_is_refused(monkeypatch)
     monkeypatch.setattr(compiled, "compiler", lambda: None)
     prob = scalar_lq(T=1.5)  # a problem not compiled before in this session
     with pytest.raises(ProblemDefinitionError) as err:
-        CollocationSolver(prob, Collocation(evaluator="compiled"))
-    assert err.value.field == "Collocation.evaluator"
-    res = solve_collocation(prob, Collocation(evaluator="auto"))
+        CollocationSolver(prob, options=CollocationOptions(evaluator="compiled"))
+    assert err.value.field == "options.evaluator"
+    res = solve_collocation(prob, options=CollocationOptions(evaluator="auto"))
     assert res.status is Status.SOLVED
     np.testing.assert_allclose(res.cost, scalar_lq_closed_form(0.0, T=1.5)[2], rtol=SOLUTION_TOL)
 
@@ -469,8 +482,8 @@ def test_free_final_time_with_a_time_dependent_terminal_cost():
 def test_continuation_failure_reports_where_it_stopped():
     """A failing step ends the homotopy with that step's status and last iterate."""
     prob = min_time_double_integrator()
-    method = Collocation(smoothing=(1.0, 0.1), max_nodes=60, nodes=21)
-    res = solve_collocation(prob, method)  # zero costate guess: no switching structure
+    options = CollocationOptions(smoothing=(1.0, 0.1), max_nodes=60)
+    res = solve_collocation(prob, Collocation(nodes=21), options=options)  # zero costate guess
     assert not res.success
     assert "continuation stopped at smoothing eps = 1" in res.detail
-    assert len(res.stats.extra["continuation"]) == 1
+    assert len(res.continuation) == 1 and res.continuation[0].smoothing == 1.0

@@ -15,7 +15,6 @@ from indirect import (
     MultiArcOptions,
     PMPSystem,
     TouchPoint,
-    evaluate_on_grid,
     solve_multiarc,
 )
 from ocp import (
@@ -28,6 +27,7 @@ from ocp import (
     bryson_denham_problem,
     goddard_problem,
 )
+from ocp.evaluation import evaluate_on_grid
 
 # The Bryson-Denham extremals are cubic in t and their canonical system is nilpotent, so RK4
 # is exact on them: the remaining error is the Newton tolerance and rounding.

@@ -8,7 +8,7 @@ import pytest
 
 from guidance.direct import HermiteSimpson, solve_direct
 from indirect import (
-    Collocation,
+    CollocationOptions,
     PMPSystem,
     SingleShooting,
     pmp_system,
@@ -57,7 +57,7 @@ def test_concave_stationary_law_is_refused_everywhere_a_system_is_built():
         lambda: PMPSystem(prob),
         lambda: pmp_system(prob),
         lambda: solve_collocation(prob),
-        lambda: solve_collocation(prob, Collocation(smoothing=(0.1, 0.0))),
+        lambda: solve_collocation(prob, options=CollocationOptions(smoothing=(0.1, 0.0))),
         lambda: solve_shooting(prob, SingleShooting()),
     ):
         with pytest.raises(ProblemDefinitionError, match="minimiser") as info:

@@ -8,8 +8,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.linalg import solve_continuous_are
 
-from indirect import LQData, PMPSystem, evaluate_on_grid, riccati_sweep, solve_riccati
+from indirect import LQData, PMPSystem, riccati_sweep, solve_riccati
 from ocp import FixedTime, LinearPlant, OptimalControlProblem, ProblemDefinitionError, lq_problem
+from ocp.evaluation import evaluate_on_grid
 from ocp.seed import nonlinear_hover_problem, regulation_problem, tracking_problem
 
 # Tolerances: the backward sweep runs DOP853 at rtol 1e-10, so closed forms are met to ~1e-8.

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from indirect import (
-    MultipleShooting,
+    IndirectMultipleShooting,
+    PhaseSetup,
     PMPSystem,
     ShootingOptions,
     ShootingSolver,
@@ -52,7 +53,7 @@ def _double_integrator(d=1.0, bounds=(0.1, 10.0), path=None):
     )
 
 
-@pytest.mark.parametrize("method", [SingleShooting(), MultipleShooting(segments=3)])
+@pytest.mark.parametrize("method", [SingleShooting(), IndirectMultipleShooting(segments=3)])
 @pytest.mark.parametrize("d", [1.0, 2.25])
 def test_double_integrator_minimum_time_closed_form(d, method):
     res = solve_shooting(_double_integrator(d), method, initial_costate=[-1.0, -1.0], tf=1.5)
@@ -83,7 +84,7 @@ def test_double_integrator_hamiltonian_vanishes_along_the_extremal():
 def test_shooting_jacobian_matches_central_differences_across_a_switch():
     # The exact Jacobian carries the switching-time jump; a test may use differences.
     prob = _double_integrator(1.0)
-    sh = Shooter(prob, SingleShooting(), PMPSystem(prob))
+    sh = Shooter(prob, SingleShooting(), PMPSystem(prob), ShootingOptions())
     w = np.array([-0.9, -1.1, -0.8, 1.2, 1.8])  # lam0, nu, tf: one switch inside [0, tf]
     r, J = sh.evaluate(w)
     h = 1e-6
@@ -148,7 +149,8 @@ def test_ascent_multistart_reports_how_many_starts_converged():
     opts = ShootingOptions(homotopy=(0.01,), stall_iterations=10)
     res = solve_shooting(
         ascent_problem(0.0),
-        SingleShooting(options=opts),
+        SingleShooting(),
+        options=opts,
         starts=12,
         seed=0,
         singular_controls={1: 0.0},
@@ -172,8 +174,10 @@ def test_impossible_target_comes_back_as_failure_with_best_iterate():
 
 
 def test_iteration_limit_gives_max_iterations_and_the_last_iterate():
-    method = SingleShooting(options=ShootingOptions(max_iterations=1))
-    res = solve_shooting(_double_integrator(1.0), method, initial_costate=[-0.5, -2.0], tf=3.0)
+    options = ShootingOptions(max_iterations=1)
+    res = solve_shooting(
+        _double_integrator(1.0), options=options, initial_costate=[-0.5, -2.0], tf=3.0
+    )
     assert res.status is Status.MAX_ITERATIONS
     assert res.trajectory is not None and res.residual_norm > 1e-8
 
@@ -205,7 +209,7 @@ def test_bad_input_raises_before_any_solve():
         ShootingOptions(homotopy=(0.001, 0.01))
     assert err.value.field == "options.homotopy"
     with pytest.raises(ProblemDefinitionError) as err:
-        MultipleShooting(segments=1)
+        IndirectMultipleShooting(segments=1)
     assert err.value.field == "segments"
     with pytest.raises(TypeError):
         ShootingOptions(tolerence=1e-8)  # a typo fails at construction
@@ -221,8 +225,8 @@ def test_events_locate_switches_without_sign_in_the_rhs():
     arcs = CanonicalArcs(PMPSystem(prob))
     z_a = np.array([0.1, 0.2, -1.0, -0.5])
     z_b = np.array([0.1, 0.2, -1.0, +0.5])
-    np.testing.assert_array_equal(arcs.field(0.0, z_a, [], [1.0])[:2], [0.2, 1.0])
-    np.testing.assert_array_equal(arcs.field(0.0, z_b, [], [1.0])[:2], [0.2, 1.0])
+    np.testing.assert_array_equal(arcs.field.column(0.0, z_a, [], [1.0])[:2], [0.2, 1.0])
+    np.testing.assert_array_equal(arcs.field.column(0.0, z_b, [], [1.0])[:2], [0.2, 1.0])
 
 
 def _back_home(bounds=(0.1, 10.0)):
@@ -248,20 +252,20 @@ def test_mission_hands_the_state_over_and_concatenates_the_phases():
     mission = MultiPhaseProblem(name="there-and-back", phases=legs)
     res = solve_mission(
         mission,
-        phase_options=[
-            {"initial_costate": [-1.0, -1.0], "tf": 1.5},
-            {"initial_costate": [1.0, 1.0], "tf": 1.5},
+        phases=[
+            PhaseSetup(initial_costate=[-1.0, -1.0], tf=1.5),
+            PhaseSetup(initial_costate=[1.0, 1.0], tf=1.5),
         ],
     )
     assert res.status is Status.SOLVED
     # Source: closed form: each leg is a rest-to-rest minimum-time move over 1, T = 2 s.
     np.testing.assert_allclose([p.final_time for p in res.phases], [2.0, 2.0], atol=TIME_TOL)
-    np.testing.assert_allclose(res.mission_time, 4.0, atol=2 * TIME_TOL)
+    np.testing.assert_allclose(res.final_time, 4.0, atol=2 * TIME_TOL)
     np.testing.assert_allclose(res.phase_start_times, [0.0, res.phases[0].final_time])
     a_end = res.phases[0].trajectory.x[:, -1]
     np.testing.assert_allclose(res.phases[1].trajectory.x[:, 0], a_end, rtol=0, atol=0)
     tr = res.trajectory
-    np.testing.assert_allclose(tr.t[-1], res.mission_time, atol=1e-12)
+    np.testing.assert_allclose(tr.t[-1], res.final_time, atol=1e-12)
     assert np.all(np.diff(tr.t) >= 0)
     np.testing.assert_allclose(res.cost, 4.0, atol=2 * TIME_TOL)
 
@@ -272,7 +276,7 @@ def test_mission_stops_at_a_failing_phase_and_keeps_its_result():
     )
     res = solve_mission(
         mission,
-        phase_options=[{"initial_costate": [-1.0, -1.0], "tf": 1.5}, {"tf": 0.9}],
+        phases=[PhaseSetup(initial_costate=[-1.0, -1.0], tf=1.5), PhaseSetup(tf=0.9)],
     )
     assert not res.success
     assert len(res.phases) == 2 and res.phases[0].success and not res.phases[1].success
@@ -280,11 +284,19 @@ def test_mission_stops_at_a_failing_phase_and_keeps_its_result():
     assert res.trajectory is not None
 
 
-def test_mission_rejects_unknown_phase_options():
+def test_mission_rejects_unknown_phase_settings():
     mission = MultiPhaseProblem(name="m", phases=(_double_integrator(1.0),))
+    with pytest.raises(TypeError):
+        PhaseSetup(initial_costates=[0, 0])  # a typo fails at construction
     with pytest.raises(ProblemDefinitionError) as err:
-        solve_mission(mission, phase_options=[{"initial_costates": [0, 0]}])
-    assert err.value.field == "phase_options[0]"
+        solve_mission(mission, phases=[{"initial_costate": [0, 0]}])  # not a PhaseSetup
+    assert err.value.field == "phases"
+    with pytest.raises(ProblemDefinitionError) as err:
+        solve_mission(mission, phases=[PhaseSetup(), PhaseSetup()])  # one phase, two setups
+    assert err.value.field == "phases"
+    with pytest.raises(ProblemDefinitionError) as err:
+        PhaseSetup(options={"tolerance": 1e-8})
+    assert err.value.field == "PhaseSetup.options"
 
 
 def test_solver_built_once_gives_the_same_answer_on_every_solve():
@@ -310,7 +322,7 @@ def test_cvodes_and_dop853_agree_on_a_smooth_problem():
     )
     lam = []
     for integ in ("DOP853", "cvodes"):
-        res = solve_shooting(prob, SingleShooting(options=ShootingOptions(integrator=integ)))
+        res = solve_shooting(prob, SingleShooting(), options=ShootingOptions(integrator=integ))
         assert res.status is Status.SOLVED
         lam.append(res.initial_costate[0])
     # Source: closed form with s_f = 0: S(0) = k tanh(w T), lam(0) = 2 S(0) x0.
@@ -321,8 +333,8 @@ def test_cvodes_and_dop853_agree_on_a_smooth_problem():
 def test_smoothed_extremal_tends_to_the_bang_bang_one():
     errors = []
     for eps in (0.1, 0.01):
-        method = SingleShooting(options=ShootingOptions(smoothing=eps))
-        res = solve_shooting(_double_integrator(1.0), method, initial_costate=[-1.0, -1.0])
+        options = ShootingOptions(smoothing=eps)
+        res = solve_shooting(_double_integrator(1.0), options=options, initial_costate=[-1.0, -1.0])
         assert res.status is Status.SOLVED and res.switch_times == ()  # no events when smooth
         errors.append(res.final_time - 2.0)  # Source: closed form T = 2 for eps -> 0
     assert errors[0] > errors[1] > 0  # a smoothed law is slower, less so as eps decreases
@@ -379,7 +391,7 @@ def test_multiple_shooting_reproduces_the_single_shooting_landing():
     single = solve_shooting(prob, starts=8, seed=0)
     assert single.status is Status.SOLVED
     multi = solve_shooting(
-        prob, MultipleShooting(segments=4), initial_costate=single.initial_costate * 1.05,
+        prob, IndirectMultipleShooting(segments=4), initial_costate=single.initial_costate * 1.05,
         nu=single.nu, tf=single.final_time * 1.02,
     )  # fmt: skip
     assert multi.status is Status.SOLVED

@@ -12,7 +12,8 @@ import pytest
 
 from indirect import (
     Collocation,
-    MultipleShooting,
+    CollocationOptions,
+    IndirectMultipleShooting,
     ShootingOptions,
     SingleShooting,
     solve_collocation,
@@ -39,23 +40,23 @@ def test_time_limit_validation_names_the_option(bad):
         ShootingOptions(time_limit=bad)
     assert err.value.field == "options.time_limit"
     with pytest.raises(ProblemDefinitionError) as err:
-        Collocation(time_limit=bad)
-    assert err.value.field == "Collocation.time_limit"
+        CollocationOptions(time_limit=bad)
+    assert err.value.field == "options.time_limit"
     with pytest.raises(ProblemDefinitionError):
         check_time_limit("x", bad)
 
 
 @pytest.mark.parametrize(
-    "method",
+    "method, options",
     [
-        SingleShooting(options=ShootingOptions(time_limit=TINY)),
-        MultipleShooting(segments=3, options=ShootingOptions(time_limit=TINY)),
-        SingleShooting(options=ShootingOptions(time_limit=TINY, homotopy=(1.0, 0.1))),
+        (SingleShooting(), ShootingOptions(time_limit=TINY)),
+        (IndirectMultipleShooting(segments=3), ShootingOptions(time_limit=TINY)),
+        (SingleShooting(), ShootingOptions(time_limit=TINY, homotopy=(1.0, 0.1))),
     ],
 )
-def test_shooting_stops_at_the_time_limit_with_its_iterate(method):
+def test_shooting_stops_at_the_time_limit_with_its_iterate(method, options):
     prob = ScalarLQ().problem()
-    res = solve_shooting(prob, method, initial_costate=[0.3], starts=3)
+    res = solve_shooting(prob, method, options=options, initial_costate=[0.3], starts=3)
     assert res.status is Status.TIME_LIMIT and not res.success
     assert "time limit" in res.message + res.detail
     # The last iterate comes back: the given guess (no Newton step could be taken).
@@ -65,7 +66,7 @@ def test_shooting_stops_at_the_time_limit_with_its_iterate(method):
 
 def test_shooting_with_a_generous_limit_still_solves():
     lq = ScalarLQ()
-    res = solve_shooting(lq.problem(), SingleShooting(options=ShootingOptions(time_limit=600.0)))
+    res = solve_shooting(lq.problem(), options=ShootingOptions(time_limit=600.0))
     assert res.status is Status.SOLVED
     # Source: closed form of tests/problems.py ScalarLQ (scalar Riccati, Anderson & Moore 2.3).
     np.testing.assert_allclose(res.cost, lq.cost(), rtol=1e-7, atol=0)
@@ -73,7 +74,9 @@ def test_shooting_with_a_generous_limit_still_solves():
 
 def test_collocation_stops_at_the_time_limit_with_its_iterate():
     prob = ScalarLQ().problem()
-    res = solve_collocation(prob, Collocation(time_limit=TINY, nodes=11))
+    res = solve_collocation(
+        prob, Collocation(nodes=11), options=CollocationOptions(time_limit=TINY)
+    )
     assert res.status is Status.TIME_LIMIT and res.stats.raw_status == "time-limit"
     # The iterate solve_bvp started from: the constant initial state on the 11-node mesh.
     assert res.trajectory is not None and res.trajectory.t.size == 11
@@ -82,7 +85,7 @@ def test_collocation_stops_at_the_time_limit_with_its_iterate():
 
 def test_collocation_with_a_generous_limit_still_solves():
     lq = ScalarLQ()
-    res = solve_collocation(lq.problem(), Collocation(time_limit=600.0))
+    res = solve_collocation(lq.problem(), options=CollocationOptions(time_limit=600.0))
     assert res.status is Status.SOLVED
     # Source: closed form (ScalarLQ); tolerance: solve_bvp's tol 1e-6 on the residual.
     np.testing.assert_allclose(res.cost, lq.cost(), rtol=1e-5, atol=0)
