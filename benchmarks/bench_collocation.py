@@ -52,9 +52,9 @@ class _Lander:
     def __init__(self, prob):
         prm = seed.seed_lander().params
         self.g, self.I, self.alpha, self.m0 = prm.gravity, prm.inertia, prm.alpha, prm.wet_mass
-        self.Q = np.diag(prob.meta["Q"]).copy()
-        self.R = np.diag(prob.meta["R"]).copy()
-        self.Qf = np.diag(prob.meta["Qf"]).copy()
+        self.Q = np.diag(prob.quadratic_weights.Q).copy()
+        self.R = np.diag(prob.quadratic_weights.R).copy()
+        self.Qf = np.diag(prob.quadratic_weights.Qf).copy()
         self.lo, self.hi = prob.control_lower, prob.control_upper
         self.x0 = prob.initial_state
 

@@ -41,7 +41,7 @@ problem = nonlinear_hover_problem()
 result = solve_collocation(problem, options=CollocationOptions(tol=1e-6), initial_guess=lqr)
 result.raise_if_failed()  # strict mode: a failed solve would come back as data otherwise
 tr = result.trajectory
-R = problem.meta["R"]
+R = problem.quadratic_weights.R
 effort = np.trapezoid(np.einsum("it,ij,jt->t", tr.u, R, tr.u), tr.t)
 print(f"status: {result.message}")
 print(f"mesh nodes {result.mesh_nodes}, max residual {result.max_residual:.2e}, "

@@ -23,6 +23,7 @@ _EXPORTS = {
     "MultiPhaseProblem": "ocp.problem",
     "OptimalControlProblem": "ocp.problem",
     "ProblemFunctions": "ocp.problem",
+    "QuadraticWeights": "ocp.problem",
     "TargetState": "ocp.problem",
     "TerminalManifold": "ocp.problem",
     "SolveResult": "ocp.result",

@@ -164,7 +164,7 @@ def lq_problem(
     ProblemDefinitionError
         Weights of the wrong shape, non-symmetric, or not PSD (Q, Qf) / PD (R).
     """
-    from ocp.problem import FixedTime, OptimalControlProblem
+    from ocp.problem import FixedTime, OptimalControlProblem, QuadraticWeights
 
     n_x, n_u = plant.n_x, plant.n_u
 
@@ -208,5 +208,6 @@ def lq_problem(
         state_units=state_units,
         control_units=control_units,
         description=description,
-        meta={"plant": plant.name, "Q": Q, "R": R, "Qf": Qf},
+        meta={"plant": plant.name},
+        quadratic_weights=QuadraticWeights(Q=Q, R=R, Qf=Qf),
     )

@@ -35,6 +35,7 @@ __all__ = [
     "OptimalControlProblem",
     "MultiPhaseProblem",
     "ProblemFunctions",
+    "QuadraticWeights",
 ]
 
 Symbolic = ca.SX | ca.MX
@@ -152,6 +153,65 @@ class TerminalManifold:
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
+class QuadraticWeights:
+    """Weights of a quadratic cost, kept with the problem whose cost they define.
+
+    ``L = x^T Q x + u^T R u`` (about a reference when the problem tracks one) and
+    ``phi = x(tf)^T Qf x(tf)``, in the library's convention of no 1/2 factors. Informative:
+    every solver reads the problem's cost expressions, never these; studies and checks read
+    them to split a cost into its parts (e.g. the control effort ``integral u^T R u dt``).
+
+    Parameters
+    ----------
+    Q : array_like, shape (n_x, n_x)
+        State weight.
+    R : array_like, shape (n_u, n_u)
+        Control weight.
+    Qf : array_like, shape (n_x, n_x), optional
+        Terminal weight (default zeros: no terminal quadratic cost).
+
+    Raises
+    ------
+    ProblemDefinitionError
+        A weight that is not a finite square matrix (its size is checked against the problem's
+        n_x and n_u when the problem is built).
+    """
+
+    Q: np.ndarray
+    R: np.ndarray
+    Qf: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        for key in ("Q", "R", "Qf"):
+            value = getattr(self, key)
+            if value is None:
+                continue
+            try:
+                W = np.array(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ProblemDefinitionError(
+                    f"quadratic_weights.{key}", "a matrix", value
+                ) from None
+            if W.ndim != 2 or W.shape[0] != W.shape[1] or not np.all(np.isfinite(W)):
+                raise ProblemDefinitionError(
+                    f"quadratic_weights.{key}", "a finite square matrix", W.shape
+                )
+            W.setflags(write=False)
+            object.__setattr__(self, key, W)
+        if self.Qf is None:
+            Qf = np.zeros_like(self.Q)
+            Qf.setflags(write=False)
+            object.__setattr__(self, "Qf", Qf)
+
+    def check(self, n_x: int, n_u: int) -> None:
+        """Raise `ProblemDefinitionError` unless Q, Qf are (n_x, n_x) and R is (n_u, n_u)."""
+        for key, n in (("Q", n_x), ("R", n_u), ("Qf", n_x)):
+            shape = np.shape(getattr(self, key))
+            if shape != (n, n):
+                raise ProblemDefinitionError(f"quadratic_weights.{key}", f"shape ({n}, {n})", shape)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
 class OptimalControlProblem:
     """A single-phase optimal control problem (see the module docstring for the statement).
 
@@ -181,6 +241,10 @@ class OptimalControlProblem:
         ``parameter_values``.
     state_names, control_names, state_units, control_units : tuple of str
     description : str
+    meta : dict
+        Free-form descriptive labels (e.g. the plant's name); no solver reads it.
+    quadratic_weights : QuadraticWeights, optional
+        The weights of a cost that is a quadratic form (informative, see `QuadraticWeights`).
     """
 
     name: str
@@ -205,6 +269,7 @@ class OptimalControlProblem:
     control_units: tuple[str, ...] = ()
     description: str = ""
     meta: dict = field(default_factory=dict)
+    quadratic_weights: QuadraticWeights | None = None
 
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
@@ -212,9 +277,17 @@ class OptimalControlProblem:
         set_("description", text("description", self.description))
         if not isinstance(self.meta, dict):
             raise ProblemDefinitionError("meta", "a dict", self.meta)
+        if self.quadratic_weights is not None and not isinstance(
+            self.quadratic_weights, QuadraticWeights
+        ):
+            raise ProblemDefinitionError(
+                "quadratic_weights", "a QuadraticWeights or None", self.quadratic_weights
+            )
         self._check_symbols()
         self._check_expressions()
         n_x, n_u = self.n_x, self.n_u
+        if self.quadratic_weights is not None:
+            self.quadratic_weights.check(n_x, n_u)
         set_("initial_state", real_array("initial_state", self.initial_state, n_x))
         if not isinstance(self.final_time, (FixedTime, FreeTime)):
             raise ProblemDefinitionError(

@@ -93,7 +93,7 @@ def _linear_form(problem, c):
 
 def _control_energy(problem, traj) -> float:
     """integral u^T R u dt on the extremal's own interpolant (not the trapezoid on samples)."""
-    return extremal_integral(problem, traj, quadratic_form(problem, problem.meta["R"]))
+    return extremal_integral(problem, traj, quadratic_form(problem, problem.quadratic_weights.R))
 
 
 def _hamiltonian(problem, result, singular=None) -> np.ndarray:
@@ -392,7 +392,7 @@ def _mission_notes(missions, landing, branches) -> list[str]:
     """The footnotes of the mission table, every number in them computed by this run (or a
     report value from the constants above)."""
     notes = []
-    Q = {m: np.diag(mp.phases[1].meta["Q"]) for m, (mp, _res) in missions.items()}
+    Q = {m: np.diag(mp.phases[1].quadratic_weights.Q) for m, (mp, _res) in missions.items()}
     if {"flat", "platform"} <= set(Q):
         changed = np.nonzero(Q["flat"] != Q["platform"])[0]
         names = missions["platform"][0].phases[1].state_names

@@ -156,7 +156,7 @@ def _lqr_scenarios(nonlinear, linearization, x0, grid):
     """Scenarios 1 and 2 for one linearization (and the Riccati result for the warm start)."""
     lq = _lq_problem(linearization, x0, grid[-1])
     ric: RiccatiResult = solve_riccati(lq, t_grid=grid)
-    R = nonlinear.meta["R"]
+    R = nonlinear.quadratic_weights.R
     lin = ric.trajectory
     H_lin = PMPSystem(lq).hamiltonian_along(lin.t, lin.x, lin.costate, lin.u)
     s1 = _held_scenario("LQR, linear plant", lq, lin, R, H_lin)
@@ -184,7 +184,7 @@ def compute(progress: Callable[[str], None] = lambda s: None) -> Part4Data:
     nonlinear = seed.nonlinear_hover_problem()
     x0, tf = seed.NONLINEAR_X0, seed.NONLINEAR_HORIZON
     grid = np.linspace(0.0, tf, NODES)
-    R = nonlinear.meta["R"]
+    R = nonlinear.quadratic_weights.R
     options = CollocationOptions(tol=TOL)
     lin, nl, ric = {}, {}, {}
     for name in LINEARIZATIONS:

@@ -16,6 +16,7 @@ from ocp.problem import (
     FreeTime,
     MultiPhaseProblem,
     OptimalControlProblem,
+    QuadraticWeights,
     TargetState,
     TerminalManifold,
 )
@@ -151,13 +152,11 @@ def landing_problem(
         path_constraints=_ground(x),
         path_constraint_names=("ground",),
         description=f"Part III-B free-time minimum-{cost} landing on manifold {manifold}",
-        meta={
-            "manifold": manifold,
-            "plant": plant.name,
-            "Q": np.array(Q),
-            "R": np.array(R),
-            "cost": cost,
-        },
+        meta={"manifold": manifold, "plant": plant.name, "cost": cost},
+        # the weights of the energy cost; the fuel cost is linear in the thrust, not quadratic
+        quadratic_weights=(
+            QuadraticWeights(Q=np.array(Q), R=np.array(R)) if cost == "energy" else None
+        ),
         **lander.problem_fields(),
     )
 
@@ -200,6 +199,7 @@ def nonlinear_hover_problem(
         initial_state=np.asarray(initial_state, dtype=float),
         final_time=FixedTime(tf),
         description="Part IV nonlinear quadratic regulation near hover",
-        meta={"Q": np.array(Q), "R": np.array(R), "Qf": np.array(Qf), "preset": preset},
+        meta={"preset": preset},
+        quadratic_weights=QuadraticWeights(Q=np.array(Q), R=np.array(R), Qf=np.array(Qf)),
         **lander.problem_fields(),
     )

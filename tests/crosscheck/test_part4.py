@@ -99,7 +99,7 @@ def test_held_flight_effort_is_the_flown_controls_integral(study, computed):
     (Source: integral of a piecewise-constant function), not the trapezoid of the samples."""
     from ocp import seed
 
-    R = seed.nonlinear_hover_problem().meta["R"]
+    R = seed.nonlinear_hover_problem().quadratic_weights.R
     e = study.data["control_effort"]
     for key, scen in (
         ("lqr_linear", computed.lqr_linear),

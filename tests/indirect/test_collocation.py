@@ -212,7 +212,7 @@ def part4():
 def test_part4_pmp_reproduces_the_report(part4):
     prob, _, res = part4
     assert res.status is Status.SOLVED, res.message
-    R = prob.meta["R"]
+    R = prob.quadratic_weights.R
     u, t = res.trajectory.u, res.trajectory.t
     effort = np.trapezoid(np.einsum("it,ij,jt->t", u, R, u), t)
     # Source: seed report, Section VII, "Analysis": PMP control effort J_u = 39.4 (one

@@ -30,8 +30,8 @@ PROB = seed.nonlinear_hover_problem()
 PMP = PMPSystem(PROB)
 LANDER = seed.seed_lander()
 PRM = LANDER.params
-Q = np.diag(PROB.meta["Q"])
-R = np.diag(PROB.meta["R"])
+Q = np.diag(PROB.quadratic_weights.Q)
+R = np.diag(PROB.quadratic_weights.R)
 # AD and the typed formulas evaluate the same floating-point expressions in different orders.
 ROUNDOFF = 1e-10
 

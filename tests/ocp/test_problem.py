@@ -236,3 +236,45 @@ def test_trajectory_validation_and_interpolation():
         Trajectory(t=t[::-1], x=np.zeros((2, 5)), u=np.zeros((1, 5)))
     with _raises("u", "finite"):
         Trajectory(t=t, x=np.zeros((2, 5)), u=np.full((1, 5), np.nan))
+
+
+# -- quadratic weights: a typed record of the cost's weights, consistent with the cost -------
+def _quadratic_cost_matches(problem, rng) -> None:
+    """L(t, x, u) = x^T Q x + u^T R u and phi = x^T Qf x at random points, with the record's
+    weights (the cost expressions are what the solvers use; the record must agree)."""
+    w, fun, p = problem.quadratic_weights, problem.functions, problem.parameter_values
+    for _ in range(3):
+        x, u = rng.normal(size=problem.n_x), rng.normal(size=problem.n_u)
+        np.testing.assert_allclose(
+            float(fun.L(0.3, x, u, p)), x @ w.Q @ x + u @ w.R @ u, rtol=1e-12
+        )
+        np.testing.assert_allclose(float(fun.phi(1.0, x, p)), x @ w.Qf @ x, rtol=1e-12, atol=0)
+
+
+def test_seed_problems_carry_the_weights_of_their_quadratic_cost():
+    from ocp import seed
+
+    rng = np.random.default_rng(0)
+    _quadratic_cost_matches(seed.nonlinear_hover_problem(), rng)
+    _quadratic_cost_matches(seed.landing_problem("platform"), rng)
+    lq = seed.regulation_problem(trim="hover", linearization="published", tf=2.0)
+    _quadratic_cost_matches(lq, rng)
+    # a fuel cost is linear in the thrust: no quadratic weights to carry
+    assert seed.landing_problem("flat", cost="fuel").quadratic_weights is None
+
+
+def test_quadratic_weights_are_checked_against_the_problem():
+    from ocp import QuadraticWeights
+
+    prob = _problem()
+    with pytest.raises(ProblemDefinitionError) as err:
+        replace(prob, quadratic_weights=QuadraticWeights(Q=np.eye(prob.n_x + 1), R=np.eye(1)))
+    assert err.value.field == "quadratic_weights.Q"
+    with pytest.raises(ProblemDefinitionError) as err:
+        QuadraticWeights(Q=np.eye(2), R=np.ones((1, 2)))
+    assert err.value.field == "quadratic_weights.R"
+    with pytest.raises(ProblemDefinitionError) as err:
+        replace(prob, quadratic_weights={"R": np.eye(1)})
+    assert err.value.field == "quadratic_weights"
+    w = QuadraticWeights(Q=np.eye(2), R=np.eye(1))
+    np.testing.assert_array_equal(w.Qf, np.zeros((2, 2)))  # no terminal weight given

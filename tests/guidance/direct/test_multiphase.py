@@ -37,7 +37,7 @@ def _solve(name, method):
 
 def _energy(problem, result):
     tr = result.trajectory
-    R = problem.meta["R"]
+    R = problem.quadratic_weights.R
     return np.trapezoid(np.einsum("in,ij,jn->n", tr.u, R, tr.u), tr.t)
 
 

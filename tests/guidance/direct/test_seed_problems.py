@@ -106,7 +106,7 @@ def test_nonlinear_hover_matches_the_reported_pmp_solution():
     problem = _problem("nonlinear-hover")
     result = solve_direct(problem, Radau(100))
     tr = result.trajectory
-    R = problem.meta["R"]
+    R = problem.quadratic_weights.R
     # Control effort int u^T R u dt by Simpson-like accuracy on the dense Radau grid.
     effort = np.trapezoid(np.einsum("in,ij,jn->n", tr.u, R, tr.u), tr.t)
     # Source: seed-notes.md, "What reproduces", Part IV: control effort 39.4 (PMP).
