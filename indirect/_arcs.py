@@ -76,9 +76,8 @@ class CanonicalArcs:
         self.n = n
         affine = pmp.structure.affine_channels
         held = set(pmp.singular_controls)
-        if pmp.smoothing > 0 or "supplied" in pmp.structure.kinds:
-            switched = ()
-        else:
+        switched: tuple[int, ...] = ()
+        if not (pmp.smoothing > 0 or "supplied" in pmp.structure.kinds):
             switched = tuple(ch for ch in affine if ch not in held)
         self.switched = switched
         self.rows = [affine.index(ch) for ch in switched]
@@ -113,7 +112,9 @@ class CanonicalArcs:
         self.switching_jac = NumericFunction(
             ca.Function("S_sw_jac", [t, z, p], [ca.jacobian(S, z), ca.jacobian(S, t)])
         )
-        self._rhs = {}
+        # the right-hand sides by (m, with_cost), and the CVODES integrators by their options
+        self._rhs: dict[tuple, NumericFunction] = {}
+        self._cvodes_cache: dict[tuple, ca.Function] = {}
 
     # ------------------------------------------------------------------------------------
     def rhs(self, m: int, with_cost: bool) -> NumericFunction:
@@ -276,7 +277,7 @@ class CanonicalArcs:
 
     def _cvodes(self, t0, y0, t1, m, with_cost, rtol, atol) -> np.ndarray:
         key = ("cvodes", m, with_cost, rtol, atol)
-        if key not in self._rhs:
+        if key not in self._cvodes_cache:
             rhs = self.rhs(m, with_cost).fun
             y = ca.SX.sym("y", rhs.size1_in(1))
             tau, ta, tb = ca.SX.sym("tau"), ca.SX.sym("ta"), ca.SX.sym("tb")
@@ -285,9 +286,9 @@ class CanonicalArcs:
             ode = ca.densify((tb - ta) * rhs(ta + (tb - ta) * tau, y, p, ca.SX(0, 1)))
             dae = {"x": y, "t": tau, "p": ca.vertcat(ta, tb, p), "ode": ode}
             opts = {"abstol": atol, "reltol": rtol, "max_num_steps": 100000}
-            self._rhs[key] = ca.integrator("arc", "cvodes", dae, 0.0, 1.0, opts)
+            self._cvodes_cache[key] = ca.integrator("arc", "cvodes", dae, 0.0, 1.0, opts)
         try:
-            res = self._rhs[key](x0=y0, p=np.concatenate([[t0, t1], self.p]))
+            res = self._cvodes_cache[key](x0=y0, p=np.concatenate([[t0, t1], self.p]))
         except RuntimeError as err:
             raise PropagationError(f"CVODES failed: {err}") from None
         y_end = np.array(res["xf"]).ravel()

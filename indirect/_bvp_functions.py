@@ -22,7 +22,7 @@ from indirect.pmp import PMPSystem
 from ocp.errors import ProblemDefinitionError
 from ocp.evaluation import GridFunction
 from ocp.limits import Deadline
-from ocp.problem import OptimalControlProblem
+from ocp.problem import FixedTime, OptimalControlProblem
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
@@ -77,6 +77,7 @@ def build_bvp_functions(
         T = P[n_nu]
         t, scale = s * T, T
     else:
+        assert isinstance(problem.final_time, FixedTime)  # not free_time
         T = ca.DM(problem.final_time.tf)
         t, scale = s, 1.0
     F = scale * pmp.canonical(t, z, pv)

@@ -22,6 +22,7 @@ from indirect.singular import arc_controls, singular_arc
 from indirect.state_constraints import boundary_arc, constraint_order
 from ocp.errors import ProblemDefinitionError
 from ocp.evaluation import evaluate_on_grid
+from ocp.problem import FixedTime
 
 BANG = ("upper", "lower")
 
@@ -36,7 +37,7 @@ class Law:
     hamiltonian: ca.Function
     running: ca.Function
     singular: dict = field(default_factory=dict)  # channel -> (derivs Function, GLC Function)
-    boundary: object = None  # (BoundaryArc, tangency F, phi F, mu F, grad F)
+    boundary: tuple | None = None  # (BoundaryArc, tangency F, phi F, mu F, grad F)
 
 
 @dataclass
@@ -140,7 +141,7 @@ def build_laws(pmp: PMPSystem, structure: ArcStructure, singular_values=None):
 
     # split at touch points
     arcs = list(structure.arcs)
-    pieces_spec = []  # (arc, t_start, t_end, touch_after)
+    pieces_spec: list[tuple] = []  # (arc, t_start, t_end, touch_after)
     touches = sorted(structure.touch_points, key=lambda tp: tp.t)
     for arc in arcs:
         inside = [tp for tp in touches if arc.t_start < tp.t < arc.t_end]
@@ -149,7 +150,7 @@ def build_laws(pmp: PMPSystem, structure: ArcStructure, singular_values=None):
             after = inside[k].constraint if k < len(inside) else None
             pieces_spec.append((arc, edges[k], edges[k + 1], after))
     # merge consecutive pieces of the same law without a touch point between them
-    merged = []
+    merged: list[tuple] = []
     for arc, a, b, after in pieces_spec:
         key = key_of(arc)
         if merged and merged[-1][0] == key and merged[-1][3] is None:
@@ -347,7 +348,7 @@ class ResidualSystem:
         res = [Z[0][0][:n] - prob.initial_state]
         cost = 0
         jump_of = {k: j for j, (k, _, _) in enumerate(self.jumps)}
-        end = None
+        end = ca.MX(0, 1)  # the state at the end of the last arc, set by the loop
         for k, piece in enumerate(self.pieces):
             # one mapped call per arc keeps the MX graph (and its AD Jacobian) small
             m = piece.segments
@@ -411,7 +412,8 @@ class ResidualSystem:
     def seed(self, guess, nu, jumps) -> np.ndarray:
         n, prob = self.n, self.problem
         w = np.zeros(self.size)
-        tf = self.structure.tf if self.free_tf else prob.final_time.tf
+        ft = prob.final_time
+        tf = ft.tf if isinstance(ft, FixedTime) else self.structure.tf
         edges = np.array(self.edges0, dtype=float)
         edges[-1] = tf
         zs = np.vstack([guess.x, guess.costate])

@@ -78,8 +78,9 @@ class Shooter:
         )
         self.g = problem.functions.g
         self._cache = None
-        self.best = None  # (norm, w, r) of the best residual seen in the current start
-        self.deadline = None  # ocp.Deadline of the running solve (set by the solver)
+        # (norm, w, r) of the best residual seen in the current start
+        self.best: tuple[float, np.ndarray, np.ndarray] | None = None
+        self.deadline: Deadline | None = None  # of the running solve (set by the solver)
 
     # -- unknowns ------------------------------------------------------------------------
     @property

@@ -37,6 +37,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from indirect.pmp import PMPSystem
 from ocp.errors import ProblemDefinitionError
@@ -141,12 +142,12 @@ class ArcStructure:
                 out.append(a.controls[channel])
         return tuple(out)
 
-    def with_junction_times(self, times, tf: float | None = None) -> ArcStructure:
+    def with_junction_times(self, times: ArrayLike, tf: float | None = None) -> ArcStructure:
         """The same laws with new junction times (and final time)."""
-        times = [float(t) for t in times]
-        if len(times) != len(self.arcs) - 1:
+        junctions = [float(t) for t in np.ravel(times)]
+        if len(junctions) != len(self.arcs) - 1:
             raise ProblemDefinitionError("times", f"{len(self.arcs) - 1} junction times", times)
-        edges = [self.arcs[0].t_start, *times, self.tf if tf is None else float(tf)]
+        edges = [self.arcs[0].t_start, *junctions, self.tf if tf is None else float(tf)]
         arcs = tuple(
             replace(a, t_start=edges[k], t_end=edges[k + 1]) for k, a in enumerate(self.arcs)
         )

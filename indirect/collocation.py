@@ -42,8 +42,10 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.integrate import solve_bvp
 from scipy.interpolate import CubicHermiteSpline
 
@@ -59,7 +61,7 @@ from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.evaluation import evaluate_on_grid
 from ocp.limits import Deadline, TimeLimitReached
-from ocp.problem import OptimalControlProblem
+from ocp.problem import FixedTime, OptimalControlProblem
 from ocp.result import SolveResult, SolverStats
 from ocp.status import Status
 from ocp.trajectory import Trajectory
@@ -256,7 +258,13 @@ class CollocationSolver:
         return mesh, np.vstack([x, lam]), p
 
     # -- solve ----------------------------------------------------------------------------
-    def solve(self, initial_guess=None, *, nu=None, tf: float | None = None) -> CollocationResult:
+    def solve(
+        self,
+        initial_guess: object = None,
+        *,
+        nu: ArrayLike | None = None,
+        tf: float | None = None,
+    ) -> CollocationResult:
         """Solve from a warm start (see `solve_collocation` for the arguments)."""
         mesh, y, p = self._initial(initial_guess, nu, tf)
         n_x = self.problem.n_x
@@ -284,8 +292,8 @@ class CollocationSolver:
             converged = result.status in (Status.SOLVED, Status.CONSTRAINT_VIOLATED)
             if not converged or warm is None:
                 break
-        if result.trajectory is not None:
-            tr = result.trajectory
+        tr = result.trajectory
+        if tr is not None and tr.costate is not None:  # the costate is always set here
             self._systems[-1].pmp.check_curvature(tr.t, tr.x, tr.costate)
         detail = result.detail
         if len(history) < len(self._systems):
@@ -298,7 +306,7 @@ class CollocationSolver:
         """solve_bvp from ``warm``: its solution (or the last iterate when the clock stopped
         it, as an `_Iterate` with solve_bvp's own C1 interpolant), and the status."""
         k, n = system.k, 2 * self.problem.n_x
-        last = {"x": warm.mesh, "y": warm.y, "p": warm.p if k else None}
+        last: dict[str, Any] = {"x": warm.mesh, "y": warm.y, "p": warm.p if k else None}
         fun, fun_jac, bc, bc_jac = bvp_callbacks(system, n, deadline, last)
         o = self.options
         try:
@@ -307,7 +315,7 @@ class CollocationSolver:
                             verbose=o.verbose)  # fmt: skip
             return sol, status_from_bvp(sol.status)
         except TimeLimitReached as err:
-            it = _Iterate(**last, message=str(err))
+            it = _Iterate(x=last["x"], y=last["y"], p=last["p"], message=str(err))
             # The iterate is sampled without the clock (one vectorised evaluation), with the
             # C1 cubic interpolant solve_bvp itself would return for it.
             fun = bvp_callbacks(system, n, Deadline(None), {})[0]
@@ -326,7 +334,8 @@ class CollocationSolver:
         wall = time.perf_counter() - t0
         p_out = np.zeros(0) if sol.p is None else np.asarray(sol.p, float)
         nu = p_out[: self.n_nu]
-        T = float(p_out[self.n_nu]) if self.free_time else prob.final_time.tf
+        ft = prob.final_time
+        T = ft.tf if isinstance(ft, FixedTime) else float(p_out[self.n_nu])
         raw = sol.status if isinstance(sol, _Iterate) else int(sol.status)
         stats = SolverStats(
             backend="solve_bvp", raw_status=raw, iterations=int(sol.niter), wall_time=wall
@@ -439,8 +448,8 @@ def solve_collocation(
     method: Collocation | None = None,
     *,
     options: CollocationOptions | None = None,
-    initial_guess=None,
-    nu=None,
+    initial_guess: object = None,
+    nu: ArrayLike | None = None,
     tf: float | None = None,
     minimiser: Callable | None = None,
 ) -> CollocationResult:

@@ -9,6 +9,8 @@ import time as _time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
+from numpy.typing import ArrayLike
+
 from indirect.shooting import ShootingResult, solve_shooting
 from indirect.shooting_methods import (
     IndirectMultipleShooting,
@@ -57,9 +59,9 @@ class PhaseSetup:
 
     method: ShootingMethod | None = None
     options: ShootingOptions | None = None
-    initial_costate: object = None
-    nu: object = None
-    tf: object = None
+    initial_costate: ArrayLike | None = None
+    nu: ArrayLike | None = None
+    tf: ArrayLike | None = None
     starts: int = 1
     seed: int | None = 0
     singular_controls: dict[int, float] | None = None
@@ -214,7 +216,7 @@ def solve_mission(
         method=method.name,
         status=status,
         trajectory=traj,
-        cost=float(sum(costs)) if ok and all(c is not None for c in costs) else None,
+        cost=float(sum(c for c in costs if c is not None)) if ok and None not in costs else None,
         stats=SolverStats(
             backend="newton+solve_ivp (per phase)",
             raw_status=[r.stats.raw_status for r in results],

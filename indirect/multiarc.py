@@ -34,10 +34,12 @@ from __future__ import annotations
 import math
 import time as _time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg
+from numpy.typing import ArrayLike
 
 from indirect._multiarc_build import ResidualSystem
 from indirect.arcs_structure import ArcStructure, TouchPoint
@@ -156,11 +158,11 @@ def solve_multiarc(
     structure: ArcStructure,
     guess: Trajectory,
     *,
-    nu=None,
-    jumps=None,
+    nu: ArrayLike | None = None,
+    jumps: ArrayLike | None = None,
     singular_values: dict[int, float] | None = None,
     options: MultiArcOptions | None = None,
-    minimiser=None,
+    minimiser: Callable | None = None,
 ) -> MultiArcResult:
     """Solve the multi-arc boundary-value problem of ``structure``, seeded from ``guess``.
 

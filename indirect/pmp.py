@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocp.errors import ProblemDefinitionError
 from ocp.evaluation import evaluate_on_grid
@@ -280,7 +281,9 @@ class PMPSystem:
         )
 
     # ------------------------------------------------------------------------------------
-    def terminal_residual(self, tf: float, x_f, lam_f, nu=None) -> np.ndarray:
+    def terminal_residual(
+        self, tf: float, x_f: ArrayLike, lam_f: ArrayLike, nu: ArrayLike | None = None
+    ) -> np.ndarray:
         """Transversality residual at the final time.
 
         ``[h(tf, x_f); lam_f - dphi/dx - (dh/dx)^T nu; (free tf) H(tf) + dphi/dt + nu^T dh/dt]``,
@@ -290,7 +293,9 @@ class PMPSystem:
         out = self.terminal(tf, x_f, lam_f, nu, self.problem.parameter_values)
         return np.array(out).ravel()
 
-    def singular_channels(self, t, x, lam, *, tol: float = 1e-8) -> tuple[int, ...]:
+    def singular_channels(
+        self, t: ArrayLike, x: ArrayLike, lam: ArrayLike, *, tol: float = 1e-8
+    ) -> tuple[int, ...]:
         """Affine channels whose switching function vanishes along the sampled arc.
 
         ``max |S_i| <= tol * (1 + max |lam|)`` marks channel i singular: H does not determine
@@ -303,7 +308,7 @@ class PMPSystem:
         scale = 1.0 + float(np.max(np.abs(lam)))
         return tuple(ch for k, ch in enumerate(affine) if np.max(np.abs(S[k])) <= tol * scale)
 
-    def check_curvature(self, t, x, lam) -> None:
+    def check_curvature(self, t: ArrayLike, x: ArrayLike, lam: ArrayLike) -> None:
         """Raise unless H's curvature is positive on every quadratic channel along a solution.
 
         The stationary-point law of a ``quadratic`` channel minimises H only where
@@ -331,7 +336,9 @@ class PMPSystem:
                     f"d2H/du{i}^2 = {c[i, k]:g} at t = {float(np.atleast_1d(t)[k]):g}",
                 )
 
-    def hamiltonian_along(self, t, x, lam, u=None) -> np.ndarray:
+    def hamiltonian_along(
+        self, t: ArrayLike, x: ArrayLike, lam: ArrayLike, u: ArrayLike | None = None
+    ) -> np.ndarray:
         """H on a grid: at the given controls ``u`` (n_u, N), or at u* when ``u`` is None."""
         pv = self.problem.parameter_values
         if u is None:

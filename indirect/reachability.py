@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
 from ocp.errors import ProblemDefinitionError
@@ -43,7 +44,7 @@ class ControllabilityReport:
         return self.rank == self.n_x
 
 
-def controllability_matrix(A, B) -> np.ndarray:
+def controllability_matrix(A: ArrayLike, B: ArrayLike) -> np.ndarray:
     """``[B, AB, A^2 B, ..., A^(n-1) B]``, shape (n, n m)."""
     A = np.atleast_2d(np.asarray(A, dtype=float))
     B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
@@ -56,7 +57,9 @@ def controllability_matrix(A, B) -> np.ndarray:
     return np.hstack(blocks)
 
 
-def controllability(A, B, *, rtol: float | None = None) -> ControllabilityReport:
+def controllability(
+    A: ArrayLike, B: ArrayLike, *, rtol: float | None = None
+) -> ControllabilityReport:
     """Rank (numpy's SVD threshold unless ``rtol`` is given) and singular values of C."""
     C = controllability_matrix(A, B)
     sv = np.linalg.svd(C, compute_uv=False)
@@ -93,7 +96,7 @@ def reachability_gramian(
     return 0.5 * (W + W.T)
 
 
-def minimum_energy(W, x_f) -> float:
+def minimum_energy(W: ArrayLike, x_f: ArrayLike) -> float:
     """``x_f^T W^-1 x_f``: the least ``integral ||u||^2 dt`` reaching ``x_f`` from rest."""
     W = np.asarray(W, dtype=float)
     x_f = np.asarray(x_f, dtype=float)

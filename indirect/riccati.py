@@ -35,12 +35,13 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.evaluation import NumericFunction, integrate, path_violation, trajectory_cost
-from ocp.problem import OptimalControlProblem
+from ocp.problem import FixedTime, OptimalControlProblem
 from ocp.result import SolveResult, SolverStats
 from ocp.status import Status
 from ocp.trajectory import Trajectory
@@ -136,7 +137,7 @@ class LQData:
         )
         self._rhs = self._build_rhs()
 
-    def numeric_rhs(self):
+    def numeric_rhs(self) -> Callable[[float, np.ndarray], np.ndarray]:
         """``rhs(t, y) -> dy/dt`` as a plain Python callable for `solve_ivp`.
 
         Time-invariant data (hover LTI) is evaluated once and the equations run in numpy;
@@ -149,7 +150,7 @@ class LQData:
         n = self.n_x
         A, B, c = (np.array(a) for a in self.dynamics(0.0))
         Q, R, N, q, r, l0 = (np.array(a) for a in self.running(0.0))
-        c, q, r, l0 = c.ravel(), q.ravel(), r.ravel(), float(l0.item())
+        c, q, r, l0_value = c.ravel(), q.ravel(), r.ravel(), float(l0.item())
         Rinv = np.linalg.inv(R)
 
         def rhs(t, y):
@@ -160,7 +161,7 @@ class LQData:
             k = Rinv @ (B.T @ v + r)
             dS = -(A.T @ S + S @ A + Q - (S @ B + N) @ K)
             dv = -((A - B @ K).T @ v + S @ c + q - K.T @ r)
-            dw = -(l0 + 2 * v @ c - k @ R @ k)
+            dw = -(l0_value + 2 * v @ c - k @ R @ k)
             return np.concatenate([dS.ravel(order="F"), dv, [dw]])
 
         return rhs
@@ -278,16 +279,16 @@ class RiccatiSweep:
         """Feedforward control u_ff(t) = -R^-1 (B^T v + r), shape (n_u,)."""
         return self._law(t)[1]
 
-    def control(self, t: float, x) -> np.ndarray:
+    def control(self, t: float, x: ArrayLike) -> np.ndarray:
         """The unconstrained LQ-optimal law u = -K(t) x + u_ff(t)."""
         K, u_ff = self._law(t)
         return -K @ np.asarray(x, float) + u_ff
 
-    def costate(self, t: float, x) -> np.ndarray:
+    def costate(self, t: float, x: ArrayLike) -> np.ndarray:
         """p(t, x) = 2 (S(t) x + v(t)) = dV/dx."""
         return 2.0 * (self.S(t) @ np.asarray(x, float) + self.v(t))
 
-    def value(self, t: float, x) -> float:
+    def value(self, t: float, x: ArrayLike) -> float:
         """Optimal cost-to-go V(t, x) = x^T S x + 2 v^T x + w."""
         x = np.asarray(x, float)
         return float(x @ self.S(t) @ x + 2 * self.v(t) @ x + self.w(t))
@@ -309,7 +310,9 @@ def riccati_sweep(
     `LQData.numeric_rhs`); the dense output interpolates the gains for the forward pass.
     """
     data = lq_data(problem)
-    tf = problem.final_time.tf
+    ft = problem.final_time
+    assert isinstance(ft, FixedTime)  # lq_data refuses a free final time
+    tf = ft.tf
     Qf, qf, phi0 = (np.array(a) for a in data.terminal(tf))
     y_f = np.concatenate([Qf.ravel(order="F"), qf.ravel(), np.atleast_1d(phi0).ravel()])
     sol = solve_ivp(
@@ -323,9 +326,9 @@ def riccati_sweep(
 def simulate_closed_loop(
     problem: OptimalControlProblem,
     controller: Callable[[float, np.ndarray], np.ndarray],
-    t_grid,
+    t_grid: ArrayLike,
     *,
-    initial_state=None,
+    initial_state: ArrayLike | None = None,
     saturate: bool = True,
     costate: Callable[[float, np.ndarray], np.ndarray] | None = None,
     hold: bool = True,
@@ -429,7 +432,7 @@ class RiccatiResult(SolveResult):
 def solve_riccati(
     problem: OptimalControlProblem,
     *,
-    t_grid=None,
+    t_grid: ArrayLike | None = None,
     saturate: bool = True,
     hold: bool = True,
     rtol: float = 1e-10,
@@ -456,7 +459,9 @@ def solve_riccati(
     """
     start = _time.perf_counter()
     sweep = riccati_sweep(problem, rtol=rtol)
-    tf = problem.final_time.tf
+    ft = problem.final_time
+    assert isinstance(ft, FixedTime)  # riccati_sweep refuses a free final time
+    tf = ft.tf
     grid = np.linspace(0.0, tf, 401) if t_grid is None else np.asarray(t_grid, float)
     traj, saturated = simulate_closed_loop(
         problem, sweep.control, grid, saturate=saturate, costate=sweep.costate, hold=hold

@@ -36,6 +36,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from indirect._shooter import NewtonOutcome, Shooter, normalise_start
 from indirect.pmp import PMPSystem
@@ -49,7 +50,7 @@ from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.evaluation import evaluate_on_grid
 from ocp.limits import Deadline
-from ocp.problem import OptimalControlProblem
+from ocp.problem import FixedTime, OptimalControlProblem
 from ocp.result import SolveResult, SolverStats
 from ocp.status import Status
 from ocp.trajectory import Trajectory
@@ -283,9 +284,9 @@ class ShootingSolver:
     def solve(
         self,
         *,
-        initial_costate=None,
-        nu=None,
-        tf=None,
+        initial_costate: ArrayLike | None = None,
+        nu: ArrayLike | None = None,
+        tf: ArrayLike | None = None,
         starts: int = 1,
         seed: int | None = 0,
     ) -> ShootingResult:
@@ -315,7 +316,7 @@ class ShootingSolver:
         ft = self.problem.final_time
         while len(guesses) < starts:
             lam0 = rng.normal(0.0, self.options.costate_scale, self.problem.n_x)
-            tfr = float(rng.uniform(*ft.bounds)) if ft.is_free else float(ft.tf)
+            tfr = float(ft.tf) if isinstance(ft, FixedTime) else float(rng.uniform(*ft.bounds))
             guesses.append((normalise_start(self.pmp, lam0), tfr))
         return guesses
 
@@ -455,9 +456,9 @@ def solve_shooting(
     method: ShootingMethod | None = None,
     *,
     options: ShootingOptions | None = None,
-    initial_costate=None,
-    nu=None,
-    tf=None,
+    initial_costate: ArrayLike | None = None,
+    nu: ArrayLike | None = None,
+    tf: ArrayLike | None = None,
     starts: int = 1,
     seed: int | None = 0,
     singular_controls: dict[int, float] | None = None,

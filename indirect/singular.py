@@ -69,7 +69,7 @@ class SingularArc:
 def singular_arc(
     pmp: PMPSystem,
     channel: int,
-    symbols,
+    symbols: tuple,
     others: Mapping[int, ca.SX] | None = None,
     *,
     max_order: int = 3,

@@ -130,7 +130,7 @@ class BoundaryArc:
 def boundary_arc(
     pmp: PMPSystem,
     constraint: int,
-    symbols,
+    symbols: tuple,
     others: Mapping[int, ca.SX] | None = None,
     *,
     channel: int | None = None,

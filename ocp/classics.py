@@ -38,7 +38,9 @@ __all__ = [
 GODDARD_FINAL_ALTITUDE = 1.01283
 
 
-def goddard_problem(*, tf_guess: float = 0.2, tf_bounds=(0.05, 0.5)) -> OptimalControlProblem:
+def goddard_problem(
+    *, tf_guess: float = 0.2, tf_bounds: tuple[float, float] = (0.05, 0.5)
+) -> OptimalControlProblem:
     """The COPS Goddard rocket: maximise h(tf) (minimise -h(tf)), free final time.
 
     States ``(h, v, m)`` (altitude, velocity, mass; normalised by h0, sqrt(g0 h0), m0), thrust
@@ -69,11 +71,11 @@ def goddard_problem(*, tf_guess: float = 0.2, tf_bounds=(0.05, 0.5)) -> OptimalC
         control=u,
         dynamics=f,
         terminal_cost=-h,
-        initial_state=[h0, v0, m0],
-        final_time=FreeTime(guess=tf_guess, bounds=tuple(tf_bounds)),
+        initial_state=np.array([h0, v0, m0]),
+        final_time=FreeTime(guess=tf_guess, bounds=(tf_bounds[0], tf_bounds[1])),
         terminal=TargetState(indices=(2,), values=(m_c * m0,)),
-        control_lower=[0.0],
-        control_upper=[T_max],
+        control_lower=np.array([0.0]),
+        control_upper=np.array([T_max]),
         state_names=("h", "v", "m"),
         state_units=("h0", "sqrt(g0 h0)", "m0"),
         control_names=("T",),
@@ -99,7 +101,7 @@ def bryson_denham_problem(limit: float = 1.0 / 9.0) -> OptimalControlProblem:
         control=u,
         dynamics=ca.vertcat(x[1], u),
         running_cost=0.5 * u**2,
-        initial_state=[0.0, 1.0],
+        initial_state=np.array([0.0, 1.0]),
         final_time=FixedTime(1.0),
         terminal=TargetState(indices=(0, 1), values=(0.0, -1.0)),
         path_constraints=x[0] - limit,

@@ -172,9 +172,9 @@ class NumericFunction:
         self._res = [np.zeros(dense.nnz_out(i)) for i in range(dense.n_out())]
         self._shapes = [dense.size_out(i) for i in range(dense.n_out())]
         for i, a in enumerate(self._args):
-            self._buffer.set_arg(i, memoryview(a))
+            self._buffer.set_arg(i, a.data)  # the array's own buffer: no copy
         for i, r in enumerate(self._res):
-            self._buffer.set_res(i, memoryview(r))
+            self._buffer.set_res(i, r.data)
 
     def __call__(self, *args) -> list[np.ndarray]:
         """Every output as a fresh dense array of its shape (rows, cols)."""

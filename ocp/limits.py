@@ -22,7 +22,7 @@ class TimeLimitReached(Exception):
     """Raised *inside* a solver when its `Deadline` has passed (caught by the solver itself)."""
 
 
-def check_time_limit(name: str, value) -> float | None:
+def check_time_limit(name: str, value: object) -> float | None:
     """Validate a ``time_limit`` option: None (no limit) or a finite number > 0 [s].
 
     Raises

@@ -9,11 +9,17 @@ printed matrices.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocp.errors import ProblemDefinitionError
+
+if TYPE_CHECKING:  # names used in annotations only (lq_problem imports ocp.problem when called)
+    from ocp.problem import OptimalControlProblem, Symbolic
+    from ocp.trajectory import Trajectory
 
 __all__ = ["LinearPlant", "linearize", "lq_problem", "reference_interpolant"]
 
@@ -51,7 +57,7 @@ class LinearPlant:
         A, B, c = self.matrices(float(t))
         return np.array(A), np.array(B), np.array(c).ravel()
 
-    def expression(self, t, x, u, *, drift: bool = True):
+    def expression(self, t: Symbolic, x: Symbolic, u: Symbolic, *, drift: bool = True) -> Symbolic:
         """``A(t) x + B(t) u (+ c(t))`` as a CasADi expression in the given symbols."""
         A, B, c = self.matrices(t)
         out = ca.mtimes(A, x) + ca.mtimes(B, u)
@@ -80,11 +86,11 @@ class LinearPlant:
 
 def linearize(
     f: ca.Function,
-    x_trim,
-    u_trim,
+    x_trim: ArrayLike,
+    u_trim: ArrayLike,
     *,
     time: ca.SX | None = None,
-    parameters=None,
+    parameters: ArrayLike | None = None,
     name: str = "",
 ) -> LinearPlant:
     """Linearize ``f(t, x, u, p)`` about a trim by CasADi AD.
@@ -121,7 +127,7 @@ def linearize(
     return LinearPlant(matrices=fun, name=name)
 
 
-def reference_interpolant(reference, name: str = "x_ref") -> ca.Function:
+def reference_interpolant(reference: Trajectory, name: str = "x_ref") -> ca.Function:
     """A CasADi Function ``t -> x_ref(t)`` interpolating a `Trajectory`'s states (cubic B-spline).
 
     Cubic rather than linear: a piecewise-linear reference has a kink at every sample, which
@@ -137,21 +143,21 @@ def lq_problem(
     plant: LinearPlant,
     *,
     name: str,
-    Q,
-    R,
-    initial_state,
+    Q: ArrayLike,
+    R: ArrayLike,
+    initial_state: ArrayLike,
     tf: float,
-    Qf=None,
-    reference=None,
+    Qf: ArrayLike | None = None,
+    reference: Trajectory | None = None,
     drift: bool = False,
-    control_lower=None,
-    control_upper=None,
+    control_lower: ArrayLike | None = None,
+    control_upper: ArrayLike | None = None,
     state_names: tuple[str, ...] = (),
     control_names: tuple[str, ...] = (),
     state_units: tuple[str, ...] = (),
     control_units: tuple[str, ...] = (),
     description: str = "",
-):
+) -> OptimalControlProblem:
     """A linear-quadratic `OptimalControlProblem` on a `LinearPlant`.
 
     ``J = (x(tf))^T Qf x(tf) + integral (x - x_ref)^T Q (x - x_ref) + u^T R u dt`` on
@@ -183,14 +189,14 @@ def lq_problem(
             )
         return W
 
-    Q = weight("Q", Q, n_x, False)
-    R = weight("R", R, n_u, True)
-    Qf = np.zeros((n_x, n_x)) if Qf is None else weight("Qf", Qf, n_x, False)
+    Q_m = weight("Q", Q, n_x, False)
+    R_m = weight("R", R, n_u, True)
+    Qf_m = np.zeros((n_x, n_x)) if Qf is None else weight("Qf", Qf, n_x, False)
     t = ca.SX.sym("t")
     x = ca.SX.sym("x", n_x)
     u = ca.SX.sym("u", n_u)
     err = x if reference is None else x - reference_interpolant(reference)(t)
-    running = ca.bilin(ca.DM(Q), err, err) + ca.bilin(ca.DM(R), u, u)
+    running = ca.bilin(ca.DM(Q_m), err, err) + ca.bilin(ca.DM(R_m), u, u)
     return OptimalControlProblem(
         name=name,
         state=x,
@@ -198,16 +204,21 @@ def lq_problem(
         time=t,
         dynamics=plant.expression(t, x, u, drift=drift),
         running_cost=running,
-        terminal_cost=ca.bilin(ca.DM(Qf), x, x),
+        terminal_cost=ca.bilin(ca.DM(Qf_m), x, x),
         initial_state=np.asarray(initial_state, dtype=float),
         final_time=FixedTime(tf),
-        control_lower=control_lower,
-        control_upper=control_upper,
+        control_lower=_bound(control_lower, n_u, -np.inf),
+        control_upper=_bound(control_upper, n_u, np.inf),
         state_names=state_names,
         control_names=control_names,
         state_units=state_units,
         control_units=control_units,
         description=description,
         meta={"plant": plant.name},
-        quadratic_weights=QuadraticWeights(Q=Q, R=R, Qf=Qf),
+        quadratic_weights=QuadraticWeights(Q=Q_m, R=R_m, Qf=Qf_m),
     )
+
+
+def _bound(value: ArrayLike | None, n: int, default: float) -> np.ndarray:
+    """A control bound as given (validated by the problem), or ``default`` on every channel."""
+    return np.full(n, default) if value is None else np.asarray(value)

@@ -19,9 +19,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TypeAlias
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocp import _expressions as _exprs
 from ocp._validate import integer, labels, real, real_array, text
@@ -38,7 +40,8 @@ __all__ = [
     "QuadraticWeights",
 ]
 
-Symbolic = ca.SX | ca.MX
+#: A CasADi symbolic matrix (casadi ships no type information: Any to the type checker).
+Symbolic: TypeAlias = "ca.SX | ca.MX"
 
 
 def _finite_float(name: str, value) -> float:
@@ -75,7 +78,8 @@ class FreeTime:
     """A free final time, always bounded: ``0 < lo <= guess <= hi`` [s]."""
 
     guess: float
-    bounds: tuple[float, float] | None = None
+    # required; None (the default) raises a ProblemDefinitionError that names it
+    bounds: tuple[float, float] = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         if self.bounds is None:
@@ -256,13 +260,16 @@ class OptimalControlProblem:
     running_cost: Symbolic | float = 0.0
     terminal_cost: Symbolic | float = 0.0
     terminal: TargetState | TerminalManifold | None = None
-    control_lower: np.ndarray | None = None
-    control_upper: np.ndarray | None = None
-    path_constraints: Symbolic | None = None
+    # The fields below default to None and are normalised in __post_init__ (an infinite
+    # box, no constraint, a fresh time symbol, no parameters), so they are typed as what a
+    # reader finds after construction.
+    control_lower: np.ndarray = None  # type: ignore[assignment]
+    control_upper: np.ndarray = None  # type: ignore[assignment]
+    path_constraints: Symbolic = None
     path_constraint_names: tuple[str, ...] = ()
-    time: Symbolic | None = None
-    parameters: Symbolic | None = None
-    parameter_values: np.ndarray | None = None
+    time: Symbolic = None
+    parameters: Symbolic = None
+    parameter_values: np.ndarray = None  # type: ignore[assignment]
     state_names: tuple[str, ...] = ()
     control_names: tuple[str, ...] = ()
     state_units: tuple[str, ...] = ()
@@ -444,11 +451,11 @@ class OptimalControlProblem:
         """CasADi Functions derived from the expressions (built once per problem object)."""
         return ProblemFunctions(self)
 
-    def with_initial_state(self, x0) -> OptimalControlProblem:
+    def with_initial_state(self, x0: ArrayLike) -> OptimalControlProblem:
         """A copy with a new initial state (``dataclasses.replace``; validated again)."""
         from dataclasses import replace
 
-        return replace(self, initial_state=x0)
+        return replace(self, initial_state=np.asarray(x0))
 
 
 class ProblemFunctions:

@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 from functools import cached_property
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -185,7 +186,8 @@ class PlanarLander:
         self.time = ca.SX.sym("t")
         self.dynamics = self.equations_of_motion(self.state, self.control)
 
-    def equations_of_motion(self, x, u):
+    # Any: a CasADi SX/MX or a numpy array (casadi ships no types); the result is of its kind
+    def equations_of_motion(self, x: Any, u: Any) -> Any:
         """f(x, u) of Section I in deviation coordinates, for any CasADi/numeric x, u."""
         prm = self.params
         mass = prm.wet_mass + x[IX.m]
@@ -219,7 +221,7 @@ class PlanarLander:
         return ca.Function("f", [self.time, self.state, self.control, p], [self.dynamics])
 
     # -- trims ----------------------------------------------------------------------------
-    def descent_mass(self, t):
+    def descent_mass(self, t: Any) -> Any:
         """Descent trim mass m*(t) = m0 exp(-alpha g t) [kg] (seed-notes.md)."""
         prm = self.params
         return prm.wet_mass * ca.exp(-prm.alpha * prm.gravity * t)

@@ -26,6 +26,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 from functools import cached_property
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -99,7 +100,8 @@ def _finite(name: str, value) -> float:
 
 
 def _vec3(name: str, value) -> tuple[float, float, float]:
-    return tuple(float(a) for a in real_array(name, value, 3))
+    x, y, z = (float(a) for a in real_array(name, value, 3))
+    return x, y, z
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -188,7 +190,8 @@ class PointMassLander:
         self.control = ca.SX.sym("T", len(IU3))
         self.dynamics = self.equations_of_motion(self.state, self.control)
 
-    def equations_of_motion(self, x, thrust, thrust_magnitude=None):
+    # Any: a CasADi SX/MX or a numpy array (casadi ships no types); the result is of its kind
+    def equations_of_motion(self, x: Any, thrust: Any, thrust_magnitude: Any = None) -> Any:
         """``f(x, T)`` of A&P 2007 Eq. 1-2 for CasADi or numeric ``x`` (7,), ``T`` (3,).
 
         ``thrust_magnitude`` is ``Gamma`` in ``dm/dt = -alpha Gamma``; by default ``||T||``.
@@ -211,7 +214,7 @@ class PointMassLander:
         acc = g + thrust / m - 2 * ca.cross(w, v) - ca.cross(w, ca.cross(w, r))
         return ca.vertcat(v, acc, -prm.alpha * gamma)
 
-    def log_mass_dynamics(self, xz, w):
+    def log_mass_dynamics(self, xz: Any, w: Any) -> Any:
         """The A&P change of variables applied to `equations_of_motion` (Eq. 17-19).
 
         With ``m = exp(z)``, ``T = m u``, ``Gamma = m sigma`` the EOM become

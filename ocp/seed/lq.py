@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocp.errors import ProblemDefinitionError
 from ocp.linear import LinearPlant, lq_problem
@@ -106,7 +107,7 @@ def regulation_problem(
     trim: str = "hover",
     preset: str = "balanced",
     linearization: str = "published",
-    initial_state=REGULATION_X0,
+    initial_state: ArrayLike = REGULATION_X0,
     tf: float = SEED_HORIZON,
     drift: bool = False,
 ) -> OptimalControlProblem:
@@ -142,7 +143,7 @@ def tracking_problem(
     *,
     preset: str = "balanced",
     linearization: str = "published",
-    initial_state=TRACKING_X0,
+    initial_state: ArrayLike = TRACKING_X0,
     tf: float = SEED_HORIZON,
 ) -> OptimalControlProblem:
     """Part II: LQ tracking of ``reference`` on the hover plant, no terminal cost.

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
+
 from ocp.landing import PoweredDescentProblem
 from ocp.models.point_mass import PointMassParameters
 
@@ -33,8 +35,8 @@ def mars_min_fuel(intervals: int = 50) -> PoweredDescentProblem:
     return PoweredDescentProblem(
         name="mars-min-fuel",
         vehicle=AP2007_VEHICLE,
-        initial_position=[1500.0, 0.0, 2000.0],
-        initial_velocity=[-75.0, 0.0, 100.0],
+        initial_position=np.array([1500.0, 0.0, 2000.0]),
+        initial_velocity=np.array([-75.0, 0.0, 100.0]),
         glide_slope_deg=86.0,
         intervals=intervals,
         objective="min-fuel",
@@ -48,8 +50,8 @@ def mars_min_error(intervals: int = 50) -> PoweredDescentProblem:
     return PoweredDescentProblem(
         name="mars-min-error",
         vehicle=BLACKMORE2010_VEHICLE,
-        initial_position=[1500.0, 500.0, 2000.0],
-        initial_velocity=[-75.0, 0.0, 100.0],
+        initial_position=np.array([1500.0, 500.0, 2000.0]),
+        initial_velocity=np.array([-75.0, 0.0, 100.0]),
         glide_slope_deg=86.0,
         intervals=intervals,
         objective="min-error",

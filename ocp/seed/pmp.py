@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocp.errors import ProblemDefinitionError
 from ocp.models.planar import IU, IX
@@ -97,7 +98,7 @@ def ascent_problem(
 def landing_problem(
     manifold: str = "flat",
     *,
-    initial_state=None,
+    initial_state: ArrayLike | None = None,
     linearization: str = "published",
     cost: str = "energy",
 ) -> OptimalControlProblem:
@@ -175,7 +176,10 @@ def mission_problem(manifold: str = "flat", *, vz_sky: float = 0.0) -> MultiPhas
 
 
 def nonlinear_hover_problem(
-    *, preset: str = "balanced", initial_state=NONLINEAR_X0, tf: float = NONLINEAR_HORIZON
+    *,
+    preset: str = "balanced",
+    initial_state: ArrayLike = NONLINEAR_X0,
+    tf: float = NONLINEAR_HORIZON,
 ) -> OptimalControlProblem:
     """Part IV: fixed-time quadratic regulation of the full nonlinear lander near hover.
 
