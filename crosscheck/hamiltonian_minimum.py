@@ -320,10 +320,7 @@ def _on_candidates(problem, fun, candidates, t, x, lam, *, with_lam: bool) -> np
     else:
         out = fun.map(C)(rep(ts), rep(xs), V, rep(ps))
     inner = ca.Function("on_candidates", [ts, xs, ls, ps], [out])
-    K = t.size
-    pv = np.repeat(problem.parameter_values.reshape(-1, 1), K, axis=1)
-    res = inner.map(K)(t[None, :], x, lam, pv)
-    return np.array(res)
+    return evaluate_on_grid(inner, t, x, lam, problem.parameter_values)[0]
 
 
 def _feasible(G, t, x, v, pv, g_scale) -> np.ndarray:

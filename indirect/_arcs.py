@@ -194,52 +194,19 @@ class CanonicalArcs:
         if method == "cvodes" and not self.switched and dense is None:
             # No switching events on a smooth (or smoothed) law: the whole propagation, with
             # its variational equations, runs inside CasADi's compiled CVODES in one call.
-            y_end = self._cvodes(t0, y, t1, m, with_cost, rtol, atol)
-            out.z_end = y_end[:n2]
-            if m:
-                out.phi_end = y_end[n2 : n2 + n2 * m].reshape((n2, m), order="F")
-            if with_cost:
-                out.cost = float(y_end[-1])
-            return out
+            y = self._cvodes(t0, y, t1, m, with_cost, rtol, atol)
+            return self._finish(out, y, v, m, with_cost)
         if method == "cvodes":
             method = "DOP853"
         t = t0
         band_mode = np.abs(self.switching.column(t0, z0, self.p)) <= self._band(z0)
-        n_switch = 0
         while True:
-            events = self._events(v, band_mode, z0)
             fun = _wrap(rhs, self.p, v)
             if deadline is not None:
                 deadline.check()
                 fun = _timed(fun, deadline)
-            if t1 - t > 0:
-                try:
-                    sol = solve_ivp(
-                        fun,
-                        (t, t1),
-                        y,
-                        method=method,
-                        rtol=rtol,
-                        atol=atol,
-                        events=events or None,
-                        dense_output=dense is not None,
-                    )
-                except (ValueError, FloatingPointError, OverflowError) as err:
-                    raise PropagationError(f"integration failed at t = {t:.6g}: {err}") from None
-                if sol.status == -1 or not np.all(np.isfinite(sol.y[:, -1])):
-                    raise PropagationError(
-                        f"integration failed at t = {sol.t[-1]:.6g}: {sol.message}"
-                    )
-                t_end, y_end = float(sol.t[-1]), sol.y[:, -1]
-            else:
-                sol, t_end, y_end = None, t, y
-            hit = None
-            if sol is not None and sol.status == 1:
-                for k, te in enumerate(sol.t_events):
-                    if len(te):
-                        hit = k
-                        t_end, y_end = float(te[0]), sol.y_events[k][0]
-                        break
+            events = self._events(v, band_mode, z0)
+            sol, t_end, y_end, hit = _integrate(fun, t, t1, y, method, rtol, atol, events, dense)
             if dense is not None:
                 inside = dense[(dense > t) & (dense < t_end)]
                 ts = np.concatenate([[t], inside, [t_end]])
@@ -249,24 +216,30 @@ class CanonicalArcs:
             t, y = t_end, np.array(y_end, dtype=float)
             if hit is None:
                 break
-            n_switch += 1
-            if n_switch > max_switches:
+            if len(out.switch_times) >= max_switches:
                 raise PropagationError(f"more than {max_switches} switches (chattering?)")
-            k = hit
-            z = y[:n2]
-            S = float((self.switching.column(t, z, self.p))[k])
-            v_new = v.copy()
-            if band_mode[k]:
-                # Leaving a singular band: the sign of S now decides.
-                v_new[k] = self.hi[k] if S < 0 else self.lo[k]
-                band_mode = band_mode.copy()
-                band_mode[k] = False
-            else:
-                v_new[k] = self.lo[k] if v[k] == self.hi[k] else self.hi[k]
+            v_new, band_mode = self._switched_values(t, y[:n2], v, band_mode, hit)
             if m:
-                y[n2 : n2 + n2 * m] = self._jump(t, z, v, v_new, k, y[n2 : n2 + n2 * m], m)
-            out.switch_times.append((t, self.switched[k]))
+                y[n2 : n2 + n2 * m] = self._jump(t, y[:n2], v, v_new, hit, y[n2 : n2 + n2 * m], m)
+            out.switch_times.append((t, self.switched[hit]))
             v = v_new
+        return self._finish(out, y, v, m, with_cost)
+
+    def _switched_values(self, t, z, v, band_mode, k):
+        """The held values after channel ``k``'s switching event at ``(t, z)``, and the band
+        modes: leaving a singular band the sign of S decides, else the bound flips."""
+        v_new = v.copy()
+        if band_mode[k]:
+            S = float(self.switching.column(t, z, self.p)[k])
+            v_new[k] = self.hi[k] if S < 0 else self.lo[k]
+            band_mode = band_mode.copy()
+            band_mode[k] = False
+        else:
+            v_new[k] = self.lo[k] if v[k] == self.hi[k] else self.hi[k]
+        return v_new, band_mode
+
+    def _finish(self, out: Propagation, y, v, m: int, with_cost: bool) -> Propagation:
+        n2 = 2 * self.n
         out.z_end = y[:n2]
         out.v_end = v
         if m:
@@ -330,6 +303,26 @@ class CanonicalArcs:
             ev.direction = 1.0 if v[k] == self.hi[k] else -1.0
             events.append(ev)
         return events
+
+
+def _integrate(fun, t, t1, y, method, rtol, atol, events, dense):
+    """One arc by `solve_ivp` from ``(t, y)`` toward ``t1``, stopped by the first event:
+    ``(sol, t_end, y_end, k)`` with k the event's index (None: ``t1`` reached; ``sol`` None
+    for an empty span)."""
+    if not t1 - t > 0:
+        return None, t, y, None
+    try:
+        sol = solve_ivp(fun, (t, t1), y, method=method, rtol=rtol, atol=atol,
+                        events=events or None, dense_output=dense is not None)  # fmt: skip
+    except (ValueError, FloatingPointError, OverflowError) as err:
+        raise PropagationError(f"integration failed at t = {t:.6g}: {err}") from None
+    if sol.status == -1 or not np.all(np.isfinite(sol.y[:, -1])):
+        raise PropagationError(f"integration failed at t = {sol.t[-1]:.6g}: {sol.message}")
+    if sol.status == 1:
+        for k, te in enumerate(sol.t_events):
+            if len(te):
+                return sol, float(te[0]), sol.y_events[k][0], k
+    return sol, float(sol.t[-1]), sol.y[:, -1], None
 
 
 def _wrap(rhs: NumericFunction, p, v):

@@ -11,6 +11,7 @@ exact for the discrete flow). See `indirect.multiarc` for the conditions.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -67,78 +68,6 @@ def build_laws(pmp: PMPSystem, structure: ArcStructure, singular_values=None):
     syms = (t, z, p)
     laws: dict[tuple, Law] = {}
 
-    def key_of(arc):
-        k = []
-        for i, c in enumerate(arc.controls):
-            if _switched(pmp, i) and c in BANG:
-                pass  # one law of a `SwitchedMinimiser`
-            elif pmp.structure.kinds[i] != "affine" and c in ("upper", "lower", "interior"):
-                c = "interior"  # the box-projected minimiser covers saturation
-            k.append(c)
-        return (tuple(k), arc.constraint)
-
-    def make(key):
-        controls, constraint = key
-        fixed = {}
-        branch = {c for i, c in enumerate(controls) if _switched(pmp, i) and c in BANG}
-        if branch:  # the supplied law of this arc's branch, exactly (no if_else across S = 0)
-            law = pmp.minimiser.law(branch.pop(), t, z[:n], z[n:], p)
-            fixed.update({i: law[i] for i in range(prob.n_u) if _switched(pmp, i)})
-        for i, c in enumerate(controls):
-            if i in fixed:
-                continue
-            if c == "upper":
-                fixed[i] = ca.SX(prob.control_upper[i])
-            elif c == "lower":
-                fixed[i] = ca.SX(prob.control_lower[i])
-        sing = {}
-        bnd = None
-        mu = ca.SX(0)
-        for i, c in enumerate(controls):
-            if c == "singular":
-                try:
-                    arc = singular_arc(pmp, i, syms, fixed)
-                except ProblemDefinitionError as err:
-                    if "no control" not in str(err) or i not in singular_values:
-                        raise
-                    # PMP leaves the channel free on the arc: held, no entry conditions
-                    fixed[i] = ca.SX(float(singular_values[i]))
-                    continue
-                fixed[i] = arc.control
-                sing[i] = (
-                    ca.Function("S_derivs", [t, z, p], [arc.derivatives]),
-                    ca.Function("glc", [t, z, p], [arc.legendre_clebsch]),
-                    arc.order,
-                )
-        if constraint is not None:
-            channel = controls.index("boundary")
-            b = boundary_arc(pmp, constraint, syms, fixed, channel=channel)
-            fixed[channel] = b.control
-            mu = b.mu
-            bnd = (
-                b,
-                ca.Function("tangency", [t, z, p], [b.tangency]),
-                ca.Function("phi", [t, z, p], [b.phi]),
-                ca.Function("mu", [t, z, p], [b.mu]),
-                ca.Function("grad", [t, z, p], [b.grad]),
-            )
-        elif "boundary" in controls:
-            raise ProblemDefinitionError("structure", "a constraint on every boundary arc", key)
-        u = arc_controls(pmp, syms, fixed, {})
-        x, lam = z[:n], z[n:]
-        Hx = pmp.Hx(t, x, u, lam, p)
-        gx = bnd[0].grad if bnd is not None else ca.SX.zeros(n)
-        F = ca.vertcat(prob.functions.f(t, x, u, p), -Hx - mu * gx)
-        return Law(
-            key=key,
-            u=ca.Function("u", [t, z, p], [u]),
-            field=ca.Function("F", [t, z, p], [F]),
-            hamiltonian=ca.Function("H", [t, z, p], [pmp.H(t, x, u, lam, p)]),
-            running=ca.Function("L", [t, z, p], [prob.functions.L(t, x, u, p)]),
-            singular=sing,
-            boundary=bnd,
-        )
-
     # split at touch points
     arcs = list(structure.arcs)
     pieces_spec: list[tuple] = []  # (arc, t_start, t_end, touch_after)
@@ -152,15 +81,96 @@ def build_laws(pmp: PMPSystem, structure: ArcStructure, singular_values=None):
     # merge consecutive pieces of the same law without a touch point between them
     merged: list[tuple] = []
     for arc, a, b, after in pieces_spec:
-        key = key_of(arc)
+        key = _law_key(pmp, arc)
         if merged and merged[-1][0] == key and merged[-1][3] is None:
             merged[-1] = (key, merged[-1][1], b, after, merged[-1][4])
         else:
             merged.append((key, a, b, after, arc.controls))
     for key, *_ in merged:
         if key not in laws:
-            laws[key] = make(key)
+            laws[key] = _make_law(pmp, syms, key, singular_values)
     return syms, laws, merged
+
+
+def _law_key(pmp: PMPSystem, arc) -> tuple:
+    """The law an arc follows: its channel laws (interior for a box-projected channel) and
+    its constraint."""
+    k = []
+    for i, c in enumerate(arc.controls):
+        if _switched(pmp, i) and c in BANG:
+            pass  # one law of a `SwitchedMinimiser`
+        elif pmp.structure.kinds[i] != "affine" and c in ("upper", "lower", "interior"):
+            c = "interior"  # the box-projected minimiser covers saturation
+        k.append(c)
+    return (tuple(k), arc.constraint)
+
+
+def _make_law(pmp: PMPSystem, syms: tuple, key: tuple, singular_values: dict) -> Law:
+    """The controls, canonical field and conditions of one law, in the symbols ``syms``."""
+    t, z, p = syms
+    prob = pmp.problem
+    n = prob.n_x
+    controls, constraint = key
+    fixed = {}
+    branch = {c for i, c in enumerate(controls) if _switched(pmp, i) and c in BANG}
+    if branch:  # the supplied law of this arc's branch, exactly (no if_else across S = 0)
+        switched: Any = pmp.minimiser  # a SwitchedMinimiser: its channels are switched
+        law = switched.law(branch.pop(), t, z[:n], z[n:], p)
+        fixed.update({i: law[i] for i in range(prob.n_u) if _switched(pmp, i)})
+    for i, c in enumerate(controls):
+        if i in fixed:
+            continue
+        if c == "upper":
+            fixed[i] = ca.SX(prob.control_upper[i])
+        elif c == "lower":
+            fixed[i] = ca.SX(prob.control_lower[i])
+    sing = {}
+    bnd = None
+    mu = ca.SX(0)
+    for i, c in enumerate(controls):
+        if c == "singular":
+            try:
+                arc = singular_arc(pmp, i, syms, fixed)
+            except ProblemDefinitionError as err:
+                if "no control" not in str(err) or i not in singular_values:
+                    raise
+                # PMP leaves the channel free on the arc: held, no entry conditions
+                fixed[i] = ca.SX(float(singular_values[i]))
+                continue
+            fixed[i] = arc.control
+            sing[i] = (
+                ca.Function("S_derivs", [t, z, p], [arc.derivatives]),
+                ca.Function("glc", [t, z, p], [arc.legendre_clebsch]),
+                arc.order,
+            )
+    if constraint is not None:
+        channel = controls.index("boundary")
+        b = boundary_arc(pmp, constraint, syms, fixed, channel=channel)
+        fixed[channel] = b.control
+        mu = b.mu
+        bnd = (
+            b,
+            ca.Function("tangency", [t, z, p], [b.tangency]),
+            ca.Function("phi", [t, z, p], [b.phi]),
+            ca.Function("mu", [t, z, p], [b.mu]),
+            ca.Function("grad", [t, z, p], [b.grad]),
+        )
+    elif "boundary" in controls:
+        raise ProblemDefinitionError("structure", "a constraint on every boundary arc", key)
+    u = arc_controls(pmp, syms, fixed, {})
+    x, lam = z[:n], z[n:]
+    Hx = pmp.Hx(t, x, u, lam, p)
+    gx = bnd[0].grad if bnd is not None else ca.SX.zeros(n)
+    F = ca.vertcat(prob.functions.f(t, x, u, p), -Hx - mu * gx)
+    return Law(
+        key=key,
+        u=ca.Function("u", [t, z, p], [u]),
+        field=ca.Function("F", [t, z, p], [F]),
+        hamiltonian=ca.Function("H", [t, z, p], [pmp.H(t, x, u, lam, p)]),
+        running=ca.Function("L", [t, z, p], [prob.functions.L(t, x, u, p)]),
+        singular=sing,
+        boundary=bnd,
+    )
 
 
 def rk4_segment(law: Law, n2: int, steps: int) -> ca.Function:

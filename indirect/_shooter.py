@@ -218,45 +218,24 @@ class Shooter:
         self._cache, self.best = None, None
         lo, hi = self.bounds()
         w = np.clip(w0, lo, hi)
-        detail, raw = "", "max-iterations"
-        it = 0
+        detail, raw, it = "", "max-iterations", 0
         try:
             r, J = self.evaluate(w)
-            norm2 = float(np.linalg.norm(r))
-            history = [norm2]
+            history = [float(np.linalg.norm(r))]
             while it < self.opts.max_iterations:
-                if (float(np.max(np.abs(r))) if r.size else 0.0) <= self.opts.tolerance:
+                if _inf_norm(r) <= self.opts.tolerance:
                     raw = "converged"
                     break
                 it += 1
-                dw = np.linalg.lstsq(J, -r, rcond=1e-13)[0]
-                alpha, accepted = 1.0, False
-                while alpha >= 1.0 / 1024:
-                    w_try = np.clip(w + alpha * dw, lo, hi)
-                    try:
-                        r_try, J_try = self.evaluate(w_try)
-                    except PropagationError:
-                        alpha *= 0.5
-                        continue
-                    n_try = float(np.linalg.norm(r_try))
-                    if n_try <= (1.0 - 1e-4 * alpha) * norm2:
-                        accepted = True
-                        break
-                    alpha *= 0.5
-                if not accepted:
-                    raw = "stagnated"
-                    detail = "the Newton step no longer decreases the residual"
+                step = self._line_search(w, np.linalg.lstsq(J, -r, rcond=1e-13)[0], history[-1])
+                if step is None:
+                    raw, detail = "stagnated", "the Newton step no longer decreases the residual"
                     break
-                w, r, J, norm2 = w_try, r_try, J_try, n_try
-                history.append(norm2)
-                # Slow progress: Newton near a regular root gains orders of magnitude in a few
-                # steps; less than a halving over the last `stall_iterations` steps means the
-                # start is wandering (typically: no switch inside [0, tf], so the exact law
-                # gives no sensitivity to the costate) and is abandoned.
-                k = self.opts.stall_iterations
-                if k and len(history) > k and norm2 > 0.5 * history[-1 - k]:
-                    raw = "stagnated"
-                    detail = f"less than a halving of the residual in {k} Newton steps"
+                w, r, J = step
+                history.append(float(np.linalg.norm(r)))
+                stalled = self._stalled(history)
+                if stalled:
+                    raw, detail = "stagnated", stalled
                     break
         except PropagationError as err:
             detail, raw = f"propagation failed: {err}", "propagation-error"
@@ -264,51 +243,66 @@ class Shooter:
             detail, raw = f"linear algebra failed: {err}", "numerical-error"
         except TimeLimitReached as err:
             # No evaluation after the deadline: the best iterate seen is returned as it is.
-            if self.best is not None:
-                w, r = self.best[1], self.best[2]
-            else:
-                r = None
-            return NewtonOutcome(
-                w=w,
-                residual=r,
-                status=Status.TIME_LIMIT,
-                detail=str(err),
-                iterations=it,
-                raw="time-limit",
-            )
+            w_b, r_b = (self.best[1], self.best[2]) if self.best is not None else (w, None)
+            return NewtonOutcome(w=w_b, residual=r_b, status=Status.TIME_LIMIT, detail=str(err),
+                                 iterations=it, raw="time-limit")  # fmt: skip
+        return self._outcome(w, it, raw, detail)
+
+    def _line_search(self, w, dw, norm2):
+        """Armijo backtracking along dw (halving, at most 10 times): ``(w, r, J)`` at the first
+        step that decreases ``||r||_2`` enough, or None. tf is clipped to its bounds."""
+        lo, hi = self.bounds()
+        alpha = 1.0
+        while alpha >= 1.0 / 1024:
+            w_try = np.clip(w + alpha * dw, lo, hi)
+            try:
+                r_try, J_try = self.evaluate(w_try)
+            except PropagationError:
+                alpha *= 0.5
+                continue
+            if float(np.linalg.norm(r_try)) <= (1.0 - 1e-4 * alpha) * norm2:
+                return w_try, r_try, J_try
+            alpha *= 0.5
+        return None
+
+    def _stalled(self, history: list[float]) -> str:
+        """Why the start is abandoned for slow progress ("" to go on).
+
+        Newton near a regular root gains orders of magnitude in a few steps; less than a
+        halving over the last `stall_iterations` steps means the start is wandering
+        (typically: no switch inside [0, tf], so the exact law gives no sensitivity to the
+        costate).
+        """
+        k = self.opts.stall_iterations
+        if k and len(history) > k and history[-1] > 0.5 * history[-1 - k]:
+            return f"less than a halving of the residual in {k} Newton steps"
+        return ""
+
+    def _outcome(self, w, it: int, raw: str, detail: str) -> NewtonOutcome:
+        """The outcome at the end of the iteration: the best iterate seen, its residual and
+        the status its residual (or the iteration's stop reason) gives."""
         if self.best is not None and self._norm_at(w) > self.best[0]:
             w = self.best[1]
         r = self._residual_at(w)
         if r is None and self.deadline is not None and self.deadline.expired:
-            return NewtonOutcome(
-                w=w,
-                residual=None,
-                status=Status.TIME_LIMIT,
-                detail=self.deadline.message(),
-                iterations=it,
-                raw="time-limit",
-            )
+            why = self.deadline.message()
+            return NewtonOutcome(w=w, residual=None, status=Status.TIME_LIMIT, detail=why,
+                                 iterations=it, raw="time-limit")  # fmt: skip
         if r is None:
-            return NewtonOutcome(
-                w=w,
-                residual=None,
-                status=Status.NUMERICAL_ERROR,
-                detail=detail or "propagation failed",
-                iterations=it,
-                raw=raw,
-            )
-        norm = float(np.max(np.abs(r))) if r.size else 0.0
+            why = detail or "propagation failed"
+            return NewtonOutcome(w=w, residual=None, status=Status.NUMERICAL_ERROR, detail=why,
+                                 iterations=it, raw=raw)  # fmt: skip
+        norm = _inf_norm(r)
         if norm <= self.opts.tolerance:
             w, r = self._minimum_norm(w, r)
             return NewtonOutcome(
                 w=w, residual=r, status=Status.SOLVED, detail="", iterations=it, raw="converged"
             )
-        if raw == "max-iterations":
-            status = Status.MAX_ITERATIONS
-        elif raw in ("propagation-error", "numerical-error"):
-            status = Status.NUMERICAL_ERROR
-        else:
-            status = Status.NOT_CONVERGED
+        status = {
+            "max-iterations": Status.MAX_ITERATIONS,
+            "propagation-error": Status.NUMERICAL_ERROR,
+            "numerical-error": Status.NUMERICAL_ERROR,
+        }.get(raw, Status.NOT_CONVERGED)
         detail = detail or f"||residual||_inf = {norm:.3g} > tolerance {self.opts.tolerance:g}"
         detail += f" (||residual||_inf = {norm:.3g})" if "residual" not in detail else ""
         return NewtonOutcome(w=w, residual=r, status=status, detail=detail, iterations=it, raw=raw)
@@ -321,7 +315,7 @@ class Shooter:
 
     def _norm_at(self, w):
         r = self._residual_at(w)
-        return np.inf if r is None else (float(np.max(np.abs(r))) if r.size else 0.0)
+        return np.inf if r is None else _inf_norm(r)
 
     def _minimum_norm(self, w, r):
         """Among a continuum of extremals (rank-deficient Jacobian), the minimum-norm one.
@@ -401,6 +395,10 @@ class Shooter:
             return 0.0
         G = evaluate_on_grid(self.g, traj.t, traj.x, traj.u, self.p)[0]
         return float(np.max(G)) if G.size else 0.0
+
+
+def _inf_norm(r: np.ndarray) -> float:
+    return float(np.max(np.abs(r))) if r.size else 0.0
 
 
 def normalise_start(pmp: PMPSystem, lam0: np.ndarray) -> np.ndarray:

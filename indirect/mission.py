@@ -162,38 +162,7 @@ def solve_mission(
     method = SingleShooting() if method is None else method
     deadline = Deadline(check_time_limit("time_limit", time_limit))
     t0 = _time.perf_counter()
-    results: list[ShootingResult] = []
-    starts_at: list[float] = []
-    x_handoff = problem.phases[0].initial_state
-    clock = 0.0
-    for k, phase in enumerate(problem.phases):
-        ph = phase if k == 0 else phase.with_initial_state(x_handoff)
-        setup = setups[k]
-        opts = setup.options or options
-        if deadline.limit is not None:
-            if deadline.expired:
-                break
-            own = opts.time_limit
-            left = deadline.remaining if own is None else min(own, deadline.remaining)
-            opts = replace(opts, time_limit=left)
-        res = solve_shooting(
-            ph,
-            setup.method or method,
-            options=opts,
-            initial_costate=setup.initial_costate,
-            nu=setup.nu,
-            tf=setup.tf,
-            starts=setup.starts,
-            seed=setup.seed,
-            singular_controls=setup.singular_controls,
-            minimiser=setup.minimiser,
-        )
-        results.append(res)
-        starts_at.append(clock)
-        if not res.success or res.trajectory is None:
-            break
-        clock += res.final_time
-        x_handoff = res.trajectory.x[:, -1]
+    results, starts_at, clock = _solve_phases(problem, setups, method, options, deadline)
     ok = len(results) == n_ph and all(r.success for r in results)
     trajs = [r.trajectory for r in results if r.trajectory is not None]
     traj = None
@@ -226,5 +195,50 @@ def solve_mission(
         detail=detail,
         phases=tuple(results),
         phase_start_times=tuple(starts_at),
-        final_time=float(sum(r.final_time for r in results)) if ok else float(clock),
+        final_time=clock,
     )
+
+
+def _solve_phases(
+    problem: MultiPhaseProblem,
+    setups: list[PhaseSetup],
+    method: ShootingMethod,
+    options: ShootingOptions,
+    deadline: Deadline,
+) -> tuple[list[ShootingResult], list[float], float]:
+    """Each phase from the previous one's final state, until one fails or time runs out:
+    the results, the mission time at which each started, and the mission time reached (the
+    end of the last phase solved)."""
+    results: list[ShootingResult] = []
+    starts_at: list[float] = []
+    x_handoff = problem.phases[0].initial_state
+    clock = 0.0
+    for k, phase in enumerate(problem.phases):
+        ph = phase if k == 0 else phase.with_initial_state(x_handoff)
+        setup = setups[k]
+        opts = setup.options or options
+        if deadline.limit is not None:
+            if deadline.expired:
+                break
+            own = opts.time_limit
+            left = deadline.remaining if own is None else min(own, deadline.remaining)
+            opts = replace(opts, time_limit=left)
+        res = solve_shooting(
+            ph,
+            setup.method or method,
+            options=opts,
+            initial_costate=setup.initial_costate,
+            nu=setup.nu,
+            tf=setup.tf,
+            starts=setup.starts,
+            seed=setup.seed,
+            singular_controls=setup.singular_controls,
+            minimiser=setup.minimiser,
+        )
+        results.append(res)
+        starts_at.append(clock)
+        if not res.success or res.trajectory is None:
+            break
+        clock += res.final_time
+        x_handoff = res.trajectory.x[:, -1]
+    return results, starts_at, float(clock)

@@ -149,19 +149,7 @@ class PMPSystem:
         )
 
         if minimiser is not None:
-            u_star = minimiser(t, x, lam, p)
-            u_star = sym(u_star) if not isinstance(u_star, sym) else u_star
-            if u_star.shape != (problem.n_u, 1):
-                raise ProblemDefinitionError(
-                    "minimiser", f"an expression of shape ({problem.n_u}, 1)", u_star.shape
-                )
-            kinds = ("supplied",) * problem.n_u
-            switching = sym(0, 1)
-            if isinstance(minimiser, SwitchedMinimiser):
-                self.supplied_switching = ca.Function(
-                    "S_supplied", [t, x, lam, p], [minimiser.switching(t, x, lam, p)],
-                    ["t", "x", "lam", "p"], ["S"],
-                )  # fmt: skip
+            u_star, kinds, switching = self._supplied_minimiser(minimiser, lam)
         else:
             u_star, kinds, switching = self._box_minimiser(H, Hu, u)
         self.structure = ControlStructure(kinds)
@@ -186,6 +174,25 @@ class PMPSystem:
         self._build_terminal(sym)
 
     # ------------------------------------------------------------------------------------
+    def _supplied_minimiser(self, minimiser: Callable, lam):
+        """``(u*, kinds, S)`` of a problem-supplied minimiser; a `SwitchedMinimiser` also
+        keeps its switching function as ``supplied_switching``."""
+        problem = self.problem
+        sym = type(problem.state)
+        t, x, p = problem.time, problem.state, problem.parameters
+        u_star = minimiser(t, x, lam, p)
+        u_star = sym(u_star) if not isinstance(u_star, sym) else u_star
+        if u_star.shape != (problem.n_u, 1):
+            raise ProblemDefinitionError(
+                "minimiser", f"an expression of shape ({problem.n_u}, 1)", u_star.shape
+            )
+        if isinstance(minimiser, SwitchedMinimiser):
+            self.supplied_switching = ca.Function(
+                "S_supplied", [t, x, lam, p], [minimiser.switching(t, x, lam, p)],
+                ["t", "x", "lam", "p"], ["S"],
+            )  # fmt: skip
+        return u_star, ("supplied",) * problem.n_u, sym(0, 1)
+
     def _box_minimiser(self, H, Hu, u):
         prob = self.problem
         lo, hi = prob.control_lower, prob.control_upper
