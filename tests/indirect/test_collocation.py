@@ -269,7 +269,7 @@ def test_status_from_bvp_mapping(code, status):
     assert status_from_bvp(code) is status
 
 
-def test_undocumented_bvp_status_is_a_solver_error():
+def test_undocumented_solve_bvp_code_is_a_solver_error():
     with pytest.raises(SolverError):
         status_from_bvp(7)
 
