@@ -20,12 +20,32 @@ from scipy import sparse
 from indirect.arcs_structure import ArcStructure
 from indirect.pmp import PMPSystem
 from indirect.singular import arc_controls, singular_arc
-from indirect.state_constraints import boundary_arc, constraint_order
+from indirect.state_constraints import BoundaryArc, boundary_arc, constraint_order
 from ocp.errors import ProblemDefinitionError
 from ocp.evaluation import evaluate_on_grid
 from ocp.problem import FixedTime
 
 BANG = ("upper", "lower")
+
+
+@dataclass(frozen=True, eq=False)
+class SingularLaw:
+    """A singular channel's conditions as Functions of ``(t, z, p)`` (see `SingularArc`)."""
+
+    derivatives: ca.Function  # S and its time derivatives below the order, zero on the arc
+    legendre_clebsch: ca.Function  # the generalized Legendre-Clebsch value (>= 0 minimising)
+    order: int
+
+
+@dataclass(frozen=True, eq=False)
+class BoundaryLaw:
+    """A boundary arc's law and conditions as Functions of ``(t, z, p)`` (see `BoundaryArc`)."""
+
+    arc: BoundaryArc
+    tangency: ca.Function  # g and its derivatives below the order, zero at the entry
+    phi: ca.Function  # the control-free derivative whose zero keeps the arc on the boundary
+    mu: ca.Function  # the path multiplier (>= 0 minimising)
+    grad: ca.Function  # dg/dx, the direction of the costate jump
 
 
 @dataclass
@@ -37,8 +57,8 @@ class Law:
     field: ca.Function
     hamiltonian: ca.Function
     running: ca.Function
-    singular: dict = field(default_factory=dict)  # channel -> (derivs Function, GLC Function)
-    boundary: tuple | None = None  # (BoundaryArc, tangency F, phi F, mu F, grad F)
+    singular: dict[int, SingularLaw] = field(default_factory=dict)  # by channel
+    boundary: BoundaryLaw | None = None
 
 
 @dataclass
@@ -138,29 +158,29 @@ def _make_law(pmp: PMPSystem, syms: tuple, key: tuple, singular_values: dict) ->
                 fixed[i] = ca.SX(float(singular_values[i]))
                 continue
             fixed[i] = arc.control
-            sing[i] = (
-                ca.Function("S_derivs", [t, z, p], [arc.derivatives]),
-                ca.Function("glc", [t, z, p], [arc.legendre_clebsch]),
-                arc.order,
+            sing[i] = SingularLaw(
+                derivatives=ca.Function("S_derivs", [t, z, p], [arc.derivatives]),
+                legendre_clebsch=ca.Function("glc", [t, z, p], [arc.legendre_clebsch]),
+                order=arc.order,
             )
     if constraint is not None:
         channel = controls.index("boundary")
         b = boundary_arc(pmp, constraint, syms, fixed, channel=channel)
         fixed[channel] = b.control
         mu = b.mu
-        bnd = (
-            b,
-            ca.Function("tangency", [t, z, p], [b.tangency]),
-            ca.Function("phi", [t, z, p], [b.phi]),
-            ca.Function("mu", [t, z, p], [b.mu]),
-            ca.Function("grad", [t, z, p], [b.grad]),
+        bnd = BoundaryLaw(
+            arc=b,
+            tangency=ca.Function("tangency", [t, z, p], [b.tangency]),
+            phi=ca.Function("phi", [t, z, p], [b.phi]),
+            mu=ca.Function("mu", [t, z, p], [b.mu]),
+            grad=ca.Function("grad", [t, z, p], [b.grad]),
         )
     elif "boundary" in controls:
         raise ProblemDefinitionError("structure", "a constraint on every boundary arc", key)
     u = arc_controls(pmp, syms, fixed, {})
     x, lam = z[:n], z[n:]
     Hx = pmp.Hx(t, x, u, lam, p)
-    gx = bnd[0].grad if bnd is not None else ca.SX.zeros(n)
+    gx = bnd.arc.grad if bnd is not None else ca.SX.zeros(n)
     F = ca.vertcat(prob.functions.f(t, x, u, p), -Hx - mu * gx)
     return Law(
         key=key,
@@ -222,8 +242,7 @@ def junction_conditions(pmp, law_a, law_b, keys_a, keys_b, constraint_a, constra
             row = pmp.structure.affine_channels.index(i)
             before.append(("S", lambda t, z, p, row=row: _switching(pmp, t, z, p)[row]))
         elif a in BANG and b == "singular" and i in law_b.singular:
-            derivs = law_b.singular[i][0]
-            before.append(("S_derivs", derivs))
+            before.append(("S_derivs", law_b.singular[i].derivatives))
     if touch is not None:
         order = constraint_order(pmp.problem, touch)
         if order.order < 2:
@@ -234,13 +253,14 @@ def junction_conditions(pmp, law_a, law_b, keys_a, keys_b, constraint_a, constra
         before.append(("tangency", lambda t, z, p: order.derivatives(t, z[:n], p)[:2]))
         jump = touch
     if constraint_b is not None and constraint_b != constraint_a:
-        _, tangency, phi, _, _ = law_b.boundary
-        before.append(("tangency", tangency))
-        after.append(("phi", phi))
-        if law_b.boundary[0].order == 2:
+        assert law_b.boundary is not None  # an arc with a constraint has a boundary law
+        before.append(("tangency", law_b.boundary.tangency))
+        after.append(("phi", law_b.boundary.phi))
+        if law_b.boundary.arc.order == 2:
             jump = constraint_b
     if constraint_a is not None and constraint_a != constraint_b:
-        if law_a.boundary[0].order == 2:
+        assert law_a.boundary is not None  # an arc with a constraint has a boundary law
+        if law_a.boundary.arc.order == 2:
             if jump is not None:
                 raise ProblemDefinitionError(
                     "structure", "one costate jump per junction", (constraint_a, jump)
@@ -540,11 +560,11 @@ class ResidualSystem:
                     worst = np.max(s if law == "upper" else -s)
                     out["switching_sign"] = max(out["switching_sign"], float(worst))
                 if law == "singular" and i in piece.law.singular:
-                    glc = piece.law.singular[i][1]
+                    glc = piece.law.singular[i].legendre_clebsch
                     vals = evaluate_on_grid(glc, t[sel], z[:, sel], pv)[0]
                     out["legendre_clebsch"] = min(out["legendre_clebsch"], float(vals.min()))
             if piece.law.boundary is not None:
-                mu = piece.law.boundary[3]
+                mu = piece.law.boundary.mu
                 vals = evaluate_on_grid(mu, t[sel], z[:, sel], pv)[0]
                 out["mu"] = min(out["mu"], float(vals.min()))
         if prob.path_constraints.shape[0]:
