@@ -17,13 +17,9 @@ from scipy.integrate import solve_ivp
 from crosscheck.output import OutputDir
 from crosscheck.studies import StudyResult, Table, failure
 from crosscheck.studies._quadrature import extremal_integral, quadratic_form
-from indirect import (
-    PhaseSetup,
-    PMPSystem,
-    ShootingOptions,
-    solve_mission,
-    solve_shooting,
-)
+from indirect import PMPSystem, solve_mission, solve_shooting
+from indirect.mission import PhaseSetup
+from indirect.shooting_methods import ShootingOptions
 from ocp.models.planar import IU, IX
 from ocp.problem import FixedTime
 from ocp.seed import ascent_problem, mission_problem, seed_lander

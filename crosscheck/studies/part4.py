@@ -184,7 +184,9 @@ def compute(progress: Callable[[str], None] = lambda s: None) -> Part4Data:
     nonlinear = seed.nonlinear_hover_problem()
     x0, tf = seed.NONLINEAR_X0, seed.NONLINEAR_HORIZON
     grid = np.linspace(0.0, tf, NODES)
-    R = nonlinear.quadratic_weights.R
+    weights = nonlinear.quadratic_weights
+    assert weights is not None  # the seed problem's cost is the quadratic form of its weights
+    R = weights.R
     options = CollocationOptions(tol=TOL)
     lin, nl, ric = {}, {}, {}
     for name in LINEARIZATIONS:
