@@ -17,7 +17,7 @@ solve_bvp's parameters ``p = [nu; tf]``. A free final time is handled on the nor
 physical time on ``[0, tf]``. The right-hand side, its Jacobians with respect to ``z`` and
 ``p``, the boundary residual and its Jacobians are CasADi Functions derived by AD from the
 problem, evaluated over the whole mesh in one call: no finite differences and no per-node
-Python loop. Two evaluators run the same Functions (`Collocation.evaluator`):
+Python loop. Two evaluators run the same Functions (`CollocationOptions.evaluator`):
 `casadi.Function.map` (cached by mesh size), or the C that CasADi generates from them,
 looped over the nodes natively and called on numpy buffers (no per-entry conversion; the
 default when a C compiler is present). The Jacobians travel as their structural nonzeros and
@@ -27,7 +27,7 @@ Path constraints ``g <= 0`` are not imposed by the canonical system (PMP with st
 constraints is not implemented here); they are checked on the solution, and a violated one
 gives `Status.CONSTRAINT_VIOLATED`. A bang-bang channel can be smoothed
 (``mid - half tanh(S / eps)``) and the smoothing driven toward zero by continuation
-(`Collocation.smoothing`), each solve warm-starting the next.
+(`CollocationOptions.smoothing`), each solve warm-starting the next.
 
 References
 ----------
