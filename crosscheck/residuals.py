@@ -43,7 +43,8 @@ from scipy.integrate import cumulative_simpson
 from crosscheck._checked import control_bounds, costate_of
 from crosscheck.hamiltonian_minimum import minimality
 from crosscheck.violations import feasibility
-from indirect.pmp import PMPSystem, evaluate_on_grid
+from indirect.pmp import PMPSystem
+from ocp.evaluation import evaluate_on_grid
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 

@@ -11,6 +11,7 @@ exact for the discrete flow). See `indirect.multiarc` for the conditions.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -19,10 +20,32 @@ from scipy import sparse
 from indirect.arcs_structure import ArcStructure
 from indirect.pmp import PMPSystem
 from indirect.singular import arc_controls, singular_arc
-from indirect.state_constraints import boundary_arc, constraint_order
+from indirect.state_constraints import BoundaryArc, boundary_arc, constraint_order
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
+from ocp.problem import FixedTime
 
 BANG = ("upper", "lower")
+
+
+@dataclass(frozen=True, eq=False)
+class SingularLaw:
+    """A singular channel's conditions as Functions of ``(t, z, p)`` (see `SingularArc`)."""
+
+    derivatives: ca.Function  # S and its time derivatives below the order, zero on the arc
+    legendre_clebsch: ca.Function  # the generalized Legendre-Clebsch value (>= 0 minimising)
+    order: int
+
+
+@dataclass(frozen=True, eq=False)
+class BoundaryLaw:
+    """A boundary arc's law and conditions as Functions of ``(t, z, p)`` (see `BoundaryArc`)."""
+
+    arc: BoundaryArc
+    tangency: ca.Function  # g and its derivatives below the order, zero at the entry
+    phi: ca.Function  # the control-free derivative whose zero keeps the arc on the boundary
+    mu: ca.Function  # the path multiplier (>= 0 minimising)
+    grad: ca.Function  # dg/dx, the direction of the costate jump
 
 
 @dataclass
@@ -34,8 +57,8 @@ class Law:
     field: ca.Function
     hamiltonian: ca.Function
     running: ca.Function
-    singular: dict = field(default_factory=dict)  # channel -> (derivs Function, GLC Function)
-    boundary: object = None  # (BoundaryArc, tangency F, phi F, mu F, grad F)
+    singular: dict[int, SingularLaw] = field(default_factory=dict)  # by channel
+    boundary: BoundaryLaw | None = None
 
 
 @dataclass
@@ -65,81 +88,9 @@ def build_laws(pmp: PMPSystem, structure: ArcStructure, singular_values=None):
     syms = (t, z, p)
     laws: dict[tuple, Law] = {}
 
-    def key_of(arc):
-        k = []
-        for i, c in enumerate(arc.controls):
-            if _switched(pmp, i) and c in BANG:
-                pass  # one law of a `SwitchedMinimiser`
-            elif pmp.structure.kinds[i] != "affine" and c in ("upper", "lower", "interior"):
-                c = "interior"  # the box-projected minimiser covers saturation
-            k.append(c)
-        return (tuple(k), arc.constraint)
-
-    def make(key):
-        controls, constraint = key
-        fixed = {}
-        branch = {c for i, c in enumerate(controls) if _switched(pmp, i) and c in BANG}
-        if branch:  # the supplied law of this arc's branch, exactly (no if_else across S = 0)
-            law = pmp.minimiser.law(branch.pop(), t, z[:n], z[n:], p)
-            fixed.update({i: law[i] for i in range(prob.n_u) if _switched(pmp, i)})
-        for i, c in enumerate(controls):
-            if i in fixed:
-                continue
-            if c == "upper":
-                fixed[i] = ca.SX(prob.control_upper[i])
-            elif c == "lower":
-                fixed[i] = ca.SX(prob.control_lower[i])
-        sing = {}
-        bnd = None
-        mu = ca.SX(0)
-        for i, c in enumerate(controls):
-            if c == "singular":
-                try:
-                    arc = singular_arc(pmp, i, syms, fixed)
-                except ProblemDefinitionError as err:
-                    if "no control" not in str(err) or i not in singular_values:
-                        raise
-                    # PMP leaves the channel free on the arc: held, no entry conditions
-                    fixed[i] = ca.SX(float(singular_values[i]))
-                    continue
-                fixed[i] = arc.control
-                sing[i] = (
-                    ca.Function("S_derivs", [t, z, p], [arc.derivatives]),
-                    ca.Function("glc", [t, z, p], [arc.legendre_clebsch]),
-                    arc.order,
-                )
-        if constraint is not None:
-            channel = controls.index("boundary")
-            b = boundary_arc(pmp, constraint, syms, fixed, channel=channel)
-            fixed[channel] = b.control
-            mu = b.mu
-            bnd = (
-                b,
-                ca.Function("tangency", [t, z, p], [b.tangency]),
-                ca.Function("phi", [t, z, p], [b.phi]),
-                ca.Function("mu", [t, z, p], [b.mu]),
-                ca.Function("grad", [t, z, p], [b.grad]),
-            )
-        elif "boundary" in controls:
-            raise ProblemDefinitionError("structure", "a constraint on every boundary arc", key)
-        u = arc_controls(pmp, syms, fixed, {})
-        x, lam = z[:n], z[n:]
-        Hx = pmp.Hx(t, x, u, lam, p)
-        gx = bnd[0].grad if bnd is not None else ca.SX.zeros(n)
-        F = ca.vertcat(prob.functions.f(t, x, u, p), -Hx - mu * gx)
-        return Law(
-            key=key,
-            u=ca.Function("u", [t, z, p], [u]),
-            field=ca.Function("F", [t, z, p], [F]),
-            hamiltonian=ca.Function("H", [t, z, p], [pmp.H(t, x, u, lam, p)]),
-            running=ca.Function("L", [t, z, p], [prob.functions.L(t, x, u, p)]),
-            singular=sing,
-            boundary=bnd,
-        )
-
     # split at touch points
     arcs = list(structure.arcs)
-    pieces_spec = []  # (arc, t_start, t_end, touch_after)
+    pieces_spec: list[tuple] = []  # (arc, t_start, t_end, touch_after)
     touches = sorted(structure.touch_points, key=lambda tp: tp.t)
     for arc in arcs:
         inside = [tp for tp in touches if arc.t_start < tp.t < arc.t_end]
@@ -148,17 +99,98 @@ def build_laws(pmp: PMPSystem, structure: ArcStructure, singular_values=None):
             after = inside[k].constraint if k < len(inside) else None
             pieces_spec.append((arc, edges[k], edges[k + 1], after))
     # merge consecutive pieces of the same law without a touch point between them
-    merged = []
+    merged: list[tuple] = []
     for arc, a, b, after in pieces_spec:
-        key = key_of(arc)
+        key = _law_key(pmp, arc)
         if merged and merged[-1][0] == key and merged[-1][3] is None:
             merged[-1] = (key, merged[-1][1], b, after, merged[-1][4])
         else:
             merged.append((key, a, b, after, arc.controls))
     for key, *_ in merged:
         if key not in laws:
-            laws[key] = make(key)
+            laws[key] = _make_law(pmp, syms, key, singular_values)
     return syms, laws, merged
+
+
+def _law_key(pmp: PMPSystem, arc) -> tuple:
+    """The law an arc follows: its channel laws (interior for a box-projected channel) and
+    its constraint."""
+    k = []
+    for i, c in enumerate(arc.controls):
+        if _switched(pmp, i) and c in BANG:
+            pass  # one law of a `SwitchedMinimiser`
+        elif pmp.structure.kinds[i] != "affine" and c in ("upper", "lower", "interior"):
+            c = "interior"  # the box-projected minimiser covers saturation
+        k.append(c)
+    return (tuple(k), arc.constraint)
+
+
+def _make_law(pmp: PMPSystem, syms: tuple, key: tuple, singular_values: dict) -> Law:
+    """The controls, canonical field and conditions of one law, in the symbols ``syms``."""
+    t, z, p = syms
+    prob = pmp.problem
+    n = prob.n_x
+    controls, constraint = key
+    fixed = {}
+    branch = {c for i, c in enumerate(controls) if _switched(pmp, i) and c in BANG}
+    if branch:  # the supplied law of this arc's branch, exactly (no if_else across S = 0)
+        switched: Any = pmp.minimiser  # a SwitchedMinimiser: its channels are switched
+        law = switched.law(branch.pop(), t, z[:n], z[n:], p)
+        fixed.update({i: law[i] for i in range(prob.n_u) if _switched(pmp, i)})
+    for i, c in enumerate(controls):
+        if i in fixed:
+            continue
+        if c == "upper":
+            fixed[i] = ca.SX(prob.control_upper[i])
+        elif c == "lower":
+            fixed[i] = ca.SX(prob.control_lower[i])
+    sing = {}
+    bnd = None
+    mu = ca.SX(0)
+    for i, c in enumerate(controls):
+        if c == "singular":
+            try:
+                arc = singular_arc(pmp, i, syms, fixed)
+            except ProblemDefinitionError as err:
+                if "no control" not in str(err) or i not in singular_values:
+                    raise
+                # PMP leaves the channel free on the arc: held, no entry conditions
+                fixed[i] = ca.SX(float(singular_values[i]))
+                continue
+            fixed[i] = arc.control
+            sing[i] = SingularLaw(
+                derivatives=ca.Function("S_derivs", [t, z, p], [arc.derivatives]),
+                legendre_clebsch=ca.Function("glc", [t, z, p], [arc.legendre_clebsch]),
+                order=arc.order,
+            )
+    if constraint is not None:
+        channel = controls.index("boundary")
+        b = boundary_arc(pmp, constraint, syms, fixed, channel=channel)
+        fixed[channel] = b.control
+        mu = b.mu
+        bnd = BoundaryLaw(
+            arc=b,
+            tangency=ca.Function("tangency", [t, z, p], [b.tangency]),
+            phi=ca.Function("phi", [t, z, p], [b.phi]),
+            mu=ca.Function("mu", [t, z, p], [b.mu]),
+            grad=ca.Function("grad", [t, z, p], [b.grad]),
+        )
+    elif "boundary" in controls:
+        raise ProblemDefinitionError("structure", "a constraint on every boundary arc", key)
+    u = arc_controls(pmp, syms, fixed, {})
+    x, lam = z[:n], z[n:]
+    Hx = pmp.Hx(t, x, u, lam, p)
+    gx = bnd.arc.grad if bnd is not None else ca.SX.zeros(n)
+    F = ca.vertcat(prob.functions.f(t, x, u, p), -Hx - mu * gx)
+    return Law(
+        key=key,
+        u=ca.Function("u", [t, z, p], [u]),
+        field=ca.Function("F", [t, z, p], [F]),
+        hamiltonian=ca.Function("H", [t, z, p], [pmp.H(t, x, u, lam, p)]),
+        running=ca.Function("L", [t, z, p], [prob.functions.L(t, x, u, p)]),
+        singular=sing,
+        boundary=bnd,
+    )
 
 
 def rk4_segment(law: Law, n2: int, steps: int) -> ca.Function:
@@ -210,8 +242,7 @@ def junction_conditions(pmp, law_a, law_b, keys_a, keys_b, constraint_a, constra
             row = pmp.structure.affine_channels.index(i)
             before.append(("S", lambda t, z, p, row=row: _switching(pmp, t, z, p)[row]))
         elif a in BANG and b == "singular" and i in law_b.singular:
-            derivs = law_b.singular[i][0]
-            before.append(("S_derivs", derivs))
+            before.append(("S_derivs", law_b.singular[i].derivatives))
     if touch is not None:
         order = constraint_order(pmp.problem, touch)
         if order.order < 2:
@@ -222,13 +253,14 @@ def junction_conditions(pmp, law_a, law_b, keys_a, keys_b, constraint_a, constra
         before.append(("tangency", lambda t, z, p: order.derivatives(t, z[:n], p)[:2]))
         jump = touch
     if constraint_b is not None and constraint_b != constraint_a:
-        _, tangency, phi, _, _ = law_b.boundary
-        before.append(("tangency", tangency))
-        after.append(("phi", phi))
-        if law_b.boundary[0].order == 2:
+        assert law_b.boundary is not None  # an arc with a constraint has a boundary law
+        before.append(("tangency", law_b.boundary.tangency))
+        after.append(("phi", law_b.boundary.phi))
+        if law_b.boundary.arc.order == 2:
             jump = constraint_b
     if constraint_a is not None and constraint_a != constraint_b:
-        if law_a.boundary[0].order == 2:
+        assert law_a.boundary is not None  # an arc with a constraint has a boundary law
+        if law_a.boundary.arc.order == 2:
             if jump is not None:
                 raise ProblemDefinitionError(
                     "structure", "one costate jump per junction", (constraint_a, jump)
@@ -346,7 +378,7 @@ class ResidualSystem:
         res = [Z[0][0][:n] - prob.initial_state]
         cost = 0
         jump_of = {k: j for j, (k, _, _) in enumerate(self.jumps)}
-        end = None
+        end = ca.MX(0, 1)  # the state at the end of the last arc, set by the loop
         for k, piece in enumerate(self.pieces):
             # one mapped call per arc keeps the MX graph (and its AD Jacobian) small
             m = piece.segments
@@ -410,7 +442,8 @@ class ResidualSystem:
     def seed(self, guess, nu, jumps) -> np.ndarray:
         n, prob = self.n, self.problem
         w = np.zeros(self.size)
-        tf = self.structure.tf if self.free_tf else prob.final_time.tf
+        ft = prob.final_time
+        tf = ft.tf if isinstance(ft, FixedTime) else self.structure.tf
         edges = np.array(self.edges0, dtype=float)
         edges[-1] = tf
         zs = np.vstack([guess.x, guess.costate])
@@ -479,8 +512,8 @@ class ResidualSystem:
             ta = a + (b - a) * np.arange(m) / m
             tb = np.append(ta[1:], b)  # the last segment ends at b exactly (no 1-ulp overshoot)
             Zk = np.column_stack(Z[k])
-            z1, _, nodes = (np.array(v) for v in seg.map(m)(Zk, ta[None, :], tb[None, :], pv))
-            z2 = np.array(seg2.map(m)(Zk, ta[None, :], tb[None, :], pv)[0])
+            z1, _, nodes = evaluate_on_grid(seg, Zk, ta[None, :], tb[None, :], pv)
+            z2 = evaluate_on_grid(seg2, Zk, ta[None, :], tb[None, :], pv)[0]
             err = max(err, float(np.max(np.abs(z1 - z2))))
             n_nodes = nodes.shape[1] // m
             for j in range(m):
@@ -495,8 +528,7 @@ class ResidualSystem:
         u = np.zeros((self.problem.n_u, t.size))
         for k, piece in enumerate(self.pieces):
             sel = owner == k
-            u[:, sel] = np.array(piece.law.u.map(int(sel.sum()))(t[sel][None, :], z[:, sel],
-                                 np.repeat(pv.reshape(-1, 1), sel.sum(), axis=1)))  # fmt: skip
+            u[:, sel] = evaluate_on_grid(piece.law.u, t[sel], z[:, sel], pv)[0]
         return t, z, u, owner, err
 
     def cost(self, w) -> float:
@@ -511,12 +543,10 @@ class ResidualSystem:
         affine = pmp.structure.affine_channels
         S = None
         if affine:
-            S = np.array(pmp.switching.map(t.size)(t[None, :], z[:n], z[n:],
-                         np.repeat(pv.reshape(-1, 1), t.size, axis=1)))  # fmt: skip
+            S = evaluate_on_grid(pmp.switching, t, z[:n], z[n:], pv)[0]
         S_sup = None
         if pmp.supplied_switching is not None:
-            S_sup = np.array(pmp.supplied_switching.map(t.size)(t[None, :], z[:n], z[n:],
-                             np.repeat(pv.reshape(-1, 1), t.size, axis=1))).ravel()  # fmt: skip
+            S_sup = evaluate_on_grid(pmp.supplied_switching, t, z[:n], z[n:], pv)[0].ravel()
         for k, piece in enumerate(self.pieces):
             sel = owner == k
             bang = {c for i, c in enumerate(piece.law.key[0]) if _switched(pmp, i) and c in BANG}
@@ -530,17 +560,14 @@ class ResidualSystem:
                     worst = np.max(s if law == "upper" else -s)
                     out["switching_sign"] = max(out["switching_sign"], float(worst))
                 if law == "singular" and i in piece.law.singular:
-                    glc = piece.law.singular[i][1]
-                    vals = np.array(glc.map(int(sel.sum()))(t[sel][None, :], z[:, sel],
-                                    np.repeat(pv.reshape(-1, 1), sel.sum(), axis=1)))  # fmt: skip
+                    glc = piece.law.singular[i].legendre_clebsch
+                    vals = evaluate_on_grid(glc, t[sel], z[:, sel], pv)[0]
                     out["legendre_clebsch"] = min(out["legendre_clebsch"], float(vals.min()))
             if piece.law.boundary is not None:
-                mu = piece.law.boundary[3]
-                vals = np.array(mu.map(int(sel.sum()))(t[sel][None, :], z[:, sel],
-                                np.repeat(pv.reshape(-1, 1), sel.sum(), axis=1)))  # fmt: skip
+                mu = piece.law.boundary.mu
+                vals = evaluate_on_grid(mu, t[sel], z[:, sel], pv)[0]
                 out["mu"] = min(out["mu"], float(vals.min()))
         if prob.path_constraints.shape[0]:
-            g = np.array(prob.functions.g.map(t.size)(t[None, :], z[:n], u,
-                         np.repeat(pv.reshape(-1, 1), t.size, axis=1)))  # fmt: skip
+            g = evaluate_on_grid(prob.functions.g, t, z[:n], u, pv)[0]
             out["path"] = float(g.max())
         return out

@@ -5,11 +5,15 @@ Used by `indirect.shooting`; see there for the boundary-value problem and the un
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
-from indirect._arcs import CanonicalArcs, FastFunction, PropagationError
-from indirect.pmp import PMPSystem, evaluate_on_grid
+from indirect._arcs import CanonicalArcs, PropagationError
+from indirect.pmp import PMPSystem
+from indirect.shooting_methods import ShootingMethod, ShootingOptions
+from ocp.evaluation import NumericFunction, evaluate_on_grid
 from ocp.limits import Deadline, TimeLimitReached
 from ocp.status import Status
 from ocp.trajectory import Trajectory
@@ -18,12 +22,41 @@ from ocp.trajectory import Trajectory
 SAMPLING_ALLOWANCE = 0.05
 
 
-class Shooter:
-    """Shooting residual and exact Jacobian of one problem for one method."""
+@dataclass(frozen=True, kw_only=True, eq=False)
+class NewtonOutcome:
+    """What one damped Newton run (`Shooter.solve_start`) ends with.
 
-    def __init__(self, problem, method, pmp: PMPSystem):
+    Attributes
+    ----------
+    w : ndarray, shape (n_w,)
+        The returned unknowns (the best iterate seen when not converged).
+    residual : ndarray or None
+        The shooting residual at ``w``; None when it could not be evaluated there (a failed
+        propagation, or the time limit reached before any evaluation).
+    status : Status
+    detail : str
+        Why it stopped, for the result's message ("" when converged).
+    iterations : int
+        Newton steps taken.
+    raw : str
+        The iteration's own stop reason: "converged", "max-iterations", "stagnated",
+        "propagation-error", "numerical-error" or "time-limit".
+    """
+
+    w: np.ndarray
+    residual: np.ndarray | None
+    status: Status
+    detail: str
+    iterations: int
+    raw: str
+
+
+class Shooter:
+    """Shooting residual and exact Jacobian of one problem for one method and its options."""
+
+    def __init__(self, problem, method: ShootingMethod, pmp: PMPSystem, options: ShootingOptions):
         self.problem, self.method, self.pmp = problem, method, pmp
-        self.opts = method.options  # ShootingOptions
+        self.opts = options
         self.arcs = CanonicalArcs(pmp)
         self.n = problem.n_x
         self.n_nu = pmp.n_nu
@@ -36,18 +69,18 @@ class Shooter:
         nu, p = sym.sym("nu", self.n_nu), sym.sym("p", problem.n_p)
         R = pmp.terminal(tf, x, lam, nu, p)
         z = ca.vertcat(x, lam)
-        self.terminal_jac = FastFunction(
+        self.terminal_jac = NumericFunction(
             ca.Function(
                 "terminal_jac",
                 [tf, z, nu, p],
                 [R, ca.jacobian(R, tf), ca.jacobian(R, z), ca.jacobian(R, nu)],
-            ),
-            matrices=True,
+            )
         )
         self.g = problem.functions.g
         self._cache = None
-        self.best = None  # (norm, w, r) of the best residual seen in the current start
-        self.deadline = None  # ocp.Deadline of the running solve (set by the solver)
+        # (norm, w, r) of the best residual seen in the current start
+        self.best: tuple[float, np.ndarray, np.ndarray] | None = None
+        self.deadline: Deadline | None = None  # of the running solve (set by the solver)
 
     # -- unknowns ------------------------------------------------------------------------
     @property
@@ -99,7 +132,7 @@ class Shooter:
                 seed = np.eye(n2)
             pr = self.arcs.propagate(tk[k], z_start, tk[k + 1], seed=seed, **self.prop_kwargs())
             Phi = pr.phi_end
-            F_end = self.arcs.field(tk[k + 1], pr.z_end, self.p, pr.v_end)
+            F_end = self.arcs.field.column(tk[k + 1], pr.z_end, self.p, pr.v_end)
             # d z_end / d w for this segment
             D = np.zeros((n2, w.size))
             if k == 0:
@@ -111,7 +144,7 @@ class Shooter:
                 dz_dtf = F_end * s[k + 1]
                 if k > 0:
                     v0 = self.arcs.initial_values(tk[k], z_start)
-                    F_start = self.arcs.field(tk[k], z_start, self.p, v0)
+                    F_start = self.arcs.field.column(tk[k], z_start, self.p, v0)
                     dz_dtf = dz_dtf - Phi @ F_start * s[k]
                 D[:, col_tf] = dz_dtf
             if k < K - 1:
@@ -173,8 +206,8 @@ class Shooter:
         return lo, hi
 
     # -- one start -----------------------------------------------------------------------
-    def solve_start(self, w0):
-        """Damped Newton from w0; returns (w, r, status, detail, iterations, raw).
+    def solve_start(self, w0: np.ndarray) -> NewtonOutcome:
+        """Damped Newton from w0, ending in a `NewtonOutcome`.
 
         The step is the minimum-norm least-squares solution of ``J dw = -r`` (a rank-deficient
         Jacobian, e.g. costates that only drive a held singular channel, leaves those
@@ -185,45 +218,24 @@ class Shooter:
         self._cache, self.best = None, None
         lo, hi = self.bounds()
         w = np.clip(w0, lo, hi)
-        detail, raw = "", "max-iterations"
-        it = 0
+        detail, raw, it = "", "max-iterations", 0
         try:
             r, J = self.evaluate(w)
-            norm2 = float(np.linalg.norm(r))
-            history = [norm2]
+            history = [float(np.linalg.norm(r))]
             while it < self.opts.max_iterations:
-                if (float(np.max(np.abs(r))) if r.size else 0.0) <= self.opts.tolerance:
+                if _inf_norm(r) <= self.opts.tolerance:
                     raw = "converged"
                     break
                 it += 1
-                dw = np.linalg.lstsq(J, -r, rcond=1e-13)[0]
-                alpha, accepted = 1.0, False
-                while alpha >= 1.0 / 1024:
-                    w_try = np.clip(w + alpha * dw, lo, hi)
-                    try:
-                        r_try, J_try = self.evaluate(w_try)
-                    except PropagationError:
-                        alpha *= 0.5
-                        continue
-                    n_try = float(np.linalg.norm(r_try))
-                    if n_try <= (1.0 - 1e-4 * alpha) * norm2:
-                        accepted = True
-                        break
-                    alpha *= 0.5
-                if not accepted:
-                    raw = "stagnated"
-                    detail = "the Newton step no longer decreases the residual"
+                step = self._line_search(w, np.linalg.lstsq(J, -r, rcond=1e-13)[0], history[-1])
+                if step is None:
+                    raw, detail = "stagnated", "the Newton step no longer decreases the residual"
                     break
-                w, r, J, norm2 = w_try, r_try, J_try, n_try
-                history.append(norm2)
-                # Slow progress: Newton near a regular root gains orders of magnitude in a few
-                # steps; less than a halving over the last `stall_iterations` steps means the
-                # start is wandering (typically: no switch inside [0, tf], so the exact law
-                # gives no sensitivity to the costate) and is abandoned.
-                k = self.opts.stall_iterations
-                if k and len(history) > k and norm2 > 0.5 * history[-1 - k]:
-                    raw = "stagnated"
-                    detail = f"less than a halving of the residual in {k} Newton steps"
+                w, r, J = step
+                history.append(float(np.linalg.norm(r)))
+                stalled = self._stalled(history)
+                if stalled:
+                    raw, detail = "stagnated", stalled
                     break
         except PropagationError as err:
             detail, raw = f"propagation failed: {err}", "propagation-error"
@@ -231,31 +243,69 @@ class Shooter:
             detail, raw = f"linear algebra failed: {err}", "numerical-error"
         except TimeLimitReached as err:
             # No evaluation after the deadline: the best iterate seen is returned as it is.
-            if self.best is not None:
-                w, r = self.best[1], self.best[2]
-            else:
-                r = None
-            return w, r, Status.TIME_LIMIT, str(err), it, "time-limit"
+            w_b, r_b = (self.best[1], self.best[2]) if self.best is not None else (w, None)
+            return NewtonOutcome(w=w_b, residual=r_b, status=Status.TIME_LIMIT, detail=str(err),
+                                 iterations=it, raw="time-limit")  # fmt: skip
+        return self._outcome(w, it, raw, detail)
+
+    def _line_search(self, w, dw, norm2):
+        """Armijo backtracking along dw (halving, at most 10 times): ``(w, r, J)`` at the first
+        step that decreases ``||r||_2`` enough, or None. tf is clipped to its bounds."""
+        lo, hi = self.bounds()
+        alpha = 1.0
+        while alpha >= 1.0 / 1024:
+            w_try = np.clip(w + alpha * dw, lo, hi)
+            try:
+                r_try, J_try = self.evaluate(w_try)
+            except PropagationError:
+                alpha *= 0.5
+                continue
+            if float(np.linalg.norm(r_try)) <= (1.0 - 1e-4 * alpha) * norm2:
+                return w_try, r_try, J_try
+            alpha *= 0.5
+        return None
+
+    def _stalled(self, history: list[float]) -> str:
+        """Why the start is abandoned for slow progress ("" to go on).
+
+        Newton near a regular root gains orders of magnitude in a few steps; less than a
+        halving over the last `stall_iterations` steps means the start is wandering
+        (typically: no switch inside [0, tf], so the exact law gives no sensitivity to the
+        costate).
+        """
+        k = self.opts.stall_iterations
+        if k and len(history) > k and history[-1] > 0.5 * history[-1 - k]:
+            return f"less than a halving of the residual in {k} Newton steps"
+        return ""
+
+    def _outcome(self, w, it: int, raw: str, detail: str) -> NewtonOutcome:
+        """The outcome at the end of the iteration: the best iterate seen, its residual and
+        the status its residual (or the iteration's stop reason) gives."""
         if self.best is not None and self._norm_at(w) > self.best[0]:
             w = self.best[1]
         r = self._residual_at(w)
         if r is None and self.deadline is not None and self.deadline.expired:
-            return w, None, Status.TIME_LIMIT, self.deadline.message(), it, "time-limit"
+            why = self.deadline.message()
+            return NewtonOutcome(w=w, residual=None, status=Status.TIME_LIMIT, detail=why,
+                                 iterations=it, raw="time-limit")  # fmt: skip
         if r is None:
-            return w, None, Status.NUMERICAL_ERROR, detail or "propagation failed", it, raw
-        norm = float(np.max(np.abs(r))) if r.size else 0.0
+            why = detail or "propagation failed"
+            return NewtonOutcome(w=w, residual=None, status=Status.NUMERICAL_ERROR, detail=why,
+                                 iterations=it, raw=raw)  # fmt: skip
+        norm = _inf_norm(r)
         if norm <= self.opts.tolerance:
             w, r = self._minimum_norm(w, r)
-            return w, r, Status.SOLVED, "", it, "converged"
-        if raw == "max-iterations":
-            status = Status.MAX_ITERATIONS
-        elif raw in ("propagation-error", "numerical-error"):
-            status = Status.NUMERICAL_ERROR
-        else:
-            status = Status.NOT_CONVERGED
+            return NewtonOutcome(
+                w=w, residual=r, status=Status.SOLVED, detail="", iterations=it, raw="converged"
+            )
+        status = {
+            "max-iterations": Status.MAX_ITERATIONS,
+            "propagation-error": Status.NUMERICAL_ERROR,
+            "numerical-error": Status.NUMERICAL_ERROR,
+        }.get(raw, Status.NOT_CONVERGED)
         detail = detail or f"||residual||_inf = {norm:.3g} > tolerance {self.opts.tolerance:g}"
         detail += f" (||residual||_inf = {norm:.3g})" if "residual" not in detail else ""
-        return w, r, status, detail, it, raw
+        return NewtonOutcome(w=w, residual=r, status=status, detail=detail, iterations=it, raw=raw)
 
     def _residual_at(self, w):
         try:
@@ -265,7 +315,7 @@ class Shooter:
 
     def _norm_at(self, w):
         r = self._residual_at(w)
-        return np.inf if r is None else (float(np.max(np.abs(r))) if r.size else 0.0)
+        return np.inf if r is None else _inf_norm(r)
 
     def _minimum_norm(self, w, r):
         """Among a continuum of extremals (rank-deficient Jacobian), the minimum-norm one.
@@ -328,9 +378,7 @@ class Shooter:
             zs.append(a.z)
             ctrl = self.arcs.control
             us.append(
-                np.array(
-                    [np.atleast_1d(ctrl(t, a.z[:, j], self.p, a.v)) for j, t in enumerate(a.t)]
-                ).T
+                np.array([ctrl.column(t, a.z[:, j], self.p, a.v) for j, t in enumerate(a.t)]).T
             )
         t = np.concatenate(ts)
         Z = np.hstack(zs)
@@ -347,6 +395,10 @@ class Shooter:
             return 0.0
         G = evaluate_on_grid(self.g, traj.t, traj.x, traj.u, self.p)[0]
         return float(np.max(G)) if G.size else 0.0
+
+
+def _inf_norm(r: np.ndarray) -> float:
+    return float(np.max(np.abs(r))) if r.size else 0.0
 
 
 def normalise_start(pmp: PMPSystem, lam0: np.ndarray) -> np.ndarray:

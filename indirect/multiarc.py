@@ -34,16 +34,19 @@ from __future__ import annotations
 import math
 import time as _time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 import scipy.linalg
+from numpy.typing import ArrayLike
 
 from indirect._multiarc_build import ResidualSystem
 from indirect.arcs_structure import ArcStructure, TouchPoint
 from indirect.pmp import PMPSystem
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
 from ocp.limits import Deadline, check_time_limit
 from ocp.problem import OptimalControlProblem
 from ocp.result import SolveResult, SolverStats
@@ -155,11 +158,11 @@ def solve_multiarc(
     structure: ArcStructure,
     guess: Trajectory,
     *,
-    nu=None,
-    jumps=None,
+    nu: ArrayLike | None = None,
+    jumps: ArrayLike | None = None,
     singular_values: dict[int, float] | None = None,
     options: MultiArcOptions | None = None,
-    minimiser=None,
+    minimiser: Callable | None = None,
 ) -> MultiArcResult:
     """Solve the multi-arc boundary-value problem of ``structure``, seeded from ``guess``.
 
@@ -299,9 +302,7 @@ def _interpolant(system, t, z, owner):
                 continue
             zk = z[:, owner == k]
             zq = np.vstack([np.interp(tq[sel], ts, row) for row in zk])
-            law = system.pieces[k].law.u.map(int(sel.sum()))
-            u[:, sel] = np.array(law(tq[sel][None, :], zq, np.repeat(pv.reshape(-1, 1),
-                                 sel.sum(), axis=1)))  # fmt: skip
+            u[:, sel] = evaluate_on_grid(system.pieces[k].law.u, tq[sel], zq, pv)[0]
             x[:, sel] = zq[:n]
         return x, u
 

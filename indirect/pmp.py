@@ -41,12 +41,14 @@ from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from indirect.minimiser import SwitchedMinimiser
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
 from ocp.problem import OptimalControlProblem
 
-__all__ = ["PMPSystem", "ControlStructure", "evaluate_on_grid", "pmp_system"]
+__all__ = ["PMPSystem", "ControlStructure", "pmp_system"]
 
 
 @dataclass(frozen=True)
@@ -58,32 +60,6 @@ class ControlStructure:
     @property
     def affine_channels(self) -> tuple[int, ...]:
         return tuple(i for i, k in enumerate(self.kinds) if k == "affine")
-
-
-def evaluate_on_grid(fun: ca.Function, *args) -> list[np.ndarray]:
-    """Evaluate a CasADi Function column-wise over a grid in one vectorised call.
-
-    Each argument is either a (rows, N) array (one column per grid point) or a constant
-    (broadcast). Returns one (rows_out, N) array per output.
-    """
-    n = max(
-        np.shape(a)[-1] if np.ndim(a) == 2 else (np.size(a) if np.ndim(a) == 1 else 1)
-        for a in args[:1]
-    )
-    cols = []
-    for k, a in enumerate(args):
-        arr = np.asarray(a, dtype=float)
-        rows = fun.size1_in(k)
-        if arr.ndim == 2 and arr.shape[1] == n and arr.shape[0] == rows:
-            cols.append(arr)
-        elif arr.ndim == 1 and rows == 1 and arr.size == n:
-            cols.append(arr[None, :])
-        else:
-            cols.append(np.repeat(arr.reshape(rows, 1), n, axis=1))
-    mapped = fun.map(n, "serial")
-    out = mapped(*cols)
-    out = out if isinstance(out, (list, tuple)) else [out]
-    return [np.array(o) for o in out]
 
 
 class PMPSystem:
@@ -173,19 +149,7 @@ class PMPSystem:
         )
 
         if minimiser is not None:
-            u_star = minimiser(t, x, lam, p)
-            u_star = sym(u_star) if not isinstance(u_star, sym) else u_star
-            if u_star.shape != (problem.n_u, 1):
-                raise ProblemDefinitionError(
-                    "minimiser", f"an expression of shape ({problem.n_u}, 1)", u_star.shape
-                )
-            kinds = ("supplied",) * problem.n_u
-            switching = sym(0, 1)
-            if isinstance(minimiser, SwitchedMinimiser):
-                self.supplied_switching = ca.Function(
-                    "S_supplied", [t, x, lam, p], [minimiser.switching(t, x, lam, p)],
-                    ["t", "x", "lam", "p"], ["S"],
-                )  # fmt: skip
+            u_star, kinds, switching = self._supplied_minimiser(minimiser, lam)
         else:
             u_star, kinds, switching = self._box_minimiser(H, Hu, u)
         self.structure = ControlStructure(kinds)
@@ -210,6 +174,25 @@ class PMPSystem:
         self._build_terminal(sym)
 
     # ------------------------------------------------------------------------------------
+    def _supplied_minimiser(self, minimiser: Callable, lam):
+        """``(u*, kinds, S)`` of a problem-supplied minimiser; a `SwitchedMinimiser` also
+        keeps its switching function as ``supplied_switching``."""
+        problem = self.problem
+        sym = type(problem.state)
+        t, x, p = problem.time, problem.state, problem.parameters
+        u_star = minimiser(t, x, lam, p)
+        u_star = sym(u_star) if not isinstance(u_star, sym) else u_star
+        if u_star.shape != (problem.n_u, 1):
+            raise ProblemDefinitionError(
+                "minimiser", f"an expression of shape ({problem.n_u}, 1)", u_star.shape
+            )
+        if isinstance(minimiser, SwitchedMinimiser):
+            self.supplied_switching = ca.Function(
+                "S_supplied", [t, x, lam, p], [minimiser.switching(t, x, lam, p)],
+                ["t", "x", "lam", "p"], ["S"],
+            )  # fmt: skip
+        return u_star, ("supplied",) * problem.n_u, sym(0, 1)
+
     def _box_minimiser(self, H, Hu, u):
         prob = self.problem
         lo, hi = prob.control_lower, prob.control_upper
@@ -305,7 +288,9 @@ class PMPSystem:
         )
 
     # ------------------------------------------------------------------------------------
-    def terminal_residual(self, tf: float, x_f, lam_f, nu=None) -> np.ndarray:
+    def terminal_residual(
+        self, tf: float, x_f: ArrayLike, lam_f: ArrayLike, nu: ArrayLike | None = None
+    ) -> np.ndarray:
         """Transversality residual at the final time.
 
         ``[h(tf, x_f); lam_f - dphi/dx - (dh/dx)^T nu; (free tf) H(tf) + dphi/dt + nu^T dh/dt]``,
@@ -315,7 +300,9 @@ class PMPSystem:
         out = self.terminal(tf, x_f, lam_f, nu, self.problem.parameter_values)
         return np.array(out).ravel()
 
-    def singular_channels(self, t, x, lam, *, tol: float = 1e-8) -> tuple[int, ...]:
+    def singular_channels(
+        self, t: ArrayLike, x: ArrayLike, lam: ArrayLike, *, tol: float = 1e-8
+    ) -> tuple[int, ...]:
         """Affine channels whose switching function vanishes along the sampled arc.
 
         ``max |S_i| <= tol * (1 + max |lam|)`` marks channel i singular: H does not determine
@@ -328,7 +315,7 @@ class PMPSystem:
         scale = 1.0 + float(np.max(np.abs(lam)))
         return tuple(ch for k, ch in enumerate(affine) if np.max(np.abs(S[k])) <= tol * scale)
 
-    def check_curvature(self, t, x, lam) -> None:
+    def check_curvature(self, t: ArrayLike, x: ArrayLike, lam: ArrayLike) -> None:
         """Raise unless H's curvature is positive on every quadratic channel along a solution.
 
         The stationary-point law of a ``quadratic`` channel minimises H only where
@@ -356,7 +343,9 @@ class PMPSystem:
                     f"d2H/du{i}^2 = {c[i, k]:g} at t = {float(np.atleast_1d(t)[k]):g}",
                 )
 
-    def hamiltonian_along(self, t, x, lam, u=None) -> np.ndarray:
+    def hamiltonian_along(
+        self, t: ArrayLike, x: ArrayLike, lam: ArrayLike, u: ArrayLike | None = None
+    ) -> np.ndarray:
         """H on a grid: at the given controls ``u`` (n_u, N), or at u* when ``u`` is None."""
         pv = self.problem.parameter_values
         if u is None:

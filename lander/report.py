@@ -16,7 +16,6 @@ import numpy as np  # noqa: E402
 
 from crosscheck.comparison import switching_times  # noqa: E402
 from crosscheck.residuals import DESCRIPTIONS  # noqa: E402
-from indirect.pmp import evaluate_on_grid  # noqa: E402
 from lander.plots import (  # noqa: E402
     arcs_figure,
     controls_figure,
@@ -26,6 +25,7 @@ from lander.plots import (  # noqa: E402
     panel_title,
     states_figure,
 )
+from ocp.evaluation import evaluate_on_grid  # noqa: E402
 
 if TYPE_CHECKING:
     from crosscheck.pipeline import ProblemReport

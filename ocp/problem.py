@@ -19,9 +19,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TypeAlias
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocp import _expressions as _exprs
 from ocp._validate import integer, labels, real, real_array, text
@@ -35,9 +37,11 @@ __all__ = [
     "OptimalControlProblem",
     "MultiPhaseProblem",
     "ProblemFunctions",
+    "QuadraticWeights",
 ]
 
-Symbolic = ca.SX | ca.MX
+#: A CasADi symbolic matrix (casadi ships no type information: Any to the type checker).
+Symbolic: TypeAlias = "ca.SX | ca.MX"
 
 
 def _finite_float(name: str, value) -> float:
@@ -74,7 +78,8 @@ class FreeTime:
     """A free final time, always bounded: ``0 < lo <= guess <= hi`` [s]."""
 
     guess: float
-    bounds: tuple[float, float] | None = None
+    # required; None (the default) raises a ProblemDefinitionError that names it
+    bounds: tuple[float, float] = None  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         if self.bounds is None:
@@ -152,6 +157,65 @@ class TerminalManifold:
 
 
 @dataclass(frozen=True, kw_only=True, eq=False)
+class QuadraticWeights:
+    """Weights of a quadratic cost, kept with the problem whose cost they define.
+
+    ``L = x^T Q x + u^T R u`` (about a reference when the problem tracks one) and
+    ``phi = x(tf)^T Qf x(tf)``, in the library's convention of no 1/2 factors. Informative:
+    every solver reads the problem's cost expressions, never these; studies and checks read
+    them to split a cost into its parts (e.g. the control effort ``integral u^T R u dt``).
+
+    Parameters
+    ----------
+    Q : array_like, shape (n_x, n_x)
+        State weight.
+    R : array_like, shape (n_u, n_u)
+        Control weight.
+    Qf : array_like, shape (n_x, n_x), optional
+        Terminal weight (default zeros: no terminal quadratic cost).
+
+    Raises
+    ------
+    ProblemDefinitionError
+        A weight that is not a finite square matrix (its size is checked against the problem's
+        n_x and n_u when the problem is built).
+    """
+
+    Q: np.ndarray
+    R: np.ndarray
+    Qf: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        for key in ("Q", "R", "Qf"):
+            value = getattr(self, key)
+            if value is None:
+                continue
+            try:
+                W = np.array(value, dtype=float)
+            except (TypeError, ValueError):
+                raise ProblemDefinitionError(
+                    f"quadratic_weights.{key}", "a matrix", value
+                ) from None
+            if W.ndim != 2 or W.shape[0] != W.shape[1] or not np.all(np.isfinite(W)):
+                raise ProblemDefinitionError(
+                    f"quadratic_weights.{key}", "a finite square matrix", W.shape
+                )
+            W.setflags(write=False)
+            object.__setattr__(self, key, W)
+        if self.Qf is None:
+            Qf = np.zeros_like(self.Q)
+            Qf.setflags(write=False)
+            object.__setattr__(self, "Qf", Qf)
+
+    def check(self, n_x: int, n_u: int) -> None:
+        """Raise `ProblemDefinitionError` unless Q, Qf are (n_x, n_x) and R is (n_u, n_u)."""
+        for key, n in (("Q", n_x), ("R", n_u), ("Qf", n_x)):
+            shape = np.shape(getattr(self, key))
+            if shape != (n, n):
+                raise ProblemDefinitionError(f"quadratic_weights.{key}", f"shape ({n}, {n})", shape)
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
 class OptimalControlProblem:
     """A single-phase optimal control problem (see the module docstring for the statement).
 
@@ -181,6 +245,10 @@ class OptimalControlProblem:
         ``parameter_values``.
     state_names, control_names, state_units, control_units : tuple of str
     description : str
+    meta : dict
+        Free-form descriptive labels (e.g. the plant's name); no solver reads it.
+    quadratic_weights : QuadraticWeights, optional
+        The weights of a cost that is a quadratic form (informative, see `QuadraticWeights`).
     """
 
     name: str
@@ -192,19 +260,23 @@ class OptimalControlProblem:
     running_cost: Symbolic | float = 0.0
     terminal_cost: Symbolic | float = 0.0
     terminal: TargetState | TerminalManifold | None = None
-    control_lower: np.ndarray | None = None
-    control_upper: np.ndarray | None = None
-    path_constraints: Symbolic | None = None
+    # The fields below default to None and are normalised in __post_init__ (an infinite
+    # box, no constraint, a fresh time symbol, no parameters), so they are typed as what a
+    # reader finds after construction.
+    control_lower: np.ndarray = None  # type: ignore[assignment]
+    control_upper: np.ndarray = None  # type: ignore[assignment]
+    path_constraints: Symbolic = None
     path_constraint_names: tuple[str, ...] = ()
-    time: Symbolic | None = None
-    parameters: Symbolic | None = None
-    parameter_values: np.ndarray | None = None
+    time: Symbolic = None
+    parameters: Symbolic = None
+    parameter_values: np.ndarray = None  # type: ignore[assignment]
     state_names: tuple[str, ...] = ()
     control_names: tuple[str, ...] = ()
     state_units: tuple[str, ...] = ()
     control_units: tuple[str, ...] = ()
     description: str = ""
     meta: dict = field(default_factory=dict)
+    quadratic_weights: QuadraticWeights | None = None
 
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
@@ -212,9 +284,17 @@ class OptimalControlProblem:
         set_("description", text("description", self.description))
         if not isinstance(self.meta, dict):
             raise ProblemDefinitionError("meta", "a dict", self.meta)
+        if self.quadratic_weights is not None and not isinstance(
+            self.quadratic_weights, QuadraticWeights
+        ):
+            raise ProblemDefinitionError(
+                "quadratic_weights", "a QuadraticWeights or None", self.quadratic_weights
+            )
         self._check_symbols()
         self._check_expressions()
         n_x, n_u = self.n_x, self.n_u
+        if self.quadratic_weights is not None:
+            self.quadratic_weights.check(n_x, n_u)
         set_("initial_state", real_array("initial_state", self.initial_state, n_x))
         if not isinstance(self.final_time, (FixedTime, FreeTime)):
             raise ProblemDefinitionError(
@@ -371,11 +451,11 @@ class OptimalControlProblem:
         """CasADi Functions derived from the expressions (built once per problem object)."""
         return ProblemFunctions(self)
 
-    def with_initial_state(self, x0) -> OptimalControlProblem:
+    def with_initial_state(self, x0: ArrayLike) -> OptimalControlProblem:
         """A copy with a new initial state (``dataclasses.replace``; validated again)."""
         from dataclasses import replace
 
-        return replace(self, initial_state=x0)
+        return replace(self, initial_state=np.asarray(x0))
 
 
 class ProblemFunctions:

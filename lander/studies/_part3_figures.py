@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from indirect.pmp import PMPSystem, evaluate_on_grid
+from indirect.pmp import PMPSystem
 from lander.output import OutputDir
 from lander.studies.part3 import (
     ASCENT_SINGULAR,
@@ -13,6 +13,7 @@ from lander.studies.part3 import (
     REPORT_SENSITIVITY,
     _hamiltonian,
 )
+from ocp.evaluation import evaluate_on_grid
 from ocp.models.planar import IU, IX
 
 __all__ = ["make_figures"]

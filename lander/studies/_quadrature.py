@@ -26,8 +26,9 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from indirect.pmp import PMPSystem, evaluate_on_grid, pmp_system
+from indirect.pmp import PMPSystem, pmp_system
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 

@@ -12,12 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from indirect.pmp import PMPSystem, evaluate_on_grid
+from indirect.pmp import PMPSystem
 from indirect.riccati import riccati_sweep, simulate_closed_loop, solve_riccati
 from lander import plots
 from lander.studies import StudyResult, Table, failure, solved_trajectory
 from lander.studies._quadrature import held_cost, held_integral, quadratic_form
-from ocp.evaluation import integrate
+from ocp.evaluation import evaluate_on_grid, integrate
 from ocp.models import IU, IX
 from ocp.seed import (
     COST_PRESETS,

@@ -15,9 +15,10 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from indirect.mission import solve_mission
+from indirect.mission import PhaseSetup, solve_mission
 from indirect.pmp import PMPSystem
-from indirect.shooting import ShootingOptions, SingleShooting, solve_shooting
+from indirect.shooting import solve_shooting
+from indirect.shooting_methods import ShootingOptions
 from lander.output import OutputDir
 from lander.studies import StudyResult, Table, failure, solved_trajectory
 from lander.studies._quadrature import extremal_integral, quadratic_form
@@ -53,22 +54,20 @@ BRANCH_END = 8.0
 # Solver settings of the study (our choices; the report gives only "12 random multi-starts").
 ASCENT_STARTS = 12
 LANDING_STARTS = 8
-ASCENT_METHOD = SingleShooting(
-    options=ShootingOptions(homotopy=(0.01,), stall_iterations=10, integrator="cvodes")
-)
+ASCENT_OPTIONS = ShootingOptions(homotopy=(0.01,), stall_iterations=10, integrator="cvodes")
 # The torque is singular in vertical ascent (S_tau = lam_omega / I = 0): held at 0 as in the
 # report ("tau* = 0 throughout"); the solver then reports it among singular_channels.
 ASCENT_SINGULAR = {int(IU.tau): 0.0}
 
 
-def _ascent_options() -> dict:
-    return dict(
-        method=ASCENT_METHOD, starts=ASCENT_STARTS, seed=0, singular_controls=ASCENT_SINGULAR
+def _ascent_setup() -> PhaseSetup:
+    return PhaseSetup(
+        options=ASCENT_OPTIONS, starts=ASCENT_STARTS, seed=0, singular_controls=ASCENT_SINGULAR
     )
 
 
-def _landing_options() -> dict:
-    return dict(starts=LANDING_STARTS, seed=0)
+def _landing_setup() -> PhaseSetup:
+    return PhaseSetup(starts=LANDING_STARTS, seed=0)
 
 
 def _propellant(problem, traj) -> float:
@@ -92,7 +91,7 @@ def _linear_form(problem, c):
 
 def _control_energy(problem, traj) -> float:
     """integral u^T R u dt on the extremal's own interpolant (not the trapezoid on samples)."""
-    return extremal_integral(problem, traj, quadratic_form(problem, problem.meta["R"]))
+    return extremal_integral(problem, traj, quadratic_form(problem, problem.quadratic_weights.R))
 
 
 def _hamiltonian(problem, result, singular=None) -> np.ndarray:
@@ -243,8 +242,9 @@ def _ascents(progress):
     for vz in VZ_SKY:
         progress(f"Phase A: minimum-time ascent, v_z,sky = {vz:+g} m/s")
         prob = ascent_problem(vz)
-        opts = _ascent_options()
-        res = solve_shooting(prob, opts.pop("method"), **opts)
+        a = _ascent_setup()
+        res = solve_shooting(prob, options=a.options, starts=a.starts, seed=a.seed,
+                             singular_controls=a.singular_controls)  # fmt: skip
         failures += failure(f"Phase A ascent, v_z,sky = {vz:+g} m/s", res)
         tr = res.trajectory
         if tr is None:  # counted in failures; nothing to measure or draw
@@ -302,7 +302,7 @@ def _missions(progress):
     for manifold in ("flat", "platform"):
         progress(f"Mission on manifold {manifold}: ascent, then free-time landing")
         mp = mission_problem(manifold)
-        res = solve_mission(mp, phase_options=[_ascent_options(), _landing_options()])
+        res = solve_mission(mp, phases=[_ascent_setup(), _landing_setup()])
         missions[manifold] = (mp, res)
         failures += failure(f"mission on manifold {manifold}", res)
         entry: dict[str, Any] = {"status": res.status.name, "message": res.message}
@@ -444,7 +444,7 @@ def _mission_notes(missions, landing, branches) -> list[str]:
     """The footnotes of the mission table, every number in them computed by this run (or a
     report value from the constants above)."""
     notes = []
-    Q = {m: np.diag(mp.phases[1].meta["Q"]) for m, (mp, _res) in missions.items()}
+    Q = {m: np.diag(mp.phases[1].quadratic_weights.Q) for m, (mp, _res) in missions.items()}
     if {"flat", "platform"} <= set(Q):
         changed = np.nonzero(Q["flat"] != Q["platform"])[0]
         names = missions["platform"][0].phases[1].state_names

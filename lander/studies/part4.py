@@ -39,7 +39,8 @@ from typing import Any
 import numpy as np
 
 from crosscheck.certificate import certify
-from indirect.collocation import Collocation, CollocationResult, solve_collocation
+from indirect.collocation import CollocationResult, solve_collocation
+from indirect.collocation_options import CollocationOptions
 from indirect.pmp import PMPSystem
 from indirect.riccati import RiccatiResult, simulate_closed_loop, solve_riccati
 from lander.studies import StudyResult, Table, failure
@@ -153,7 +154,7 @@ def _lqr_scenarios(nonlinear, linearization, x0, grid):
     """Scenarios 1 and 2 for one linearization (and the Riccati result for the warm start)."""
     lq = _lq_problem(linearization, x0, grid[-1])
     ric: RiccatiResult = solve_riccati(lq, t_grid=grid)
-    R = nonlinear.meta["R"]
+    R = nonlinear.quadratic_weights.R
     lin = ric.trajectory
     H_lin = PMPSystem(lq).hamiltonian_along(lin.t, lin.x, lin.costate, lin.u)
     s1 = _held_scenario("LQR, linear plant", lq, lin, R, H_lin)
@@ -181,15 +182,17 @@ def compute(progress: Callable[[str], None] = lambda s: None) -> Part4Data:
     nonlinear = seed.nonlinear_hover_problem()
     x0, tf = seed.NONLINEAR_X0, seed.NONLINEAR_HORIZON
     grid = np.linspace(0.0, tf, NODES)
-    R = nonlinear.meta["R"]
-    method = Collocation(tol=TOL)
+    weights = nonlinear.quadratic_weights
+    assert weights is not None  # the seed problem's cost is the quadratic form of its weights
+    R = weights.R
+    options = CollocationOptions(tol=TOL)
     lin, nl, ric = {}, {}, {}
     for name in LINEARIZATIONS:
         progress(f"part4: LQR scenarios on the {name} linearization")
         ric[name], lin[name], nl[name] = _lqr_scenarios(nonlinear, name, x0, grid)
     progress("part4: nonlinear PMP by collocation (warm start: published LQR, costate 2 S x)")
-    pmp_res = solve_collocation(nonlinear, method, initial_guess=ric["published"])
-    pmp_derived = solve_collocation(nonlinear, method, initial_guess=ric["derived"])
+    pmp_res = solve_collocation(nonlinear, options=options, initial_guess=ric["published"])
+    pmp_derived = solve_collocation(nonlinear, options=options, initial_guess=ric["derived"])
     failures = failure("nonlinear PMP (collocation, published LQR warm start)", pmp_res)
     failures += failure("nonlinear PMP (collocation, derived LQR warm start)", pmp_derived)
     # the continuous LQ optimum (no held control), for the table's note on the report's rule
@@ -213,9 +216,9 @@ def compute(progress: Callable[[str], None] = lambda s: None) -> Part4Data:
             if name == "published":
                 warm_lqr = r
         prob = nonlinear.with_initial_state(x0s)
-        res = solve_collocation(prob, method, initial_guess=warm_lqr)
+        res = solve_collocation(prob, options=options, initial_guess=warm_lqr)
         if not res.success and warm is not None:  # continuation in theta0 from the last one
-            res = solve_collocation(prob, method, initial_guess=warm)
+            res = solve_collocation(prob, options=options, initial_guess=warm)
         failures += failure(f"nonlinear PMP at theta0 = {x0s[4]:.4g} rad", res)
         pitch["status"].append(res.status.name)
         if res.success:

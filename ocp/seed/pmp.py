@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ocp.errors import ProblemDefinitionError
 from ocp.models.planar import IU, IX
@@ -16,6 +17,7 @@ from ocp.problem import (
     FreeTime,
     MultiPhaseProblem,
     OptimalControlProblem,
+    QuadraticWeights,
     TargetState,
     TerminalManifold,
 )
@@ -96,7 +98,7 @@ def ascent_problem(
 def landing_problem(
     manifold: str = "flat",
     *,
-    initial_state=None,
+    initial_state: ArrayLike | None = None,
     linearization: str = "published",
     cost: str = "energy",
 ) -> OptimalControlProblem:
@@ -151,13 +153,11 @@ def landing_problem(
         path_constraints=_ground(x),
         path_constraint_names=("ground",),
         description=f"Part III-B free-time minimum-{cost} landing on manifold {manifold}",
-        meta={
-            "manifold": manifold,
-            "plant": plant.name,
-            "Q": np.array(Q),
-            "R": np.array(R),
-            "cost": cost,
-        },
+        meta={"manifold": manifold, "plant": plant.name, "cost": cost},
+        # the weights of the energy cost; the fuel cost is linear in the thrust, not quadratic
+        quadratic_weights=(
+            QuadraticWeights(Q=np.array(Q), R=np.array(R)) if cost == "energy" else None
+        ),
         **lander.problem_fields(),
     )
 
@@ -176,7 +176,10 @@ def mission_problem(manifold: str = "flat", *, vz_sky: float = 0.0) -> MultiPhas
 
 
 def nonlinear_hover_problem(
-    *, preset: str = "balanced", initial_state=NONLINEAR_X0, tf: float = NONLINEAR_HORIZON
+    *,
+    preset: str = "balanced",
+    initial_state: ArrayLike = NONLINEAR_X0,
+    tf: float = NONLINEAR_HORIZON,
 ) -> OptimalControlProblem:
     """Part IV: fixed-time quadratic regulation of the full nonlinear lander near hover.
 
@@ -200,6 +203,7 @@ def nonlinear_hover_problem(
         initial_state=np.asarray(initial_state, dtype=float),
         final_time=FixedTime(tf),
         description="Part IV nonlinear quadratic regulation near hover",
-        meta={"Q": np.array(Q), "R": np.array(R), "Qf": np.array(Qf), "preset": preset},
+        meta={"preset": preset},
+        quadratic_weights=QuadraticWeights(Q=np.array(Q), R=np.array(R), Qf=np.array(Qf)),
         **lander.problem_fields(),
     )
