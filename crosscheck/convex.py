@@ -45,6 +45,7 @@ import numpy as np
 
 from crosscheck._checked import costate_of
 from indirect.landing import powered_descent_minimiser, powered_descent_switching
+from ocp.evaluation import evaluate_on_grid
 from ocp.landing import PoweredDescentProblem
 from ocp.models.point_mass import IX3
 from ocp.trajectory import Trajectory
@@ -131,7 +132,7 @@ def thrust_switches(problem: PoweredDescentProblem, traj: Trajectory) -> tuple[l
     Returns the switch times and a pattern such as ``"max-min-max"`` (the magnitude on each
     arc: ``max`` where S < 0, ``min`` where S > 0).
     """
-    S = np.array(powered_descent_switching(problem).map(traj.t.size)(traj.x, traj.costate)).ravel()
+    S = evaluate_on_grid(powered_descent_switching(problem), traj.x, traj.costate)[0].ravel()
     sign = np.sign(S)
     arcs = [sign[0]]
     times = []
@@ -250,7 +251,6 @@ def _against_lcvx(problem, ocp, res, lcvx, lcvx_errors, pmp) -> list:
     from crosscheck.certificate import SAFETY, Check
     from crosscheck.comparison import compare
     from crosscheck.measure import MARGIN
-    from ocp.evaluation import evaluate_on_grid
 
     label, tr = "multi-arc", lcvx.trajectory
     acc = res.accuracy

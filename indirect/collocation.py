@@ -358,6 +358,7 @@ class CollocationSolver:
         traj = Trajectory.labelled(
             prob, t=t, x=x, u=u, costate=lam,
             meta={"method": "collocation", "smoothing": system.pmp.smoothing},
+            dense=_dense(system, sol, prob.n_x, T if self.free_time else 1.0),
         )  # fmt: skip
         stats = replace(stats, extra={"rms_residuals": np.asarray(sol.rms_residuals)})
         result = CollocationResult(
@@ -521,3 +522,18 @@ class _Iterate:
 
 def _join(a: str, b: str) -> str:
     return f"{a}; {b}" if a else b
+
+
+def _dense(system: Any, sol: Any, n: int, scale: float) -> Callable | None:
+    """``t -> (x, u, lam)`` on solve_bvp's own C1 cubic (`ocp.Trajectory.dense`), the control
+    from the minimiser along it; ``scale`` maps the clock to solve_bvp's (T for a free final
+    time, solved on s = t / T). None for an iterate without the cubic (a time limit)."""
+    cubic = getattr(sol, "sol", None)
+    if not callable(cubic):
+        return None
+
+    def evaluate(tq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        y = cubic(np.asarray(tq, dtype=float) / scale)
+        return y[:n], system.along(tq, y)[0], y[n:]
+
+    return evaluate

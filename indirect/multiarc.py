@@ -238,8 +238,9 @@ def _result(system, w, status, detail, iterations, wall) -> MultiArcResult:
     for jn in junctions:
         dup = np.flatnonzero(t == jn.t)
         keep[dup[:-1]] = False
+    dense = _interpolant(system, t, z, owner)
     traj = Trajectory.labelled(prob, t=t[keep], x=z[:n, keep], u=u[:, keep],
-                               costate=z[n:, keep])  # fmt: skip
+                               costate=z[n:, keep], dense=dense)  # fmt: skip
     solved = system.structure.with_junction_times(
         [float(v) for v in _arc_times(system, T)], float(tf)
     )
@@ -281,12 +282,13 @@ def _result(system, w, status, detail, iterations, wall) -> MultiArcResult:
         residual_norm=float(np.max(np.abs(residual))),
         integration_error=err,
         checks=checks,
-        interpolant=_interpolant(system, t, z, owner),
+        interpolant=lambda tq: dense(tq)[:2],
     )
 
 
 def _interpolant(system, t, z, owner):
-    """``t -> (x, u)``: z linear within the arc holding t, u from that arc's law."""
+    """``t -> (x, u, p)`` (`ocp.Trajectory.dense`): z = (x, p) linear within the arc holding
+    t, so a costate jump at a junction is never smeared across it; u from that arc's law."""
     n, pv = system.n, system.problem.parameter_values
     spans = [(k, t[owner == k]) for k in range(len(system.pieces))]
     ends = np.array([ts[-1] for _, ts in spans])
@@ -294,7 +296,7 @@ def _interpolant(system, t, z, owner):
     def evaluate(tq):
         tq = np.atleast_1d(np.asarray(tq, dtype=float))
         piece = np.minimum(np.searchsorted(ends, tq, side="left"), len(ends) - 1)
-        x = np.zeros((n, tq.size))
+        x, p = np.zeros((n, tq.size)), np.zeros((n, tq.size))
         u = np.zeros((system.problem.n_u, tq.size))
         for k, ts in spans:
             sel = piece == k
@@ -303,8 +305,8 @@ def _interpolant(system, t, z, owner):
             zk = z[:, owner == k]
             zq = np.vstack([np.interp(tq[sel], ts, row) for row in zk])
             u[:, sel] = evaluate_on_grid(system.pieces[k].law.u, tq[sel], zq, pv)[0]
-            x[:, sel] = zq[:n]
-        return x, u
+            x[:, sel], p[:, sel] = zq[:n], zq[n:]
+        return x, u, p
 
     return evaluate
 

@@ -56,7 +56,8 @@ class Trajectory:
         ``(x, u, p)``, e.g. ``solve_bvp``'s C1 cubic for collocation or each arc's control law
         for the multi-arc solver. Evaluation between the nodes (`__call__`, `control_at`,
         `costate_at`, `resample`) goes through it; without it, through linear interpolation
-        of the samples (the costate too when ``dense`` returns no costate).
+        of the samples (the costate too when ``dense`` returns no costate). It is not
+        pickled: a copy sent to another process interpolates linearly.
     """
 
     t: np.ndarray
@@ -165,6 +166,17 @@ class Trajectory:
             costate=np.hstack([p.costate for p in pieces]) if joined else None,
             meta=meta,
         )
+
+    # -- pickling ------------------------------------------------------------------------
+    def __getstate__(self) -> dict:
+        # ``dense`` is a closure over the producing solver's state, which does not pickle; a
+        # trajectory sent to another process (``lander crosscheck --jobs``, a campaign worker)
+        # keeps its samples and interpolates them linearly there.
+        return {**self.__dict__, "dense": None}
+
+    def __setstate__(self, state: dict) -> None:
+        for name, value in state.items():
+            object.__setattr__(self, name, value)
 
     # -- shape ---------------------------------------------------------------------------
     @property

@@ -61,3 +61,14 @@ def test_queries_outside_the_grid_are_clamped_like_the_linear_path():
 def test_a_non_callable_dense_is_refused_by_name():
     with pytest.raises(ProblemDefinitionError, match="dense"):
         _traj(dense=np.zeros(3))
+
+
+def test_a_pickled_trajectory_keeps_its_samples_and_drops_the_interpolant():
+    import pickle
+
+    traj = _traj(lambda t: _exact(t))  # a closure, as the solvers attach: not picklable
+    copy = pickle.loads(pickle.dumps(traj))
+    assert copy.interpolation == "linear"
+    np.testing.assert_array_equal(copy.x, traj.x)
+    np.testing.assert_array_equal(copy.costate, traj.costate)
+    assert copy.state_names == traj.state_names
