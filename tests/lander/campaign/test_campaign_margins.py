@@ -245,3 +245,21 @@ def test_rows_keep_the_data_draws_and_the_margin_releases(tmp_path):
     ChunkWriter(tmp_path, cols).write(rows)
     back = read_rows(tmp_path)
     assert [list(z) for z in back["z_isp"]] == [v["z_isp"] for v in values]
+
+
+def test_guidance_table_defaults_are_closed_loop_defaults():
+    """[guidance] repeats ClosedLoopOptions' fields (the config module must not import CVXPY);
+    this keeps the two sets of defaults from drifting apart. The one intended difference: a
+    campaign re-plans every 4 s (ClosedLoopOptions: 2 s) to keep thousands of samples cheap."""
+    from dataclasses import fields
+
+    from guidance.convex.closed_loop_options import ClosedLoopOptions
+    from lander.campaign.config import GuidanceSpec
+
+    spec, options = GuidanceSpec(), ClosedLoopOptions()
+    intended = {"period": (4.0, 2.0)}
+    for f in fields(spec):
+        if f.name == "intervals":  # the problem's mesh, not a ClosedLoopOptions field
+            continue
+        ours, theirs = getattr(spec, f.name), getattr(options, f.name)
+        assert (ours, theirs) == intended.get(f.name, (theirs, theirs)), f.name
