@@ -27,6 +27,7 @@ J. Stoer, R. Bulirsch, *Introduction to Numerical Analysis*, 3rd ed., Springer 2
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -42,11 +43,14 @@ class PropagationError(RuntimeError):
 
 @dataclass
 class Arc:
-    """One arc: times, states z = [x; lam] (2n, N) and the held bang-bang values ``v``."""
+    """One arc: times, states z = [x; lam] (2n, N) and the held bang-bang values ``v``;
+    ``sol`` is solve_ivp's dense output over the arc (its rows beyond 2n are sensitivities
+    and the cost), None for an empty span."""
 
     t: np.ndarray
     z: np.ndarray
     v: np.ndarray
+    sol: Any = None
 
 
 @dataclass
@@ -212,7 +216,7 @@ class CanonicalArcs:
                 ts = np.concatenate([[t], inside, [t_end]])
                 zs = sol.sol(ts)[:n2] if sol is not None else np.repeat(y[:n2, None], 2, axis=1)
                 zs[:, 0], zs[:, -1] = y[:n2], y_end[:n2]
-                out.arcs.append(Arc(t=ts, z=zs, v=v.copy()))
+                out.arcs.append(Arc(t=ts, z=zs, v=v.copy(), sol=getattr(sol, "sol", None)))
             t, y = t_end, np.array(y_end, dtype=float)
             if hit is None:
                 break

@@ -5,7 +5,9 @@ Used by `indirect.shooting`; see there for the boundary-value problem and the un
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -387,7 +389,8 @@ class Shooter:
         if complete:
             x_f = Z[: self.n, -1]
             cost += float(prob.functions.phi(tf, x_f, self.p))
-        traj = Trajectory.labelled(prob, t=t, x=Z[: self.n], u=U, costate=Z[self.n :])
+        dense = _arcs_dense(arcs, self.arcs.control, self.p, self.n)
+        traj = Trajectory.labelled(prob, t=t, x=Z[: self.n], u=U, costate=Z[self.n :], dense=dense)
         return traj, switches, (cost if complete else None), complete
 
     def path_violation(self, traj) -> float:
@@ -429,3 +432,25 @@ def normalise_start(pmp: PMPSystem, lam0: np.ndarray) -> np.ndarray:
         if np.isfinite(fa) and np.isfinite(fb) and fa * fb <= 0:
             return np.exp(brentq(H, a, b, xtol=1e-12)) * lam0
     return lam0
+
+
+def _arcs_dense(arcs: list, control: Any, p: np.ndarray, n: int) -> Callable:
+    """``t -> (x, u, lam)`` (`ocp.Trajectory.dense`) on the arcs' own solve_ivp dense output,
+    the control from each arc's law with its held bang-bang values; at a switch instant the
+    arc after it (the library's convention for a value at a jump)."""
+    starts = np.array([a.t[0] for a in arcs])
+
+    def evaluate(tq: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tq = np.atleast_1d(np.asarray(tq, dtype=float))
+        owner = np.clip(np.searchsorted(starts, tq, side="right") - 1, 0, len(arcs) - 1)
+        z = np.empty((2 * n, tq.size))
+        for k in np.unique(owner):
+            a, sel = arcs[k], owner == k
+            if a.sol is not None:
+                z[:, sel] = a.sol(tq[sel])[: 2 * n]
+            else:  # an empty span: its two samples
+                z[:, sel] = np.vstack([np.interp(tq[sel], a.t, row) for row in a.z])
+        u = np.array([control.column(t, z[:, j], p, arcs[owner[j]].v) for j, t in enumerate(tq)])
+        return z[:n], u.T.reshape(-1, tq.size), z[n:]
+
+    return evaluate

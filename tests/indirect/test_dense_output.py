@@ -44,3 +44,22 @@ def test_multiarc_trajectory_keeps_the_costate_jump_sharp():
     # fraction of it, so the dense path is what keeps it
     chord = np.interp([t1 - eps, t1 + eps], traj.t, traj.costate[0])
     assert abs(chord[0] - chord[1]) < 0.01 * bryson_denham_jump(limit)
+
+
+def test_shooting_trajectory_between_samples_is_the_integrators_dense_output():
+    # Source: closed form (ScalarLQ). Five samples only: the chord between them is visibly
+    # wrong, solve_ivp's own interpolant (DOP853, rtol 1e-10) is not.
+    from indirect import ShootingOptions, SingleShooting, solve_shooting
+
+    lq = ScalarLQ()
+    res = solve_shooting(lq.problem(), SingleShooting(), options=ShootingOptions(samples=5))
+    assert res.success, res.detail
+    traj = res.trajectory
+    assert traj.interpolation == "dense"
+    mid = 0.5 * (traj.t[:-1] + traj.t[1:])
+    mid = mid[np.diff(traj.t) > 0]
+    exact = np.asarray(lq.state(mid)).ravel()
+    dense_err = np.max(np.abs(traj(mid)[0] - exact))
+    linear_err = np.max(np.abs(np.interp(mid, traj.t, traj.x[0]) - exact))
+    assert dense_err < 1e-6 < 1e-3 < linear_err, (dense_err, linear_err)
+    np.testing.assert_allclose(traj.control_at(traj.t), traj.u, rtol=0, atol=1e-9)
