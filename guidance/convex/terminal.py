@@ -100,7 +100,7 @@ def _energy(rho, v, gravity, T: float) -> float:
 
 
 def optimal_tgo(r, v, target, gravity, gamma: float) -> float:
-    """D'Souza's optimal time to go [s] of ``min Gamma T + 1/2 int |a|^2`` (module docstring).
+    """Optimal time to go [s] of ``min Gamma T + 1/2 int |a|^2`` (D'Souza 1997; module docstring).
 
     ``r``, ``v``, ``target``, ``gravity``: (3,) [m], [m/s], [m], [m/s^2]; ``gamma`` the time
     weight [m^2/s^4] with ``k = gamma + |g|^2 / 2 > 0``. Of the quartic's positive real roots
