@@ -104,7 +104,10 @@ def campaign_figures(frame: pd.DataFrame, vehicle=None, target=(0.0, 0.0, 0.0)):
         ax.plot(e[0], e[1], "r-", label="3-sigma ellipse")
         ax.plot(0, 0, "k+", ms=12, label="target")
         ax.set(xlabel="downrange r_3 - q_3 [m]", ylabel="crossrange r_2 - q_2 [m]",
-               title="Landing dispersion", aspect="equal")  # fmt: skip
+               title="Landing dispersion")  # fmt: skip
+        # one metre is one metre on both axes, with the box kept at full size: a dispersion
+        # 100x wider downrange than crossrange (P3 fallbacks) used to squash it to a sliver
+        ax.set_aspect("equal", adjustable="datalim")
         ax.legend(fontsize=8)
         figs.append(("Landing scatter with the 3-sigma ellipse", _png(fig)))
     if len(ok):
