@@ -7,7 +7,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -15,7 +14,7 @@ import numpy as np
 from indirect._arcs import CanonicalArcs, PropagationError
 from indirect.pmp import PMPSystem
 from indirect.shooting_methods import ShootingMethod, ShootingOptions
-from ocp.evaluation import NumericFunction, evaluate_on_grid
+from ocp.evaluation import GridFunction, NumericFunction, evaluate_on_grid
 from ocp.limits import Deadline, TimeLimitReached
 from ocp.status import Status
 from ocp.trajectory import Trajectory
@@ -375,13 +374,11 @@ class Shooter:
         if not arcs:
             return None, switches, None, complete
         ts, zs, us = [], [], []
+        law = GridFunction(self.arcs.control.fun)  # one vectorised call per arc
         for a in arcs:
             ts.append(a.t)
             zs.append(a.z)
-            ctrl = self.arcs.control
-            us.append(
-                np.array([ctrl.column(t, a.z[:, j], self.p, a.v) for j, t in enumerate(a.t)]).T
-            )
+            us.append(law(a.t, a.z, self.p, a.v)[0])
         t = np.concatenate(ts)
         Z = np.hstack(zs)
         U = np.hstack(us)
@@ -389,7 +386,7 @@ class Shooter:
         if complete:
             x_f = Z[: self.n, -1]
             cost += float(prob.functions.phi(tf, x_f, self.p))
-        dense = _arcs_dense(arcs, self.arcs.control, self.p, self.n)
+        dense = _arcs_dense(arcs, law, self.p, self.n)
         traj = Trajectory.labelled(prob, t=t, x=Z[: self.n], u=U, costate=Z[self.n :], dense=dense)
         return traj, switches, (cost if complete else None), complete
 
@@ -434,7 +431,7 @@ def normalise_start(pmp: PMPSystem, lam0: np.ndarray) -> np.ndarray:
     return lam0
 
 
-def _arcs_dense(arcs: list, control: Any, p: np.ndarray, n: int) -> Callable:
+def _arcs_dense(arcs: list, law: GridFunction, p: np.ndarray, n: int) -> Callable:
     """``t -> (x, u, lam)`` (`ocp.Trajectory.dense`) on the arcs' own solve_ivp dense output,
     the control from each arc's law with its held bang-bang values; at a switch instant the
     arc after it (the library's convention for a value at a jump)."""
@@ -444,13 +441,18 @@ def _arcs_dense(arcs: list, control: Any, p: np.ndarray, n: int) -> Callable:
         tq = np.atleast_1d(np.asarray(tq, dtype=float))
         owner = np.clip(np.searchsorted(starts, tq, side="right") - 1, 0, len(arcs) - 1)
         z = np.empty((2 * n, tq.size))
+        u: np.ndarray | None = None
         for k in np.unique(owner):
             a, sel = arcs[k], owner == k
             if a.sol is not None:
                 z[:, sel] = a.sol(tq[sel])[: 2 * n]
             else:  # an empty span: its two samples
                 z[:, sel] = np.vstack([np.interp(tq[sel], a.t, row) for row in a.z])
-        u = np.array([control.column(t, z[:, j], p, arcs[owner[j]].v) for j, t in enumerate(tq)])
-        return z[:n], u.T.reshape(-1, tq.size), z[n:]
+            u_k = law(tq[sel], z[:, sel], p, a.v)[0]
+            if u is None:
+                u = np.empty((u_k.shape[0], tq.size))
+            u[:, sel] = u_k
+        assert u is not None  # at least one arc owns every query
+        return z[:n], u, z[n:]
 
     return evaluate
