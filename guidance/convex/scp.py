@@ -532,10 +532,7 @@ def solve_scvx(
     ProblemDefinitionError
         Bad input, before any solve.
     """
-    options = SCvxOptions() if options is None else options
-    if not isinstance(options, SCvxOptions):
-        raise ProblemDefinitionError("options", "SCvxOptions", options)
-    return SuccessiveConvexification(problem, options=options).solve(initial_guess)
+    return _solve(problem, SCvxOptions, options, initial_guess)
 
 
 def solve_ptr(
@@ -565,7 +562,17 @@ def solve_ptr(
     ProblemDefinitionError
         Bad input, before any solve.
     """
-    options = PTROptions() if options is None else options
-    if not isinstance(options, PTROptions):
-        raise ProblemDefinitionError("options", "PTROptions", options)
+    return _solve(problem, PTROptions, options, initial_guess)
+
+
+def _solve(
+    problem: OptimalControlProblem,
+    kind: type[SCvxOptions] | type[PTROptions],
+    options: SCvxOptions | PTROptions | None,
+    initial_guess: Trajectory | SolveResult | None,
+) -> ScpResult:
+    """`solve_scvx` / `solve_ptr`: ``options`` of type ``kind`` (default ``kind()``)."""
+    options = kind() if options is None else options
+    if not isinstance(options, kind):
+        raise ProblemDefinitionError("options", kind.__name__, options)
     return SuccessiveConvexification(problem, options=options).solve(initial_guess)
