@@ -241,10 +241,20 @@ class Trajectory:
     def resample(self, t: np.ndarray) -> Trajectory:
         """The same trajectory evaluated on the grid ``t`` (by `interpolation`); it keeps the
         interpolant."""
-        costate = None if self.costate is None else self.costate_at(t)
+        t = np.asarray(t, dtype=float)
+        if self.dense is None:
+            x, u = self._interp(self.t, self.x, t), self._interp(self.t, self.u, t)
+            p = None if self.costate is None else self._interp(self.t, self.costate, t)
+        else:  # one call of the interpolant for every part
+            parts = self.dense(np.clip(np.atleast_1d(t), self.t0, self.tf))
+            x, u = parts[0], parts[1]
+            p = (
+                None
+                if self.costate is None
+                else (parts[2] if len(parts) > 2 else self._interp(self.t, self.costate, t))
+            )
         return Trajectory.labelled(
-            self, t=t, x=self(t), u=self.control_at(t), costate=costate, meta=self.meta,
-            dense=self.dense,
+            self, t=t, x=x, u=u, costate=p, meta=self.meta, dense=self.dense
         )  # fmt: skip
 
     def to_dict(self) -> dict[str, np.ndarray]:
