@@ -26,6 +26,7 @@ report. At exit it writes a JSON object:
 - ``nlpsol_calls``: IPOPT solvers created, and ``nlpsol_s`` the time spent creating them;
 - ``imports_s``: time from interpreter start to the command's first line of work;
 - ``children_maxrss_mb``: the largest peak resident memory of a worker process;
+- ``workers``: the worker processes the command chose (1: every problem solved in this one);
 - ``solve_s``, ``check_s``: the reports' solving and certifying-and-comparing times (the
   command's own split), and ``check_solver_s`` the solver time of the solves made only to
   certify (`_observe_certification`);
@@ -172,10 +173,20 @@ def _observe_crosscheck(runner, report_mod, cli_module, counters: dict, reports:
         reports.extend(reps)
         return exit_code(reps)
 
+    in_workers = cli_module._solve_in_workers
+
+    def counted_workers(names, methods, intervals, jobs, figures):
+        RUN["workers"] = jobs
+        return in_workers(names, methods, intervals, jobs, figures)
+
     runner.crosscheck_problem = collecting
     report_mod.problem_figures = timed_figures
     cli_module.solve_one = observed_worker
     cli_module.exit_code = collected
+    cli_module._solve_in_workers = counted_workers
+
+
+RUN = {"workers": 1}  # worker processes of the run (1: solved in this process)
 
 
 def _observe_certification(counters: dict) -> None:
@@ -261,6 +272,7 @@ def main() -> int:
                    "nlpsol_s": total["nlpsol_s"], "imports_s": imports, "exit_code": code,
                    "children_maxrss_mb": _children_maxrss_mb(),
                    "check_solver_s": total["check_solver_s"],
+                   "workers": RUN["workers"],
                    "solve_s": sum(r.solve_time for r in reports),
                    "check_s": sum(r.check_time for r in reports),
                    "passed": bool(reports) and all(r.passed for r in reports)}, fh)  # fmt: skip

@@ -1,29 +1,33 @@
 """The README main job, cold: ``lander crosscheck --report DIR`` in a fresh process.
 
 ``main-job-cold``: the wall time of the whole process (interpreter start, imports, every
-build, solve, certificate and comparison, the report's figures and page) divided by the sum
-of the solvers' own reported solve times in that same run, over every solver call the run
-makes (IPOPT ``t_wall_total`` of every ``nlpsol`` call -- the N/2 re-solves of the measured
-errors and the minimality NLPs included --, Clarabel's ``solve_time`` of every SOCP, the
-indirect solves' own times; see ``_main_job.py``, which runs `lander.cli.main` and only
-observes it). ``ratio_reported_only`` divides by the reported methods' solves alone, the
-count this benchmark used before it counted the certification's solves.
-Target: at most 1.8.
+build, solve, certificate and comparison, the report's figures and page), run exactly as the
+README runs it, divided by the sum of the solvers' own reported solve times over every
+solver call the job makes (IPOPT ``t_wall_total`` of every ``nlpsol`` call -- the N/2
+re-solves of the measured errors and the minimality NLPs included --, Clarabel's
+``solve_time`` of every SOCP, the indirect solves' own times; see ``_main_job.py``, which runs
+`lander.cli.main` and only observes it). Target: at most 1.8.
 
-The command runs as the README runs it (serially: ``--jobs 1``, the default). The same
-command with ``--jobs 2`` runs in a second fresh process and is reported beside it:
-``parallel_ratio`` divides its wall time by the *serial* run's solver times (the solvers
-report wall times, which grow when two workers contend for the cores, so the parallel run's
-own sum, ``parallel_ratio_in_run``, overstates the work and flatters the ratio).
+The README command solves the problems in one worker process per core (``--jobs``' default,
+as memory allows). The denominator is taken from a second fresh process running the same
+command with ``--jobs 1`` (one problem after another in one process): the solvers report
+wall times, which grow when two workers contend for the cores, so the parallel run's own sum
+(``ratio_in_run`` divides by it) overstates the work and would flatter the ratio. The serial
+run's own ratio is ``serial_ratio``, and ``ratio_reported_only`` divides the README run's
+wall time by the reported methods' solves alone (the count this benchmark used before it
+counted the certification's solves).
 
-The report figures' share (target at most 0.2) is the part of the serial run's wall time
-spent waiting for them: they are drawn in a forked child while the next problem solves
-(`lander.cli._drawer`); the drawing itself, wherever it ran, is ``figures_drawn_s``. The IPOPT
-solver builds' share (``nlpsol``; target at most 0.2) and their count are those of the serial
-run. ``worker_maxrss_mb``: the largest peak resident memory of a worker process.
+Shares (targets at most 0.2), of the README run: ``figures_share`` and ``builds_share`` are the
+workers' time drawing the report figures and creating IPOPT solvers (``nlpsol``) over the
+run's worker time (wall time x workers: with two workers, what the two cores were given).
+The serial run's are reported beside them: ``serial_figures_share`` is the part of its wall
+time spent waiting for the figures (drawn in a forked child while the next problem solves,
+`lander.cli._drawer`; the drawing itself is ``figures_drawn_s``) and ``serial_builds_share``
+its builds over its wall time. ``worker_maxrss_mb``: the largest peak resident memory of a
+worker process.
 
-Two floors are reported beside the ratio. ``floor_ratio``: the serial run's solver calls, IPOPT
-builds and imports over its solver calls -- the ratio if figures, certificates, CVXPY's
+Two floors are reported, of the serial run. ``floor_ratio``: its solver calls, IPOPT builds
+and imports over its solver calls -- the serial ratio if figures, certificates, CVXPY's
 canonicalisation, Clarabel's set-up and Python took no time at all. ``check_floor``: the
 solver time of the solves made only to certify (the N/2 re-solves, the minimality NLPs, the
 LCVX certification meshes) over the solving time -- ``crosscheck-overhead``'s floor for the
@@ -65,25 +69,30 @@ def _run(*extra: str) -> tuple[float, dict]:
 
 
 def _measure() -> dict:
-    wall, s = _run()
-    parallel_wall, t = _run("--jobs", "2")
+    wall, t = _run()  # the README command as written: one worker per core
+    serial_wall, s = _run("--jobs", "1")
+    core_s = wall * t["workers"]
     return {
         "ratio": wall / s["solver_s"],
         "subject_s": wall,
         "baseline_s": s["solver_s"],
         "solver_s_by": s["solver_s_by"],
+        "workers": t["workers"],
+        "ratio_in_run": wall / t["solver_s"],
+        "serial_ratio": serial_wall / s["solver_s"],
+        "serial_wall_s": serial_wall,
         # the reported methods' solves alone: this benchmark's denominator before it counted
         # the certification's solves too
         "ratio_reported_only": wall / s["solver_s_reported"],
         "solver_s_reported": s["solver_s_reported"],
-        "parallel_ratio": parallel_wall / s["solver_s"],
-        "parallel_wall_s": parallel_wall,
-        "parallel_ratio_in_run": parallel_wall / t["solver_s"],
         "worker_maxrss_mb": t["children_maxrss_mb"],
-        "figures_share": s["figures_s"] / wall,
+        "figures_share": t["figures_drawn_s"] / core_s,
+        "builds_share": t["nlpsol_s"] / core_s,
+        "serial_figures_share": s["figures_s"] / serial_wall,
+        "serial_builds_share": s["nlpsol_s"] / serial_wall,
         "figures_drawn_s": s["figures_drawn_s"],
-        "builds_share": s["nlpsol_s"] / wall,
         "nlpsol_calls": s["nlpsol_calls"],
+        "nlpsol_s": s["nlpsol_s"],
         "imports_s": s["imports_s"],
         # what the serial process cannot do without: its solver calls, its IPOPT builds and
         # its imports, one after another (everything else -- figures, certificates,

@@ -67,12 +67,12 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         "--jobs",
         type=int_at_least(1),
-        default=1,
+        default=None,
         metavar="N",
         help="problems solved at once, each in its own worker process, at most one per core, "
-        "per problem and as many as memory holds (default 1: one after another in this "
-        "process, each problem's --report figures drawn in a forked process while the next "
-        "one solves; on a shared machine with no idle core, workers are slower than that)",
+        "per problem and as many as memory holds (default: that many; the checks are the "
+        "same either way). --jobs 1 solves them one after another in this process, each "
+        "problem's --report figures drawn in a forked process while the next one solves",
     )
     parser.add_argument(
         "--json", action="store_true", help="print a JSON list, one record per problem"

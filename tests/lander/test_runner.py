@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 
@@ -86,6 +87,10 @@ def test_cli_json_contract_and_exit_codes():
             assert {"name", "method", "value", "tolerance", "tolerance_source", "verdict"} <= set(c)
             assert c["verdict"] == "pass" and c["tolerance"] <= CEILING
     assert "[1/2] regulate-hover" in proc.stderr  # progress lines
+    # --jobs' default: one worker process per core (as memory holds), so on a machine with a
+    # second core the two problems are solved at once
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert ("solving 2 problems in 2 worker processes" in proc.stderr) == (cores > 1), proc.stderr
     bad = subprocess.run([sys.executable, "-m", "lander.cli", "crosscheck", "nope"],
                          capture_output=True, text=True)  # fmt: skip
     assert bad.returncode == 2 and "nope" in bad.stderr
