@@ -51,6 +51,10 @@ def run_benchmark(bench: Benchmark) -> dict:
             if isinstance(samples[0][k], (int, float))
         }
         out.update({k: v for k, v in samples[0].items() if not isinstance(v, (int, float))})
+        if len(samples) > 1:  # the spread behind each median
+            out["samples"] = [
+                {k: v for k, v in s.items() if isinstance(v, (int, float))} for s in samples
+            ]
     else:
         for _ in range(bench.warmup):
             bench.subject()

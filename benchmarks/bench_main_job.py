@@ -9,13 +9,15 @@ re-solves of the measured errors and the minimality NLPs included --, Clarabel's
 `lander.cli.main` and only observes it). Target: at most 1.8.
 
 The README command solves the problems in one worker process per core (``--jobs``' default,
-as memory allows). The denominator is taken from a second fresh process running the same
-command with ``--jobs 1`` (one problem after another in one process): the solvers report
-wall times, which grow when two workers contend for the cores, so the parallel run's own sum
-(``ratio_in_run`` divides by it) overstates the work and would flatter the ratio. The serial
-run's own ratio is ``serial_ratio``, and ``ratio_reported_only`` divides the README run's
-wall time by the reported methods' solves alone (the count this benchmark used before it
-counted the certification's solves).
+as memory allows). A second fresh process runs the same command with ``--jobs 1`` (one
+problem after another in one process). The solvers report wall times, which grow when two
+workers contend for the cores, so the parallel run's own sum could flatter the ratio; but
+the two runs' sums also differ by 10-20 % from one run to the next on a shared machine. So
+the ratio divides by the *smaller* of the two sums: ``ratio_in_run`` (the run's own solver
+times) and ``ratio_serial_solvers`` (the serial run's) are reported beside it, and the ratio
+is the larger of them. The serial run's own ratio is ``serial_ratio``, and
+``ratio_reported_only`` divides the README run's wall time by the reported methods' solves
+alone (the count this benchmark used before it counted the certification's solves).
 
 Shares (targets at most 0.2), of the README run: ``figures_share`` and ``builds_share`` are the
 workers' time drawing the report figures and creating IPOPT solvers (``nlpsol``) over the
@@ -73,11 +75,17 @@ def _measure() -> dict:
     serial_wall, s = _run("--jobs", "1")
     core_s = wall * t["workers"]
     return {
-        "ratio": wall / s["solver_s"],
+        # the larger of the two ratios: the solvers' times of the two runs differ by 10-20 %
+        # (contention between the workers, a shared machine), so neither denominator is
+        # allowed to flatter
+        "ratio": wall / min(s["solver_s"], t["solver_s"]),
         "subject_s": wall,
-        "baseline_s": s["solver_s"],
+        "baseline_s": min(s["solver_s"], t["solver_s"]),
+        "solver_s_serial": s["solver_s"],
+        "solver_s_in_run": t["solver_s"],
         "solver_s_by": s["solver_s_by"],
         "workers": t["workers"],
+        "ratio_serial_solvers": wall / s["solver_s"],
         "ratio_in_run": wall / t["solver_s"],
         "serial_ratio": serial_wall / s["solver_s"],
         "serial_wall_s": serial_wall,
@@ -109,9 +117,10 @@ def _measure() -> dict:
 
 
 def _setup() -> Benchmark:
-    # two cold runs are two minutes of a shared machine: measured once, no warm-up (a
-    # warm-up would not make the next process any warmer)
-    return Benchmark(target="<= 1.8", measure=_measure, repeats=1, warmup=0)
+    # each sample is two cold runs (about two minutes); the solvers' times of one run vary by
+    # 10-20 % on a shared machine, so the median of three samples is reported. No warm-up: it
+    # would not make the next process any warmer.
+    return Benchmark(target="<= 1.8", measure=_measure, repeats=3, warmup=0)
 
 
 BENCHMARKS = {"main-job-cold": _setup}
