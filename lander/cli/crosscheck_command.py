@@ -232,7 +232,8 @@ def run(args) -> int:
         check = sum(r.check_time for r in reports)
         print_table("lander crosscheck: indirect vs direct, each certified by PMP", COLUMNS, rows,
                     [f"total {total:.1f} s: solving {solve:.1f} s, certifying and comparing "
-                     f"{check:.2f} s (ratio {check / max(solve, 1e-9):.3f})",
+                     f"{check:.2f} s (ratio {check / max(solve, 1e-9):.3f})"
+                     + (f", summed over {jobs} worker processes" if jobs > 1 else ""),
                      "values are relative; each tolerance is a measured error (a second solve "
                      "on N/2 intervals, or the solver's own estimate; see crosscheck.certify); "
                      f"a tolerance above {CEILING:g} is INCONCLUSIVE, never pass"])  # fmt: skip
