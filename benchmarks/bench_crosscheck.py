@@ -8,6 +8,12 @@ Measured cold, as the command runs: every sample starts with empty in-process ca
 built NLP structures and IPOPT solvers, the PMP systems), so the solve time includes the
 builds a user's run pays and no sample profits from an earlier one. (Timed on a warm
 solver cache the ratio flattered: the first pass took 18 s with 18 builds, later ones 9 s.)
+
+The target cannot be met by the checks as they are: the solver calls made only to certify
+(the N/2 re-solve of every direct method that gives each check its measured tolerance, the
+minimality NLPs, the LCVX certification meshes) are alone 0.25-0.29 of the solving time on
+this machine, before their builds and any certificate code (``check_floor`` of
+``main-job-cold``, which observes every solver call). Issue 12 is blocked on it.
 """
 
 from __future__ import annotations
