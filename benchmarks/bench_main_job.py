@@ -74,13 +74,13 @@ def _measure() -> dict:
     wall, t = _run()  # the README command as written: one worker per core
     serial_wall, s = _run("--jobs", "1")
     core_s = wall * t["workers"]
+    # the smaller of the two runs' solver sums: they differ by 10-20 % (contention between
+    # the workers, a shared machine), so neither denominator is allowed to flatter
+    solver_s = min(s["solver_s"], t["solver_s"])
     return {
-        # the larger of the two ratios: the solvers' times of the two runs differ by 10-20 %
-        # (contention between the workers, a shared machine), so neither denominator is
-        # allowed to flatter
-        "ratio": wall / min(s["solver_s"], t["solver_s"]),
+        "ratio": wall / solver_s,
         "subject_s": wall,
-        "baseline_s": min(s["solver_s"], t["solver_s"]),
+        "baseline_s": solver_s,
         "solver_s_serial": s["solver_s"],
         "solver_s_in_run": t["solver_s"],
         "solver_s_by": s["solver_s_by"],

@@ -67,11 +67,6 @@ def high_order_boundary_arcs(
     return tuple(out)
 
 
-def _cuts(result: MultiArcResult) -> tuple[float, ...]:
-    s = result.structure
-    return s.junction_times + tuple(tp.t for tp in s.touch_points)
-
-
 def _gaps(cuts, arcs, window: float, t0: float, span: float) -> list[tuple[float, float]]:
     """Normalised windows: ``window`` [s] around each cut, and each arc widened by it."""
     spans = [(tc - window, tc + window) for tc in cuts] + [(a - window, b + window)
@@ -136,7 +131,7 @@ def compare_on_free_arcs(problem: OptimalControlProblem, result: MultiArcResult,
     (INCONCLUSIVE: the quantity does not converge, see the module docstring), the change from
     N/2 there in its detail.
     """
-    from crosscheck.arcs import compare_multiarc
+    from crosscheck.arcs import _cuts, compare_multiarc
     from crosscheck.certificate import SAFETY, Check
     from crosscheck.measure import MARGIN
     from indirect.pmp import pmp_system

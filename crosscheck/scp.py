@@ -157,20 +157,15 @@ def scp_impulses(problem: OptimalControlProblem, result: Any):
         ``dJ*/dx0`` (`ScpResult`: the costate there is p(0+)) and that at t_N is folded into
         nu (transversality).
     """
-    import casadi as ca
-
     from crosscheck._checked import path_count
-    from ocp.evaluation import on_grid
+    from ocp.evaluation import path_impulses_on_grid
 
     yg = np.asarray(getattr(result, "path_multipliers", np.zeros((0, 0))), dtype=float)
     tr = result.trajectory
     n_g = path_count(problem)
     if tr is None or not n_g or yg.shape != (n_g, tr.t.size):
         return None
-    gx_T = ca.Function("gx_T", [problem.time, problem.state, problem.control, problem.parameters],
-                       [ca.jacobian(problem.path_constraints, problem.state).T])  # fmt: skip
-    G = on_grid(gx_T, tr, problem).reshape(problem.n_x, tr.t.size, n_g)  # [i, k, j]
-    J = np.einsum("ikj,jk->ik", G, yg)[:, 1:-1]
+    J = path_impulses_on_grid(problem, tr, yg)[:, 1:-1]
     # the interior-point floor on inactive nodes (~1e-9 of max|p|) is no impulse: each would
     # split the certificate's Simpson quadrature at its node (`crosscheck.residuals`), which
     # cost the seed's flat landing a 250-fold larger costate residual. Left out: the smallest

@@ -21,6 +21,7 @@ __all__ = [
     "integrate",
     "trajectory_cost",
     "path_violation",
+    "path_impulses_on_grid",
     "NumericFunction",
 ]
 
@@ -137,6 +138,39 @@ def path_violation(problem: OptimalControlProblem, traj: Trajectory) -> np.ndarr
     if problem.path_constraints.shape[0] == 0:
         return np.zeros(0)
     return on_grid(problem.functions.g, traj, problem).max(axis=1)
+
+
+def path_impulses_on_grid(problem: OptimalControlProblem, traj: Trajectory,
+                          multipliers: np.ndarray, points=None) -> np.ndarray:  # fmt: skip
+    """The costate impulses ``J_k = (dg/dx)(t_k)^T y_k`` of path-constraint multipliers.
+
+    A multiplier ``y_k`` (n_g,) adjoined at point k adds ``(dg/dx)_k^T y_k`` to the
+    stationarity in x_k, so the discrete costate jumps there by ``-J_k`` (the direct
+    adjoining of a state constraint): the form shared by the direct transcriptions'
+    `guidance.direct.DirectResult.path_impulses` and SCP's `crosscheck.scp_impulses`.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+    traj : Trajectory
+        The solution; ``dg/dx`` (CasADi AD) is evaluated at its points.
+    multipliers : ndarray, shape (n_g, K)
+        One column per point of ``points``.
+    points : array_like of int, shape (K,), optional
+        Indices into ``traj.t`` (default: every point, K = N).
+
+    Returns
+    -------
+    ndarray, shape (n_x, K)
+    """
+    x = problem.state
+    gx_T = ca.Function("gx_T", [problem.time, x, problem.control, problem.parameters],
+                       [ca.jacobian(problem.path_constraints, x).T])  # fmt: skip
+    # (n_x, N n_g): point k's (n_x, n_g) block in columns k n_g .. (k + 1) n_g
+    G = on_grid(gx_T, traj, problem).reshape(problem.n_x, traj.t.size, -1)
+    if points is not None:
+        G = G[:, np.asarray(points), :]
+    return np.einsum("ikj,jk->ik", G, multipliers)
 
 
 class NumericFunction:

@@ -27,10 +27,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
-import casadi as ca
 import numpy as np
 
-from ocp.evaluation import on_grid
+from ocp.evaluation import path_impulses_on_grid
 from ocp.result import SolveResult
 from ocp.status import Status
 from ocp.trajectory import Trajectory
@@ -194,13 +193,7 @@ class DirectResult(SolveResult):
         idx = np.clip(np.searchsorted(tr.t, blk.t - 1e-3 * scale), 0, tr.t.size - 1)
         if not np.allclose(tr.t[idx], blk.t, rtol=0, atol=scale):
             raise ValueError("the path multipliers are not at points of the trajectory")
-        x, u = problem.state, problem.control
-        gx_T = ca.Function("gx_T", [problem.time, x, u, problem.parameters],
-                           [ca.jacobian(problem.path_constraints, x).T])  # fmt: skip
-        # (n_x, N n_g) at every point of the trajectory, then those of the path block
-        G = on_grid(gx_T, tr, problem).reshape(n_x, tr.t.size, -1)[:, idx, :]
-        G = G.transpose(1, 0, 2)  # (K, n_x, n_g)
-        J = np.einsum("kij,jk->ik", G, blk.values)
+        J = path_impulses_on_grid(problem, tr, blk.values, idx)
         at_end = np.isclose(blk.t, tr.tf, rtol=0, atol=scale)
         inside = (blk.t > tr.t[0]) & ~at_end
         return (blk.t[inside], J[:, inside]), J[:, at_end].sum(axis=1)
