@@ -107,12 +107,16 @@ class ClosedLoopLanding:
         # then (with margins) the vehicle's full authority, which is what the margins held back
         # for the loop: near the end a min-fuel plan sits on its thrust bound, and a dispersed
         # state is then out of reach for the reduced bound but not for the engine's.
-        self._families = [("margin", *self._pair(self.planning))]
+        self._families: list[tuple[str, ConvexLandingGuidance, ConvexLandingGuidance]] = [
+            ("margin", *self._pair(self.planning))
+        ]
         self.open_loop: LcvxResult = self._families[0][1].solve(self.planning.final_time)
         if self.planning is not problem:
             self._families.append(("full", *self._pair(problem)))
 
-    def _pair(self, problem: PoweredDescentProblem):
+    def _pair(
+        self, problem: PoweredDescentProblem
+    ) -> tuple[ConvexLandingGuidance, ConvexLandingGuidance]:
         """P4 and P3 guidance of ``problem``, each solved once now: CVXPY sets Clarabel up on
         a problem's first solve and updates its data in place afterwards, and the two paths
         differ in the last bits. Priming them makes every flight take the same path, so a
@@ -130,7 +134,7 @@ class ClosedLoopLanding:
             )
             g.solve(problem.final_time)
             out.append(g)
-        return out
+        return out[0], out[1]
 
     # -- guidance -------------------------------------------------------------------------
     def _replan(self, xhat: np.ndarray, t_go: float | None, fallback: bool):
