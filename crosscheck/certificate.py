@@ -31,7 +31,8 @@ from typing import Any
 import numpy as np
 
 from crosscheck.hamiltonian_minimum import check_costate_trajectory
-from crosscheck.measure import MARGIN, coarse_direct, extremal_rate
+from crosscheck.measure import MARGIN, coarse_transcription, extremal_rate
+from crosscheck.methods import method_of
 from crosscheck.residuals import DESCRIPTIONS, Residuals, on_bounds, pmp_residuals
 from crosscheck.verdict import CEILING, Verdict
 from indirect.pmp import PMPSystem, pmp_system
@@ -218,15 +219,14 @@ def _tolerance(name: str, acc: Accuracy, fine: Residuals, ref: Reference | None)
 
 def _unpack(problem, result, pmp, minimiser):
     """(trajectory, nu, impulses, accuracy, direct result or None) of any supported result."""
-    from crosscheck.costate import RecoveredCostate, recover_costate
-    from crosscheck.scp import is_scp, scp_costate
+    # crosscheck.costate imports this module (`on_bounds`)
+    from crosscheck.costate import RecoveredCostate
 
     if isinstance(result, Trajectory):
         return result, None, None, None, None
-    if is_scp(result):  # its costate from the last subproblem's duals
-        result = scp_costate(problem, result, pmp=pmp, minimiser=minimiser)
-    if hasattr(result, "multipliers") and hasattr(result, "transcription"):
-        result = recover_costate(problem, result, pmp=pmp, minimiser=minimiser)
+    owner = method_of(result)
+    if owner is not None:  # a direct answer: its costate by its own method's dual map
+        result = owner.costate(problem, result, pmp=pmp, minimiser=minimiser)
     if isinstance(result, RecoveredCostate):
         return result.trajectory, result.nu, result.impulses, result.accuracy, result.result
     traj = getattr(result, "trajectory", None)
@@ -289,10 +289,8 @@ def certify(
     fine = pmp_residuals(problem, traj, pmp, nu=nu, impulses=impulses, step=acc.step or None,
                          interpolant=interpolant)  # fmt: skip
     if reference is None and direct is not None and not acc.adaptive:
-        from crosscheck.scp import is_scp, scp_reference
-
-        measure = scp_reference if is_scp(direct) else _direct_reference
-        reference = measure(problem, direct, pmp)
+        owner = method_of(direct)
+        reference = None if owner is None else owner.reference(problem, direct, pmp)
     label = method or acc.method
     checks = []
     for name, value in fine.values.items():
@@ -302,14 +300,15 @@ def certify(
     return Certificate(problem.name, label, tuple(checks), nu=fine.nu, accuracy=acc)
 
 
-def _direct_reference(problem, direct, pmp) -> Reference | None:
+def transcription_reference(problem, direct, pmp) -> Reference | None:
     """The residuals of ``direct``'s transcription on half the intervals (None if it fails)."""
-    from crosscheck.costate import recover_costate
+    # crosscheck.costate imports this module (`on_bounds`)
+    from crosscheck.costate import transcription_costate
 
-    coarse = coarse_direct(problem, direct)
+    coarse = coarse_transcription(problem, direct)
     if coarse is None or not coarse.success:
         return None
-    rec = recover_costate(problem, coarse, bang_bang=False, pmp=pmp)
+    rec = transcription_costate(problem, coarse, bang_bang=False, pmp=pmp)
     res = pmp_residuals(problem, rec.trajectory, pmp, nu=rec.nu, impulses=rec.impulses,
                         step=coarse.accuracy.step)  # fmt: skip
     n = coarse.transcription.method.intervals

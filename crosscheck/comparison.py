@@ -26,6 +26,7 @@ from scipy.interpolate import CubicSpline
 from crosscheck._checked import costate_of
 from crosscheck.certificate import ASYMPTOTIC, SAFETY, Check
 from crosscheck.measure import MARGIN, coarse_direct, extremal_rate, richardson
+from crosscheck.methods import method_of
 from crosscheck.residuals import outside
 from indirect.pmp import PMPSystem, pmp_system
 from ocp.accuracy import Accuracy
@@ -254,12 +255,14 @@ def _adaptive_errors(acc: Accuracy) -> SolutionErrors:
 def solution_errors(problem, solution, pmp: PMPSystem | None = None) -> SolutionErrors:
     """The measured errors of ``solution`` (a `RecoveredCostate` or a solver result)."""
     from crosscheck.costate import RecoveredCostate, recover_costate
-    from crosscheck.scp import is_scp, scp_errors
 
     acc = solution.accuracy
     direct = solution.result if isinstance(solution, RecoveredCostate) else None
-    if is_scp(direct) and not acc.adaptive:
-        return scp_errors(problem, solution, pmp)
+    owner = None if direct is None else method_of(direct)
+    if owner is not None and not acc.adaptive:
+        own = owner.errors(problem, solution, pmp)  # a method that measures its own errors
+        if own is not None:
+            return own
     if direct is None or acc.adaptive:
         if acc.adaptive or acc.error_estimate is not None:
             return _adaptive_errors(acc)
@@ -370,13 +373,11 @@ def _free_time(problem, e: SolutionErrors, cost: float, tf: float) -> SolutionEr
 
 def _unpack(problem, x, pmp):
     """(solution for solution_errors, trajectory with costate, cost, final time)."""
-    from crosscheck.costate import RecoveredCostate, recover_costate
-    from crosscheck.scp import is_scp, scp_costate
+    from crosscheck.costate import RecoveredCostate
 
-    if hasattr(x, "multipliers") and hasattr(x, "transcription"):
-        x = recover_costate(problem, x, pmp=pmp)
-    elif is_scp(x):
-        x = scp_costate(problem, x, pmp=pmp)
+    owner = method_of(x)
+    if owner is not None:  # a direct answer: its costate by its own method's dual map
+        x = owner.costate(problem, x, pmp=pmp)
     if isinstance(x, RecoveredCostate):
         return x, x.trajectory, x.result.cost, x.result.final_time
     tf = getattr(x, "final_time", None) or x.trajectory.tf

@@ -27,13 +27,15 @@ import numpy as np
 
 from crosscheck._checked import path_count
 from crosscheck.certificate import on_bounds
+from crosscheck.methods import method_of
+from guidance.direct import DirectResult
 from indirect.pmp import PMPSystem, pmp_system
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
 from ocp.trajectory import Trajectory
 
-__all__ = ["RecoveredCostate", "recover_costate"]
+__all__ = ["RecoveredCostate", "recover_costate", "transcription_costate"]
 
 
 @dataclass(frozen=True)
@@ -67,14 +69,61 @@ def recover_costate(
     pmp: PMPSystem | None = None,
     minimiser: Callable | None = None,
 ) -> RecoveredCostate:
+    """The costate of a direct result, by the dual map of the method that produced it.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem ``result`` solved.
+    result : guidance.direct.DirectResult, guidance.convex.ScpResult or RecoveredCostate
+        A result of a direct method (`crosscheck.methods.method_of` finds its owner: a
+        transcription's `costate_map`, SCP's last-subproblem duals, or a user's registered
+        method); a `RecoveredCostate` is returned as it is.
+    bang_bang : bool, optional
+        Whether a control switches inside intervals (orders drop to 1). Default: whether H is
+        affine in some control channel, read from ``pmp``.
+    pmp : PMPSystem, optional
+        The PMP system of the problem (needed when its control set is not a box).
+    minimiser : callable, optional
+        ``minimiser(t, x, lam, p) -> u``, to build ``pmp`` when it is not given.
+
+    Returns
+    -------
+    RecoveredCostate
+        The solution on the map's grid with ``costate`` filled (minimisation,
+        ``H = L + p^T f``, ``p = dV/dx``), nu, the path impulses and the accuracy.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        When no registered direct method owns ``result``.
+    """
+    if isinstance(result, RecoveredCostate):
+        return result
+    owner = method_of(result)
+    if owner is None:
+        raise ProblemDefinitionError(
+            "result", "a result of a direct method (crosscheck.methods.METHODS)", type(result)
+        )
+    return owner.costate(problem, result, bang_bang=bang_bang, pmp=pmp, minimiser=minimiser)
+
+
+def transcription_costate(
+    problem: OptimalControlProblem,
+    result: Any,
+    *,
+    bang_bang: bool | None = None,
+    pmp: PMPSystem | None = None,
+    minimiser: Callable | None = None,
+) -> RecoveredCostate:
     """The costate of a `guidance.direct` result, on the grid where its map is exact-order.
 
     Parameters
     ----------
     problem : OptimalControlProblem
-    result : guidance.direct.DirectResult or guidance.convex.ScpResult
-        An SCP result goes to `crosscheck.scp_costate` (its costate, nu and path impulses
-        from the duals of its last accepted subproblem).
+    result : guidance.direct.DirectResult
+        A transcription's result (`recover_costate` dispatches any direct result here or to
+        its own method's map).
     bang_bang : bool, optional
         Whether a control switches inside intervals (orders drop to 1). Default: whether H is
         affine in some control channel, read from ``pmp``.
@@ -89,13 +138,9 @@ def recover_costate(
         The solution resampled to the map's grid (nodes for trapezoidal, Hermite-Simpson and
         multiple shooting; t0 and the collocation points for Radau) with ``costate`` filled.
     """
-    from crosscheck.scp import is_scp, scp_costate
-
-    if is_scp(result):  # an SCP result owns its map too (duals of its last subproblem)
-        return scp_costate(problem, result, bang_bang=bang_bang, pmp=pmp, minimiser=minimiser)
-    method = getattr(getattr(result, "transcription", None), "method", None)
-    if method is None or not hasattr(result, "multipliers"):
+    if not isinstance(result, DirectResult) or result.transcription is None:
         raise ProblemDefinitionError("result", "a guidance.direct DirectResult", type(result))
+    method = result.transcription.method
     if result.trajectory is None:
         raise ProblemDefinitionError("result.trajectory", "a solved direct result", None)
     traj = result.costate_trajectory()

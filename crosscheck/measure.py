@@ -18,7 +18,17 @@ from __future__ import annotations
 import weakref
 from dataclasses import replace
 
-__all__ = ["MARGIN", "coarse_direct", "extremal_rate", "intervals_of", "richardson"]
+from crosscheck.methods import method_of
+from ocp.errors import ProblemDefinitionError
+
+__all__ = [
+    "MARGIN",
+    "coarse_direct",
+    "coarse_transcription",
+    "extremal_rate",
+    "intervals_of",
+    "richardson",
+]
 
 # Each measured error is multiplied by this margin before it becomes a tolerance: the
 # asymptotic ratio 2^-q holds only approximately on the meshes used (a switch moves within
@@ -53,15 +63,22 @@ def extremal_rate(problem, traj, pmp) -> float:
 
 
 def coarse_direct(problem, result):
-    """The same transcription (SCP: algorithm) on half the intervals, warm-started from
-    ``result`` (cached).
+    """The same direct method on half the intervals, warm-started from ``result`` (cached):
+    the coarse solve of the method that owns ``result`` (`crosscheck.methods.method_of`).
 
     Returns None when the mesh cannot be halved (fewer than 4 intervals).
     """
-    from crosscheck.scp import coarse_scp, is_scp
+    owner = method_of(result)
+    if owner is None:
+        raise ProblemDefinitionError("result", "a result of a direct method", type(result))
+    return owner.coarse(problem, result)
 
-    if is_scp(result):  # the same SCP algorithm on N/2 intervals (cached there)
-        return coarse_scp(problem, result)
+
+def coarse_transcription(problem, result):
+    """The same transcription on half the intervals, warm-started from ``result`` (cached).
+
+    Returns None when the mesh cannot be halved (fewer than 4 intervals).
+    """
     if result in _COARSE:
         return _COARSE[result]
     from guidance.direct import IpoptOptions, solve_direct
@@ -79,9 +96,11 @@ def coarse_direct(problem, result):
 
 
 def intervals_of(result) -> int:
-    """The mesh intervals N of a direct (``transcription.method``) or SCP (``options``) result."""
-    method = getattr(getattr(result, "transcription", None), "method", None)
-    return int(method.intervals if method is not None else result.options.intervals)
+    """The mesh intervals N of a direct result (asked of the method that owns it)."""
+    owner = method_of(result)
+    if owner is None:
+        raise ProblemDefinitionError("result", "a result of a direct method", type(result))
+    return owner.intervals_of(result)
 
 
 def richardson(fine: float, coarse: float, ratio: float, order: float) -> float:

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -29,15 +29,8 @@ from crosscheck.boundary_arcs import compare_on_free_arcs
 from crosscheck.certificate import Certificate, Check, Verdict, certify, verdict_of
 from crosscheck.comparison import compare
 from crosscheck.costate import recover_costate
-from guidance.direct import (
-    CONTROLS,
-    DirectMultipleShooting,
-    HermiteSimpson,
-    IpoptOptions,
-    Radau,
-    Trapezoidal,
-    solve_direct,
-)
+from crosscheck.registry import INTERVALS, METHODS
+from guidance.direct import CONTROLS, IpoptOptions
 from indirect.collocation import solve_collocation
 from indirect.pmp import PMPSystem, pmp_system
 from indirect.riccati import solve_riccati
@@ -47,8 +40,7 @@ from ocp.problem import MultiPhaseProblem, OptimalControlProblem
 from ocp.trajectory import Trajectory
 
 __all__ = [
-    "DIRECT_METHODS",
-    "SCP_METHODS",
+    "DEFAULT_DIRECT",
     "MethodRun",
     "ProblemReport",
     "crosscheck_ocp",
@@ -57,40 +49,13 @@ __all__ = [
     "indirect_from_direct",
 ]
 
-INTERVALS = 100
-DIRECT_METHODS: dict[str, Callable[[int], object]] = {
-    "hermite-simpson": lambda n: HermiteSimpson(intervals=n),
-    "radau": lambda n: Radau(intervals=n, degree=3),
-    "trapezoidal": lambda n: Trapezoidal(intervals=n),
-    "multiple-shooting": lambda n: DirectMultipleShooting(intervals=n),
-}
+# The direct methods a crosscheck runs by default, by name in `crosscheck.methods.METHODS`;
+# successive convexification (``scvx`` / ``ptr``) is opt-in: FOH on the same mesh, from the
+# straight line or, for a convex landing, from the LCVX trajectory as the transcriptions are,
+# certified and compared like a transcription, its costate from the last subproblem's duals.
 DEFAULT_DIRECT = ("hermite-simpson", "radau")
-
-
-SCP_TF_SCAN = 6
-SCP_MAX_ITERATIONS = 200
-
-
-def _scp_options(algorithm: str) -> Callable[[int], object]:
-    def options(n: int):
-        from guidance.convex.scp_result import PTROptions, SCvxOptions  # CVXPY only when asked for
-
-        # a free final time is scanned across its bounds first (`SCvxOptions.tf_scan`: J*(tf)
-        # has two branches on the platform landing); the scan's solves count as iterations
-        cls = SCvxOptions if algorithm == "scvx" else PTROptions
-        return cls(intervals=n, tf_scan=SCP_TF_SCAN, max_iterations=SCP_MAX_ITERATIONS)
-
-    return options
-
-
-# Successive convexification (opt-in, `--method scvx` / `ptr`): FOH on the same mesh, from the
-# straight line (`guidance.convex.straight_line_guess`) or, for a convex landing, from the
-# LCVX trajectory as the transcriptions are; certified and compared like a direct method, its
-# costate from the last subproblem's duals (`crosscheck.scp`).
-SCP_METHODS: dict[str, Callable[[int], object]] = {
-    "scvx": _scp_options("scvx"),
-    "ptr": _scp_options("ptr"),
-}
+# IPOPT's tolerance of every crosschecked NLP (the certificate's floors scale with it)
+SOLVER_TOLERANCE = 1e-10
 
 
 @dataclass
@@ -200,27 +165,15 @@ def _fmt(value: float | None, spec: str = ".8g") -> str:
 def _direct_runs(problem, names, intervals, progress, guess=None, control="free"):
     runs = {}
     for name in names:
-        if name in SCP_METHODS:
-            res, wall = _timed(lambda n=name: _solve_scp(problem, n, intervals, guess))
-        else:
-            method = DIRECT_METHODS[name](intervals)
-            if control != "free" and "control" in getattr(method, "__dataclass_fields__", {}):
-                method = replace(method, control=control)
-            res, wall = _timed(lambda m=method: solve_direct(
-                problem, m, initial_guess=guess, options=IpoptOptions(tol=1e-10)))  # fmt: skip
+        method = METHODS[name]
+        options = method.options(tol=SOLVER_TOLERANCE)
+        res, wall = _timed(lambda m=method, o=options: m.solve(
+            problem, guess=guess, options=o, intervals=intervals, control=control))  # fmt: skip
         runs[name] = MethodRun(name, res.status.name, res.success, res.cost, res.final_time,
                                wall, result=res)  # fmt: skip
-        extra = f", {res.stats.iterations} iterations" if name in SCP_METHODS else ""
-        if name not in SCP_METHODS and getattr(method, "control", "free") != "free":
-            extra += f", {control} control"
-        progress(f"  {name}: {res.status.name}, J = {_fmt(res.cost)}, {wall:.2f} s{extra}")
+        progress(f"  {name}: {res.status.name}, J = {_fmt(res.cost)}, {wall:.2f} s"
+                 f"{method.note(res)}")  # fmt: skip
     return runs
-
-
-def _solve_scp(problem, name, intervals, guess):
-    from guidance.convex.scp import SuccessiveConvexification
-
-    return SuccessiveConvexification(problem, options=SCP_METHODS[name](intervals)).solve(guess)
 
 
 def direct_run(problem, result, name: str, wall: float = 0.0) -> MethodRun:
@@ -234,10 +187,7 @@ def direct_run(problem, result, name: str, wall: float = 0.0) -> MethodRun:
 
 def _recover(problem, run: MethodRun, bang_bang: bool | None = None, pmp=None) -> None:
     """Fill in a direct (or SCP) run's costate trajectory and nu from its multipliers."""
-    from crosscheck.scp import is_scp, scp_costate
-
-    recover = scp_costate if is_scp(run.result) else recover_costate
-    rec = recover(problem, run.result, bang_bang=bang_bang, pmp=pmp)
+    rec = recover_costate(problem, run.result, bang_bang=bang_bang, pmp=pmp)
     run.trajectory, run.nu, run.recovered = rec.trajectory, rec.nu, rec
 
 
@@ -402,7 +352,8 @@ def crosscheck_ocp(
     name : str, optional
         The report's name; default ``problem.name``.
     methods : tuple of str
-        Keys of `DIRECT_METHODS` or `SCP_METHODS`.
+        Names of direct methods in `crosscheck.methods.METHODS` (built-in or registered by
+        the user): ``METHODS.crosscheckable()``.
     intervals : int
         The mesh of every transcription.
     progress : callable
@@ -420,10 +371,11 @@ def crosscheck_ocp(
     """
     if kind not in _INDIRECT_KINDS and not isinstance(problem, MultiPhaseProblem):
         raise ProblemDefinitionError("kind", f"one of {', '.join(_INDIRECT_KINDS)}", kind)
-    unknown = [m for m in methods if m not in DIRECT_METHODS and m not in SCP_METHODS]
+    known = METHODS.crosscheckable()
+    unknown = [m for m in methods if m not in known]
     if unknown:
-        known = ", ".join([*DIRECT_METHODS, *SCP_METHODS])
-        raise ProblemDefinitionError("methods", f"names among {known}", ", ".join(unknown))
+        raise ProblemDefinitionError("methods", f"names among {', '.join(known)}",
+                                     ", ".join(unknown))  # fmt: skip
     if control not in CONTROLS:
         raise ProblemDefinitionError("control", " or ".join(map(repr, CONTROLS)), control)
     report = ProblemReport(name or problem.name, kind)

@@ -52,7 +52,6 @@ if TYPE_CHECKING:
     from ocp.problem import OptimalControlProblem
 
 import math
-import sys
 import weakref
 from dataclasses import replace
 
@@ -60,7 +59,6 @@ import numpy as np
 
 __all__ = [
     "coarse_scp",
-    "is_scp",
     "scp_costate",
     "scp_errors",
     "scp_impulses",
@@ -70,13 +68,6 @@ __all__ = [
 _COARSE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 # Impulses whose total is below this fraction of max|p| are the solver's floor (`scp_impulses`)
 _IMPULSE_FLOOR = 1e-6
-
-
-def is_scp(result) -> bool:
-    """Whether ``result`` is a `guidance.convex.ScpResult` (without importing CVXPY: a result
-    of that type exists only once its module is loaded)."""
-    mod = sys.modules.get("guidance.convex.scp_result")
-    return mod is not None and isinstance(result, mod.ScpResult)
 
 
 def scp_costate(

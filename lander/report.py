@@ -80,13 +80,17 @@ def problem_figures(report: ProblemReport) -> list[tuple[str, str]]:
     list of (str, str)
         (caption, base64-encoded PNG) per figure, in page order.
     """
-    from crosscheck.scp import is_scp
+    from guidance.convex.scp_result import ScpResult
 
     out = []
     panels = None
     for name, problem, all_runs in report.phases:
         runs = _runs_with_costate(all_runs)
-        scp = {k: r.result for k, r in all_runs.items() if is_scp(r.result) and r.result.history}
+        scp = {
+            k: r.result
+            for k, r in all_runs.items()
+            if isinstance(r.result, ScpResult) and r.result.history
+        }
         if scp:  # a failed SCP solve has no costate, yet its history says why it failed
             from lander.scp_plots import scp_convergence_figure
 

@@ -19,7 +19,7 @@ from ocp._lazy import lazy_exports
 # public name -> the module defining it, imported on first access (PEP 562)
 _EXPORTS = {
     "HOLDS": "guidance.convex._socp",
-    "ClarabelOptions": "guidance.convex._socp",
+    "ClarabelOptions": "guidance.convex._clarabel_options",
     "P4_ERROR_MARGIN": "guidance.convex.lcvx",
     "ConvexLandingGuidance": "guidance.convex.lcvx",
     "solve_lcvx": "guidance.convex.lcvx",

@@ -16,11 +16,8 @@ from numpy.typing import ArrayLike
 
 from guidance.direct._structure import clear_cache, structure
 from guidance.direct.methods import (
-    DirectMultipleShooting,
     HermiteSimpson,
-    Radau,
     TranscriptionMethod,
-    Trapezoidal,
 )
 from guidance.direct.options import IpoptOptions, status_from_ipopt
 from guidance.direct.result import (
@@ -39,7 +36,6 @@ from ocp.trajectory import Trajectory
 
 __all__ = ["DirectTranscription", "clear_cache"]
 
-_METHODS = (Trapezoidal, HermiteSimpson, Radau, DirectMultipleShooting)
 # Failures worth a retry along the fallback ladder. INFEASIBLE and MAX_ITERATIONS are answers
 # (a local infeasibility certificate, the user's own limit) and are returned as they are.
 _RETRY = frozenset({Status.NUMERICAL_ERROR, Status.NOT_CONVERGED, Status.UNBOUNDED})
@@ -113,9 +109,12 @@ class DirectTranscription:
                 "problem", "an OptimalControlProblem", type(problem).__name__
             )
         method = HermiteSimpson(intervals=100) if method is None else method
-        if not isinstance(method, _METHODS):
+        if not isinstance(method, TranscriptionMethod):  # a user's own subclass is welcome
             raise ProblemDefinitionError(
-                "method", "Trapezoidal, HermiteSimpson, Radau or DirectMultipleShooting", method
+                "method",
+                "a TranscriptionMethod (Trapezoidal, HermiteSimpson, Radau, "
+                "DirectMultipleShooting or a subclass of one's own)",
+                method,
             )
         if options is not None and not isinstance(options, IpoptOptions):
             raise ProblemDefinitionError("options", "an IpoptOptions", options)

@@ -1,10 +1,8 @@
 """Checks every subcommand makes before it solves anything (private to the CLI).
 
-`check_nlp_memory` refuses a mesh whose NLP cannot fit in this machine's memory, from a
-per-interval cost measured on the Mars landing OCP (7 states, 3 controls): IPOPT with
-Hermite-Simpson peaked at 418 kB per interval at N = 2000 and 429 kB at N = 500, i.e.
-~4.2 kB per interval per (n_x + n_u)^2 (peak ``ru_maxrss`` of
-``solve_direct(mars_min_fuel().to_ocp(60), HermiteSimpson(N), IpoptOptions(max_iter=5))``).
+`check_memory` refuses a mesh whose solve cannot fit in this machine's memory, from the
+method's own estimate (`crosscheck.registry.Method.memory`; the transcriptions' per-interval
+costs are measured, see `crosscheck.methods`).
 """
 
 from __future__ import annotations
@@ -13,16 +11,6 @@ import os
 
 from ocp.errors import ProblemDefinitionError
 
-# Bytes per mesh interval per (n_x + n_u)^2, by method (Hermite-Simpson measured; the others
-# scaled by their variables per interval). LCVX (CVXPY canonicalisation + Clarabel) is
-# charged like a trapezoidal NLP of the log-mass problem.
-BYTES_PER_INTERVAL = {
-    "trapezoidal": 2500.0,
-    "hermite-simpson": 4200.0,
-    "radau": 6500.0,
-    "multiple-shooting": 6500.0,
-    "lcvx": 2500.0,
-}
 GIB = 1024.0**3
 
 
@@ -41,46 +29,38 @@ def available_memory() -> float:
         return float("inf")
 
 
-def estimate_bytes(method: str, intervals: int, n_x: int, n_u: int) -> float:
-    per = BYTES_PER_INTERVAL.get(method, max(BYTES_PER_INTERVAL.values()))
-    return per * float(intervals) * float(n_x + n_u) ** 2 + 0.2 * GIB
-
-
-def check_nlp_memory(field: str, method: str, intervals: int, n_x: int, n_u: int) -> None:
-    """Raise `ProblemDefinitionError` naming ``field`` when the NLP would not fit in memory."""
-    need = estimate_bytes(method, intervals, n_x, n_u)
+def check_memory(field: str, method, problem, intervals: int | None) -> float:
+    """Raise `ProblemDefinitionError` naming ``field`` when one solve of ``problem`` by
+    ``method`` on ``intervals`` would not fit in memory; returns its estimate [bytes]."""
+    need = method.memory(problem, intervals)
     have = available_memory()
     if need > have:
         raise ProblemDefinitionError(
             field,
-            f"a mesh whose {method} problem fits in memory (~{need / GIB:.3g} GiB needed, "
+            f"a mesh whose {method.name} problem fits in memory (~{need / GIB:.3g} GiB needed, "
             f"{have / GIB:.3g} GiB available)",
             intervals,
         )
+    return need
 
 
 def check_catalogue_memory(field: str, names, methods, intervals: int | None) -> float:
-    """`check_nlp_memory` for each catalogue problem and direct method of a run
-    (``intervals`` None: each entry's own mesh, else the runner's default).
+    """`check_memory` for each catalogue problem and direct method of a run (``intervals``
+    None: each entry's own mesh, else the runner's default).
 
     Returns the largest estimate [bytes] (one problem's solves run one at a time, so this is
     what one process solving any of them needs; `worker_count` divides memory by it).
     """
-    from crosscheck.pipeline import INTERVALS
+    from crosscheck.registry import INTERVALS, METHODS
     from lander import catalogue
-    from ocp.problem import MultiPhaseProblem
 
     largest = 0.0
     for name in names:
         entry = catalogue.entry(name)
-        mesh = intervals or entry.intervals or INTERVALS
         problem = entry.build()
-        phases = problem.phases if isinstance(problem, MultiPhaseProblem) else (problem,)
-        n_x = max(getattr(p, "n_x", 7) for p in phases)
-        n_u = max(getattr(p, "n_u", 3) for p in phases)
+        mesh = intervals or entry.intervals or INTERVALS
         for method in methods:
-            check_nlp_memory(field, method, mesh * len(phases), n_x, n_u)
-            largest = max(largest, estimate_bytes(method, mesh * len(phases), n_x, n_u))
+            largest = max(largest, check_memory(field, METHODS[method], problem, mesh))
     return largest
 
 

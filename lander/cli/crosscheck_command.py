@@ -40,7 +40,8 @@ SUPPORTED_KINDS = {"lq", "nonlinear", "bang-bang", "mission", "convex", "multi-a
 
 
 def add_arguments(parser) -> None:
-    from crosscheck.pipeline import DEFAULT_DIRECT, DIRECT_METHODS, INTERVALS, SCP_METHODS
+    from crosscheck.pipeline import DEFAULT_DIRECT
+    from crosscheck.registry import INTERVALS, METHODS
 
     parser.add_argument(
         "problems",
@@ -54,8 +55,8 @@ def add_arguments(parser) -> None:
         dest="methods",
         metavar="NAME",
         default=list(DEFAULT_DIRECT),
-        help=f"direct methods, any of: {', '.join(DIRECT_METHODS)}, or successive "
-        f"convexification: {', '.join(SCP_METHODS)} (default: {' '.join(DEFAULT_DIRECT)})",
+        help=f"direct methods, any of: {', '.join(METHODS.crosscheckable())} (transcriptions "
+        f"and successive convexification; default: {' '.join(DEFAULT_DIRECT)})",
     )
     parser.add_argument(
         "--intervals",
@@ -202,13 +203,14 @@ def _solve_here(names, methods: tuple[str, ...], intervals, figures: bool) -> li
 
 
 def run(args) -> int:
-    from crosscheck.pipeline import DIRECT_METHODS, SCP_METHODS
+    from crosscheck.registry import METHODS
 
     available = _problems()
     names = args.problems or [n for n in available if catalogue.entry(n).default]
     unknown = [n for n in names if n not in catalogue.names()]
     unsupported = [n for n in names if n in catalogue.names() and n not in available]
-    bad_methods = [m for m in args.methods if m not in DIRECT_METHODS and m not in SCP_METHODS]
+    known = METHODS.crosscheckable()
+    bad_methods = [m for m in args.methods if m not in known]
     for label, bad in (("unknown problem(s)", unknown), ("no crosscheck yet for", unsupported),
                        ("unknown method(s)", bad_methods)):  # fmt: skip
         if bad:

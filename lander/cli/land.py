@@ -25,8 +25,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from crosscheck.registry import METHODS
 from lander import catalogue
-from lander.cli._guard import check_nlp_memory
+from lander.cli._guard import check_memory
 from lander.output import OutputDir, print_table
 from ocp.errors import ProblemDefinitionError
 
@@ -138,7 +139,7 @@ def problem_from_config(which: str, config_path: str | None):
         config = read_config(config_path)
         problem = apply_config(problem, config)
         changed = overridden(config)
-    check_nlp_memory("intervals", "lcvx", problem.intervals, 7, 4)
+    check_memory("intervals", METHODS["lcvx"], problem, problem.intervals)
     return problem, changed
 
 

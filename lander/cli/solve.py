@@ -6,11 +6,12 @@ units) into DIR; progress goes to stderr. Exit code 0 when the solve succeeded, 
 failed, 2 on bad arguments (unknown problem or method, a method not available here, a mesh
 too large for memory, an unwritable DIR), always checked before solving.
 
-Methods are a table name -> solver (`SOLVERS`): ``riccati`` (the continuous closed loop,
-cost = the exact optimum), ``shooting`` and ``collocation`` started from a Hermite-Simpson
-solution's recovered duals (no hand-set costate; a mission by phases), the four
-transcriptions (a convex landing problem gets its tf and start from LCVX), ``lcvx``, and
-successive convexification ``scvx`` / ``ptr`` (from a straight line; single-phase problems).
+Methods are the objects of the registry `crosscheck.methods.METHODS` (nothing here dispatches
+on their names): the four transcriptions (a convex landing problem gets its tf and start from
+LCVX), successive convexification ``scvx`` / ``ptr`` (from a straight line; single-phase
+problems), ``lcvx``, ``riccati`` (the continuous closed loop, cost = the exact optimum), and
+``shooting`` and ``collocation`` started from a Hermite-Simpson solution's recovered duals
+(no hand-set costate; a mission by phases), and any method a user registered or installed.
 """
 
 from __future__ import annotations
@@ -18,27 +19,23 @@ from __future__ import annotations
 import json
 import sys
 import time
-from collections.abc import Callable
 
 import numpy as np
 
+from crosscheck.registry import INTERVALS as DEFAULT_INTERVALS
+from crosscheck.registry import METHODS
 from lander import catalogue
-from lander.cli._guard import (
-    BYTES_PER_INTERVAL,
-    check_nlp_memory,
-    nonnegative_int,
-    positive_int,
-)
+from lander.cli._guard import check_memory, nonnegative_int, positive_int
 from lander.output import OutputDir, print_table
 from ocp.errors import ProblemDefinitionError
 
-# The solvers are imported by the method that runs, not by `lander --help`.
+# The solvers are imported by the method that runs, not by `lander --help` (the registry
+# names them without importing them).
 
 COMMAND = "solve"
 HELP = "Solve one catalogue problem with one method and write its trajectory."
 ORDER = 20
 
-DEFAULT_INTERVALS = 100  # of a transcription (and of the start of shooting / collocation)
 JSON_KEYS = (
     "problem",
     "method",
@@ -52,162 +49,12 @@ JSON_KEYS = (
 )
 
 
-def _intervals(args) -> int:
-    return DEFAULT_INTERVALS if args.intervals is None else args.intervals
-
-
-def _direct(method: str) -> Callable:
-    def solve(problem, args):
-        import guidance.direct as direct
-        from guidance.direct import IpoptOptions, solve_direct
-        from ocp.landing import PoweredDescentProblem
-
-        method_class = getattr(direct, method)
-        options = IpoptOptions() if args.max_iter is None else IpoptOptions(max_iter=args.max_iter)
-        guess = None
-        if isinstance(problem, PoweredDescentProblem):  # tf and the start from the SOCP
-            from guidance.convex.lcvx import solve_lcvx
-
-            convex = solve_lcvx(problem)
-            if not convex.success:
-                return convex
-            problem, guess = problem.to_ocp(convex.final_time), convex.trajectory
-        return solve_direct(problem, method_class(_intervals(args)), options=options,
-                            initial_guess=guess)  # fmt: skip
-
-    return solve
-
-
-def _riccati(problem, args):
-    from indirect.riccati import solve_riccati
-
-    # the continuous closed loop: its cost is the exact LQ optimum V(0, x0); --intervals N
-    # samples it on N + 1 uniform instants (default: the sweep's 400 intervals)
-    grid = None
-    if args.intervals is not None:
-        grid = np.linspace(0.0, problem.final_time.tf, args.intervals + 1)
-    return solve_riccati(problem, hold=False, t_grid=grid)
-
-
-def _indirect(name: str) -> Callable:
-    """Shooting or collocation, started from a Hermite-Simpson solution's recovered duals.
-
-    No costate is guessed by hand: the start (costate, nu, tf, singular channels) comes from
-    the NLP multipliers, as in ``lander crosscheck``.
-    """
-
-    def solve(problem, args):
-        from crosscheck.pipeline import direct_run, indirect_from_direct
-        from guidance.direct import HermiteSimpson, solve_direct
-        from indirect.mission import PhaseSetup, solve_mission
-        from indirect.pmp import PMPSystem
-        from ocp.problem import MultiPhaseProblem
-
-        if isinstance(problem, MultiPhaseProblem):
-            if name != "shooting":
-                raise ProblemDefinitionError(
-                    "--method", "shooting for a multi-phase problem", args.method
-                )
-            start = solve_direct(problem, HermiteSimpson(_intervals(args)))
-            if not start.success:
-                return start
-            options = []
-            for k, (phase, res) in enumerate(zip(problem.phases, start.phases)):
-                x0 = (
-                    problem.phases[0].initial_state
-                    if k == 0
-                    else start.phases[k - 1].trajectory.x[:, -1]
-                )
-                phase = phase.with_initial_state(x0)
-                run = direct_run(phase, res, "hermite-simpson")
-                tr = run.trajectory
-                singular = PMPSystem(phase).singular_channels(tr.t, tr.x, tr.costate, tol=1e-6)
-                options.append(PhaseSetup(
-                    initial_costate=tr.costate[:, 0], nu=run.nu, tf=run.final_time,
-                    singular_controls={ch: float(np.median(tr.u[ch])) for ch in singular} or None,
-                ))  # fmt: skip
-            return solve_mission(problem, phases=options)
-        kind = "nonlinear" if name == "collocation" else "shooting"
-        res = solve_direct(problem, HermiteSimpson(_intervals(args)))
-        if not res.success:
-            return res
-        run, _ = indirect_from_direct(problem, kind, direct_run(problem, res, "hermite-simpson"))
-        return run.result
-
-    return solve
-
-
-def _lcvx(problem, args):
-    from dataclasses import replace
-
-    from guidance.convex.lcvx import solve_lcvx
-    from ocp.landing import PoweredDescentProblem
-
-    if not isinstance(problem, PoweredDescentProblem):
-        raise ProblemDefinitionError(
-            "--method",
-            "a method other than lcvx for this problem (lcvx solves only the convex landing "
-            "problems mars-min-fuel and mars-min-error)",
-            f"lcvx for {args.problem}",
-        )
-    if args.intervals is not None:  # default: the catalogue problem's own mesh
-        problem = replace(problem, intervals=args.intervals)
-    return solve_lcvx(problem)
-
-
-def _scp(algorithm: str) -> Callable:
-    """SCvx or PTR (`guidance.convex.SuccessiveConvexification`, FOH) on ``--intervals``.
-
-    Started from the straight line (`guidance.convex.straight_line_guess`), a free final time
-    scanned first as in ``lander crosscheck`` (`crosscheck.pipeline.SCP_TF_SCAN`); a convex
-    landing problem goes through `to_ocp` at LCVX's tf, started from the LCVX trajectory, as
-    the transcriptions do. ``--max-iter`` bounds the subproblems (default 200).
-    """
-
-    def solve(problem, args):
-        from crosscheck.pipeline import SCP_MAX_ITERATIONS, SCP_TF_SCAN
-        from guidance.convex.scp import SuccessiveConvexification
-        from guidance.convex.scp_result import PTROptions, SCvxOptions
-        from ocp.landing import PoweredDescentProblem
-
-        limit = SCP_MAX_ITERATIONS if args.max_iter is None else args.max_iter
-        options = (SCvxOptions if algorithm == "scvx" else PTROptions)(
-            intervals=_intervals(args), max_iterations=limit, tf_scan=SCP_TF_SCAN
-        )
-        guess = None
-        if isinstance(problem, PoweredDescentProblem):
-            from guidance.convex.lcvx import solve_lcvx
-
-            convex = solve_lcvx(problem)
-            if not convex.success:
-                return convex
-            problem, guess = problem.to_ocp(convex.final_time), convex.trajectory
-        return SuccessiveConvexification(problem, options=options).solve(guess)
-
-    return solve
-
-
-# method name -> solve(problem, args) -> result
-SOLVERS: dict[str, Callable] = {
-    "riccati": _riccati,
-    "shooting": _indirect("shooting"),
-    "collocation": _indirect("collocation"),
-    "trapezoidal": _direct("Trapezoidal"),
-    "hermite-simpson": _direct("HermiteSimpson"),
-    "radau": _direct("Radau"),
-    "multiple-shooting": _direct("DirectMultipleShooting"),
-    "lcvx": _lcvx,
-    "scvx": _scp("scvx"),
-    "ptr": _scp("ptr"),
-}
-
-
 def add_arguments(parser) -> None:
     parser.add_argument("problem", metavar="PROBLEM", help="catalogue name (see `lander list`)")
     parser.add_argument(
         "--method",
         default="hermite-simpson",
-        choices=list(SOLVERS),
+        choices=list(METHODS.names()),
         help="default: hermite-simpson",
     )
     parser.add_argument(
@@ -278,44 +125,40 @@ def _write(out: OutputDir, result, info: dict, problem) -> None:
     )  # fmt: skip
 
 
-def _check_before_solving(problem, args) -> None:
+def _check_before_solving(problem, method, args) -> None:
     """Every user error a solve would hit late, raised now (exit 2 before any solve)."""
-    from ocp.landing import PoweredDescentProblem
-    from ocp.problem import MultiPhaseProblem
-
-    if args.method == "lcvx" and not isinstance(problem, PoweredDescentProblem):
-        _lcvx(problem, args)  # raises the one-line error
-    if args.method == "riccati":
-        return  # the Riccati sweep has no mesh
-    if args.method in ("scvx", "ptr"):
-        if isinstance(problem, MultiPhaseProblem):
-            raise ProblemDefinitionError(
-                "--method",
-                f"a single-phase problem for {args.method} (a mission's phases: "
-                f"lander crosscheck {args.problem} --method {args.method})",
-                f"{args.method} for the multi-phase {args.problem}",
-            )
-        if args.max_iter == 0:
-            raise ProblemDefinitionError("--max-iter", f"K >= 1 for {args.method}", 0)
-    phases = problem.phases if isinstance(problem, MultiPhaseProblem) else (problem,)
-    if isinstance(problem, PoweredDescentProblem):
-        n_x, n_u = 7, 3
-    else:
-        n_x, n_u = max(p.n_x for p in phases), max(p.n_u for p in phases)
-    # Indirect methods start from a Hermite-Simpson solution on the same mesh.
-    direct = args.method if args.method in BYTES_PER_INTERVAL else "hermite-simpson"
-    check_nlp_memory("--intervals", direct, _intervals(args) * len(phases), n_x, n_u)
+    if not isinstance(problem, method.accepts):
+        accepted = " or ".join(t.__name__ for t in method.accepts)
+        raise ProblemDefinitionError(
+            "--method",
+            f"a method that accepts a {type(problem).__name__} ({args.method} accepts "
+            f"{accepted} only)",
+            f"{args.method} for {args.problem}",
+        )
+    if args.intervals is not None and args.intervals < method.min_intervals:
+        raise ProblemDefinitionError(
+            "--intervals", f"N >= {method.min_intervals} for {args.method}", args.intervals
+        )
+    if args.max_iter is not None:
+        try:
+            method.options(max_iter=args.max_iter)
+        except ProblemDefinitionError as err:
+            raise ProblemDefinitionError("--max-iter", err.expected, err.received) from None
+    check_memory("--intervals", method, problem, args.intervals)
 
 
 def run(args) -> int:
     entry = catalogue.entry(args.problem)  # unknown names raise ProblemDefinitionError (exit 2)
     problem = entry.build()
-    _check_before_solving(problem, args)
+    method = METHODS[args.method]
+    _check_before_solving(problem, method, args)
     # The output folder is checked writable now, and written as one transaction at the end.
     out = OutputDir(args.out) if args.out else None
     print(f"lander solve: {entry.name} by {args.method} ...", file=sys.stderr, flush=True)
     start = time.perf_counter()
-    result = SOLVERS[args.method](problem, args)
+    # --max-iter: IPOPT's max_iter, or the subproblems of scvx / ptr (the method's options)
+    options = None if args.max_iter is None else method.options(max_iter=args.max_iter)
+    result = method.solve(problem, options=options, intervals=args.intervals)
     print(f"lander solve: {result.status.name} in {time.perf_counter() - start:.2f} s",
           file=sys.stderr, flush=True)  # fmt: skip
     info = summary(entry.name, args.method, result)

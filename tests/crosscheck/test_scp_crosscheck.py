@@ -12,7 +12,9 @@ import pytest
 
 from crosscheck.certificate import Verdict, certify
 from crosscheck.comparison import compare
-from crosscheck.scp import coarse_scp, is_scp, scp_costate
+from crosscheck.methods import method_of
+from crosscheck.registry import METHODS
+from crosscheck.scp import coarse_scp, scp_costate
 from guidance.convex import SCvxOptions, solve_scvx
 from guidance.direct import HermiteSimpson, IpoptOptions, solve_direct
 from ocp import FixedTime, OptimalControlProblem, TargetState, seed
@@ -61,7 +63,8 @@ def test_certify_passes_on_a_correct_scvx_hover_solution(hover):
     src = cert.check("costate_equation").tolerance_source
     assert "N/2 = 25 intervals (scvx)" in src
     assert coarse_scp(problem, res).options.intervals == 25
-    assert is_scp(res) and not is_scp(res.trajectory)
+    # the result's owner is the SCvx method of the registry, by type and algorithm
+    assert method_of(res) is METHODS["scvx"] and method_of(res.trajectory) is None
 
 
 @pytest.mark.parametrize("factor", [1.05, 2.0])
@@ -113,7 +116,8 @@ def test_lander_solve_scvx_refuses_a_mission_before_solving(capsys):
     from lander.cli import main
 
     assert main(["solve", "mission-flat", "--method", "scvx"]) == 2
-    assert "single-phase" in capsys.readouterr().err
+    err = capsys.readouterr().err  # what scvx accepts, named before any solve
+    assert "MultiPhaseProblem" in err and "scvx accepts OptimalControlProblem" in err
 
 
 def test_crosscheck_method_scvx_certifies_and_reports_convergence(tmp_path, capsys):

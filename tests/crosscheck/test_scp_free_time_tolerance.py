@@ -110,13 +110,13 @@ def test_scvx_ascent_at_100_intervals_tf_gap_is_conclusive(ascent):
     against Hermite-Simpson on the same mesh, SCvx's errors measured on N/2 = 50. The tf gap
     passes a tolerance below the ceiling (it was sqrt(e_J) ~ 3e-2 before, INCONCLUSIVE), and
     SCvx's tf moved by 5 x that tolerance, still inside the old one, fails."""
-    from crosscheck.pipeline import SCP_METHODS
+    from crosscheck.registry import METHODS
     from crosscheck.scp import scp_costate
     from guidance.convex import solve_scvx
     from tests.ascent_reference import ascent_reference
 
     problem, pmp, hs, _ = ascent
-    res = solve_scvx(problem, options=SCP_METHODS["scvx"](100))
+    res = solve_scvx(problem, options=METHODS["scvx"].options())  # N = 100
     assert res.success, res.message
     t1, _ = ascent_reference(problem)  # Source: two-arc closed form on the problem's plant
     assert abs(res.final_time - t1) / t1 < 1e-4  # measured 6.5e-5

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from lander.cli import main
-from lander.cli.solve import JSON_KEYS, SOLVERS
+from crosscheck.registry import METHODS
+from lander.cli.solve import JSON_KEYS
 
 # Source: issue 4, item 5: the --json keys.
 ISSUE_KEYS = {
@@ -113,12 +114,13 @@ def test_lcvx_solves_the_convex_problems_and_refuses_others(capsys):
     info = _json(capsys)
     assert info["success"] and 390.0 < info["cost"] < 400.0  # fuel [kg], 400 kg on board
     assert main(["solve", "regulate-hover", "--method", "lcvx"]) == 2
-    assert "convex landing problem" in capsys.readouterr().err
+    err = capsys.readouterr().err  # one line naming the argument and what lcvx accepts
+    assert "--method" in err and "lcvx accepts PoweredDescentProblem only" in err
 
 
 def test_method_table_names():
     # Source: issue 4, item 5: the method names; issue 15, Build 3: scvx (and its PTR variant).
-    assert set(SOLVERS) == {
+    assert set(METHODS.names()) == {
         "riccati",
         "shooting",
         "collocation",

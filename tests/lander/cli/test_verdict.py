@@ -50,7 +50,9 @@ def _failed(problem, method, **_):
 
 def test_a_failed_solve_goes_through_the_runner_without_crashing(monkeypatch):
     """Progress lines used ``{res.cost:.8g}``, a TypeError when the failed solve's cost is None."""
-    monkeypatch.setattr(pipeline, "solve_direct", _failed)
+    import crosscheck.methods
+
+    monkeypatch.setattr(crosscheck.methods, "solve_direct", _failed)  # the transcriptions' seam
     lines = []
     problem = MinimumTimeDoubleIntegrator().problem()
     runs, checks, _, _ = pipeline._solve_single(problem, "bang-bang", ("hermite-simpson",), 20,
@@ -64,19 +66,21 @@ def test_a_failed_solve_goes_through_the_runner_without_crashing(monkeypatch):
 def test_a_failed_glide_slope_free_leg_adds_a_failing_check(monkeypatch):
     """The convex crosscheck plans an LCVX solve without the glide slope; if it fails the
     problem must fail, not pass with one leg quietly missing."""
-    import guidance.convex as convex
+    import crosscheck.landing as landing
 
-    real = convex.solve_lcvx
+    # the crosscheck's one seam to LCVX (patching `guidance.convex.solve_lcvx` reached no
+    # caller: the crosscheck imports the function from its module)
+    real = landing._solve_lcvx
 
-    def lcvx(problem, *args, **kwargs):
-        res = real(problem, *args, **kwargs)
+    def lcvx(problem):
+        res = real(problem)
         if problem.glide_slope_deg is None:
             from dataclasses import replace
 
             return replace(res, status=Status.INFEASIBLE, trajectory=None, cost=None, fuel=None)
         return res
 
-    monkeypatch.setattr(convex, "solve_lcvx", lcvx)
+    monkeypatch.setattr(landing, "_solve_lcvx", lcvx)
     rep = crosscheck_problem("mars-min-fuel")
     failing = [c for c in rep.checks if c.verdict is Verdict.FAIL]
     assert any(c.method == "lcvx (no glide slope)" and c.name == "solved" for c in failing)

@@ -1,0 +1,253 @@
+"""The solver registry: every method by name, and the protocol a method implements.
+
+This module is light (no solver, no CasADi): the command line lists and validates method
+names from it before anything heavy is imported. The method objects themselves are in
+`crosscheck.methods` (direct: the transcriptions, SCvx / PTR, LCVX) and
+`crosscheck.indirect_methods` (Riccati, shooting, collocation), each imported on its first
+lookup; a user's method joins them through `register`, and an installed package's through the
+entry-point group ``lander_guidance.methods`` (an entry point names a `Method` object or a
+`guidance.direct.TranscriptionMethod` subclass).
+"""
+
+from __future__ import annotations
+
+import enum
+import importlib
+from collections.abc import Iterator
+from importlib import metadata
+from typing import Any, Protocol, runtime_checkable
+
+from ocp.errors import ProblemDefinitionError
+
+__all__ = [
+    "DirectMethod",
+    "ENTRY_POINT_GROUP",
+    "METHODS",
+    "Method",
+    "MethodRegistry",
+    "Role",
+    "register",
+]
+
+ENTRY_POINT_GROUP = "lander_guidance.methods"
+INTERVALS = 100  # the default mesh of a method that has one
+
+
+class Role(enum.Enum):
+    """What a method's answer is, for the crosscheck.
+
+    ``DIRECT``: a discretisation whose costate comes from its multipliers (through its own
+    dual map), certified by the PMP conditions and compared with an indirect answer.
+    ``INDIRECT``: a PMP boundary-value solve whose costate is part of its answer.
+    """
+
+    DIRECT = "direct"
+    INDIRECT = "indirect"
+
+
+@runtime_checkable
+class Method(Protocol):
+    """The protocol every solver family implements (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+        Its label in results, reports, `METHODS` and ``--method``.
+    role : Role
+        Direct (costate from multipliers) or indirect (costate in the answer).
+    accepts : tuple of type
+        The problem types ``solve`` takes.
+    min_intervals : int
+        The fewest mesh intervals it carries an answer on (1 for a method without a mesh).
+    """
+
+    # read-only: a dataclass field or a property satisfies each
+    @property
+    def name(self) -> str: ...
+    @property
+    def role(self) -> Role: ...
+    @property
+    def accepts(self) -> tuple[type, ...]: ...
+    @property
+    def min_intervals(self) -> int: ...
+
+    def options(self, *, max_iter: int | None = None, tol: float | None = None) -> Any:
+        """Its solver options (None: the solver's own default for that field)."""
+        ...
+
+    def solve(
+        self,
+        problem: Any,
+        *,
+        guess: Any = None,
+        options: Any = None,
+        intervals: int | None = None,
+        control: str | None = None,
+    ) -> Any:
+        """Solve ``problem``; non-convergence is a result with a status, never an exception."""
+        ...
+
+    def memory(self, problem: Any, intervals: int | None = None) -> float:
+        """The bytes one solve of ``problem`` on ``intervals`` needs (for the memory guard)."""
+        ...
+
+
+@runtime_checkable
+class DirectMethod(Method, Protocol):
+    """A method whose costate comes from its multipliers: it owns their meaning.
+
+    `crosscheck.certify`, `recover_costate` and `compare` ask the method that owns a result
+    (`crosscheck.methods.method_of`) for these; nothing inspects the result to guess.
+    """
+
+    def owns(self, result: Any) -> bool:
+        """Whether ``result`` is an answer of this method (its dual map applies)."""
+        ...
+
+    def costate(
+        self, problem: Any, result: Any, *, bang_bang: bool | None = None, pmp: Any = None,
+        minimiser: Any = None,
+    ) -> Any:  # fmt: skip
+        """The `crosscheck.RecoveredCostate` of ``result``: costate (minimisation,
+        ``H = L + p^T f``, ``p = dV/dx``), nu, path impulses and accuracy."""
+        ...
+
+    def coarse(self, problem: Any, result: Any) -> Any:
+        """The same method on half the intervals from ``result`` (None: cannot halve)."""
+        ...
+
+    def reference(self, problem: Any, result: Any, pmp: Any) -> Any:
+        """The certificate's `Reference`: the PMP residuals of `coarse` (None if it fails)."""
+        ...
+
+    def errors(self, problem: Any, solution: Any, pmp: Any) -> Any:
+        """Its measured `SolutionErrors`, or None for the generic N/2 Richardson estimate."""
+        ...
+
+    def intervals_of(self, result: Any) -> int:
+        """The mesh intervals N of ``result``."""
+        ...
+
+    def note(self, result: Any) -> str:
+        """What a progress line adds about ``result`` (iterations, a control representation)."""
+        ...
+
+
+class MethodRegistry:
+    """Methods by name, in registration order: the one table every caller loops over.
+
+    The built-in methods are named with where they live (``"module:attribute"``, as entry
+    points are) and imported on first use, so that listing names (``lander solve --help``)
+    loads no solver; installed plug-ins (entry points of ``lander_guidance.methods``) are read
+    on the first lookup. `register` adds a user's method at run time.
+    """
+
+    def __init__(self, builtin: dict[str, str]) -> None:
+        self._specs: dict[str, str] = dict(builtin)
+        self._methods: dict[str, Any] = {}
+        self._plugins_read = False
+
+    def register(self, method: Any, *, replace: bool = False) -> Any:
+        """Add ``method`` and return what was registered.
+
+        Parameters
+        ----------
+        method : Method or type
+            An object implementing `Method`, or a `guidance.direct.TranscriptionMethod`
+            subclass (wrapped in `crosscheck.methods.Transcription`).
+        replace : bool
+            Whether it may take the name of a registered method (default: that raises).
+
+        Returns
+        -------
+        Method
+            The registered object.
+        """
+        if isinstance(method, type):
+            # the wrapper of a transcription class imports CasADi: only when one is given
+            from crosscheck.methods import Transcription
+
+            method = Transcription(method)
+        if not isinstance(method, Method):
+            raise ProblemDefinitionError(
+                "method", "an object implementing crosscheck.registry.Method", type(method).__name__
+            )
+        if method.name in self.names() and not replace:
+            raise ProblemDefinitionError("method.name", "a name not yet registered", method.name)
+        self._specs.pop(method.name, None)
+        self._methods[method.name] = method
+        return method
+
+    def unregister(self, name: str) -> None:
+        """Remove the method ``name`` (a test's or a session's own registration)."""
+        self._read_plugins()
+        self._specs.pop(name, None)
+        self._methods.pop(name, None)
+
+    def _read_plugins(self) -> None:
+        if self._plugins_read:
+            return
+        self._plugins_read = True
+        for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
+            if ep.name not in self._methods and ep.name not in self._specs:
+                self._specs[ep.name] = ep.value
+
+    def _load(self, name: str) -> Any:
+        module, _, attribute = self._specs.pop(name).partition(":")
+        obj = getattr(importlib.import_module(module), attribute)
+        if isinstance(obj, type):
+            from crosscheck.methods import Transcription  # as `register`: CasADi only now
+
+            obj = Transcription(obj)
+        if not isinstance(obj, Method) or obj.name != name:
+            raise ProblemDefinitionError(
+                f"method {name!r}", f"a Method named {name!r} at {module}:{attribute}", obj
+            )
+        self._methods[name] = obj
+        return obj
+
+    def __getitem__(self, name: str) -> Any:
+        if name in self._methods:
+            return self._methods[name]
+        self._read_plugins()
+        if name not in self._specs:
+            raise ProblemDefinitionError("method", f"one of {', '.join(self.names())}", name)
+        return self._load(name)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self.names()
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter([self[name] for name in self.names()])
+
+    def names(self, role: Role | None = None) -> tuple[str, ...]:
+        """Registered names (of one ``role``: that loads them), built-in ones first."""
+        self._read_plugins()
+        names = tuple(dict.fromkeys([*self._methods, *self._specs]))
+        if role is None:
+            return names
+        return tuple(n for n in names if self[n].role is role)
+
+    def crosscheckable(self) -> tuple[str, ...]:
+        """The direct methods `crosscheck.crosscheck_ocp` certifies: those with a dual map
+        (``costate``)."""
+        return tuple(m.name for m in self if isinstance(m, DirectMethod))
+
+
+_BUILTIN = "crosscheck.methods"
+_INDIRECT = "crosscheck.indirect_methods"
+METHODS = MethodRegistry(
+    {
+        "trapezoidal": f"{_BUILTIN}:TRAPEZOIDAL",
+        "hermite-simpson": f"{_BUILTIN}:HERMITE_SIMPSON",
+        "radau": f"{_BUILTIN}:RADAU",
+        "multiple-shooting": f"{_BUILTIN}:MULTIPLE_SHOOTING",
+        "scvx": f"{_BUILTIN}:SCVX",
+        "ptr": f"{_BUILTIN}:PTR",
+        "lcvx": f"{_BUILTIN}:LCVX",
+        "riccati": f"{_INDIRECT}:RICCATI",
+        "shooting": f"{_INDIRECT}:SHOOTING",
+        "collocation": f"{_INDIRECT}:COLLOCATION",
+    }
+)
+register = METHODS.register
