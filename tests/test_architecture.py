@@ -150,3 +150,42 @@ def test_type_checking_imports_match_the_lazy_exports(package):
     imported = {a.name: node.module for node in block.body if isinstance(node, ast.ImportFrom)
                 for a in node.names}  # fmt: skip
     assert imported == exports
+
+
+def _method_names() -> set[str]:
+    from crosscheck.registry import METHODS
+
+    return set(METHODS.names())
+
+
+def _dispatch_tables(path: Path, where: str, names: set[str]) -> list[str]:
+    """Dict literals in ``path`` keyed by two or more method names."""
+    bad = []
+    for node in ast.walk(ast.parse(path.read_text(), filename=where)):
+        if isinstance(node, ast.Dict):
+            keys = {k.value for k in node.keys if isinstance(k, ast.Constant)}
+            if len(keys & names) >= 2:
+                bad.append(f"{where}:{node.lineno} keys {sorted(keys & names)}")
+    return bad
+
+
+def test_no_string_dispatch_table_outside_the_registry():
+    """Methods are found through `crosscheck.registry.METHODS`: no module of the library keeps
+    its own table keyed by method names (the old DIRECT_METHODS, SCP_METHODS, SOLVERS and
+    BYTES_PER_INTERVAL). The registry's own index of where the built-ins live is the one."""
+    names = _method_names()
+    bad = []
+    for package in sorted(OURS):
+        for path in _files(package):
+            where = str(path.relative_to(ROOT))
+            if where != "crosscheck/registry.py":
+                bad += _dispatch_tables(path, where, names)
+    assert not bad, "method-name tables outside the registry:\n" + "\n".join(bad)
+
+
+def test_the_dispatch_check_can_fail(tmp_path):
+    old = tmp_path / "old.py"  # the table crosscheck/pipeline.py had
+    old.write_text('M = {"hermite-simpson": lambda n: n, "radau": lambda n: n}\n')
+    assert _dispatch_tables(old, "old.py", _method_names()) == [
+        "old.py:1 keys ['hermite-simpson', 'radau']"
+    ]

@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from lander.cli import main
 from crosscheck.registry import METHODS
+from lander.cli import main
 from lander.cli.solve import JSON_KEYS
 
 # Source: issue 4, item 5: the --json keys.
