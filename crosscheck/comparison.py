@@ -32,6 +32,7 @@ from indirect.pmp import PMPSystem, pmp_system
 from ocp.accuracy import Accuracy
 from ocp.evaluation import evaluate_on_grid
 from ocp.problem import OptimalControlProblem
+from ocp.tolerances import SINGULAR_DIRECT
 from ocp.trajectory import Trajectory
 
 __all__ = [
@@ -67,7 +68,7 @@ def switching_times(
     if not channels or traj.costate is None:
         return {}
     S = evaluate_on_grid(pmp.switching, traj.t, traj.x, traj.costate, problem.parameter_values)[0]
-    singular = pmp.singular_channels(traj.t, traj.x, traj.costate, tol=1e-6)
+    singular = pmp.singular_channels(traj.t, traj.x, traj.costate, tol=SINGULAR_DIRECT)
     out: dict[int, list[float]] = {}
     for k, ch in enumerate(channels):
         if ch in singular:  # S vanishes along the arc: its sign changes are round-off

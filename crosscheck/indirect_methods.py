@@ -24,11 +24,9 @@ from indirect.pmp import PMPSystem
 from indirect.riccati import solve_riccati
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import MultiPhaseProblem, OptimalControlProblem
+from ocp.tolerances import SINGULAR_DIRECT
 
 __all__ = ["COLLOCATION", "Collocation", "RICCATI", "Riccati", "SHOOTING", "Shooting"]
-
-# singular channels read off the start's switching functions (as `indirect_from_direct`)
-SINGULAR_TOL = 1e-6
 
 
 def _start_memory(problem: Any, intervals: int | None) -> float:
@@ -132,7 +130,7 @@ def _mission(problem: MultiPhaseProblem, start) -> Any:
             raise ProblemDefinitionError("start", "a solved multi-phase start", run.status)
         tr = run.trajectory
         lam = costate_of(tr, "start.trajectory")
-        singular = PMPSystem(phase).singular_channels(tr.t, tr.x, lam, tol=SINGULAR_TOL)
+        singular = PMPSystem(phase).singular_channels(tr.t, tr.x, lam, tol=SINGULAR_DIRECT)
         setups.append(PhaseSetup(
             initial_costate=lam[:, 0], nu=run.nu, tf=run.final_time,
             singular_controls={ch: float(np.median(tr.u[ch])) for ch in singular} or None,

@@ -37,6 +37,7 @@ from indirect.riccati import solve_riccati
 from indirect.shooting import solve_shooting
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import MultiPhaseProblem, OptimalControlProblem
+from ocp.tolerances import SINGULAR_DIRECT
 from ocp.trajectory import Trajectory
 
 __all__ = [
@@ -228,7 +229,7 @@ def indirect_from_direct(problem, kind, direct: MethodRun | None, progress=lambd
         name = "multi-arc"
     else:  # bang-bang or a free-time phase: shooting from the direct duals
         lam = costate_of(tr, "direct.trajectory")
-        singular = pmp.singular_channels(tr.t, tr.x, lam, tol=1e-6)
+        singular = pmp.singular_channels(tr.t, tr.x, lam, tol=SINGULAR_DIRECT)
         singular_controls = {ch: float(np.median(tr.u[ch])) for ch in singular}
         if singular_controls:
             pmp = PMPSystem(problem, singular_controls=singular_controls)

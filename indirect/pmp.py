@@ -47,6 +47,7 @@ from indirect.minimiser import SwitchedMinimiser
 from ocp.errors import ProblemDefinitionError
 from ocp.evaluation import evaluate_on_grid
 from ocp.problem import OptimalControlProblem
+from ocp.tolerances import SINGULAR_EXACT
 
 __all__ = ["PMPSystem", "ControlStructure", "pmp_system"]
 
@@ -301,12 +302,13 @@ class PMPSystem:
         return np.array(out).ravel()
 
     def singular_channels(
-        self, t: ArrayLike, x: ArrayLike, lam: ArrayLike, *, tol: float = 1e-8
+        self, t: ArrayLike, x: ArrayLike, lam: ArrayLike, *, tol: float = SINGULAR_EXACT
     ) -> tuple[int, ...]:
         """Affine channels whose switching function vanishes along the sampled arc.
 
         ``max |S_i| <= tol * (1 + max |lam|)`` marks channel i singular: H does not determine
-        it (the torque in vertical ascent, where S_tau = lam_omega / I = 0).
+        it (the torque in vertical ascent, where S_tau = lam_omega / I = 0). ``tol`` by how the
+        costate was obtained: `ocp.tolerances` (``SINGULAR_EXACT``, ``_SHOOTING``, ``_DIRECT``).
         """
         affine = self.structure.affine_channels
         if not affine:

@@ -53,6 +53,7 @@ from ocp.limits import Deadline
 from ocp.problem import FixedTime, OptimalControlProblem
 from ocp.result import SolveResult, SolverStats
 from ocp.status import Status
+from ocp.tolerances import SINGULAR_SHOOTING
 from ocp.trajectory import Trajectory
 
 __all__ = ["StartReport", "ShootingResult", "ShootingSolver", "solve_shooting"]
@@ -396,7 +397,9 @@ class ShootingSolver:
         traj = best.traj
         singular: tuple[int, ...] = ()
         if traj is not None and status.success:
-            singular = tuple(self.pmp.singular_channels(traj.t, traj.x, traj.costate, tol=1e-7))
+            singular = tuple(
+                self.pmp.singular_channels(traj.t, traj.x, traj.costate, tol=SINGULAR_SHOOTING)
+            )
         reports = tuple(
             StartReport(
                 index=o.index,
