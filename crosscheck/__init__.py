@@ -33,6 +33,12 @@ _EXPORTS = {
     "glide_slope_multiarc": "crosscheck.convex",
     "RecoveredCostate": "crosscheck.costate",
     "recover_costate": "crosscheck.costate",
+    "Kind": "crosscheck.registry",
+    "METHODS": "crosscheck.registry",
+    "Method": "crosscheck.registry",
+    "DirectMethod": "crosscheck.registry",
+    "register": "crosscheck.registry",
+    "method_of": "crosscheck.methods",
     "MethodRun": "crosscheck.pipeline",
     "ProblemReport": "crosscheck.pipeline",
     "crosscheck_ocp": "crosscheck.pipeline",
@@ -95,7 +101,9 @@ if TYPE_CHECKING:
     from crosscheck.costate import RecoveredCostate, recover_costate
     from crosscheck.hamiltonian_minimum import Minimality, minimality
     from crosscheck.landing import crosscheck_landing
+    from crosscheck.methods import method_of
     from crosscheck.pipeline import MethodRun, ProblemReport, crosscheck_ocp
+    from crosscheck.registry import METHODS, DirectMethod, Kind, Method, register
     from crosscheck.scp import scp_costate
     from crosscheck.scp_arcs import bang_switch_times, solve_scp_on_arcs
     from crosscheck.verdict import CEILING, Verdict

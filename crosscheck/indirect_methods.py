@@ -18,7 +18,7 @@ import numpy as np
 from crosscheck._checked import costate_of
 from crosscheck.methods import _mesh, problem_size
 from crosscheck.pipeline import direct_run, indirect_from_direct
-from crosscheck.registry import INTERVALS, METHODS, Role
+from crosscheck.registry import INTERVALS, METHODS, Kind, Role
 from indirect.mission import PhaseSetup, solve_mission
 from indirect.pmp import PMPSystem
 from indirect.riccati import solve_riccati
@@ -95,7 +95,9 @@ class Shooting(_FromDirect):
             return start
         if isinstance(problem, MultiPhaseProblem):
             return _mission(problem, start)
-        run, _ = indirect_from_direct(problem, "shooting", direct_run(problem, start, start.method))
+        run, _ = indirect_from_direct(
+            problem, Kind.BANG_BANG, direct_run(problem, start, start.method)
+        )
         return run.result
 
 
@@ -114,7 +116,7 @@ class Collocation(_FromDirect):
         if not start.success:
             return start
         run, _ = indirect_from_direct(
-            problem, "nonlinear", direct_run(problem, start, start.method)
+            problem, Kind.NONLINEAR, direct_run(problem, start, start.method)
         )
         return run.result
 

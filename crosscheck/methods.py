@@ -130,17 +130,17 @@ class Transcription(_DualMapMethod):
 
     Parameters
     ----------
-    kind : type of TranscriptionMethod
-        The transcription (built-in or a user's subclass); ``kind(intervals=N)`` must build
+    method_class : type of TranscriptionMethod
+        The transcription (built-in or a user's subclass); ``method_class(intervals=N)`` must build
         one, and its class constant ``name`` names the method.
     bytes_per_interval : float
         Peak memory per mesh interval per (n_x + n_u)^2 (`_bytes`; default Radau's, the
         largest measured, for a user's transcription).
     settings : dict
-        Further fields of ``kind`` (e.g. Radau's ``degree``).
+        Further fields of ``method_class`` (e.g. Radau's ``degree``).
     """
 
-    kind: type[TranscriptionMethod]
+    method_class: type[TranscriptionMethod]
     bytes_per_interval: float = 6500.0
     settings: dict = field(default_factory=dict)
     accepts: tuple[type, ...] = (OptimalControlProblem, MultiPhaseProblem, PoweredDescentProblem)
@@ -148,19 +148,26 @@ class Transcription(_DualMapMethod):
     min_intervals: int = 2
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.kind, type) and issubclass(self.kind, TranscriptionMethod)):
-            raise ProblemDefinitionError("kind", "a TranscriptionMethod subclass", self.kind)
-        if not self.kind.name:
-            raise ProblemDefinitionError(f"{self.kind.__name__}.name", "a non-empty name", "")
+        if not (
+            isinstance(self.method_class, type)
+            and issubclass(self.method_class, TranscriptionMethod)
+        ):
+            raise ProblemDefinitionError(
+                "method_class", "a TranscriptionMethod subclass", self.method_class
+            )
+        if not self.method_class.name:
+            raise ProblemDefinitionError(
+                f"{self.method_class.__name__}.name", "a non-empty name", ""
+            )
 
     @property
     def name(self) -> str:
-        return self.kind.name
+        return self.method_class.name
 
     def transcription(self, intervals: int | None = None, control: str | None = None):
         """The `TranscriptionMethod` on ``intervals`` with the ``control`` representation
         (ignored by a transcription that has no ``control`` field)."""
-        method = self.kind(intervals=_mesh(intervals, self), **self.settings)  # type: ignore[call-arg]
+        method = self.method_class(intervals=_mesh(intervals, self), **self.settings)  # type: ignore[call-arg]
         if control is not None and "control" in getattr(method, "__dataclass_fields__", {}):
             method = replace(method, control=control)  # type: ignore[type-var]
         return method
@@ -186,7 +193,7 @@ class Transcription(_DualMapMethod):
 
     def owns(self, result) -> bool:
         return isinstance(result, DirectResult) and isinstance(
-            getattr(result.transcription, "method", None), self.kind
+            getattr(result.transcription, "method", None), self.method_class
         )
 
     def costate(self, problem, result, *, bang_bang=None, pmp=None, minimiser=None):

@@ -29,7 +29,7 @@ from crosscheck.boundary_arcs import compare_on_free_arcs
 from crosscheck.certificate import Certificate, Check, Verdict, certify, verdict_of
 from crosscheck.comparison import compare
 from crosscheck.costate import recover_costate
-from crosscheck.registry import INTERVALS, METHODS
+from crosscheck.registry import INTERVALS, METHODS, Kind, kind_of
 from guidance.direct import CONTROLS, IpoptOptions
 from indirect.collocation import solve_collocation
 from indirect.pmp import PMPSystem, pmp_system
@@ -206,10 +206,12 @@ def indirect_from_direct(problem, kind, direct: MethodRun | None, progress=lambd
     """The indirect solution, started from the direct one where a start is needed.
 
     Returns the run and the PMP system it was solved with (singular controls detected from
-    the direct solution's switching functions, never set by hand).
+    the direct solution's switching functions, never set by hand). ``kind`` is a `Kind`
+    (or its value): LQ, NONLINEAR, MULTI_ARC, or shooting for BANG_BANG and FREE_TIME.
     """
+    kind = kind_of(kind)
     pmp = pmp_system(problem)
-    if kind == "lq":
+    if kind is Kind.LQ:
         res, wall = _timed(lambda: solve_riccati(problem, hold=False, saturate=False))
         run = MethodRun("riccati", res.status.name, res.success, res.predicted_cost,
                         problem.final_time.tf, wall, res.trajectory, np.zeros(0),
@@ -221,10 +223,10 @@ def indirect_from_direct(problem, kind, direct: MethodRun | None, progress=lambd
                                      None if direct is None else direct.status)  # fmt: skip
     start: MethodRun = direct
     tr: Trajectory = direct.trajectory
-    if kind == "nonlinear":
+    if kind is Kind.NONLINEAR:
         res, wall = _timed(lambda: solve_collocation(problem, initial_guess=tr))
         name = "collocation"
-    elif kind == "multi-arc":  # singular / state-constrained: arcs read off the duals
+    elif kind is Kind.MULTI_ARC:  # singular / state-constrained: arcs read off the duals
         (_, res), wall = _timed(lambda: solve_indirect_from_direct(problem, start.result))
         name = "multi-arc"
     else:  # bang-bang or a free-time phase: shooting from the direct duals
@@ -303,8 +305,9 @@ def _certificate_checks(runs: dict[str, MethodRun], prefix="") -> list[Check]:
 
 def _solve_single(problem, kind, names, intervals, progress, prefix="", control="free"):
     """Solve one phase every way; returns (runs, checks, time spent checking, pmp)."""
+    kind = kind_of(kind)
     direct = _direct_runs(problem, names, intervals, progress, control=control)
-    if kind == "multi-arc":
+    if kind is Kind.MULTI_ARC:
         direct = _on_junctions(problem, direct, progress)
     t0 = time.perf_counter()
     for run in direct.values():
@@ -312,7 +315,7 @@ def _solve_single(problem, kind, names, intervals, progress, prefix="", control=
             _recover(problem, run)
     check_time = time.perf_counter() - t0
     start = next((r for r in direct.values() if r.success), None)
-    if start is None and kind != "lq":
+    if start is None and kind is not Kind.LQ:
         fail = Check(prefix + "solved", "direct", 1.0, 0.0, "a direct solve must succeed",
                      "no direct solution")  # fmt: skip
         return direct, [fail], 0.0, pmp_system(problem)
@@ -328,7 +331,7 @@ def _solve_single(problem, kind, names, intervals, progress, prefix="", control=
 
 def crosscheck_ocp(
     problem: OptimalControlProblem | MultiPhaseProblem,
-    kind: str,
+    kind: Kind | str,
     *,
     name: str | None = None,
     methods: tuple[str, ...] = DEFAULT_DIRECT,
@@ -343,13 +346,13 @@ def crosscheck_ocp(
     problem : OptimalControlProblem or MultiPhaseProblem
         Any problem the vocabulary states; a multi-phase problem is solved phase by phase,
         each phase from the indirect solution's end state of the one before.
-    kind : str
-        Which indirect method certifies the direct ones: ``"lq"`` (Riccati sweep, no start
-        needed), ``"nonlinear"`` (collocation from the direct trajectory), ``"multi-arc"``
-        (singular or state-constrained arcs read off the direct duals), ``"bang-bang"`` or
-        ``"free-time"`` (shooting from the direct costate). For a multi-phase problem it is
-        only the report's label (e.g. ``"mission"``): its phases are shot (bang-bang when a
-        control enters H affinely, else free-time).
+    kind : Kind or str
+        Which indirect method certifies the direct ones (`crosscheck.Kind`, or its value):
+        ``"lq"`` (Riccati sweep, no start needed), ``"nonlinear"`` (collocation from the
+        direct trajectory), ``"multi-arc"`` (singular or state-constrained arcs read off the
+        direct duals), ``"bang-bang"`` or ``"free-time"`` (shooting from the direct costate).
+        For a multi-phase problem it is only the report's label (``"mission"``): its phases
+        are shot (bang-bang when a control enters H affinely, else free-time).
     name : str, optional
         The report's name; default ``problem.name``.
     methods : tuple of str
@@ -370,6 +373,7 @@ def crosscheck_ocp(
         The runs by method name, every check (certificate and comparison), solve and check
         times; its ``verdict`` is FAIL if a method did not solve, else the checks' verdict.
     """
+    kind = kind_of(kind)
     if kind not in _INDIRECT_KINDS and not isinstance(problem, MultiPhaseProblem):
         raise ProblemDefinitionError("kind", f"one of {', '.join(_INDIRECT_KINDS)}", kind)
     known = METHODS.crosscheckable()
@@ -394,7 +398,8 @@ def crosscheck_ocp(
     return report
 
 
-_INDIRECT_KINDS = ("lq", "nonlinear", "multi-arc", "bang-bang", "free-time")
+# the kinds a single-phase problem is certified as (MISSION and CONVEX label the other entries)
+_INDIRECT_KINDS = (Kind.LQ, Kind.NONLINEAR, Kind.MULTI_ARC, Kind.BANG_BANG, Kind.FREE_TIME)
 
 
 def _crosscheck_phases(report, problem: MultiPhaseProblem, methods, intervals, progress,
@@ -405,7 +410,7 @@ def _crosscheck_phases(report, problem: MultiPhaseProblem, methods, intervals, p
     check_time = 0.0
     for k, phase in enumerate(problem.phases):
         phase = phase.with_initial_state(x0)
-        kind = "bang-bang" if pmp_system(phase).structure.affine_channels else "free-time"
+        kind = Kind.BANG_BANG if pmp_system(phase).structure.affine_channels else Kind.FREE_TIME
         progress(f" phase {k} ({phase.name})")
         runs, checks, spent, pmp = _solve_single(phase, kind, methods, intervals, progress,
                                                  f"phase{k}.", control)  # fmt: skip

@@ -22,15 +22,49 @@ from ocp.errors import ProblemDefinitionError
 __all__ = [
     "DirectMethod",
     "ENTRY_POINT_GROUP",
+    "Kind",
     "METHODS",
     "Method",
     "MethodRegistry",
     "Role",
+    "kind_of",
     "register",
 ]
 
 ENTRY_POINT_GROUP = "lander_guidance.methods"
 INTERVALS = 100  # the default mesh of a method that has one
+
+
+class Kind(enum.StrEnum):
+    """What a problem is to the crosscheck: the one vocabulary of "kind" (the catalogue's, the
+    command line's and `crosscheck.crosscheck_ocp`'s), saying which indirect method certifies
+    the direct answers.
+
+    ``LQ``: linear dynamics, quadratic cost: the Riccati sweep, no start needed.
+    ``NONLINEAR``: smooth, the control interior or box-projected: collocation from the
+    direct trajectory. ``BANG_BANG``: a control entering H affinely, switching between its
+    bounds: shooting from the direct costate. ``FREE_TIME``: a free final time: shooting
+    likewise. ``MULTI_ARC``: singular or state-constrained arcs: multi-arc shooting on the arc
+    structure read off the direct duals. ``MISSION``: a multi-phase problem, each phase shot
+    (bang-bang when a control enters H affinely, else free-time). ``CONVEX``: a convex powered
+    descent, LCVX against the NLP (`crosscheck.crosscheck_landing`).
+    """
+
+    LQ = "lq"
+    NONLINEAR = "nonlinear"
+    BANG_BANG = "bang-bang"
+    FREE_TIME = "free-time"
+    MULTI_ARC = "multi-arc"
+    MISSION = "mission"
+    CONVEX = "convex"
+
+
+def kind_of(value: object, field: str = "kind") -> Kind:
+    """``value`` as a `Kind`; `ProblemDefinitionError` naming ``field`` otherwise."""
+    try:
+        return Kind(value)
+    except ValueError:
+        raise ProblemDefinitionError(field, f"one of {', '.join(Kind)}", value) from None
 
 
 class Role(enum.Enum):

@@ -18,6 +18,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from crosscheck.registry import Kind, kind_of
 from ocp.errors import ProblemDefinitionError
 
 __all__ = ["CatalogueEntry", "register", "get", "entry", "names", "entries"]
@@ -33,8 +34,9 @@ class CatalogueEntry:
         The name used on the command line (``regulate-hover``, ``ascent``, ...).
     summary : str
         One line for ``lander list``.
-    kind : str
-        ``"lq"``, ``"nonlinear"``, ``"bang-bang"``, ``"mission"`` or ``"convex"``.
+    kind : crosscheck.Kind
+        Which crosscheck certifies it (the one vocabulary of kinds; a registration may give
+        its value, ``"lq"``, ``"mission"``, ...).
     source : str
         Where the problem's data comes from.
     build : callable
@@ -55,7 +57,7 @@ class CatalogueEntry:
 
     name: str
     summary: str
-    kind: str
+    kind: Kind
     source: str
     build: Callable[[], Any]
     intervals: int | None = None
@@ -67,15 +69,16 @@ _REGISTRY: dict[str, CatalogueEntry] = {}
 _LOADED = False
 
 
-def register(name: str, *, summary: str, kind: str, source: str, intervals: int | None = None,
-             default: bool = True, control: str = "free"):  # fmt: skip
+def register(name: str, *, summary: str, kind: Kind | str, source: str,
+             intervals: int | None = None, default: bool = True,
+             control: str = "free"):  # fmt: skip
     """Decorator registering ``build()`` under ``name`` (fields: `CatalogueEntry`)."""
 
     def deco(build: Callable[[], Any]) -> Callable[[], Any]:
         if name in _REGISTRY:
             raise RuntimeError(f"catalogue name {name!r} registered twice")
-        _REGISTRY[name] = CatalogueEntry(name, summary, kind, source, build, intervals, default,
-                                         control)  # fmt: skip
+        _REGISTRY[name] = CatalogueEntry(name, summary, kind_of(kind, f"{name}.kind"), source,
+                                         build, intervals, default, control)  # fmt: skip
         return build
 
     return deco

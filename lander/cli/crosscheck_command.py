@@ -33,10 +33,7 @@ COLUMNS = ["problem", "methods", "costs", "max cost gap", "max costate err", "H 
 
 
 def _problems() -> list[str]:
-    return [e.name for e in catalogue.entries() if e.kind in SUPPORTED_KINDS]
-
-
-SUPPORTED_KINDS = {"lq", "nonlinear", "bang-bang", "mission", "convex", "multi-arc"}
+    return [e.name for e in catalogue.entries()]  # every kind (`crosscheck.Kind`) is supported
 
 
 def add_arguments(parser) -> None:
@@ -205,14 +202,11 @@ def _solve_here(names, methods: tuple[str, ...], intervals, figures: bool) -> li
 def run(args) -> int:
     from crosscheck.registry import METHODS
 
-    available = _problems()
-    names = args.problems or [n for n in available if catalogue.entry(n).default]
+    names = args.problems or [n for n in _problems() if catalogue.entry(n).default]
     unknown = [n for n in names if n not in catalogue.names()]
-    unsupported = [n for n in names if n in catalogue.names() and n not in available]
     known = METHODS.crosscheckable()
     bad_methods = [m for m in args.methods if m not in known]
-    for label, bad in (("unknown problem(s)", unknown), ("no crosscheck yet for", unsupported),
-                       ("unknown method(s)", bad_methods)):  # fmt: skip
+    for label, bad in (("unknown problem(s)", unknown), ("unknown method(s)", bad_methods)):
         if bad:
             print(f"lander crosscheck: error: {label} {', '.join(bad)}", file=sys.stderr)
             return 2

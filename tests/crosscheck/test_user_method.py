@@ -75,7 +75,7 @@ def test_an_unregistered_transcription_is_still_certified():
     problem = _scalar_lq()
     res = solve_direct(problem, ExplicitEuler(intervals=800))
     owner = method_of(res)
-    assert isinstance(owner, Transcription) and owner.kind is ExplicitEuler
+    assert isinstance(owner, Transcription) and owner.method_class is ExplicitEuler
     assert certify(problem, res).verdict is Verdict.PASS
 
 
@@ -97,7 +97,7 @@ def test_the_registry_refuses_what_is_not_a_method_and_names_it():
     with pytest.raises(ProblemDefinitionError, match="no-such-method"):
         METHODS["no-such-method"]
     assert METHODS["radau"].role is Role.DIRECT and METHODS["shooting"].role is Role.INDIRECT
-    assert "lcvx" not in METHODS.crosscheckable()  # no dual map of the crosscheck's kind
+    assert "lcvx" not in METHODS.crosscheckable()  # LCVX is certified by crosscheck_landing
 
 
 def test_an_installed_plugin_reaches_lander_solve(tmp_path):
