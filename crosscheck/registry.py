@@ -59,7 +59,7 @@ class Kind(enum.StrEnum):
     CONVEX = "convex"
 
 
-def kind_of(value: object, field: str = "kind") -> Kind:
+def kind_of(value: Kind | str, field: str = "kind") -> Kind:
     """``value`` as a `Kind`; `ProblemDefinitionError` naming ``field`` otherwise."""
     try:
         return Kind(value)
