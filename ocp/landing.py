@@ -158,6 +158,13 @@ class PoweredDescentProblem:
                 "initial_position", "an altitude e1 at or above the target's", self.initial_position
             )
 
+    def __setstate__(self, state: dict) -> None:
+        # pickle does not keep numpy's write flag: the vectors read-only again, as built
+        for name, value in state.items():
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
     # -- derived data ---------------------------------------------------------------------
     @property
     def initial_state(self) -> np.ndarray:

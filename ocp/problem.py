@@ -17,15 +17,16 @@ Problem statement (minimisation)::
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import cached_property
-from typing import TypeAlias
+from typing import Any, TypeAlias
 
 import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ocp import _expressions as _exprs
+from ocp import _pickling
 from ocp._validate import integer, labels, real, real_array, text
 from ocp.errors import ProblemDefinitionError
 
@@ -155,6 +156,16 @@ class TerminalManifold:
             )
         object.__setattr__(self, "names", labels("terminal.names", self.names, h.shape[0]))
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # on its own: its expression alone (inside a problem, the problem packs it with the
+        # problem's symbols instead, see `OptimalControlProblem.__reduce__`)
+        return (_restore_manifold, (_pickling.pack([[self.expression]]), self.names))
+
+
+def _restore_manifold(text: str, names: tuple[str, ...]) -> TerminalManifold:
+    [[expression]] = _pickling.unpack(text, 1)
+    return _pickling.restore(TerminalManifold, {"expression": expression, "names": names})
+
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class QuadraticWeights:
@@ -206,6 +217,13 @@ class QuadraticWeights:
             Qf = np.zeros_like(self.Q)
             Qf.setflags(write=False)
             object.__setattr__(self, "Qf", Qf)
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # pickle does not keep numpy's write flag: read-only again, as __post_init__ left them
+        for name, value in state.items():
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            object.__setattr__(self, name, value)
 
     def check(self, n_x: int, n_u: int) -> None:
         """Raise `ProblemDefinitionError` unless Q, Qf are (n_x, n_x) and R is (n_u, n_u)."""
@@ -451,6 +469,18 @@ class OptimalControlProblem:
         """CasADi Functions derived from the expressions (built once per problem object)."""
         return ProblemFunctions(self)
 
+    # -- pickling -------------------------------------------------------------------------
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle by the fields, the CasADi ones serialised together (`ocp._pickling`).
+
+        One `casadi.StringSerializer` packs the symbols (state, control, time, parameters)
+        and every expression in them, so that after unpickling the expressions depend on the
+        unpickled symbols themselves. `functions` and every solver's cache are not pickled:
+        they are rebuilt lazily from the fields, to the same CasADi Functions.
+        """
+        expressions, plain = _problem_parts(self)
+        return (_restore_problem, (_pickling.pack([expressions]), plain))
+
     def with_initial_state(self, x0: ArrayLike) -> OptimalControlProblem:
         """A copy with a new initial state (``dataclasses.replace``; validated again)."""
         from dataclasses import replace
@@ -507,3 +537,72 @@ class MultiPhaseProblem:
                     f"phases[{k}].state", f"{phases[0].n_x} states (same as phase 0)", ph.n_x
                 )
         object.__setattr__(self, "phases", phases)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # the phases' CasADi fields through one serializer: phases that share symbols (one
+        # model, several costs) still share them after the round trip
+        parts = [_problem_parts(ph) for ph in self.phases]
+        text = _pickling.pack([expressions for expressions, _ in parts])
+        plains = [plain for _, plain in parts]
+        return (_restore_multiphase, (self.name, self.description, text, plains))
+
+
+# The CasADi fields of an `OptimalControlProblem`, in the order they are packed (a
+# `TerminalManifold`'s expression follows them).
+_CASADI_FIELDS = (
+    "state",
+    "control",
+    "time",
+    "parameters",
+    "dynamics",
+    "running_cost",
+    "terminal_cost",
+    "path_constraints",
+)
+
+
+def _problem_parts(problem: OptimalControlProblem) -> tuple[list[Any], dict[str, Any]]:
+    """(the CasADi expressions, every other field) of a problem; a `TerminalManifold` is
+    split into its expression (packed last) and its names (kept as ``terminal``)."""
+    expressions = [getattr(problem, name) for name in _CASADI_FIELDS]
+    plain = {f.name: getattr(problem, f.name) for f in fields(problem)}
+    for name in _CASADI_FIELDS:
+        del plain[name]
+    if isinstance(problem.terminal, TerminalManifold):
+        expressions.append(problem.terminal.expression)
+        plain["terminal"] = _ManifoldNames(problem.terminal.names)
+    return expressions, plain
+
+
+@dataclass(frozen=True)
+class _ManifoldNames:
+    """A pickled problem's `TerminalManifold` without its expression (packed with the rest)."""
+
+    names: tuple[str, ...]
+
+
+def _unpack_problems(text: str, plains: list[dict[str, Any]]) -> list[OptimalControlProblem]:
+    """The problems packed as ``text`` (one group of expressions each) with their fields."""
+    problems = []
+    for expressions, plain in zip(_pickling.unpack(text, len(plains)), plains):
+        values = dict(plain, **dict(zip(_CASADI_FIELDS, expressions)))
+        terminal = plain["terminal"]
+        if isinstance(terminal, _ManifoldNames):
+            values["terminal"] = _pickling.restore(
+                TerminalManifold, {"expression": expressions[-1], "names": terminal.names}
+            )
+        problems.append(_pickling.restore(OptimalControlProblem, values))
+    return problems
+
+
+def _restore_problem(text: str, plain: dict[str, Any]) -> OptimalControlProblem:
+    return _unpack_problems(text, [plain])[0]
+
+
+def _restore_multiphase(
+    name: str, description: str, text: str, plains: list[dict[str, Any]]
+) -> MultiPhaseProblem:
+    phases = tuple(_unpack_problems(text, plains))
+    return _pickling.restore(
+        MultiPhaseProblem, {"name": name, "phases": phases, "description": description}
+    )
