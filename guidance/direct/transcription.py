@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
@@ -99,6 +100,13 @@ class DirectTranscription:
 
     Costates: minimisation, ``H = L + p^T f``, ``p = dV/dx``; see `DirectResult.costate_estimate`
     and `guidance.direct.result` for the multiplier-to-costate maps.
+
+    Pickling: a transcription pickles as what it is built from, ``(problem, method,
+    options)``; the NLP, its IPOPT instances and scales are not serialised. An unpickled one
+    builds them again (the same NLP: the build is deterministic in the problem's Functions, and
+    a cache hit in a process that built the structure already) on first use, e.g. `solve`;
+    reading ``problem``, ``method`` or ``options`` builds nothing. Its ``build_time`` and
+    ``cached`` are then those of the rebuild.
     """
 
     def __init__(
@@ -131,6 +139,20 @@ class DirectTranscription:
         self.build_time = time.perf_counter() - t0
         self._set_scaling()
         self._bounds = tuple(ca.DM(b) for b in self._variable_bounds())
+
+    # -- pickling -------------------------------------------------------------------------
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (_unpickled, (self.problem, self.method, self.options))
+
+    if not TYPE_CHECKING:  # hidden from mypy, which would otherwise accept any attribute name
+
+        def __getattr__(self, name: str) -> Any:
+            # reached only for an attribute not set: the built parts of an unpickled
+            # transcription (see the class docstring), built now, once
+            if not name.startswith("__") and self.__dict__.pop("_unbuilt", False):
+                self.__init__(self.problem, self.method, options=self.options)
+                return getattr(self, name)
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     # -- scaling --------------------------------------------------------------------------
     def _set_scaling(self) -> None:
@@ -461,6 +483,16 @@ class DirectTranscription:
             attempts=tuple(a.attempt for a in attempts),
             accuracy=method.accuracy(tf, tol) if np.isfinite(tf) else None,
         )
+
+
+def _unpickled(
+    problem: OptimalControlProblem, method: TranscriptionMethod, options: IpoptOptions
+) -> DirectTranscription:
+    """A transcription of ``problem`` by ``method`` to be built on first use (`__reduce__`)."""
+    tr = DirectTranscription.__new__(DirectTranscription)
+    tr.problem, tr.method, tr.options = problem, method, options
+    tr.__dict__["_unbuilt"] = True
+    return tr
 
 
 @dataclass(frozen=True, eq=False)
