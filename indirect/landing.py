@@ -22,6 +22,7 @@ landing", J. Guid. Control Dyn. 30(5), 2007, Sec. III.
 from __future__ import annotations
 
 from collections.abc import Callable
+from functools import partial
 
 import casadi as ca
 import numpy as np
@@ -70,24 +71,34 @@ def powered_descent_minimiser(
     if not (np.isfinite(smoothing) and smoothing >= 0):
         raise ProblemDefinitionError("smoothing", "a finite eps >= 0", smoothing)
     veh = problem.vehicle
-
-    def switching(t, x, lam, p):
-        return -_primer(lam)[1] / x[IX3.m] - veh.alpha * lam[IX3.m]
-
+    # module-level functions bound by `functools.partial` rather than closures: the laws (and
+    # a PMP system holding them) pickle, so a crosscheck report crosses processes
+    switching = partial(_switching, veh.alpha)
     if smoothing == 0:
         return SwitchedMinimiser(
             switching=switching,
-            upper=lambda t, x, lam, p: -veh.thrust_max * _primer(lam)[0],
-            lower=lambda t, x, lam, p: -veh.thrust_min * _primer(lam)[0],
+            upper=partial(_thrust, veh.thrust_max),
+            lower=partial(_thrust, veh.thrust_min),
         )
+    return partial(_smoothed_thrust, veh.thrust_max, veh.thrust_min, veh.alpha, smoothing)
 
-    def minimiser(t, x, lam, p):
-        mid = 0.5 * (veh.thrust_max + veh.thrust_min)
-        half = 0.5 * (veh.thrust_max - veh.thrust_min)
-        magnitude = mid - half * ca.tanh(switching(t, x, lam, p) / smoothing)
-        return -magnitude * _primer(lam)[0]
 
-    return minimiser
+def _switching(alpha: float, t, x, lam, p):
+    """S = -||lam_v|| / m - alpha lam_m."""
+    return -_primer(lam)[1] / x[IX3.m] - alpha * lam[IX3.m]
+
+
+def _thrust(rho: float, t, x, lam, p):
+    """Thrust of magnitude ``rho`` along the primer vector."""
+    return -rho * _primer(lam)[0]
+
+
+def _smoothed_thrust(rho2: float, rho1: float, alpha: float, smoothing: float, t, x, lam, p):
+    """The magnitude ``mid - half tanh(S / eps)`` along the primer vector."""
+    mid = 0.5 * (rho2 + rho1)
+    half = 0.5 * (rho2 - rho1)
+    magnitude = mid - half * ca.tanh(_switching(alpha, t, x, lam, p) / smoothing)
+    return -magnitude * _primer(lam)[0]
 
 
 def powered_descent_switching(problem: PoweredDescentProblem) -> ca.Function:

@@ -148,6 +148,12 @@ class MultiArcResult(SolveResult):
         within its arc and each arc's own law ``u(t, z)`` (the control a linear interpolation
         of u would cut short: a thrust vector rotating at constant magnitude), for
         `crosscheck.certify`'s ``interpolant``.
+
+    Notes
+    -----
+    Pickled (sent to another process), a result keeps every field but ``interpolant``, a
+    closure over the solver's arcs: it arrives as None, as its trajectory's own ``dense``
+    (`ocp.Trajectory`), so evaluations between the nodes interpolate the samples linearly.
     """
 
     structure: ArcStructure
@@ -158,6 +164,9 @@ class MultiArcResult(SolveResult):
     integration_error: float = 0.0
     checks: dict
     interpolant: object = None
+
+    def __getstate__(self) -> dict:
+        return {**self.__dict__, "interpolant": None}
 
 
 def solve_multiarc(

@@ -38,6 +38,7 @@ from __future__ import annotations
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import casadi as ca
 import numpy as np
@@ -101,6 +102,14 @@ class PMPSystem:
         A channel neither quadratic (diagonal Hessian) nor affine; an affine channel without
         finite bounds; a quadratic channel whose curvature ``d2H/du_i^2`` is a constant <= 0
         (its stationary point maximises H): each asks for ``minimiser=``.
+
+    Notes
+    -----
+    Pickling: a system pickles as what it is built from (the problem, ``smoothing``,
+    ``minimiser``, ``singular_controls``; a supplied minimiser must pickle too, e.g. a
+    module-level function or a `functools.partial` of one, as
+    `indirect.powered_descent_minimiser` returns). An unpickled system derives its Functions
+    again, the same ones, on first use of any of them.
     """
 
     def __init__(
@@ -172,6 +181,22 @@ class PMPSystem:
         )
         self.hamiltonian = ca.Function("H_star", [t, z, p], [subs(H)], ["t", "z", "p"], ["H"])
         self._build_terminal(sym)
+
+    # -- pickling -------------------------------------------------------------------------
+    def __reduce__(self) -> tuple[Any, ...]:
+        args = (self.problem, self.smoothing, self.minimiser, self.singular_controls)
+        return (_unpickled, args)
+
+    if not TYPE_CHECKING:  # hidden from mypy, which would otherwise accept any attribute name
+
+        def __getattr__(self, name: str) -> Any:
+            # reached only for an attribute not set: the Functions of an unpickled system,
+            # derived now, once (see the class notes)
+            if not name.startswith("__") and self.__dict__.pop("_unbuilt", False):
+                self.__init__(self.problem, smoothing=self.smoothing, minimiser=self.minimiser,
+                              singular_controls=self.singular_controls)  # fmt: skip
+                return getattr(self, name)
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     # ------------------------------------------------------------------------------------
     def _supplied_minimiser(self, minimiser: Callable, lam):
@@ -359,6 +384,20 @@ def _is_zero(expr) -> bool:
         return bool(ca.DM(ca.evalf(expr)).is_zero()) if not expr.is_symbolic() else False
     except RuntimeError:
         return False
+
+
+def _unpickled(
+    problem: OptimalControlProblem,
+    smoothing: float,
+    minimiser: Callable | None,
+    singular_controls: dict[int, float],
+) -> PMPSystem:
+    """A `PMPSystem` to be derived on first use (`PMPSystem.__reduce__`)."""
+    system = PMPSystem.__new__(PMPSystem)
+    system.problem, system.smoothing = problem, smoothing
+    system.minimiser, system.singular_controls = minimiser, singular_controls
+    system.__dict__["_unbuilt"] = True
+    return system
 
 
 _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()

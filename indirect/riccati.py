@@ -216,6 +216,14 @@ class RiccatiSweep:
     tf: float
     nfev: int
 
+    # -- pickling: the fields; the memos of the law (`_law_data`, `_law`) fill again on use --
+    def __getstate__(self) -> dict:
+        return {k: v for k, v in self.__dict__.items() if not k.startswith("_law")}
+
+    def __setstate__(self, state: dict) -> None:
+        for name, value in state.items():
+            object.__setattr__(self, name, value)
+
     def _y(self, t):
         return self.solution(np.clip(t, self.t0, self.tf))
 
