@@ -17,11 +17,13 @@ rebuilt, lazily, from the fields on first use in the receiving process.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, TypeVar
 
 import casadi as ca
 
 __all__ = ["pack", "unpack", "restore"]
+
+T = TypeVar("T")
 
 
 def pack(groups: Sequence[Sequence[Any]]) -> str:
@@ -41,14 +43,14 @@ def unpack(text: str, n_groups: int) -> list[list[Any]]:
     return [list(deserializer.unpack()) for _ in range(n_groups)]
 
 
-def restore(cls: type, fields: dict[str, Any]) -> Any:
+def restore(cls: type[T], fields: dict[str, Any]) -> T:
     """An instance of the frozen dataclass ``cls`` with these (already validated) fields.
 
     Bypasses ``__init__`` and ``__post_init__``: the fields were validated and normalised
     when the original was built, and revalidating would only cost time (the CasADi checks
     build Functions) and risk a second normalisation.
     """
-    obj = object.__new__(cls)
+    obj: T = object.__new__(cls)
     for name, value in fields.items():
         object.__setattr__(obj, name, value)
     return obj

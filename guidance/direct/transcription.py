@@ -486,7 +486,9 @@ class DirectTranscription:
 
 
 def _unpickled(
-    problem: OptimalControlProblem, method: TranscriptionMethod, options: IpoptOptions
+    problem: OptimalControlProblem,
+    method: Trapezoidal | HermiteSimpson | Radau | DirectMultipleShooting,
+    options: IpoptOptions,
 ) -> DirectTranscription:
     """A transcription of ``problem`` by ``method`` to be built on first use (`__reduce__`)."""
     tr = DirectTranscription.__new__(DirectTranscription)
