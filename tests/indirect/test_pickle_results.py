@@ -13,17 +13,21 @@ import pytest
 from crosscheck import recover_costate
 from guidance.direct import HermiteSimpson, solve_direct
 from indirect import (
+    PhaseSetup,
     PMPSystem,
     pmp_system,
     powered_descent_minimiser,
     solve_collocation,
+    solve_mission,
     solve_multiarc,
     solve_riccati,
     solve_shooting,
 )
 from ocp.classics import bryson_denham_problem
+from ocp.problem import MultiPhaseProblem
 from ocp.seed.mars import mars_min_fuel
 from tests.indirect.test_multiarc import _boundary_structure, _unconstrained_guess
+from tests.indirect.test_shooting import _back_home, _double_integrator
 from tests.pickling import assert_same, round_trip, user_problem
 from tests.problems import ScalarLQ
 
@@ -61,6 +65,17 @@ def test_a_shooting_result_round_trips(costate_guess):
     back = round_trip(result)
     assert_same(result, back)
     assert np.array_equal(back.initial_costate, result.initial_costate)
+
+
+def test_a_mission_result_round_trips():
+    mission = MultiPhaseProblem(name="there-and-back", phases=(_double_integrator(), _back_home()))
+    setups = [PhaseSetup(initial_costate=[-1.0, -1.0], tf=1.5),
+              PhaseSetup(initial_costate=[1.0, 1.0], tf=1.5)]  # fmt: skip
+    result = solve_mission(mission, phases=setups)
+    assert result.success, result.message
+    back = round_trip(result)
+    assert_same(result, back)
+    assert [p.final_time for p in back.phases] == [p.final_time for p in result.phases]
 
 
 def test_a_multiarc_result_round_trips_without_its_interpolant():
