@@ -3,19 +3,46 @@
 
 The checked rules are the structural ones (`CHECKED`): sections known and in numpydoc's order,
 every documented parameter in the signature and in its order, a one-line summary in the
-imperative, well-formed ``name : type`` lines. The rules left out (a Parameters entry for
-every argument, Returns, See Also and Examples sections everywhere) are the ones most public
-callables do not yet meet (PR01: 101 of 146); they are issue 14's remaining docstring work.
+imperative, well-formed ``name : type`` lines.
+
+Coverage (issue 22, `test_every_public_callable_documents_its_parameters_and_returns`): every
+public function, every public method of a public class and every public class's constructor
+that takes parameters has a numpydoc ``Parameters`` section naming exactly those parameters,
+and every function or method that returns something other than None has a ``Returns`` (or
+``Yields``) section. Exempt, and why:
+
+- properties (documented as attributes, they take no parameters), dunder methods and
+  ``_private`` names (not API);
+- the constructors of enums (``Status("...")`` looks a member up; the members are the
+  documentation), of protocols (never instantiated) and of classes that inherit a builtin's
+  (an exception's ``*args``: documented by Python);
+- methods a public class inherits from outside these packages (``dict.get``,
+  ``Exception.with_traceback``: documented by Python);
+- a dataclass documents its constructor parameters, which are its fields, under
+  ``Parameters`` or ``Attributes`` (a result record is read by attribute), and the fields it
+  inherits from a public dataclass base (`ocp.SolveResult`'s ``status``, ``trajectory``, ...)
+  are documented once, on that base, rather than repeated in every result class.
+
+Whether a callable returns something is read from its return annotation (from its source when
+it has none: a ``return value`` or a ``yield``).
+`UNDOCUMENTED` lists, by name, the callables not yet covered: the test fails for any other
+callable that misses a section, and for a listed one that no longer does (so the list only
+shrinks).
 """
 
 from __future__ import annotations
 
+import ast
+import dataclasses
+import enum
 import importlib
 import inspect
+import textwrap
 
 import pytest
 
 numpydoc_validate = pytest.importorskip("numpydoc.validate")
+docscrape = pytest.importorskip("numpydoc.docscrape")
 
 PACKAGES = ("ocp", "indirect", "guidance.direct", "guidance.convex", "crosscheck", "lander")
 CHECKED = {
@@ -74,3 +101,347 @@ def test_the_validation_catches_a_malformed_docstring():
 
     assert {"SS05", "PR02", "PR10"} <= _codes(unknown_parameter)
     assert "PR03" in _codes(swapped_parameters)
+
+
+# --- coverage: Parameters and Returns on every public callable (issue 22) -------------------
+
+#: the top-level names of these packages: a class's methods inherited from anywhere else are
+#: documented there
+_OURS = ("ocp", "indirect", "guidance", "crosscheck", "lander")
+
+#: public callables that still miss a Parameters or Returns section (issue 22's remaining
+#: work); the test fails for a name listed here that has been completed
+UNDOCUMENTED: frozenset[str] = frozenset(
+    {
+        "crosscheck.arcs.JumpComparison",
+        "crosscheck.arcs.arc_structure",
+        "crosscheck.arcs.certify_multiarc",
+        "crosscheck.arcs.compare_jumps",
+        "crosscheck.arcs.compare_multiarc",
+        "crosscheck.arcs.costate_gap_by_arcs",
+        "crosscheck.arcs.jump_check",
+        "crosscheck.arcs.junction_impulses",
+        "crosscheck.arcs.solve_direct_on_arcs",
+        "crosscheck.arcs.solve_indirect_from_direct",
+        "crosscheck.boundary_arcs.compare_on_free_arcs",
+        "crosscheck.boundary_arcs.high_order_boundary_arcs",
+        "crosscheck.certificate.Certificate",
+        "crosscheck.certificate.Certificate.check",
+        "crosscheck.certificate.Check",
+        "crosscheck.certificate.Check.as_dict",
+        "crosscheck.certificate.Check.renamed",
+        "crosscheck.certificate.certify",
+        "crosscheck.comparison.Comparison",
+        "crosscheck.comparison.Comparison.as_dict",
+        "crosscheck.comparison.compare",
+        "crosscheck.comparison.compare_trajectories",
+        "crosscheck.comparison.relative_gap",
+        "crosscheck.comparison.switching_times",
+        "crosscheck.convex.socp_costate",
+        "crosscheck.convex.thrust_switches",
+        "crosscheck.costate.RecoveredCostate",
+        "crosscheck.hamiltonian_minimum.Minimality.as_dict",
+        "crosscheck.pipeline.MethodRun",
+        "crosscheck.pipeline.MethodRun.summary",
+        "crosscheck.pipeline.ProblemReport",
+        "crosscheck.pipeline.ProblemReport.as_dict",
+        "crosscheck.pipeline.ProblemReport.detached",
+        "crosscheck.pipeline.ProblemReport.pmp",
+        "crosscheck.scp.scp_costate",
+        "crosscheck.violations.ConstraintViolation.as_dict",
+        "crosscheck.violations.Feasibility",
+        "crosscheck.violations.Feasibility.as_dict",
+        "crosscheck.violations.Feasibility.entry",
+        "crosscheck.violations.Feasibility.of_kind",
+        "guidance.convex._socp.ClarabelOptions",
+        "guidance.convex._socp.ClarabelOptions.as_kwargs",
+        "guidance.convex.closed_loop.ClosedLoopLanding.descend",
+        "guidance.convex.closed_loop.ClosedLoopLanding.fly",
+        "guidance.convex.closed_loop.simulate_closed_loop",
+        "guidance.convex.closed_loop_options.planning_problem",
+        "guidance.convex.closed_loop_result.PlanRecord",
+        "guidance.convex.lcvx.ConvexLandingGuidance.prepare",
+        "guidance.convex.plant.Dispersion.as_dict",
+        "guidance.convex.plant.Navigation",
+        "guidance.convex.plant.Navigation.draw",
+        "guidance.convex.plant.TruthPlant.derivative",
+        "guidance.convex.plant.TruthPlant.initial_state",
+        "guidance.convex.plant.TruthPlant.thrust",
+        "guidance.convex.resimulation.resimulate",
+        "guidance.convex.results.TfEvaluation",
+        "guidance.convex.results.TfSearch",
+        "guidance.convex.results.constraint_violation",
+        "guidance.convex.scp.straight_line_guess",
+        "guidance.convex.scp_result.PTROptions",
+        "guidance.convex.scp_result.ScpIteration",
+        "guidance.convex.scp_result.ScpResult.history_array",
+        "guidance.convex.terminal.TerminalContext",
+        "guidance.convex.terminal.e_guidance",
+        "guidance.convex.terminal.fly_reestimated",
+        "guidance.convex.terminal.fly_terminal",
+        "guidance.convex.terminal.optimal_tgo",
+        "guidance.convex.terminal.plan_state",
+        "guidance.convex.terminal.project_thrust",
+        "guidance.convex.terminal.tgo_weight",
+        "guidance.convex.terminal.velocity_nulling",
+        "guidance.convex.touchdown.DescentContext",
+        "guidance.convex.touchdown.descent_acceleration",
+        "guidance.convex.touchdown.fly_descent",
+        "guidance.direct.methods.DirectMultipleShooting",
+        "guidance.direct.methods.DirectMultipleShooting.costate_map",
+        "guidance.direct.methods.DirectMultipleShooting.discretize",
+        "guidance.direct.methods.HermiteSimpson",
+        "guidance.direct.methods.HermiteSimpson.costate_map",
+        "guidance.direct.methods.HermiteSimpson.discretize",
+        "guidance.direct.methods.HermiteSimpson.output_controls",
+        "guidance.direct.methods.HermiteSimpson.path_controls",
+        "guidance.direct.methods.Radau",
+        "guidance.direct.methods.Radau.costate_map",
+        "guidance.direct.methods.Radau.discretize",
+        "guidance.direct.methods.Radau.output_controls",
+        "guidance.direct.methods.Radau.path_controls",
+        "guidance.direct.methods.TranscriptionMethod.accuracy",
+        "guidance.direct.methods.TranscriptionMethod.costate_map",
+        "guidance.direct.methods.TranscriptionMethod.discretize",
+        "guidance.direct.methods.TranscriptionMethod.key",
+        "guidance.direct.methods.TranscriptionMethod.output_controls",
+        "guidance.direct.methods.TranscriptionMethod.path_controls",
+        "guidance.direct.methods.Trapezoidal",
+        "guidance.direct.methods.Trapezoidal.costate_map",
+        "guidance.direct.methods.Trapezoidal.discretize",
+        "guidance.direct.options.IpoptOptions.casadi",
+        "guidance.direct.options.IpoptOptions.key",
+        "guidance.direct.options.IpoptOptions.replace",
+        "guidance.direct.options.status_from_ipopt",
+        "guidance.direct.result.DirectResult.costate_trajectory",
+        "guidance.direct.result.DirectResult.path_impulses",
+        "guidance.direct.result.Multipliers",
+        "guidance.direct.result.Multipliers.names",
+        "indirect.arcs_structure.Arc",
+        "indirect.arcs_structure.ArcStructure.laws",
+        "indirect.arcs_structure.ArcStructure.with_junction_times",
+        "indirect.arcs_structure.TouchPoint",
+        "indirect.collocation.CollocationSolver.solve",
+        "indirect.collocation_options.status_from_bvp",
+        "indirect.minimiser.SwitchedMinimiser.law",
+        "indirect.multiarc.Junction",
+        "indirect.pmp.ControlStructure",
+        "indirect.pmp.PMPSystem.check_curvature",
+        "indirect.pmp.PMPSystem.hamiltonian_along",
+        "indirect.pmp.PMPSystem.singular_channels",
+        "indirect.pmp.PMPSystem.terminal_residual",
+        "indirect.pmp.pmp_system",
+        "indirect.reachability.ControllabilityReport",
+        "indirect.reachability.controllability",
+        "indirect.reachability.controllability_matrix",
+        "indirect.reachability.minimum_energy",
+        "indirect.reachability.reachability_gramian",
+        "indirect.riccati.LQData",
+        "indirect.riccati.LQData.numeric_rhs",
+        "indirect.riccati.RiccatiSweep",
+        "indirect.riccati.RiccatiSweep.S",
+        "indirect.riccati.RiccatiSweep.control",
+        "indirect.riccati.RiccatiSweep.costate",
+        "indirect.riccati.RiccatiSweep.feedforward",
+        "indirect.riccati.RiccatiSweep.gain",
+        "indirect.riccati.RiccatiSweep.terminal_residual",
+        "indirect.riccati.RiccatiSweep.v",
+        "indirect.riccati.RiccatiSweep.value",
+        "indirect.riccati.RiccatiSweep.w",
+        "indirect.riccati.lq_data",
+        "indirect.riccati.riccati_sweep",
+        "indirect.riccati.simulate_closed_loop",
+        "indirect.riccati.solve_riccati",
+        "indirect.shooting.ShootingSolver.solve",
+        "indirect.shooting.StartReport",
+        "indirect.singular.singular_arc",
+        "indirect.state_constraints.ConstraintOrder",
+        "indirect.state_constraints.boundary_arc",
+        "indirect.state_constraints.constraint_order",
+        "lander.cli.build_parser",
+        "ocp.accuracy.Accuracy.as_dict",
+        "ocp.classics.bryson_denham_cost",
+        "ocp.classics.bryson_denham_jump",
+        "ocp.classics.bryson_denham_problem",
+        "ocp.classics.goddard_problem",
+        "ocp.errors.SolveFailedError",
+        "ocp.errors.SolverError",
+        "ocp.limits.Deadline.message",
+        "ocp.limits.check_time_limit",
+        "ocp.linear.LinearPlant.at",
+        "ocp.linear.LinearPlant.constant",
+        "ocp.linear.LinearPlant.expression",
+        "ocp.linear.linearize",
+        "ocp.linear.lq_problem",
+        "ocp.linear.reference_interpolant",
+        "ocp.problem.FixedTime",
+        "ocp.problem.FreeTime",
+        "ocp.problem.MultiPhaseProblem",
+        "ocp.problem.OptimalControlProblem",
+        "ocp.problem.OptimalControlProblem.with_initial_state",
+        "ocp.problem.ProblemFunctions",
+        "ocp.problem.QuadraticWeights.check",
+        "ocp.problem.TargetState",
+        "ocp.problem.TerminalManifold",
+        "ocp.result.SolveResult",
+        "ocp.result.SolveResult.raise_if_failed",
+        "ocp.trajectory.Trajectory.control_at",
+        "ocp.trajectory.Trajectory.costate_at",
+        "ocp.trajectory.Trajectory.labelled",
+        "ocp.trajectory.Trajectory.resample",
+        "ocp.trajectory.Trajectory.to_dict",
+    }
+)
+
+
+def _coverage_targets() -> dict[str, tuple[str, object, object]]:
+    """``{qualified name: (kind, object, raw class attribute)}`` of every checked callable."""
+    targets: dict[str, tuple[str, object, object]] = {}
+    for pkg in PACKAGES:
+        module = importlib.import_module(pkg)
+        for name in module.__all__:
+            obj = getattr(module, name)
+            if inspect.isfunction(obj):
+                targets[f"{obj.__module__}.{obj.__qualname__}"] = ("function", obj, None)
+            elif inspect.isclass(obj):
+                targets[f"{obj.__module__}.{obj.__qualname__}"] = ("class", obj, None)
+                for klass in obj.__mro__:
+                    if klass.__module__.split(".")[0] not in _OURS:
+                        continue
+                    for attr, raw in vars(klass).items():
+                        if attr.startswith("_") or isinstance(raw, property):
+                            continue
+                        func = raw.__func__ if isinstance(raw, classmethod | staticmethod) else raw
+                        if inspect.isfunction(func):
+                            key = f"{func.__module__}.{func.__qualname__}"
+                            targets.setdefault(key, ("method", func, raw))
+    return targets
+
+
+def _documented(section) -> set[str]:
+    """The parameter names of a docstring section (``x, y : float`` names two; no stars)."""
+    return {
+        part.strip().lstrip("*")
+        for entry in section
+        for part in entry.name.split(",")
+        if part.strip()
+    }
+
+
+def _constructor_parameters(cls) -> list[str] | None:
+    """What a class's constructor must document, or None when it is exempt (module doc)."""
+    if issubclass(cls, enum.Enum) or getattr(cls, "_is_protocol", False):
+        return None
+    try:
+        names = list(inspect.signature(cls).parameters)
+    except ValueError:  # a builtin's constructor (an exception's): documented by Python
+        return None
+    if dataclasses.is_dataclass(cls):
+        inherited = {
+            field.name
+            for base in cls.__mro__[1:]
+            if dataclasses.is_dataclass(base) and base.__module__.split(".")[0] in _OURS
+            for field in dataclasses.fields(base)
+        }
+        names = [n for n in names if n not in inherited]
+    return names
+
+
+def _returns_something(func) -> bool:
+    annotation = inspect.signature(func).return_annotation
+    if annotation is inspect.Signature.empty:  # unannotated: a ``return value`` or a yield
+        tree = ast.parse(textwrap.dedent(inspect.getsource(func)))
+        return any(
+            isinstance(node, ast.Yield | ast.YieldFrom)
+            or (isinstance(node, ast.Return) and node.value is not None)
+            for node in ast.walk(tree)
+        )
+    return annotation not in (None, "None", "NoReturn", "Never")
+
+
+def _coverage_problems(kind: str, obj, raw) -> list[str]:
+    problems = []
+    allowed: set[str] = set()  # names a section may hold beyond the wanted ones
+    if kind == "class":
+        wanted = _constructor_parameters(obj)
+        doc = docscrape.ClassDoc(obj, config={"show_class_members": False})
+        documented = _documented(doc["Parameters"])
+        if dataclasses.is_dataclass(obj):
+            # fields under Attributes too, which may also name properties; inherited fields
+            # may be repeated
+            documented |= _documented(doc["Attributes"])
+            allowed = set(inspect.signature(obj).parameters) | _documented(doc["Attributes"])
+        elif not documented and "__init__" in vars(obj) and obj.__init__.__doc__:
+            init_doc = docscrape.NumpyDocString(inspect.cleandoc(obj.__init__.__doc__))
+            documented = _documented(init_doc["Parameters"])
+    else:
+        parameters = list(inspect.signature(obj).parameters)
+        static = kind == "function" or isinstance(raw, staticmethod)
+        wanted = parameters if static else parameters[1:]
+        doc = docscrape.FunctionDoc(obj)
+        documented = _documented(doc["Parameters"])
+        if _returns_something(obj) and not (doc["Returns"] or doc["Yields"]):
+            problems.append("no Returns section")
+    if wanted:
+        missing = [n for n in wanted if n not in documented]
+        unknown = sorted(documented - set(wanted) - allowed)
+        if not documented:
+            problems.append("no Parameters section")
+        elif missing or unknown:
+            problems.append(f"Parameters miss {missing}, name unknown {unknown}")
+    return problems
+
+
+def coverage_report() -> dict[str, list[str]]:
+    """``{name: problems}`` of every checked public callable (empty lists: covered)."""
+    return {
+        name: _coverage_problems(*target) for name, target in sorted(_coverage_targets().items())
+    }
+
+
+def test_every_public_callable_documents_its_parameters_and_returns():
+    report = coverage_report()
+    assert len(report) > 250  # functions, methods and classes: not an empty walk
+    missing = sorted(name for name, problems in report.items() if problems)
+    print(f"\n{len(report) - len(missing)} of {len(report)} public callables documented")
+    unexpected = [f"{n}: {'; '.join(report[n])}" for n in missing if n not in UNDOCUMENTED]
+    assert unexpected == [], "\n".join(unexpected)
+    completed = sorted(UNDOCUMENTED - set(missing))
+    assert completed == [], f"documented now, remove from UNDOCUMENTED: {completed}"
+
+
+def test_the_coverage_check_catches_a_missing_section():
+    def documented(x, *, y=1) -> float:
+        """Add.
+
+        Parameters
+        ----------
+        x : float
+        y : float
+
+        Returns
+        -------
+        float
+        """
+        return x + y
+
+    def undocumented(x, y) -> float:
+        """Add."""
+        return x + y
+
+    def partly(x, y) -> None:
+        """Add.
+
+        Parameters
+        ----------
+        x : float
+        """
+
+    assert _coverage_problems("function", documented, None) == []
+    assert _coverage_problems("function", undocumented, None) == [
+        "no Returns section",
+        "no Parameters section",
+    ]
+    assert _coverage_problems("function", partly, None) == [
+        "Parameters miss ['y'], name unknown []"
+    ]
