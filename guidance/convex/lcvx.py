@@ -478,5 +478,18 @@ def solve_lcvx(
     ----------
     A&P 2007 (problem 4); Blackmore et al. 2010 (problems 3, 4). Data as used in public
     re-implementations.
+
+    Examples
+    --------
+    A&P 2007's Mars landing (`ocp.seed.mars_min_fuel`) on a coarse 20-interval mesh, tf
+    searched in the paper's bracket (the fuel is printed to the tf search's resolution):
+
+    >>> from guidance.convex import solve_lcvx
+    >>> from ocp.seed.mars import mars_min_fuel
+    >>> result = solve_lcvx(mars_min_fuel(intervals=20))
+    >>> print(result.status.name, f"{result.fuel:.1f} kg", f"tf = {result.final_time:.1f} s")
+    SOLVED 398.4 kg tf = 77.8 s
+    >>> result.trajectory.x.shape, result.trajectory.u.shape  # [r, v, m] and thrust [N]
+    ((7, 21), (3, 21))
     """
     return ConvexLandingGuidance(problem, hold=hold, options=options).solve(tf)

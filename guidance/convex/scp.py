@@ -545,6 +545,30 @@ def solve_scvx(
     ------
     ProblemDefinitionError
         Bad input, before any solve.
+
+    Examples
+    --------
+    The scalar LQ problem ``min int_0^2 (2 x^2 + 0.5 u^2) dt + 3 x(2)^2``,
+    ``dx/dt = 0.7 x + 1.3 u``, ``x(0) = 1.5``, whose optimum is known in closed form (the
+    scalar Riccati equation solved by separation of variables, as in
+    ``tests/indirect/test_riccati.py``): ``V(0, x0) = S(0) x0^2 = 2.258418`` and
+    ``p(0) = 2 S(0) x0 = 3.011224``.
+    SCvx on 20 intervals (first-order hold) converges in a few convex subproblems:
+
+    >>> import casadi as ca
+    >>> from ocp import FixedTime, OptimalControlProblem
+    >>> x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    >>> problem = OptimalControlProblem(
+    ...     name="scalar-lq", state=x, control=u, dynamics=0.7 * x + 1.3 * u,
+    ...     running_cost=2 * x**2 + 0.5 * u**2, terminal_cost=3 * x**2,
+    ...     initial_state=[1.5], final_time=FixedTime(2.0),
+    ... )
+    >>> from guidance.convex import SCvxOptions, solve_scvx
+    >>> result = solve_scvx(problem, options=SCvxOptions(intervals=20))
+    >>> print(result.status.name, f"{result.cost:.5f}")
+    SOLVED 2.25843
+    >>> result.trajectory.x.shape  # (n_x, N + 1): time on the last axis
+    (1, 21)
     """
     return _solve(problem, SCvxOptions, options, initial_guess)
 

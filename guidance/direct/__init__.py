@@ -99,6 +99,33 @@ def solve_direct(
     ------
     ProblemDefinitionError
         Bad input, before any solve.
+
+    Examples
+    --------
+    The scalar LQ problem ``min int_0^2 (2 x^2 + 0.5 u^2) dt + 3 x(2)^2``,
+    ``dx/dt = 0.7 x + 1.3 u``, ``x(0) = 1.5``, whose optimum is known in closed form (the
+    scalar Riccati equation solved by separation of variables, as in
+    ``tests/indirect/test_riccati.py``): ``V(0, x0) = S(0) x0^2 = 2.258418`` and
+    ``p(0) = 2 S(0) x0 = 3.011224``.
+    On 20 Hermite-Simpson intervals the NLP's cost is within 1e-5 of it (relative):
+
+    >>> import casadi as ca
+    >>> from ocp import FixedTime, OptimalControlProblem
+    >>> x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    >>> problem = OptimalControlProblem(
+    ...     name="scalar-lq", state=x, control=u, dynamics=0.7 * x + 1.3 * u,
+    ...     running_cost=2 * x**2 + 0.5 * u**2, terminal_cost=3 * x**2,
+    ...     initial_state=[1.5], final_time=FixedTime(2.0),
+    ... )
+    >>> from guidance.direct import HermiteSimpson, solve_direct
+    >>> result = solve_direct(problem, HermiteSimpson(intervals=20))
+    >>> print(result.status.name, f"{result.cost:.6f}")
+    SOLVED 2.258433
+    >>> result.trajectory.x.shape  # (n_x, N): the nodes and the interval midpoints
+    (1, 41)
+    >>> p = result.costate_trajectory()  # p = dV/dx from the NLP multipliers, at the nodes
+    >>> print(p.costate.shape, f"{p.costate[0, 0]:.4f}")
+    (1, 21) 3.0112
     """
     if isinstance(problem, MultiPhaseProblem):
         guesses = None
