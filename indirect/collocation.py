@@ -500,6 +500,31 @@ def solve_collocation(
     Notes
     -----
     The costate convention: ``H = L + lam^T f``, ``lam(t) = dV/dx`` (LQR: ``lam = 2 S x``).
+
+    Examples
+    --------
+    The scalar LQ problem ``min int_0^2 (2 x^2 + 0.5 u^2) dt + 3 x(2)^2``,
+    ``dx/dt = 0.7 x + 1.3 u``, ``x(0) = 1.5``, whose optimum is known in closed form (the
+    scalar Riccati equation solved by separation of variables, as in
+    ``tests/indirect/test_riccati.py``): ``V(0, x0) = S(0) x0^2 = 2.258418`` and
+    ``p(0) = 2 S(0) x0 = 3.011224``.
+    Collocation from the constant guess on 11 uniform nodes (solve_bvp refines the mesh to
+    its tolerance):
+
+    >>> import casadi as ca
+    >>> from ocp import FixedTime, OptimalControlProblem
+    >>> x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    >>> problem = OptimalControlProblem(
+    ...     name="scalar-lq", state=x, control=u, dynamics=0.7 * x + 1.3 * u,
+    ...     running_cost=2 * x**2 + 0.5 * u**2, terminal_cost=3 * x**2,
+    ...     initial_state=[1.5], final_time=FixedTime(2.0),
+    ... )
+    >>> from indirect import Collocation, solve_collocation
+    >>> result = solve_collocation(problem, Collocation(nodes=11))
+    >>> print(result.status.name, f"{result.cost:.6f}")
+    SOLVED 2.258418
+    >>> print(f"{result.trajectory.costate[0, 0]:.6f}")  # lam(0), shape (n_x, N) = (1, N)
+    3.011224
     """
     return CollocationSolver(problem, method, options=options, minimiser=minimiser).solve(
         initial_guess, nu=nu, tf=tf

@@ -220,6 +220,31 @@ def solve_multiarc(
     ProblemDefinitionError
         Bad input (before any solve): a structure whose arcs do not match the problem's
         channels or constraints, a guess without a costate.
+
+    Examples
+    --------
+    Bryson-Denham with the limit ``x1 <= 0.2``, whose optimum touches the constraint once at
+    ``t = 1/2`` (closed form: ``J = 2.24``, jump multiplier ``eta = 48 - 192 l = 9.6``;
+    Bryson & Ho 1975, Sec. 3.11, and `ocp.bryson_denham_jump`), from the unconstrained
+    extremal ``x1 = t - t^2``, ``lam = (0, 2)`` and a first estimate 0.45 of the touch time:
+
+    >>> import numpy as np
+    >>> from indirect import Arc, ArcStructure, TouchPoint, solve_multiarc
+    >>> from ocp import Trajectory, bryson_denham_problem
+    >>> t = np.linspace(0.0, 1.0, 21)
+    >>> guess = Trajectory(
+    ...     t=t, x=np.vstack([t - t**2, 1 - 2 * t]), u=np.full((1, 21), -2.0),
+    ...     costate=np.vstack([np.zeros(21), np.full(21, 2.0)]),
+    ... )
+    >>> structure = ArcStructure(
+    ...     arcs=(Arc(0.0, 1.0, ("interior",)),), touch_points=(TouchPoint(0.45, 0),)
+    ... )
+    >>> result = solve_multiarc(bryson_denham_problem(0.2), structure, guess)
+    >>> print(result.status.name, f"{result.cost:.6f}")
+    SOLVED 2.240000
+    >>> (touch,) = result.junctions
+    >>> print(touch.kind, f"{touch.t:.6f}", f"{touch.eta:.6f}")
+    touch 0.500000 9.600000
     """
     if method is not None and not isinstance(method, Collocation):
         raise ProblemDefinitionError("method", "None (shooting) or Collocation(...)", method)
