@@ -276,6 +276,49 @@ def certify(
     interpolant : callable, optional
         ``t (M,) -> (x (n_x, M), u (n_u, M))``: the method's own between-node representation
         for the feasibility between the nodes (`crosscheck.feasibility`; default linear).
+
+    Returns
+    -------
+    Certificate
+        One `Check` per PMP condition (``costate_equation``, ``control_minimality``,
+        ``stationarity``, ``transversality``, ``hamiltonian_constant`` when H is autonomous,
+        the feasibility at and between the nodes, and the jump conditions where impulses
+        are present), each with its relative residual, its tolerance and that tolerance's
+        source; ``verdict`` is the worst of them (a tolerance above `CEILING` makes its check
+        INCONCLUSIVE, never PASS).
+
+    Examples
+    --------
+    The scalar LQ problem ``min int_0^2 (2 x^2 + 0.5 u^2) dt + 3 x(2)^2``,
+    ``dx/dt = 0.7 x + 1.3 u``, ``x(0) = 1.5``, whose optimum is known in closed form (the
+    scalar Riccati equation solved by separation of variables, as in
+    ``tests/indirect/test_riccati.py``): ``V(0, x0) = S(0) x0^2 = 2.258418`` and
+    ``p(0) = 2 S(0) x0 = 3.011224``.
+    A Hermite-Simpson solution on 20 intervals, its costate recovered from the multipliers and
+    each condition judged against the same transcription on 10 intervals:
+
+    >>> import casadi as ca
+    >>> from ocp import FixedTime, OptimalControlProblem
+    >>> x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    >>> problem = OptimalControlProblem(
+    ...     name="scalar-lq", state=x, control=u, dynamics=0.7 * x + 1.3 * u,
+    ...     running_cost=2 * x**2 + 0.5 * u**2, terminal_cost=3 * x**2,
+    ...     initial_state=[1.5], final_time=FixedTime(2.0),
+    ... )
+    >>> from crosscheck import certify
+    >>> from guidance.direct import HermiteSimpson, solve_direct
+    >>> certificate = certify(problem, solve_direct(problem, HermiteSimpson(intervals=20)))
+    >>> print(certificate.verdict.name, certificate.method)
+    PASS hermite-simpson
+    >>> for check in certificate.checks:
+    ...     print(f"{check.name:22} {check.verdict.name}")
+    costate_equation       PASS
+    control_minimality     PASS
+    stationarity           PASS
+    transversality         PASS
+    hamiltonian_constant   PASS
+    feasibility_nodes      PASS
+    feasibility_between    PASS
     """
     traj, nu0, imp0, acc0, direct = _unpack(problem, result, pmp, minimiser)
     acc = accuracy or acc0

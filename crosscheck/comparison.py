@@ -401,6 +401,62 @@ def compare(
     `RecoveredCostate`s. Checks: ``cost_gap``, ``final_time_gap`` (free final time),
     ``switch_times`` (bang-bang channels), ``costate_error``; each tolerance is
     ``MARGIN x (e_a + e_b)`` from `solution_errors` (or the ``errors_*`` overrides).
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem both solve.
+    a : solver result or RecoveredCostate
+        The reference solution; its measured errors add to ``b``'s in every tolerance.
+    b : solver result or RecoveredCostate
+        The solution checked; the checks carry its method as theirs.
+    pmp : PMPSystem, optional
+        The PMP system for the switching functions and the jump windows (default
+        `indirect.pmp_system` of ``problem``, or built with ``minimiser``).
+    minimiser : callable, optional
+        ``minimiser(t, x, lam, p) -> u`` for a control set that is not a box.
+    errors_a, errors_b : SolutionErrors, optional
+        The measured errors of ``a`` and ``b`` (default `solution_errors`: a direct result
+        against the same transcription on half the intervals, an adaptive solver its own
+        error estimate; without one the error is infinite and the checks INCONCLUSIVE).
+    prefix : str
+        Prepended to every check name (``"phase_1."``, say).
+    label : str, optional
+        The method named in the checks (default ``b``'s accuracy method).
+
+    Returns
+    -------
+    list of Check
+        ``cost_gap`` (relative ``|J_b - J_a| / |J|``), ``final_time_gap`` for a free final
+        time, ``switch_times`` for bang-bang channels (the largest switch-time difference over
+        tf) and ``costate_error`` (``max|p_b - p_a| / max|p|``, outside the windows around
+        costate jumps) when both carry a costate (``p = dV/dx``).
+
+    Examples
+    --------
+    The scalar LQ problem ``min int_0^2 (2 x^2 + 0.5 u^2) dt + 3 x(2)^2``,
+    ``dx/dt = 0.7 x + 1.3 u``, ``x(0) = 1.5``, whose optimum is known in closed form (the
+    scalar Riccati equation solved by separation of variables, as in
+    ``tests/indirect/test_riccati.py``): ``V(0, x0) = S(0) x0^2 = 2.258418`` and
+    ``p(0) = 2 S(0) x0 = 3.011224``.
+    A 20-interval Hermite-Simpson solution against single shooting:
+
+    >>> import casadi as ca
+    >>> from ocp import FixedTime, OptimalControlProblem
+    >>> x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    >>> problem = OptimalControlProblem(
+    ...     name="scalar-lq", state=x, control=u, dynamics=0.7 * x + 1.3 * u,
+    ...     running_cost=2 * x**2 + 0.5 * u**2, terminal_cost=3 * x**2,
+    ...     initial_state=[1.5], final_time=FixedTime(2.0),
+    ... )
+    >>> from crosscheck import compare
+    >>> from guidance.direct import HermiteSimpson, solve_direct
+    >>> from indirect import solve_shooting
+    >>> direct = solve_direct(problem, HermiteSimpson(intervals=20))
+    >>> for check in compare(problem, solve_shooting(problem), direct):
+    ...     print(check.name, check.method, check.verdict.name)
+    cost_gap hermite-simpson PASS
+    costate_error hermite-simpson PASS
     """
     pmp = pmp or (PMPSystem(problem, minimiser=minimiser) if minimiser else pmp_system(problem))
     sa, ta, ja, tfa = _unpack(problem, a, pmp)

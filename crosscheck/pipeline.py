@@ -417,6 +417,30 @@ def crosscheck_ocp(
     ProblemReport
         The runs by method name, every check (certificate and comparison), solve and check
         times; its ``verdict`` is FAIL if a method did not solve, else the checks' verdict.
+
+    Examples
+    --------
+    The scalar LQ problem ``min int_0^2 (2 x^2 + 0.5 u^2) dt + 3 x(2)^2``,
+    ``dx/dt = 0.7 x + 1.3 u``, ``x(0) = 1.5``, whose optimum is known in closed form (the
+    scalar Riccati equation solved by separation of variables, as in
+    ``tests/indirect/test_riccati.py``): ``V(0, x0) = S(0) x0^2 = 2.258418`` and
+    ``p(0) = 2 S(0) x0 = 3.011224``.
+    Certified by its Riccati sweep and solved by both default transcriptions on 20 intervals:
+
+    >>> import casadi as ca
+    >>> from ocp import FixedTime, OptimalControlProblem
+    >>> x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    >>> problem = OptimalControlProblem(
+    ...     name="scalar-lq", state=x, control=u, dynamics=0.7 * x + 1.3 * u,
+    ...     running_cost=2 * x**2 + 0.5 * u**2, terminal_cost=3 * x**2,
+    ...     initial_state=[1.5], final_time=FixedTime(2.0),
+    ... )
+    >>> from crosscheck import crosscheck_ocp
+    >>> report = crosscheck_ocp(problem, "lq", intervals=20)
+    >>> print(report.verdict.name, list(report.methods))
+    PASS ['riccati', 'hermite-simpson', 'radau']
+    >>> print(f"{report.methods['radau'].cost:.6f}")
+    2.258417
     """
     if kind not in _INDIRECT_KINDS and not isinstance(problem, MultiPhaseProblem):
         raise ProblemDefinitionError("kind", f"one of {', '.join(_INDIRECT_KINDS)}", kind)
