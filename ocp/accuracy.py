@@ -71,4 +71,11 @@ class Accuracy:
         )
 
     def as_dict(self) -> dict:
+        """The fields by name, for JSON output.
+
+        Returns
+        -------
+        dict
+            ``{field: value}`` of every field (``error_estimate`` None when unmeasured).
+        """
         return {k: (None if v is None else v) for k, v in asdict(self).items()}

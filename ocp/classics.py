@@ -54,6 +54,19 @@ def goddard_problem(
     thrust: its optimum is bang - singular - bang.
 
     Source: Dolan, More, Munson, ANL/MCS-TM-273, 2004 (COPS 3.0), problem "Goddard rocket".
+
+    Parameters
+    ----------
+    tf_guess : float
+        Guess of the free final time (normalised time units).
+    tf_bounds : tuple of float
+        ``(lo, hi)`` bounds of the final time, ``0 < lo <= tf_guess <= hi``.
+
+    Returns
+    -------
+    OptimalControlProblem
+        Cost ``-h(tf)``, the target ``m(tf) = m_c m0``, the thrust box ``[0, T_max]`` and a
+        `FreeTime` final time; every quantity normalised as above.
     """
     h0, v0, m0, g0 = 1.0, 0.0, 1.0, 1.0
     h_c, v_c, m_c, T_c = 500.0, 620.0, 0.6, 3.5
@@ -89,6 +102,23 @@ def bryson_denham_problem(limit: float = 1.0 / 9.0) -> OptimalControlProblem:
 
     ``x(0) = x(1) = 0``, ``v(0) = 1``, ``v(1) = -1``, path constraint ``g = x - l <= 0``
     (a second-order state constraint: ``g'' = u``). Closed forms in `bryson_denham_cost`.
+
+    Parameters
+    ----------
+    limit : float
+        The bound ``l > 0``: a boundary arc for ``l <= 1/6``, a touch point for
+        ``1/6 < l < 1/4``, inactive for ``l >= 1/4`` (default 1/9, Bryson & Ho's case).
+
+    Returns
+    -------
+    OptimalControlProblem
+        States ``(x, v)``, control ``u``, fixed ``tf = 1``, the target ``x(1) = 0``,
+        ``v(1) = -1`` and the path constraint ``x - l <= 0`` (nondimensional).
+
+    Raises
+    ------
+    ProblemDefinitionError
+        A limit that is not finite and positive.
     """
     limit = float(limit)
     if not (np.isfinite(limit) and limit > 0):
@@ -122,6 +152,16 @@ def bryson_denham_cost(limit: float) -> float:
 
     Source: Bryson & Ho, *Applied Optimal Control*, 1975, Sec. 3.11, eqs. for the three cases
     (the touch-point case re-derived above; l = 0.2 gives J = 2.24).
+
+    Parameters
+    ----------
+    limit : float
+        The bound ``l > 0`` of the path constraint ``x <= l``.
+
+    Returns
+    -------
+    float
+        The optimal cost ``J = 1/2 int_0^1 u^2 dt``.
     """
     if limit <= 1.0 / 6.0:
         return 4.0 / (9.0 * limit)
@@ -139,6 +179,18 @@ def bryson_denham_jump(limit: float) -> float:
     (``l <= 1/6``): ``u' = 2 / (9 l^2)`` before it and ``0`` on it, so ``eta = 2 / (9 l^2)`` at
     the entry and again at the exit. Touch point: ``u' = 6 b`` before, ``-6 b`` after,
     ``eta = 12 b = 48 - 192 l``. Source: derived from the closed forms of `bryson_denham_cost`.
+
+    Parameters
+    ----------
+    limit : float
+        The bound ``l > 0`` of the path constraint ``x <= l``.
+
+    Returns
+    -------
+    float
+        ``eta >= 0``, the same at the entry and the exit of a boundary arc (``l <= 1/6``), at
+        the touch point for ``1/6 < l < 1/4``, and 0 for ``l >= 1/4`` (the constraint is
+        inactive).
     """
     if limit <= 1.0 / 6.0:
         return 2.0 / (9.0 * limit**2)

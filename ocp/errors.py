@@ -62,6 +62,8 @@ class SolverError(LanderGuidanceError, RuntimeError):
         The backend's name (``"ipopt"``, ``"clarabel"``, ``"solve_bvp"``, ...).
     raw_status : Any
         The backend's own status or exception text.
+    detail : str
+        What was being done, appended to the message (default none).
     """
 
     def __init__(self, backend: str, raw_status: Any, detail: str = "") -> None:
@@ -99,6 +101,11 @@ class SolveFailedError(LanderGuidanceError, RuntimeError):
     """Raised by ``result.raise_if_failed()`` when the result is not a success.
 
     The failed result (with its last iterate) is attached as ``.result``.
+
+    Parameters
+    ----------
+    result : SolveResult
+        The failed result; the message names its ``method``, ``problem_name`` and ``message``.
     """
 
     def __init__(self, result: Any) -> None:

@@ -25,6 +25,18 @@ class TimeLimitReached(Exception):
 def check_time_limit(name: str, value: object) -> float | None:
     """Validate a ``time_limit`` option: None (no limit) or a finite number > 0 [s].
 
+    Parameters
+    ----------
+    name : str
+        The option's name, for the error (``"options.time_limit"``).
+    value : object
+        The value given.
+
+    Returns
+    -------
+    float or None
+        The limit in seconds as a float, or None for no limit.
+
     Raises
     ------
     ProblemDefinitionError
@@ -71,4 +83,11 @@ class Deadline:
             raise TimeLimitReached(f"the time limit of {self.limit:g} s was reached")
 
     def message(self) -> str:
+        """The result detail of a solve stopped by this deadline.
+
+        Returns
+        -------
+        str
+            ``"the time limit of <limit> s was reached"``.
+        """
         return f"the time limit of {self.limit:g} s was reached"

@@ -53,19 +53,64 @@ class LinearPlant:
         return any(ca.depends_on(out, t) for out in self.matrices.call([t]))
 
     def at(self, t: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Numeric ``(A, B, c)`` at time ``t``; c has shape (n_x,)."""
+        """Numeric ``(A, B, c)`` at time ``t``; c has shape (n_x,).
+
+        Parameters
+        ----------
+        t : float
+            Time [s] (an LTI plant gives the same matrices at every t).
+
+        Returns
+        -------
+        A, B, c : ndarray
+            Shapes (n_x, n_x), (n_x, n_u) and (n_x,).
+        """
         A, B, c = self.matrices(float(t))
         return np.array(A), np.array(B), np.array(c).ravel()
 
     def expression(self, t: Symbolic, x: Symbolic, u: Symbolic, *, drift: bool = True) -> Symbolic:
-        """``A(t) x + B(t) u (+ c(t))`` as a CasADi expression in the given symbols."""
+        """``A(t) x + B(t) u (+ c(t))`` as a CasADi expression in the given symbols.
+
+        Parameters
+        ----------
+        t, x, u : casadi.SX or casadi.MX
+            Time, state (n_x, 1) and control (n_u, 1) symbols.
+        drift : bool
+            Include ``c(t)`` (default True; False gives the pure deviation dynamics).
+
+        Returns
+        -------
+        casadi.SX or casadi.MX
+            The dynamics, shape (n_x, 1).
+        """
         A, B, c = self.matrices(t)
         out = ca.mtimes(A, x) + ca.mtimes(B, u)
         return out + c if drift else out
 
     @staticmethod
     def constant(A, B, c=None, *, name: str = "") -> LinearPlant:
-        """An LTI plant from numeric matrices."""
+        """An LTI plant from numeric matrices.
+
+        Parameters
+        ----------
+        A : array_like, shape (n_x, n_x)
+        B : array_like, shape (n_x, n_u)
+            A 1-D ``B`` is one row (n_x = 1).
+        c : array_like, shape (n_x,), optional
+            The constant drift (default zeros).
+        name : str
+            How the plant was obtained.
+
+        Returns
+        -------
+        LinearPlant
+            Constant ``matrices``: ``t -> (A, B, c)``.
+
+        Raises
+        ------
+        ProblemDefinitionError
+            A not square, B or c of the wrong size, or non-finite entries.
+        """
         A = np.atleast_2d(np.asarray(A, dtype=float))
         B = np.atleast_2d(np.asarray(B, dtype=float))
         n_x = A.shape[0]
@@ -105,6 +150,8 @@ def linearize(
         The symbol in which a time-varying trim is written.
     parameters : array_like, optional
         Values for ``p``.
+    name : str
+        The plant's label (`LinearPlant.name`).
 
     Returns
     -------
@@ -133,6 +180,19 @@ def reference_interpolant(reference: Trajectory, name: str = "x_ref") -> ca.Func
     Cubic rather than linear: a piecewise-linear reference has a kink at every sample, which
     makes an adaptive integrator of the feedforward equation crawl (40x more steps for the
     Part II reference, for a change in the tracker's energy below 1e-5 relative).
+
+    Parameters
+    ----------
+    reference : Trajectory
+        Its samples ``x`` (n_x, N) on ``t`` (N,) are interpolated.
+    name : str
+        The CasADi Function's name.
+
+    Returns
+    -------
+    casadi.Function
+        ``t -> x_ref(t)``, shape (n_x, 1); callable on CasADi symbols (so it enters a cost
+        expression).
     """
     values = np.asarray(reference.x, dtype=float)
     grid = [np.asarray(reference.t, float)]
@@ -164,6 +224,39 @@ def lq_problem(
     ``dx/dt = A(t) x + B(t) u (+ c(t) when drift)``, with the seed report's convention of no
     1/2 factors. ``reference`` is a `Trajectory` (interpolated by `reference_interpolant`);
     without it x_ref = 0.
+
+    Parameters
+    ----------
+    plant : LinearPlant
+        The dynamics (n_x states, n_u controls).
+    name : str
+        The problem's name.
+    Q : array_like, shape (n_x, n_x) or (n_x,)
+        State weight, symmetric positive semidefinite (a vector is its diagonal).
+    R : array_like, shape (n_u, n_u) or (n_u,)
+        Control weight, symmetric positive definite.
+    initial_state : array_like, shape (n_x,)
+        ``x(0)``.
+    tf : float
+        The fixed final time [s].
+    Qf : array_like, shape (n_x, n_x) or (n_x,), optional
+        Terminal weight, positive semidefinite (default zeros).
+    reference : Trajectory, optional
+        The state reference ``x_ref(t)`` of a tracking cost (default none: regulation to 0).
+    drift : bool
+        Include the plant's drift ``c(t)`` in the dynamics (default False: the deviation
+        dynamics).
+    control_lower, control_upper : array_like, shape (n_u,), optional
+        A control box (default unbounded).
+    state_names, control_names, state_units, control_units : tuple of str
+        Labels carried by the problem and its trajectories.
+    description : str
+        One line for listings.
+
+    Returns
+    -------
+    OptimalControlProblem
+        With `FixedTime` ``tf``, the cost above and its `QuadraticWeights`.
 
     Raises
     ------

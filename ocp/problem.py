@@ -50,7 +50,13 @@ def _finite_float(name: str, value) -> float:
 
 @dataclass(frozen=True)
 class FixedTime:
-    """A fixed final time ``tf`` [s] (> 0)."""
+    """A fixed final time ``tf`` [s] (> 0).
+
+    Parameters
+    ----------
+    tf : float
+        The final time [s], finite and positive.
+    """
 
     tf: float
 
@@ -75,7 +81,15 @@ class FixedTime:
 
 @dataclass(frozen=True, kw_only=True)
 class FreeTime:
-    """A free final time, always bounded: ``0 < lo <= guess <= hi`` [s]."""
+    """A free final time, always bounded: ``0 < lo <= guess <= hi`` [s].
+
+    Parameters
+    ----------
+    guess : float
+        The first estimate of tf [s] (every solver starts from it).
+    bounds : tuple of float
+        ``(lo, hi)`` [s], required (a free final time is never unbounded).
+    """
 
     guess: float
     # required; None (the default) raises a ProblemDefinitionError that names it
@@ -108,7 +122,15 @@ class FreeTime:
 
 @dataclass(frozen=True, kw_only=True)
 class TargetState:
-    """Terminal target ``x_i(tf) = value_i`` for the listed state indices (others free)."""
+    """Terminal target ``x_i(tf) = value_i`` for the listed state indices (others free).
+
+    Parameters
+    ----------
+    indices : tuple of int
+        Distinct state indices, at least one.
+    values : tuple of float
+        One target per index, in the state's units.
+    """
 
     indices: tuple[int, ...]
     values: tuple[float, ...]
@@ -138,6 +160,13 @@ class TerminalManifold:
     """Terminal manifold ``h(tf, x(tf)) = 0``, an expression in the problem's state (and time).
 
     ``names`` label the components of h (and of its multipliers ``nu``).
+
+    Parameters
+    ----------
+    expression : casadi.SX or casadi.MX, shape (n_h, 1)
+        ``h(tf, x(tf))`` in the problem's ``state`` (and ``time``) symbols; at least one row.
+    names : tuple of str
+        One label per row, or empty (the default: no labels).
     """
 
     expression: Symbolic
@@ -208,7 +237,13 @@ class QuadraticWeights:
             object.__setattr__(self, "Qf", Qf)
 
     def check(self, n_x: int, n_u: int) -> None:
-        """Raise `ProblemDefinitionError` unless Q, Qf are (n_x, n_x) and R is (n_u, n_u)."""
+        """Raise `ProblemDefinitionError` unless Q, Qf are (n_x, n_x) and R is (n_u, n_u).
+
+        Parameters
+        ----------
+        n_x, n_u : int
+            The problem's numbers of states and controls.
+        """
         for key, n in (("Q", n_x), ("R", n_u), ("Qf", n_x)):
             shape = np.shape(getattr(self, key))
             if shape != (n, n):
@@ -240,9 +275,13 @@ class OptimalControlProblem:
         Control box (``-inf`` / ``inf`` allowed); lower <= upper.
     path_constraints : casadi expression, shape (n_g, 1), optional
         ``g(t, x, u) <= 0``.
+    path_constraint_names : tuple of str
+        One label per row of ``path_constraints``, or empty (the default: no labels).
     time, parameters : casadi symbol, optional
         Time symbol (for non-autonomous problems) and parameter vector with its
         ``parameter_values``.
+    parameter_values : array_like, shape (n_p,), optional
+        The numeric values of ``parameters`` every solver uses (default empty).
     state_names, control_names, state_units, control_units : tuple of str
     description : str
     meta : dict
@@ -452,7 +491,18 @@ class OptimalControlProblem:
         return ProblemFunctions(self)
 
     def with_initial_state(self, x0: ArrayLike) -> OptimalControlProblem:
-        """A copy with a new initial state (``dataclasses.replace``; validated again)."""
+        """A copy with a new initial state (``dataclasses.replace``; validated again).
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n_x,)
+            The new ``x(0)``.
+
+        Returns
+        -------
+        OptimalControlProblem
+            Everything else unchanged.
+        """
         from dataclasses import replace
 
         return replace(self, initial_state=np.asarray(x0))
@@ -460,6 +510,11 @@ class OptimalControlProblem:
 
 class ProblemFunctions:
     """Numeric CasADi Functions of a problem, all with inputs ``(t, x, u, p)`` or ``(t, x, p)``.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem whose expressions become these Functions.
 
     Attributes
     ----------
@@ -489,6 +544,15 @@ class MultiPhaseProblem:
     placeholder replaced at solve time) and starts its clock at zero; the mission time is the
     sum of the phase durations. This is the seed report's ascent -> landing mission, where each
     phase is optimal for its own cost given the handoff state.
+
+    Parameters
+    ----------
+    name : str
+        Short identifier.
+    phases : tuple of OptimalControlProblem
+        At least one, all with the same number of states.
+    description : str
+        One line for listings.
     """
 
     name: str

@@ -56,6 +56,26 @@ class SolveResult:
     On failure ``trajectory`` is the last iterate (or None when the method never produced one).
     ``accuracy`` says what the answer means (orders, mesh step, solver tolerance, an error
     estimate); every method sets it.
+
+    Parameters
+    ----------
+    problem_name : str
+        The solved problem's ``name``.
+    method : str
+        The method's name (``"hermite-simpson"``, ``"single-shooting"``, ``"lcvx"``, ...).
+    status : Status
+        How the solve ended.
+    trajectory : Trajectory or None
+        The solution, ``x.shape == (n_x, N)``, time on the last axis, in SI units; a costate
+        when the method gives one (minimisation, ``H = L + p^T f``, ``p = dV/dx``).
+    cost : float or None
+        The objective's value (None when the method produced no iterate).
+    stats : SolverStats
+        What the backend reported.
+    detail : str
+        The specific reason behind ``status``.
+    accuracy : Accuracy or None
+        Orders, step, tolerance and error estimate (the certificate's tolerances).
     """
 
     problem_name: str
@@ -76,7 +96,18 @@ class SolveResult:
         return self.status.value + (f": {self.detail}" if self.detail else "")
 
     def raise_if_failed(self) -> SolveResult:
-        """Return ``self`` on success, else raise `SolveFailedError` carrying this result."""
+        """Return ``self`` on success, else raise `SolveFailedError` carrying this result.
+
+        Returns
+        -------
+        SolveResult
+            This result, unchanged (so calls chain: ``solve(...).raise_if_failed()``).
+
+        Raises
+        ------
+        SolveFailedError
+            When ``success`` is False.
+        """
         if not self.success:
             raise SolveFailedError(self)
         return self

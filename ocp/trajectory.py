@@ -101,6 +101,25 @@ class Trajectory:
 
         ``source`` is anything with ``state_names``, ``control_names``, ``state_units`` and
         ``control_units`` (a problem, a model, another trajectory); ``dense`` as in the class.
+
+        Parameters
+        ----------
+        source : object
+            Where the labels come from.
+        t : ndarray, shape (N,)
+            Time [s].
+        x : ndarray, shape (n_x, N)
+        u : ndarray, shape (n_u, N)
+        costate : ndarray, shape (n_x, N), optional
+            ``p = dV/dx`` (``H = L + p^T f``).
+        meta : dict, optional
+            Annotations (copied).
+        dense : callable, optional
+            The producing method's interpolant.
+
+        Returns
+        -------
+        Trajectory
         """
         return cls(
             t=t,
@@ -226,13 +245,42 @@ class Trajectory:
         return self._interp(self.t, self.x, t) if out is None else out
 
     def control_at(self, t: np.ndarray | float) -> np.ndarray:
-        """Control at ``t`` by the method's interpolant, shape (n_u,) or (n_u, len(t))."""
+        """Control at ``t`` by the method's interpolant, shape (n_u,) or (n_u, len(t)).
+
+        Parameters
+        ----------
+        t : float or ndarray, shape (M,)
+            Time(s) [s]; clamped to ``[t0, tf]``.
+
+        Returns
+        -------
+        ndarray
+            Shape (n_u,) for a scalar ``t``, else (n_u, M); ``dense``'s control when the
+            trajectory has one, else linear interpolation of the samples.
+        """
         out = self._dense(t, 1)
         return self._interp(self.t, self.u, t) if out is None else out
 
     def costate_at(self, t: np.ndarray | float) -> np.ndarray:
         """Costate at ``t`` (the method's interpolant when it gives one, else linear); raises
-        if the trajectory has none."""
+        if the trajectory has none.
+
+        Parameters
+        ----------
+        t : float or ndarray, shape (M,)
+            Time(s) [s]; clamped to ``[t0, tf]``.
+
+        Returns
+        -------
+        ndarray
+            ``p(t)``, shape (n_x,) for a scalar ``t``, else (n_x, M); convention: minimisation,
+            ``H = L + p^T f``, ``p = dV/dx``.
+
+        Raises
+        ------
+        ValueError
+            The trajectory carries no costate.
+        """
         if self.costate is None:
             raise ValueError("this trajectory carries no costate")
         out = self._dense(t, 2)
@@ -240,7 +288,19 @@ class Trajectory:
 
     def resample(self, t: np.ndarray) -> Trajectory:
         """The same trajectory evaluated on the grid ``t`` (by `interpolation`); it keeps the
-        interpolant."""
+        interpolant.
+
+        Parameters
+        ----------
+        t : ndarray, shape (M,)
+            The new time grid [s].
+
+        Returns
+        -------
+        Trajectory
+            States (n_x, M), controls (n_u, M) and the costate (n_x, M) when present, with the
+            same labels, ``meta`` and ``dense``.
+        """
         t = np.asarray(t, dtype=float)
         if self.dense is None:
             x, u = self._interp(self.t, self.x, t), self._interp(self.t, self.u, t)
@@ -258,7 +318,13 @@ class Trajectory:
         )  # fmt: skip
 
     def to_dict(self) -> dict[str, np.ndarray]:
-        """Arrays by name, for ``np.savez`` (costate included when present)."""
+        """Arrays by name, for ``np.savez`` (costate included when present).
+
+        Returns
+        -------
+        dict of str to ndarray
+            ``"t"`` (N,), ``"x"`` (n_x, N), ``"u"`` (n_u, N) and ``"costate"`` (n_x, N).
+        """
         out = {"t": self.t, "x": self.x, "u": self.u}
         if self.costate is not None:
             out["costate"] = self.costate
