@@ -256,7 +256,6 @@ UNDOCUMENTED: frozenset[str] = frozenset(
         "indirect.state_constraints.ConstraintOrder",
         "indirect.state_constraints.boundary_arc",
         "indirect.state_constraints.constraint_order",
-        "lander.cli.build_parser",
     }
 )
 

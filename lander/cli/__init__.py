@@ -61,6 +61,17 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 
     Given the command line ``argv``, only the subcommand it names gets its arguments (their
     defaults and help texts may need that subcommand's heavy imports); without, every one.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (without the program name); None builds every subcommand (the
+        documentation's command-line reference).
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The ``lander`` parser with its subcommands.
     """
     chosen = _chosen(argv)
     parser = _Parser(
