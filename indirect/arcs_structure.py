@@ -54,6 +54,18 @@ class Arc:
     """One arc ``[t_start, t_end]`` [s] with a law per control channel (see `LAWS`).
 
     ``constraint`` is the index of the path constraint ridden on a boundary arc (else None).
+
+    Parameters
+    ----------
+    t_start, t_end : float
+        The arc's ends [s], finite, ``t_end >= t_start``.
+    controls : tuple of str
+        One law per control channel, each among `LAWS`: ``"upper"`` / ``"lower"`` (the box
+        bound, or a `SwitchedMinimiser`'s branch), ``"interior"`` (the pointwise minimiser),
+        ``"singular"`` (the singular law by AD) or ``"boundary"`` (the law that keeps the
+        path constraint ``constraint`` active).
+    constraint : int, optional
+        Required exactly when a channel is ``"boundary"``.
     """
 
     t_start: float
@@ -85,7 +97,15 @@ class Arc:
 
 @dataclass(frozen=True)
 class TouchPoint:
-    """A path constraint ``constraint`` touched at the isolated instant ``t`` [s]."""
+    """A path constraint ``constraint`` touched at the isolated instant ``t`` [s].
+
+    Parameters
+    ----------
+    t : float
+        The (estimated) touch time [s], inside (0, tf).
+    constraint : int
+        The index of the path constraint.
+    """
 
     t: float
     constraint: int
@@ -135,7 +155,18 @@ class ArcStructure:
         return tuple(a.t_end for a in self.arcs[:-1])
 
     def laws(self, channel: int) -> tuple[str, ...]:
-        """The sequence of laws of one channel (consecutive repeats merged)."""
+        """The sequence of laws of one channel (consecutive repeats merged).
+
+        Parameters
+        ----------
+        channel : int
+            The control channel.
+
+        Returns
+        -------
+        tuple of str
+            E.g. ``("upper", "singular", "lower")``.
+        """
         out: list[str] = []
         for a in self.arcs:
             if not out or out[-1] != a.controls[channel]:
@@ -143,7 +174,25 @@ class ArcStructure:
         return tuple(out)
 
     def with_junction_times(self, times: ArrayLike, tf: float | None = None) -> ArcStructure:
-        """The same laws with new junction times (and final time)."""
+        """The same laws with new junction times (and final time).
+
+        Parameters
+        ----------
+        times : array_like, shape (len(arcs) - 1,)
+            The interior arc boundaries [s], in order.
+        tf : float, optional
+            A new final time [s] (default the current one).
+
+        Returns
+        -------
+        ArcStructure
+            Touch points and labels unchanged.
+
+        Raises
+        ------
+        ProblemDefinitionError
+            A wrong number of junction times.
+        """
         junctions = [float(t) for t in np.ravel(times)]
         if len(junctions) != len(self.arcs) - 1:
             raise ProblemDefinitionError("times", f"{len(self.arcs) - 1} junction times", times)

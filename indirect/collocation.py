@@ -265,7 +265,23 @@ class CollocationSolver:
         nu: ArrayLike | None = None,
         tf: float | None = None,
     ) -> CollocationResult:
-        """Solve from a warm start (see `solve_collocation` for the arguments)."""
+        """Solve from a warm start (see `solve_collocation` for the arguments).
+
+        Parameters
+        ----------
+        initial_guess : Trajectory, result with ``.trajectory``, or None
+            The warm start: its grid is the initial mesh, its states and costates the
+            initial iterate (None: constant initial state, zero costate).
+        nu : array_like, shape (n_h,), optional
+            Guess of the terminal multipliers (default zeros).
+        tf : float, optional
+            Guess of a free final time [s].
+
+        Returns
+        -------
+        CollocationResult
+            As `solve_collocation`.
+        """
         mesh, y, p = self._initial(initial_guess, nu, tf)
         n_x = self.problem.n_x
         t_guess = mesh * p[-1] if self.free_time else mesh

@@ -35,6 +35,15 @@ def status_from_bvp(code: int) -> Status:
     ``0`` SOLVED, ``1`` MAX_MESH_NODES, ``2`` NUMERICAL_ERROR (singular collocation
     Jacobian), ``3`` NOT_CONVERGED (boundary-condition tolerance not met).
 
+    Parameters
+    ----------
+    code : int
+        ``solve_bvp``'s ``status``.
+
+    Returns
+    -------
+    Status
+
     Raises
     ------
     SolverError

@@ -52,7 +52,25 @@ class SwitchedMinimiser:
                                              type(getattr(self, name)).__name__)  # fmt: skip
 
     def law(self, branch: str, t, x, lam, p):
-        """The law of one branch, ``"upper"`` or ``"lower"``."""
+        """The law of one branch, ``"upper"`` or ``"lower"``.
+
+        Parameters
+        ----------
+        branch : {"upper", "lower"}
+            ``"upper"``: the law where S < 0; ``"lower"``: where S > 0.
+        t, x, lam, p : casadi.SX or casadi.MX
+            Time, state, costate (``H = L + lam^T f``) and parameters.
+
+        Returns
+        -------
+        casadi.SX or casadi.MX
+            The control, shape (n_u, 1).
+
+        Raises
+        ------
+        ProblemDefinitionError
+            Another branch name.
+        """
         if branch not in ("upper", "lower"):
             raise ProblemDefinitionError("branch", "'upper' or 'lower'", branch)
         return getattr(self, branch)(t, x, lam, p)

@@ -107,7 +107,19 @@ class MultiArcOptions:
 
 @dataclass(frozen=True)
 class Junction:
-    """A junction or touch point with a costate jump ``lam+ = lam- - eta dg/dx``."""
+    """A junction or touch point with a costate jump ``lam+ = lam- - eta dg/dx``.
+
+    Parameters
+    ----------
+    t : float
+        Its time [s].
+    constraint : int
+        The index of the path constraint.
+    eta : float
+        The jump multiplier, >= 0 at a minimising junction.
+    kind : {"entry", "exit", "touch"}
+        Entry or exit of a boundary arc, or a touch point.
+    """
 
     t: float
     constraint: int

@@ -53,7 +53,15 @@ __all__ = ["PMPSystem", "ControlStructure", "pmp_system"]
 
 @dataclass(frozen=True)
 class ControlStructure:
-    """How each control channel minimises H: ``"quadratic"``, ``"affine"`` or ``"supplied"``."""
+    """How each control channel minimises H: ``"quadratic"``, ``"affine"`` or ``"supplied"``.
+
+    Parameters
+    ----------
+    kinds : tuple of str
+        One per control channel: ``"quadratic"`` (stationary point of H, projected on the
+        box), ``"affine"`` (bang-bang on the sign of the switching function) or
+        ``"supplied"`` (a problem-supplied minimiser).
+    """
 
     kinds: tuple[str, ...]
 
@@ -295,6 +303,20 @@ class PMPSystem:
 
         ``[h(tf, x_f); lam_f - dphi/dx - (dh/dx)^T nu; (free tf) H(tf) + dphi/dt + nu^T dh/dt]``,
         of length ``n_h + n_x (+ 1)``.
+
+        Parameters
+        ----------
+        tf : float
+            Final time [s].
+        x_f, lam_f : array_like, shape (n_x,)
+            State and costate at tf.
+        nu : array_like, shape (n_h,), optional
+            Terminal-manifold multipliers (default zeros).
+
+        Returns
+        -------
+        ndarray, shape (n_h + n_x,) or (n_h + n_x + 1,)
+            Zero at an extremal; the last entry only for a free final time.
         """
         nu = np.zeros(self.n_nu) if nu is None else np.asarray(nu, dtype=float)
         out = self.terminal(tf, x_f, lam_f, nu, self.problem.parameter_values)
@@ -307,6 +329,20 @@ class PMPSystem:
 
         ``max |S_i| <= tol * (1 + max |lam|)`` marks channel i singular: H does not determine
         it (the torque in vertical ascent, where S_tau = lam_omega / I = 0).
+
+        Parameters
+        ----------
+        t : array_like, shape (N,)
+            Time grid [s].
+        x, lam : array_like, shape (n_x, N)
+            States and costates.
+        tol : float
+            Relative threshold on ``max |S_i|``.
+
+        Returns
+        -------
+        tuple of int
+            The singular channel indices (empty without affine channels).
         """
         affine = self.structure.affine_channels
         if not affine:
@@ -322,6 +358,13 @@ class PMPSystem:
         ``d2H/du_i^2 > 0``. A constant curvature was decided when the system was built; one
         that depends on (t, x, lam) is evaluated here on the grid ``t`` (N,), ``x``, ``lam``
         (n_x, N).
+
+        Parameters
+        ----------
+        t : array_like, shape (N,)
+            Time grid [s].
+        x, lam : array_like, shape (n_x, N)
+            States and costates on it (``H = L + lam^T f``).
 
         Raises
         ------
@@ -346,7 +389,22 @@ class PMPSystem:
     def hamiltonian_along(
         self, t: ArrayLike, x: ArrayLike, lam: ArrayLike, u: ArrayLike | None = None
     ) -> np.ndarray:
-        """H on a grid: at the given controls ``u`` (n_u, N), or at u* when ``u`` is None."""
+        """H on a grid: at the given controls ``u`` (n_u, N), or at u* when ``u`` is None.
+
+        Parameters
+        ----------
+        t : array_like, shape (N,)
+            Time grid [s].
+        x, lam : array_like, shape (n_x, N)
+            States and costates.
+        u : array_like, shape (n_u, N), optional
+            Controls; None evaluates H at the minimising control ``u*(t, x, lam)``.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            ``H = L + lam^T f``.
+        """
         pv = self.problem.parameter_values
         if u is None:
             z = np.vstack([np.asarray(x, float), np.asarray(lam, float)])
@@ -371,6 +429,18 @@ def pmp_system(problem: OptimalControlProblem, *, minimiser: Callable | None = N
     share its AD-derived functions instead of rebuilding them. The cache is keyed by the
     problem object (weakly) and the minimiser object (by identity: two different callables
     are two systems, even if they compute the same law).
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem.
+    minimiser : callable, optional
+        ``minimiser(t, x, lam, p) -> u`` for a control set that is not a box.
+
+    Returns
+    -------
+    PMPSystem
+        Shared by every caller with the same problem and minimiser.
 
     Raises
     ------

@@ -33,6 +33,15 @@ class ControllabilityReport:
 
     ``singular_values`` are those of the raw matrix C (as in the seed report's table; they
     depend on the units of the states, so compare them only between plants in one unit system).
+
+    Parameters
+    ----------
+    rank : int
+        The numerical rank of C.
+    n_x : int
+        The number of states (controllable iff ``rank == n_x``).
+    singular_values : ndarray, shape (n_x,)
+        Of C, in decreasing order.
     """
 
     rank: int
@@ -45,7 +54,23 @@ class ControllabilityReport:
 
 
 def controllability_matrix(A: ArrayLike, B: ArrayLike) -> np.ndarray:
-    """``[B, AB, A^2 B, ..., A^(n-1) B]``, shape (n, n m)."""
+    """``[B, AB, A^2 B, ..., A^(n-1) B]``, shape (n, n m).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    B : array_like, shape (n, m)
+        Reshaped to n rows (a vector is one column).
+
+    Returns
+    -------
+    ndarray, shape (n, n m)
+
+    Raises
+    ------
+    ProblemDefinitionError
+        A not square.
+    """
     A = np.atleast_2d(np.asarray(A, dtype=float))
     B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
     if A.shape[0] != A.shape[1]:
@@ -60,7 +85,21 @@ def controllability_matrix(A: ArrayLike, B: ArrayLike) -> np.ndarray:
 def controllability(
     A: ArrayLike, B: ArrayLike, *, rtol: float | None = None
 ) -> ControllabilityReport:
-    """Rank (numpy's SVD threshold unless ``rtol`` is given) and singular values of C."""
+    """Rank (numpy's SVD threshold unless ``rtol`` is given) and singular values of C.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    B : array_like, shape (n, m)
+    rtol : float, optional
+        Singular values below ``rtol * sigma_max`` count as zero (default numpy's
+        ``matrix_rank`` threshold).
+
+    Returns
+    -------
+    ControllabilityReport
+        Rank, n and the singular values of ``C = [B, AB, ..., A^(n-1) B]``.
+    """
     C = controllability_matrix(A, B)
     sv = np.linalg.svd(C, compute_uv=False)
     tol = None if rtol is None else rtol * sv[0]
@@ -81,6 +120,25 @@ def reachability_gramian(
     ``W`` is positive definite iff the plant is controllable on [t0, tf]; the minimum energy
     ``integral ||u||^2 dt`` that steers ``x(t0) = 0`` to ``x(tf) = x_f`` is
     ``x_f^T W^-1 x_f`` (`minimum_energy`).
+
+    Parameters
+    ----------
+    plant : LinearPlant
+        ``A(t)``, ``B(t)`` (the drift does not enter).
+    t0, tf : float
+        The horizon [s], ``tf > t0``.
+    rtol, atol : float
+        Tolerances of the DOP853 integration.
+
+    Returns
+    -------
+    ndarray, shape (n_x, n_x)
+        ``W(tf)``, symmetrised.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        ``tf <= t0``.
     """
     if not tf > t0:
         raise ProblemDefinitionError("tf", f"tf > t0 = {t0}", tf)
@@ -97,7 +155,20 @@ def reachability_gramian(
 
 
 def minimum_energy(W: ArrayLike, x_f: ArrayLike) -> float:
-    """``x_f^T W^-1 x_f``: the least ``integral ||u||^2 dt`` reaching ``x_f`` from rest."""
+    """``x_f^T W^-1 x_f``: the least ``integral ||u||^2 dt`` reaching ``x_f`` from rest.
+
+    Parameters
+    ----------
+    W : array_like, shape (n, n)
+        The reachability Gramian (`reachability_gramian`), positive definite.
+    x_f : array_like, shape (n,)
+        The target state.
+
+    Returns
+    -------
+    float
+        The minimum control energy (units of ``u^2 s``).
+    """
     W = np.asarray(W, dtype=float)
     x_f = np.asarray(x_f, dtype=float)
     return float(x_f @ np.linalg.solve(W, x_f))

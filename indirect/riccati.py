@@ -60,6 +60,15 @@ __all__ = [
 class LQData:
     """The LQ data of a problem as CasADi Functions of time (read off by AD).
 
+    ``L = x^T Q x + u^T R u + 2 x^T N u + 2 q^T x + 2 r^T u + l0`` (half the Hessian and
+    half the gradient of L at the origin), ``phi = x^T Qf x + 2 qf^T x + phi0``,
+    ``dx/dt = A x + B u + c``.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        Affine dynamics, quadratic costs, a fixed final time and a free terminal state.
+
     Attributes
     ----------
     dynamics : Function t -> (A, B, c)
@@ -143,6 +152,12 @@ class LQData:
         Time-invariant data (hover LTI) is evaluated once and the equations run in numpy;
         otherwise each call evaluates the CasADi Function through its buffer
         (`NumericFunction`), since a plain call's conversion overhead dominates for small n.
+
+        Returns
+        -------
+        callable
+            ``rhs(t, y)`` with ``y = [vec(S) (column-major), v, w]``, shape (n_x^2 + n_x + 1,):
+            the backward Riccati, feedforward and constant equations.
         """
         if not self.time_invariant:
             fun = NumericFunction(self._rhs)
@@ -194,7 +209,23 @@ _LQ_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def lq_data(problem: OptimalControlProblem) -> LQData:
-    """`LQData` of a problem, built once per problem object (problems are immutable)."""
+    """`LQData` of a problem, built once per problem object (problems are immutable).
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        An LQ problem (see `LQData`).
+
+    Returns
+    -------
+    LQData
+        Cached by the problem object.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        The problem is not LQ, or its final time is free or its terminal state constrained.
+    """
     try:
         return _LQ_CACHE[problem]
     except (KeyError, TypeError):
@@ -208,6 +239,17 @@ class RiccatiSweep:
     """The backward sweep: S(t), v(t), w(t) as dense interpolants, and the law built on them.
 
     Costate convention: ``p(t, x) = 2 (S(t) x + v(t))``; the seed report's ``P = 2 S``.
+
+    Parameters
+    ----------
+    data : LQData
+        The problem's LQ data.
+    solution : scipy OdeSolution
+        The dense output of the backward integration of ``y = [vec(S), v, w]``.
+    t0, tf : float
+        The interval [s]; a query outside it is clamped.
+    nfev : int
+        Right-hand-side evaluations of the integration.
     """
 
     data: LQData
@@ -220,17 +262,49 @@ class RiccatiSweep:
         return self.solution(np.clip(t, self.t0, self.tf))
 
     def S(self, t: float) -> np.ndarray:
-        """Riccati matrix S(t), shape (n_x, n_x)."""
+        """Riccati matrix S(t), shape (n_x, n_x).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        ndarray, shape (n_x, n_x)
+            Symmetric (symmetrised from the integrated values).
+        """
         n = self.data.n_x
         S = self._y(float(t))[: n * n].reshape(n, n, order="F")
         return 0.5 * (S + S.T)
 
     def v(self, t: float) -> np.ndarray:
-        """Feedforward vector v(t), shape (n_x,) (the report's s = 2 v)."""
+        """Feedforward vector v(t), shape (n_x,) (the report's s = 2 v).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        ndarray, shape (n_x,)
+        """
         n = self.data.n_x
         return self._y(float(t))[n * n : n * n + n]
 
     def w(self, t: float) -> float:
+        """The constant term w(t) of the value function ``V = x^T S x + 2 v^T x + w``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        float
+        """
         return float(self._y(float(t))[-1])
 
     def _law_data(self, t: float) -> tuple[np.ndarray, ...]:
@@ -272,29 +346,94 @@ class RiccatiSweep:
         return cache[t]
 
     def gain(self, t: float) -> np.ndarray:
-        """Feedback gain K(t) = R^-1 (B^T S + N^T), shape (n_u, n_x)."""
+        """Feedback gain K(t) = R^-1 (B^T S + N^T), shape (n_u, n_x).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        ndarray, shape (n_u, n_x)
+        """
         return self._law(t)[0]
 
     def feedforward(self, t: float) -> np.ndarray:
-        """Feedforward control u_ff(t) = -R^-1 (B^T v + r), shape (n_u,)."""
+        """Feedforward control u_ff(t) = -R^-1 (B^T v + r), shape (n_u,).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        ndarray, shape (n_u,)
+        """
         return self._law(t)[1]
 
     def control(self, t: float, x: ArrayLike) -> np.ndarray:
-        """The unconstrained LQ-optimal law u = -K(t) x + u_ff(t)."""
+        """The unconstrained LQ-optimal law u = -K(t) x + u_ff(t).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : array_like, shape (n_x,)
+            State.
+
+        Returns
+        -------
+        ndarray, shape (n_u,)
+            Not clipped to the control box.
+        """
         K, u_ff = self._law(t)
         return -K @ np.asarray(x, float) + u_ff
 
     def costate(self, t: float, x: ArrayLike) -> np.ndarray:
-        """p(t, x) = 2 (S(t) x + v(t)) = dV/dx."""
+        """p(t, x) = 2 (S(t) x + v(t)) = dV/dx.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : array_like, shape (n_x,)
+            State.
+
+        Returns
+        -------
+        ndarray, shape (n_x,)
+            The costate (minimisation, ``H = L + p^T f``).
+        """
         return 2.0 * (self.S(t) @ np.asarray(x, float) + self.v(t))
 
     def value(self, t: float, x: ArrayLike) -> float:
-        """Optimal cost-to-go V(t, x) = x^T S x + 2 v^T x + w."""
+        """Optimal cost-to-go V(t, x) = x^T S x + 2 v^T x + w.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        x : array_like, shape (n_x,)
+            State.
+
+        Returns
+        -------
+        float
+            The exact optimum of the unconstrained LQ problem from ``(t, x)``.
+        """
         x = np.asarray(x, float)
         return float(x @ self.S(t) @ x + 2 * self.v(t) @ x + self.w(t))
 
     def terminal_residual(self) -> float:
-        """||S(tf) - Qf||_inf + ||v(tf) - qf||_inf (zero up to the integrator's round-off)."""
+        """||S(tf) - Qf||_inf + ||v(tf) - qf||_inf (zero up to the integrator's round-off).
+
+        Returns
+        -------
+        float
+            The residual of the terminal conditions (max-abs entries, problem units).
+        """
         Qf, qf, _ = (np.array(a) for a in self.data.terminal(self.tf))
         return float(
             np.abs(self.S(self.tf) - Qf).max() + np.abs(self.v(self.tf) - qf.ravel()).max()
@@ -308,6 +447,23 @@ def riccati_sweep(
 
     The right-hand side is one CasADi Function of (t, y) (numpy on constant data, see
     `LQData.numeric_rhs`); the dense output interpolates the gains for the forward pass.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        An LQ problem (see `LQData`).
+    rtol, atol : float
+        The integrator's relative and absolute tolerances.
+
+    Returns
+    -------
+    RiccatiSweep
+        S, v, w on [0, tf] with the law and the value function built on them.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        The problem is not LQ (`lq_data`).
     """
     data = lq_data(problem)
     ft = problem.final_time
@@ -340,6 +496,24 @@ def simulate_closed_loop(
     over the step. Without it: the continuous closed loop by `solve_ivp` (DOP853, rtol 1e-11),
     sampled on ``t_grid``; this is the trajectory an LQ optimum actually is. ``problem`` may be
     nonlinear: this is how a linear law is flown on the true plant.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        Its dynamics, control box and initial state are flown.
+    controller : callable
+        ``controller(t, x) -> u``, shapes (n_x,) -> (n_u,).
+    t_grid : array_like, shape (N,)
+        Increasing sample times [s], at least two.
+    initial_state : array_like, shape (n_x,), optional
+        Default ``problem.initial_state``.
+    saturate : bool
+        Clip the commands to the problem's control box.
+    costate : callable, optional
+        ``costate(t, x) -> p`` (n_x,), sampled along the flown states into the trajectory's
+        costate (e.g. `RiccatiSweep.costate`); default none.
+    hold : bool
+        Fixed-step RK4 with a zero-order-held control (True), or the continuous loop.
 
     Returns
     -------
@@ -450,6 +624,8 @@ def solve_riccati(
     hold : bool
         True: the seed report's RK4 with the control held over each step; False: the
         continuous closed loop (the LQ optimum itself, used by the crosscheck).
+    rtol : float
+        Relative tolerance of the backward sweep (DOP853; absolute 1e-12).
 
     Returns
     -------

@@ -60,7 +60,25 @@ __all__ = ["StartReport", "ShootingResult", "ShootingSolver", "solve_shooting"]
 
 @dataclass(frozen=True, kw_only=True)
 class StartReport:
-    """Outcome of one start of a multi-start: status, residual norm (inf), cost, final time."""
+    """Outcome of one start of a multi-start: status, residual norm (inf), cost, final time.
+
+    Parameters
+    ----------
+    index : int
+        The start's position (given guesses first).
+    status : Status
+        How its Newton iteration ended.
+    residual_norm : float
+        The shooting residual's norm at its last iterate (inf when the flow failed).
+    cost : float or None
+        Its cost (None without a trajectory).
+    final_time : float
+        Its final time [s].
+    feasible : bool
+        Whether its path-constraint violation is within ``ShootingOptions.path_tolerance``.
+    detail : str
+        The specific reason behind ``status``.
+    """
 
     index: int
     status: Status
@@ -290,7 +308,27 @@ class ShootingSolver:
         starts: int = 1,
         seed: int | None = 0,
     ) -> ShootingResult:
-        """Multi-start shooting from the given guesses (see `solve_shooting`)."""
+        """Multi-start shooting from the given guesses (see `solve_shooting`).
+
+        Parameters
+        ----------
+        initial_costate : array_like, shape (n_x,) or (k, n_x), optional
+            Guess of lam(0) (default zeros); k rows are k explicit starts.
+        nu : array_like, shape (n_h,), optional
+            Guess of the manifold multipliers (default: least squares on lam(tf)).
+        tf : float or array_like (k,), optional
+            Guess of a free final time [s].
+        starts : int
+            Total number of starts (the given guesses first, then random ones).
+        seed : int or None
+            Seed of the random starts (``numpy.random.default_rng``).
+
+        Returns
+        -------
+        ShootingResult
+            The best start's solution (costate ``lam = dV/dx``, ``H = L + lam^T f``) and a
+            `StartReport` per start tried.
+        """
         lam, tfs, nu = _validate(self.problem, initial_costate, nu, tf, starts, seed)
         t_start = _time.perf_counter()
         deadline = Deadline(self.options.time_limit)

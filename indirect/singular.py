@@ -89,6 +89,11 @@ def singular_arc(
     max_order : int
         Highest singular order p tried.
 
+    Returns
+    -------
+    SingularArc
+        The order, the entry conditions, the singular control and the Legendre-Clebsch term.
+
     Raises
     ------
     ProblemDefinitionError

@@ -49,6 +49,19 @@ class ConstraintOrder:
 
     ``derivatives`` is the (t, x, p) -> (q, 1) Function ``[g, g', ..., g^(q-1)]`` (the
     tangency conditions at an entry), ``top`` the (t, x, u, p) Function ``g^(q)``.
+
+    Parameters
+    ----------
+    constraint : int
+        The path constraint's index.
+    order : int
+        q >= 1: the control first appears in ``g^(q)``.
+    channels : tuple of int
+        The control channels in ``g^(q)``.
+    derivatives : casadi.Function
+        ``(t, x, p) -> [g, ..., g^(q-1)]``.
+    top : casadi.Function
+        ``(t, x, u, p) -> g^(q)``.
     """
 
     constraint: int
@@ -62,6 +75,19 @@ def constraint_order(
     problem: OptimalControlProblem, constraint: int, *, max_order: int = 4
 ) -> ConstraintOrder:
     """Differentiate ``g_constraint`` along the dynamics until a control appears.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem.
+    constraint : int
+        The index of a pure state constraint ``g(t, x) <= 0``.
+    max_order : int
+        The highest derivative tried.
+
+    Returns
+    -------
+    ConstraintOrder
 
     Raises
     ------
@@ -148,6 +174,17 @@ def boundary_arc(
         Expressions for the other channels on the arc (default: the pointwise minimiser).
     channel : int, optional
         The channel fixed by the constraint (default: the first one in ``g^(q)``).
+
+    Returns
+    -------
+    BoundaryArc
+        The boundary control, the tangency conditions, the multiplier density ``mu`` and
+        ``dg/dx``.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        A channel not in ``g^(q)``, an order above 2, or ``g^(q)`` not affine in the channel.
     """
     prob = pmp.problem
     info = constraint_order(prob, constraint)
