@@ -205,7 +205,17 @@ class TranscriptionMethod(ABC):
         return np.arange(n), np.arange(n)
 
     def output_controls(self, U: np.ndarray) -> np.ndarray:
-        """Controls at the state points (identity when both grids coincide)."""
+        """Controls at the state points (identity when both grids coincide).
+
+        Parameters
+        ----------
+        U : ndarray
+            The control variables, time on the last axis.
+
+        Returns
+        -------
+        ndarray, shape (n_u, number of state points)
+        """
         return U
 
     def path_controls(self, U: Any) -> Any:
@@ -214,6 +224,16 @@ class TranscriptionMethod(ABC):
         ``U`` (n_u, n_up) is a NumPy array or a CasADi expression. The default is ``U``
         itself; a method whose controls at some path points are functions of the variables
         (Hermite-Simpson's linear midpoint control) returns them at every state point.
+
+        Parameters
+        ----------
+        U : ndarray or casadi.MX
+            The control variables.
+
+        Returns
+        -------
+        ndarray or casadi.MX
+            The controls at the path points.
         """
         return U
 
@@ -222,11 +242,30 @@ class TranscriptionMethod(ABC):
         return np.ones(self.intervals)
 
     def key(self) -> tuple:
+        """The method's hashable identity (class name and field values; a cache key).
+
+        Returns
+        -------
+        tuple
+        """
         names = getattr(self, "__dataclass_fields__", {})  # every subclass is a dataclass
         return (type(self).__name__, *(getattr(self, f) for f in names))
 
     def accuracy(self, final_time: float, solver_tolerance: float) -> Accuracy:
-        """The accuracy record of a solution by this method over ``[0, final_time]``."""
+        """The accuracy record of a solution by this method over ``[0, final_time]``.
+
+        Parameters
+        ----------
+        final_time : float
+            tf [s]; the step is tf times the largest normalized mesh interval.
+        solver_tolerance : float
+            IPOPT's ``tol``.
+
+        Returns
+        -------
+        Accuracy
+            The class's orders, the largest step [s] and the tolerance.
+        """
         return Accuracy(
             method=self.name,
             state_order=self.order,
@@ -241,7 +280,29 @@ class TranscriptionMethod(ABC):
         self, f: ca.Function, L: ca.Function, tf: Any, X: Any, U: Any, P: Any, tgrid: Any
     ) -> tuple[list[tuple[str, Any, np.ndarray]], Any]:
         """Defect blocks ``[(name, expr, tau), ...]`` (block ``"defects"`` first) and the cost
-        quadrature, from the CasADi functions ``f(t, x, u, p)``, ``L(t, x, u, p)``."""
+        quadrature, from the CasADi functions ``f(t, x, u, p)``, ``L(t, x, u, p)``.
+
+        Parameters
+        ----------
+        f, L : casadi.Function
+            ``f(t, x, u, p)`` and ``L(t, x, u, p)`` (`ProblemFunctions`).
+        tf : casadi.MX
+            The final time (an NLP parameter when fixed, a variable when free).
+        X, U : casadi.MX
+            The state and control variables, time on the last axis.
+        P : casadi.MX
+            The problem's parameter values (an NLP parameter).
+        tgrid : casadi.MX
+            The times of the state points, shape (1, n_points).
+
+        Returns
+        -------
+        blocks : list of (str, casadi.MX, ndarray)
+            ``(name, defects, tau)``: each defect block (block ``"defects"`` first) with the
+            normalized times its columns belong to.
+        quadrature : casadi.MX
+            The running cost's quadrature.
+        """
 
     @abstractmethod
     def costate_map(self, problem: OptimalControlProblem, result: DirectResult) -> _Map:
@@ -250,6 +311,22 @@ class TranscriptionMethod(ABC):
         Convention: minimisation, ``H = L + p^T f``, ``p = dV/dx``; at a point carrying a
         path-constraint multiplier, p is the value just *after* its jump (``p+ = p- - J``,
         `DirectResult.path_impulses`), the side `crosscheck.certify` reads.
+
+        Parameters
+        ----------
+        problem : OptimalControlProblem
+            The transcribed problem.
+        result : DirectResult
+            A solution of this transcription, with its multipliers.
+
+        Returns
+        -------
+        t : ndarray, shape (M,)
+            The map's grid [s].
+        x : ndarray, shape (n_x, M)
+        u : ndarray, shape (n_u, M)
+        p : ndarray, shape (n_x, M)
+            The costate (minimisation, ``H = L + p^T f``, ``p = dV/dx``), after any jump.
         """
 
 
@@ -263,6 +340,16 @@ class Trapezoidal(TranscriptionMethod):
 
     cost ``h/2 sum (L_k + L_{k+1})``. Second order. ``h = h_k`` is the interval's own length
     on a mesh with ``breakpoints`` (`mesh_nodes`).
+
+    Parameters
+    ----------
+    intervals : int
+        N, the number of intervals (default 100).
+    breakpoints : tuple of float
+        Normalized times in (0, 1) that must be mesh nodes (`mesh_nodes`; default none:
+        a uniform mesh).
+    density : tuple of float
+        Relative node density of each piece between breakpoints (default equal).
     """
 
     intervals: int = 100
@@ -278,6 +365,29 @@ class Trapezoidal(TranscriptionMethod):
 
     def discretize(self, f: ca.Function, L: ca.Function, tf: Any, X: Any, U: Any, P: Any,
                    tgrid: Any) -> tuple[list[tuple[str, Any, np.ndarray]], Any]:  # fmt: skip
+        """The method's defects and cost quadrature (see `TranscriptionMethod.discretize`).
+
+        Parameters
+        ----------
+        f, L : casadi.Function
+            ``f(t, x, u, p)`` and ``L(t, x, u, p)`` (`ProblemFunctions`).
+        tf : casadi.MX
+            The final time (an NLP parameter when fixed, a variable when free).
+        X, U : casadi.MX
+            The state and control variables, time on the last axis.
+        P : casadi.MX
+            The problem's parameter values (an NLP parameter).
+        tgrid : casadi.MX
+            The times of the state points, shape (1, n_points).
+
+        Returns
+        -------
+        blocks : list of (str, casadi.MX, ndarray)
+            ``(name, defects, tau)``: each defect block (block ``"defects"`` first) with the
+            normalized times its columns belong to.
+        quadrature : casadi.MX
+            The running cost's quadrature.
+        """
         h = _steps(tf, self.mesh)
         F = _on(f, tgrid, X, U, P)
         Lv = _on(L, tgrid, X, U, P)
@@ -293,6 +403,22 @@ class Trapezoidal(TranscriptionMethod):
         Stationarity of the Lagrangian in x_k couples the two intervals around node k; its
         "left" half is ``l_k = lam_k + h/2 (f_x,k^T lam_k - L_x,k)`` and ``p(t_k) = -l_k``
         (k < N), ``p(t_N) = -(lam_{N-1} - h/2 (f_x,N^T lam_{N-1} - L_x,N))``.
+
+        Parameters
+        ----------
+        problem : OptimalControlProblem
+            The transcribed problem.
+        result : DirectResult
+            A solution of this transcription, with its multipliers.
+
+        Returns
+        -------
+        t : ndarray, shape (M,)
+            The map's grid [s].
+        x : ndarray, shape (n_x, M)
+        u : ndarray, shape (n_u, M)
+        p : ndarray, shape (n_x, M)
+            The costate (minimisation, ``H = L + p^T f``, ``p = dV/dx``), after any jump.
         """
         return _node_costate(problem, result, 1, 0.5, 0.0)
 
@@ -314,6 +440,18 @@ class HermiteSimpson(TranscriptionMethod):
     node and every midpoint, as in Betts 2010, Sec. 4.5; ``"linear"`` a variable at the N + 1
     nodes only, the midpoint control being ``u_m = (u_k + u_k+1) / 2`` (a continuous
     piecewise-linear control; path constraints still hold at every point).
+
+    Parameters
+    ----------
+    intervals : int
+        N, the number of intervals (default 100; 2N + 1 state points).
+    breakpoints : tuple of float
+        Normalized times in (0, 1) that must be mesh nodes (`mesh_nodes`; default none:
+        a uniform mesh).
+    density : tuple of float
+        Relative node density of each piece between breakpoints (default equal).
+    control : {"free", "linear"}
+        The control representation above (default ``"free"``).
 
     Notes
     -----
@@ -363,14 +501,58 @@ class HermiteSimpson(TranscriptionMethod):
         return self.mesh if self.control == "linear" else self.state_grid
 
     def output_controls(self, U: Any) -> Any:
-        """Controls at the state points: the midpoint one is ``(u_k + u_k+1)/2`` if linear."""
+        """Controls at the state points: the midpoint one is ``(u_k + u_k+1)/2`` if linear.
+
+        Parameters
+        ----------
+        U : ndarray or casadi.MX
+            The control variables, shape (n_u, 2N + 1) (free) or (n_u, N + 1) (linear).
+
+        Returns
+        -------
+        ndarray or casadi.MX, shape (n_u, 2N + 1)
+        """
         return U if self.control == "free" else _linear_hold(U, self.mesh, self.state_grid)
 
     def path_controls(self, U: Any) -> Any:
+        """The controls at every state point (`output_controls`): path constraints hold there.
+
+        Parameters
+        ----------
+        U : ndarray or casadi.MX
+            The control variables.
+
+        Returns
+        -------
+        ndarray or casadi.MX, shape (n_u, 2N + 1)
+        """
         return self.output_controls(U)
 
     def discretize(self, f: ca.Function, L: ca.Function, tf: Any, X: Any, U: Any, P: Any,
                    tgrid: Any) -> tuple[list[tuple[str, Any, np.ndarray]], Any]:  # fmt: skip
+        """The method's defects and cost quadrature (see `TranscriptionMethod.discretize`).
+
+        Parameters
+        ----------
+        f, L : casadi.Function
+            ``f(t, x, u, p)`` and ``L(t, x, u, p)`` (`ProblemFunctions`).
+        tf : casadi.MX
+            The final time (an NLP parameter when fixed, a variable when free).
+        X, U : casadi.MX
+            The state and control variables, time on the last axis.
+        P : casadi.MX
+            The problem's parameter values (an NLP parameter).
+        tgrid : casadi.MX
+            The times of the state points, shape (1, n_points).
+
+        Returns
+        -------
+        blocks : list of (str, casadi.MX, ndarray)
+            ``(name, defects, tau)``: each defect block (block ``"defects"`` first) with the
+            normalized times its columns belong to.
+        quadrature : casadi.MX
+            The running cost's quadrature.
+        """
         h = _steps(tf, self.mesh)
         U = self.output_controls(U)
         F = _on(f, tgrid, X, U, P)
@@ -394,6 +576,22 @@ class HermiteSimpson(TranscriptionMethod):
         L_x,N) + h/8 f_x,N^T eta_{N-1}]``: the order of the states, measured against
         2 S(t) x(t). Reference: W. W. Hager, "Runge-Kutta methods in optimal control and the
         transformed adjoint system", Numer. Math. 87 (2000) (Hermite-Simpson is Lobatto IIIA).
+
+        Parameters
+        ----------
+        problem : OptimalControlProblem
+            The transcribed problem.
+        result : DirectResult
+            A solution of this transcription, with its multipliers.
+
+        Returns
+        -------
+        t : ndarray, shape (M,)
+            The map's grid [s].
+        x : ndarray, shape (n_x, M)
+        u : ndarray, shape (n_u, M)
+        p : ndarray, shape (n_x, M)
+            The costate (minimisation, ``H = L + p^T f``, ``p = dV/dx``), after any jump.
         """
         return _node_costate(problem, result, 2, 1.0 / 6.0, 1.0 / 8.0)
 
@@ -450,6 +648,20 @@ class Radau(TranscriptionMethod):
     at N = 100 they chatter between the thrust bounds with h(tf) 6.0e-6 above the exact
     optimum; linear: 3.6e-8 below it (5.5e-7, 3.6e-8, 1.1e-8 at N = 50, 100, 200). A
     continuous control smears a bang-bang switch over a segment: keep ``"free"`` there.
+
+    Parameters
+    ----------
+    intervals : int
+        N, the number of segments (default 20).
+    degree : int
+        d, the LGR points per segment (default 3).
+    breakpoints : tuple of float
+        Normalized times in (0, 1) that must be mesh nodes (`mesh_nodes`; default none:
+        a uniform mesh).
+    density : tuple of float
+        Relative node density of each piece between breakpoints (default equal).
+    control : {"free", "linear"}
+        The control representation above (default ``"free"``).
     """
 
     intervals: int = 20
@@ -505,7 +717,17 @@ class Radau(TranscriptionMethod):
 
     def output_controls(self, U: Any) -> Any:
         """Controls at the state points; at t = 0 the first segment's polynomial is extrapolated
-        (``control="free"``), or the node values interpolated linearly (``"linear"``)."""
+        (``control="free"``), or the node values interpolated linearly (``"linear"``).
+
+        Parameters
+        ----------
+        U : ndarray or casadi.MX
+            The control variables, shape (n_u, N d) (free) or (n_u, N + 1) (linear).
+
+        Returns
+        -------
+        ndarray or casadi.MX, shape (n_u, N d + 1)
+        """
         if self.control == "linear":
             return _linear_hold(U, self.mesh, self.state_grid)
         e = self._tables()[3]
@@ -513,10 +735,46 @@ class Radau(TranscriptionMethod):
         return np.column_stack([u0, U])
 
     def path_controls(self, U: Any) -> Any:
+        """The controls at the collocation points (interpolated there when ``"linear"``).
+
+        Parameters
+        ----------
+        U : ndarray or casadi.MX
+            The control variables.
+
+        Returns
+        -------
+        ndarray or casadi.MX
+            ``U`` itself for ``control="free"``; for ``"linear"`` the interpolated controls
+            at every state point.
+        """
         return self.output_controls(U) if self.control == "linear" else U
 
     def discretize(self, f: ca.Function, L: ca.Function, tf: Any, X: Any, U: Any, P: Any,
                    tgrid: Any) -> tuple[list[tuple[str, Any, np.ndarray]], Any]:  # fmt: skip
+        """The method's defects and cost quadrature (see `TranscriptionMethod.discretize`).
+
+        Parameters
+        ----------
+        f, L : casadi.Function
+            ``f(t, x, u, p)`` and ``L(t, x, u, p)`` (`ProblemFunctions`).
+        tf : casadi.MX
+            The final time (an NLP parameter when fixed, a variable when free).
+        X, U : casadi.MX
+            The state and control variables, time on the last axis.
+        P : casadi.MX
+            The problem's parameter values (an NLP parameter).
+        tgrid : casadi.MX
+            The times of the state points, shape (1, n_points).
+
+        Returns
+        -------
+        blocks : list of (str, casadi.MX, ndarray)
+            ``(name, defects, tau)``: each defect block (block ``"defects"`` first) with the
+            normalized times its columns belong to.
+        quadrature : casadi.MX
+            The running cost's quadrature.
+        """
         N, d = self.intervals, self.degree
         _, D, w, _ = self._tables()
         dm = np.diff(self.mesh)
@@ -543,6 +801,22 @@ class Radau(TranscriptionMethod):
         multiplier at a collocation point enters that point's stationarity with the defect
         multiplier of the same point, so ``-lam / w_j`` there is the value *before* the
         point's jump; the map returns the value after it (``p+ = p- - J``).
+
+        Parameters
+        ----------
+        problem : OptimalControlProblem
+            The transcribed problem.
+        result : DirectResult
+            A solution of this transcription, with its multipliers.
+
+        Returns
+        -------
+        t : ndarray, shape (M,)
+            The map's grid [s].
+        x : ndarray, shape (n_x, M)
+        u : ndarray, shape (n_u, M)
+        p : ndarray, shape (n_x, M)
+            The costate (minimisation, ``H = L + p^T f``, ``p = dV/dx``), after any jump.
         """
         tr, mult = _trajectory(result), result.multipliers
         block = mult["defects"]
@@ -566,6 +840,18 @@ class DirectMultipleShooting(TranscriptionMethod):
 
     with ``Phi_h`` the RK4 flow over h = tf/N (the interval's own length on a mesh with
     ``breakpoints``, `mesh_nodes`). Fourth order.
+
+    Parameters
+    ----------
+    intervals : int
+        N, the number of shooting intervals (default 50).
+    substeps : int
+        RK4 steps per interval (default 2).
+    breakpoints : tuple of float
+        Normalized times in (0, 1) that must be mesh nodes (`mesh_nodes`; default none:
+        a uniform mesh).
+    density : tuple of float
+        Relative node density of each piece between breakpoints (default equal).
     """
 
     intervals: int = 50
@@ -609,6 +895,29 @@ class DirectMultipleShooting(TranscriptionMethod):
 
     def discretize(self, f: ca.Function, L: ca.Function, tf: Any, X: Any, U: Any, P: Any,
                    tgrid: Any) -> tuple[list[tuple[str, Any, np.ndarray]], Any]:  # fmt: skip
+        """The method's defects and cost quadrature (see `TranscriptionMethod.discretize`).
+
+        Parameters
+        ----------
+        f, L : casadi.Function
+            ``f(t, x, u, p)`` and ``L(t, x, u, p)`` (`ProblemFunctions`).
+        tf : casadi.MX
+            The final time (an NLP parameter when fixed, a variable when free).
+        X, U : casadi.MX
+            The state and control variables, time on the last axis.
+        P : casadi.MX
+            The problem's parameter values (an NLP parameter).
+        tgrid : casadi.MX
+            The times of the state points, shape (1, n_points).
+
+        Returns
+        -------
+        blocks : list of (str, casadi.MX, ndarray)
+            ``(name, defects, tau)``: each defect block (block ``"defects"`` first) with the
+            normalized times its columns belong to.
+        quadrature : casadi.MX
+            The running cost's quadrature.
+        """
         N = self.intervals
         h = _steps(tf, self.mesh)
         step = self._step_function(f, L).map(N)
@@ -621,6 +930,22 @@ class DirectMultipleShooting(TranscriptionMethod):
         The multiplier of the continuity defect ``x_{k+1} - Phi_h(x_k, u_k)`` is the costate
         at the interval's end node, just *before* a path multiplier at that node adds its
         jump; the map returns the value after it (``p+ = p- - J``).
+
+        Parameters
+        ----------
+        problem : OptimalControlProblem
+            The transcribed problem.
+        result : DirectResult
+            A solution of this transcription, with its multipliers.
+
+        Returns
+        -------
+        t : ndarray, shape (M,)
+            The map's grid [s].
+        x : ndarray, shape (n_x, M)
+        u : ndarray, shape (n_u, M)
+        p : ndarray, shape (n_x, M)
+            The costate (minimisation, ``H = L + p^T f``, ``p = dV/dx``), after any jump.
         """
         tr, mult = _trajectory(result), result.multipliers
         P = np.column_stack([-mult["initial"].values[:, 0], -mult["defects"].values])

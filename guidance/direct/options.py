@@ -92,11 +92,33 @@ class IpoptOptions:
             )
 
     def replace(self, **changes: Any) -> IpoptOptions:
-        """A copy with the given fields changed (validated again)."""
+        """A copy with the given fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Field names and their new values.
+
+        Returns
+        -------
+        IpoptOptions
+        """
         return replace(self, **changes)
 
     def casadi(self, *, warm: bool = False) -> dict:
-        """The ``nlpsol`` options dict (silent, exact Hessian by CasADi AD)."""
+        """The ``nlpsol`` options dict (silent, exact Hessian by CasADi AD).
+
+        Parameters
+        ----------
+        warm : bool
+            Add IPOPT's warm-start settings (start from the given primal-dual point, small
+            bound pushes, ``mu_init = 1e-6``).
+
+        Returns
+        -------
+        dict
+            ``{"ipopt": {...}, ...}`` for ``casadi.nlpsol``; ``extra`` overrides last.
+        """
         ipopt = {
             "tol": float(self.tol),
             "acceptable_tol": float(self.acceptable_tol),
@@ -120,7 +142,18 @@ class IpoptOptions:
         return {"ipopt": ipopt, "print_time": False, "record_time": True, "error_on_fail": False}
 
     def key(self, warm: bool = False) -> tuple:
-        """Hashable identity of the IPOPT settings (computed once; the options are frozen)."""
+        """Hashable identity of the IPOPT settings (computed once; the options are frozen).
+
+        Parameters
+        ----------
+        warm : bool
+            Whether the warm-start settings are added.
+
+        Returns
+        -------
+        tuple
+            The fields (``fallback`` excluded) and ``warm``: a solver-cache key.
+        """
         try:
             base = self.__dict__["_key"]
         except KeyError:
@@ -158,6 +191,16 @@ _IPOPT_STATUS: dict[str, Status] = {
 
 def status_from_ipopt(return_status: str) -> Status:
     """Map IPOPT's return status string to a `Status`.
+
+    Parameters
+    ----------
+    return_status : str
+        IPOPT's ``return_status`` (``"Solve_Succeeded"``, ``"Maximum_Iterations_Exceeded"``,
+        ...).
+
+    Returns
+    -------
+    Status
 
     Raises
     ------

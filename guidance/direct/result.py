@@ -117,6 +117,11 @@ class Multipliers:
     Block names: ``initial`` (x(0) = x0), ``defects`` (and ``defects_hermite`` for
     Hermite-Simpson), ``terminal`` (h(tf, x(tf)) = 0, when present), ``path`` (g <= 0, when
     present), ``control_bounds`` (box on the control variables), ``final_time_bounds`` (free tf).
+
+    Parameters
+    ----------
+    blocks : dict of str to MultiplierBlock
+        The blocks by name (``multipliers["defects"]`` reads one).
     """
 
     blocks: dict[str, MultiplierBlock] = field(default_factory=dict)
@@ -128,6 +133,12 @@ class Multipliers:
         return name in self.blocks
 
     def names(self) -> list[str]:
+        """The block names, in the order the NLP builds them.
+
+        Returns
+        -------
+        list of str
+        """
         return list(self.blocks)
 
 
@@ -163,6 +174,16 @@ class DirectResult(SolveResult):
         trapezoidal, Hermite-Simpson and multiple shooting, t0 and the collocation points for
         Radau), where the map has the method's ``costate_order``. Convention: minimisation,
         ``H = L + p^T f``, ``p = dV/dx``; at a path-constraint point, the value after its jump.
+
+        Returns
+        -------
+        Trajectory
+            ``t`` (M,), ``x`` (n_x, M), ``u`` (n_u, M) and ``costate`` (n_x, M) on that grid.
+
+        Raises
+        ------
+        ValueError
+            The result carries no trajectory.
         """
         traj, tr = self._solved()
         t, x, u, p = tr.method.costate_map(tr.problem, self)
@@ -182,6 +203,18 @@ class DirectResult(SolveResult):
         constraint). Returns the interior impulses ``(t_j, J_j)``, shapes (K,) and (n_x, K),
         and the sum of those at tf (n_x,), which belongs to the transversality condition.
         No path block: empty arrays.
+
+        Returns
+        -------
+        interior : tuple of ndarray
+            ``(t_j, J_j)``: times [s] (K,) and impulses (n_x, K) before tf.
+        at_tf : ndarray, shape (n_x,)
+            The sum of the impulses at tf.
+
+        Raises
+        ------
+        ValueError
+            No trajectory, or path multipliers not at points of the trajectory.
         """
         tr, transcription = self._solved()
         problem = transcription.problem
