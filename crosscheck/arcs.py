@@ -63,6 +63,26 @@ def arc_structure(
     `indirect.detect_arc_structure` (``singular_tol``, ``active_tol``, ``min_nodes``, ...).
     ``refine``: bang/singular junctions moved to the zero of the bang arc's switching
     function (`refine_singular_junctions`; sub-step, against one to three steps unrefined).
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem ``direct_result`` solved.
+    direct_result : DirectResult or ScpResult
+        A solution with multipliers.
+    recovered : RecoveredCostate, optional
+        Its costate, when already recovered (default `recover_costate`).
+    minimiser : callable, optional
+        As above.
+    refine : bool
+        As above (default True).
+    **detect_options
+        As above.
+
+    Returns
+    -------
+    ArcStructure
+        Arcs with a law per channel, junction times [s] and touch points.
     """
     pmp = pmp_system(problem, minimiser=minimiser)
     rc = recovered or recover_costate(problem, direct_result, pmp=pmp)
@@ -196,6 +216,23 @@ def solve_indirect_from_direct(
     minimiser's PMP system). ``method``: None for multi-arc shooting, ``Collocation(nodes=..)``
     for multi-arc collocation (then ``options`` is a `CollocationOptions`).
 
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem ``direct_result`` solved.
+    direct_result : DirectResult or ScpResult
+        The direct solution that seeds everything.
+    structure : ArcStructure, optional
+        The arcs (default `arc_structure` of ``direct_result``).
+    options : MultiArcOptions or CollocationOptions, optional
+        As above.
+    minimiser : callable, optional
+        As above.
+    recovered : RecoveredCostate, optional
+        As above.
+    method : Collocation, optional
+        As above.
+
     Returns
     -------
     (ArcStructure, MultiArcResult)
@@ -231,7 +268,19 @@ def solve_indirect_from_direct(
 
 @dataclass(frozen=True)
 class JumpComparison:
-    """One junction: the indirect eta and the direct impulse summed around it."""
+    """One junction: the indirect eta and the direct impulse summed around it.
+
+    Parameters
+    ----------
+    t : float
+        The junction's time [s] (the multi-arc solution's).
+    kind : {"entry", "exit", "touch"}
+        As `indirect.Junction`.
+    eta : float
+        The multi-arc jump multiplier (``lam+ = lam- - eta dg/dx``).
+    direct : float
+        The direct impulses near ``t`` projected on ``dg/dx`` and summed (`compare_jumps`).
+    """
 
     t: float
     kind: str
@@ -255,6 +304,22 @@ def compare_jumps(
     The direct impulses ``J_j = (dg/dx)^T nu_j`` within ``window`` (default three direct
     steps) of a junction are projected on ``dg/dx`` and summed: the discrete counterpart of
     the costate jump ``eta dg/dx``.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem both solved.
+    result : MultiArcResult
+        Its junctions carry the indirect ``eta``.
+    recovered : RecoveredCostate
+        The direct solution's costate and impulses.
+    window : float, optional
+        The half-width [s] around a junction (default three direct steps).
+
+    Returns
+    -------
+    tuple of JumpComparison
+        One per junction; empty when the direct solution has no impulses.
     """
     if recovered.impulses is None:
         return ()
@@ -280,6 +345,20 @@ def junction_impulses(
 
     Shapes (K,) and (n_x, K): the form `crosscheck.certify` takes (``p+ - p- = -J``) and
     the direct solutions' path impulses have.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem ``result`` solved.
+    result : MultiArcResult
+        With a trajectory.
+
+    Returns
+    -------
+    t_j : ndarray, shape (K,)
+        The junction times [s].
+    J : ndarray, shape (n_x, K)
+        ``eta_j dg/dx`` at each.
     """
     tr, _ = solved(result)
     t, x, p = problem.time, problem.state, problem.parameters
@@ -301,6 +380,20 @@ def certify_multiarc(
     convention), as the certificate expects. Tolerances come from ``result.accuracy`` (exact
     laws: the Newton tolerance and the RK4 error estimate). ``kwargs`` go to
     `crosscheck.certify` (``pmp``, ...).
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem ``result`` solved.
+    result : MultiArcResult
+        A multi-arc solution (its ``nu``, junctions and ``interpolant`` are used).
+    **kwargs
+        As above (``method`` defaults to ``"multi-arc"``).
+
+    Returns
+    -------
+    Certificate
+        As `crosscheck.certify`.
     """
     from crosscheck.certificate import certify
 
@@ -336,6 +429,24 @@ def solve_direct_on_arcs(
     impulse-weighted mean; the passes stop when the breakpoints no longer move (1e-9).
     Nothing indirect enters. Returns the first result unchanged when it has no interior
     junction or failed.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem ``direct_result`` solved.
+    direct_result : DirectResult
+        The first solve: its transcription method, given the breakpoints, is re-solved.
+    structure : ArcStructure, optional
+        The arcs for the first pass (default `arc_structure` of ``direct_result``).
+    options : IpoptOptions, optional
+        For the re-solves (default ``IpoptOptions()``).
+    passes : int
+        The most re-solves.
+
+    Returns
+    -------
+    DirectResult
+        The last re-solve on the junction-aligned mesh (or ``direct_result``).
     """
     from dataclasses import replace
 
@@ -389,6 +500,20 @@ def costate_gap_by_arcs(result: MultiArcResult, trajectory: Trajectory, window: 
     time); points within ``window`` [s] of a junction are left out: there the costate jumps
     (boundary junctions) or turns a corner (singular junctions), and a junction the direct
     solution places a fraction of a step away would compare one side with the other.
+
+    Parameters
+    ----------
+    result : MultiArcResult
+        The reference costate and its arcs.
+    trajectory : Trajectory
+        The compared solution, with a costate (n_x, N).
+    window : float
+        Half-width [s] left out around each junction.
+
+    Returns
+    -------
+    float
+        The relative costate gap (``p = dV/dx`` both).
     """
     return _gap_by_arcs(solved(result)[0], _cuts(result), trajectory, window)
 
@@ -445,6 +570,26 @@ def compare_multiarc(problem: OptimalControlProblem, result: MultiArcResult,
     error). `compare`'s ``switch_times`` is left out: it reads isolated sign changes of the
     switching function, which vanishes on a singular arc and does not describe a boundary
     arc; the junctions are checked by the jump multipliers and the costate on either side.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem both solved.
+    result : MultiArcResult
+        The reference.
+    recovered : RecoveredCostate
+        The direct solution checked.
+    pmp : PMPSystem, optional
+        Default `indirect.pmp_system` of ``problem``.
+    prefix : str
+        Prepended to every check name.
+    label : str, optional
+        The method named in the checks (default the direct solution's).
+
+    Returns
+    -------
+    list of Check
+        ``cost_gap``, ``final_time_gap`` (free tf) and ``costate_error``.
     """
     from crosscheck.certificate import SAFETY, Check
     from crosscheck.comparison import compare
@@ -485,6 +630,25 @@ def jump_check(problem: OptimalControlProblem, result: MultiArcResult,
     carries the junction's placement and the interior-point slack, which N/2 does not
     change), so that measurement would not hold. Tolerance: ``MARGIN`` x (that error + the
     multi-arc solution's own).
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem both solved.
+    result : MultiArcResult
+        Its jump multipliers are checked.
+    direct_result : DirectResult
+        The direct solve whose impulses they are compared with.
+    prefix : str
+        Prepended to the check name ``jump_multipliers``.
+    label : str
+        The method named in the check.
+    pmp : PMPSystem, optional
+        For the costate recovery (default `indirect.pmp_system`).
+
+    Returns
+    -------
+    Check
     """
     from crosscheck.certificate import SAFETY, Check
     from crosscheck.measure import MARGIN, coarse_direct, intervals_of, richardson

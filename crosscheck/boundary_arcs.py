@@ -54,6 +54,18 @@ def high_order_boundary_arcs(
 
     Returns ``((t_entry, t_exit, constraint, order), ...)`` [s] on ``result``'s clock, from
     its solved structure (`indirect.constraint_order`).
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem ``result`` solved.
+    result : MultiArcResult
+        Its ``structure`` holds the solved arcs.
+
+    Returns
+    -------
+    tuple of (float, float, int, int)
+        Entry and exit times [s], the constraint index and its order, per arc.
     """
     from indirect.state_constraints import constraint_order
 
@@ -130,6 +142,27 @@ def compare_on_free_arcs(problem: OptimalControlProblem, result: MultiArcResult,
     ``costate_on_boundary_arcs`` reports the gap on the arcs with an infinite tolerance
     (INCONCLUSIVE: the quantity does not converge, see the module docstring), the change from
     N/2 there in its detail.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem both solved.
+    result : MultiArcResult
+        The reference.
+    recovered : RecoveredCostate
+        The direct solution checked.
+    pmp : PMPSystem, optional
+        Default `indirect.pmp_system` of ``problem``.
+    prefix : str
+        Prepended to every check name.
+    label : str, optional
+        The method named in the checks (default the direct solution's).
+
+    Returns
+    -------
+    list of Check
+        `compare_multiarc`'s checks, with ``costate_error`` and ``costate_on_boundary_arcs``
+        as above.
     """
     from crosscheck.arcs import _cuts, compare_multiarc
     from crosscheck.certificate import SAFETY, Check

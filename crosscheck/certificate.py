@@ -65,6 +65,21 @@ class Check:
 
     ``verdict``: FAIL when the value exceeds the tolerance (or is not finite), INCONCLUSIVE when
     it does not but the tolerance exceeds `CEILING` (or is not finite), PASS otherwise.
+
+    Parameters
+    ----------
+    name : str
+        The condition (``"costate_equation"``, ``"cost_gap"``, ...).
+    method : str
+        The solution's method.
+    value : float
+        The relative residual or gap.
+    tolerance : float
+        Its relative tolerance (inf: no measured error).
+    tolerance_source : str
+        Where the tolerance came from, in words.
+    detail : str
+        What the value measures and where it is worst.
     """
 
     name: str
@@ -87,10 +102,29 @@ class Check:
         return self.verdict is Verdict.PASS
 
     def renamed(self, prefix: str) -> Check:
+        """The same check with ``prefix`` before its name.
+
+        Parameters
+        ----------
+        prefix : str
+            E.g. ``"phase_1."``.
+
+        Returns
+        -------
+        Check
+        """
         return Check(prefix + self.name, self.method, self.value, self.tolerance,
                      self.tolerance_source, self.detail)  # fmt: skip
 
     def as_dict(self) -> dict:
+        """The check as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            ``name``, ``method``, ``value``, ``tolerance``, ``tolerance_source``, ``verdict``
+            (its string value) and ``detail``.
+        """
         return {
             "name": self.name,
             "method": self.method,
@@ -112,7 +146,21 @@ def verdict_of(checks) -> Verdict:
 
 @dataclass(frozen=True)
 class Certificate:
-    """All checks of one solution, the nu they used and the accuracy they were judged by."""
+    """All checks of one solution, the nu they used and the accuracy they were judged by.
+
+    Parameters
+    ----------
+    problem_name : str
+        The problem's name.
+    method : str
+        The solution's method.
+    checks : tuple of Check
+        One per condition (see `certify`).
+    nu : ndarray, shape (n_h,)
+        The terminal multipliers the transversality check used.
+    accuracy : Accuracy, optional
+        The record that set the tolerances.
+    """
 
     problem_name: str
     method: str
@@ -129,6 +177,22 @@ class Certificate:
         return self.verdict is Verdict.PASS
 
     def check(self, name: str) -> Check:
+        """The check called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            E.g. ``"stationarity"``.
+
+        Returns
+        -------
+        Check
+
+        Raises
+        ------
+        KeyError
+            No check has that name.
+        """
         for c in self.checks:
             if c.name == name:
                 return c

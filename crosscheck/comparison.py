@@ -47,7 +47,17 @@ __all__ = [
 
 
 def relative_gap(a: float, b: float) -> float:
-    """``|a - b| / max(|a|, |b|, tiny)``."""
+    """``|a - b| / max(|a|, |b|, tiny)``.
+
+    Parameters
+    ----------
+    a, b : float
+
+    Returns
+    -------
+    float
+        0 when both are 0.
+    """
     return abs(a - b) / max(abs(a), abs(b), 1e-300)
 
 
@@ -60,6 +70,20 @@ def switching_times(
     needs the trajectory's costate. Channels where H is quadratic in u have no switches, and
     singular channels (S identically zero along the arc, `PMPSystem.singular_channels`) are
     left out.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem.
+    traj : Trajectory
+        With a costate (``H = L + p^T f``); without one the result is empty.
+    pmp : PMPSystem, optional
+        Default `indirect.pmp_system` of ``problem``.
+
+    Returns
+    -------
+    dict of int to list of float
+        The switch times [s] of each bang-bang channel.
     """
     pmp = pmp or pmp_system(problem)
     channels = pmp.structure.affine_channels
@@ -92,7 +116,22 @@ def switching_times(
 
 @dataclass(frozen=True)
 class Comparison:
-    """Differences between two solutions (b measured against a)."""
+    """Differences between two solutions (b measured against a).
+
+    Parameters
+    ----------
+    cost_gap : float
+        ``|J_a - J_b| / max(|J_a|, |J_b|)``.
+    final_time_gap : float
+        The same of the final times.
+    state_error, control_error : float
+        ``max |a - b|`` over a common normalised grid, each row scaled by its largest
+        magnitude (the control away from the switches of ``a``).
+    costate_error : float or None
+        The same of the costates (None unless both have one).
+    switches : dict
+        ``{"a": ..., "b": ...}``, each `switching_times`.
+    """
 
     cost_gap: float
     final_time_gap: float
@@ -102,6 +141,12 @@ class Comparison:
     switches: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
+        """The fields by name, for JSON output.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "cost_gap": self.cost_gap,
             "final_time_gap": self.final_time_gap,
@@ -136,6 +181,27 @@ def compare_trajectories(
     interval; points within ``exclude_switches`` (fraction of tf), or two mesh intervals, of a
     switch of ``a`` are left out of the control error. ``pmp`` (or the ``minimiser`` to
     build it with) is needed when the control set is not a box.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem both solve.
+    a, b : Trajectory
+        The reference and the compared solution.
+    cost_a, cost_b : float
+        Their costs.
+    points : int
+        Size of the common grid in normalised time ``s = t / tf``.
+    exclude_switches : float
+        Half-width of the window left out around each switch, as a fraction of tf.
+    pmp : PMPSystem, optional
+        For the switching functions (default `indirect.pmp_system` of ``problem``).
+    minimiser : callable, optional
+        ``minimiser(t, x, lam, p) -> u`` to build ``pmp`` with.
+
+    Returns
+    -------
+    Comparison
     """
     s = np.linspace(0.0, 1.0, points)
     ta, tb = a.t[0] + s * (a.tf - a.t[0]), b.t[0] + s * (b.tf - b.t[0])

@@ -75,6 +75,14 @@ def socp_costate(problem: PoweredDescentProblem, result: Any) -> Trajectory:
     problem : PoweredDescentProblem
     result : guidance.convex.LcvxResult
         A solved minimum-fuel (P4) result carrying ``duals`` and ``dual_scaling``.
+
+    Returns
+    -------
+    Trajectory
+        The SOCP nodes, ``x`` (7, N + 1) ``[r (m), v (m/s), m (kg)]``, ``u`` (3, N + 1) thrust
+        [N], and ``costate`` (7, N + 1) with ``H = L + p^T f``, ``p = dV/dx`` (``p_m`` integrated
+        back from ``p_m(tf) = -1``; the value read off the duals is in
+        ``meta["p_m_from_duals"]``).
     """
     tr = result.trajectory
     sc = result.dual_scaling
@@ -131,6 +139,20 @@ def thrust_switches(problem: PoweredDescentProblem, traj: Trajectory) -> tuple[l
 
     Returns the switch times and a pattern such as ``"max-min-max"`` (the magnitude on each
     arc: ``max`` where S < 0, ``min`` where S > 0).
+
+    Parameters
+    ----------
+    problem : PoweredDescentProblem
+        The landing.
+    traj : Trajectory
+        With a costate (`socp_costate`).
+
+    Returns
+    -------
+    times : list of float
+        The switch times [s] (linear interpolation of S between nodes).
+    pattern : str
+        The thrust-magnitude sequence.
     """
     S = evaluate_on_grid(powered_descent_switching(problem), traj.x, traj.costate)[0].ravel()
     sign = np.sign(S)

@@ -45,6 +45,20 @@ class RecoveredCostate:
     conditions. ``impulses`` are the interior path-constraint jumps ``(t_j, J_j)``
     (``p(t_j+) - p(t_j-) = -J_j``); the costate at such a point is the value after the jump.
     ``result`` is the direct result it came from (for re-solves that measure its error).
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The solution with ``costate`` (n_x, N) on the costate map's grid: minimisation,
+        ``H = L + p^T f``, ``p = dV/dx``.
+    nu : ndarray, shape (n_h,)
+        The terminal-manifold multipliers (``p(tf) = dphi/dx + (dh/dx)^T nu``).
+    accuracy : Accuracy
+        As above.
+    impulses : tuple of ndarray, optional
+        ``(t_j, J_j)``, shapes (K,) and (n_x, K); None without path constraints.
+    result : DirectResult or ScpResult, optional
+        As above.
     """
 
     trajectory: Trajectory

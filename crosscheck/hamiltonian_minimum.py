@@ -109,6 +109,14 @@ class Minimality:
         )
 
     def as_dict(self) -> dict:
+        """The summary for JSON output (the per-time arrays reduced to their count).
+
+        Returns
+        -------
+        dict
+            ``gap``, ``gap_absolute``, ``scale``, ``time``, ``control``, ``minimiser``,
+            ``times`` (the number sampled), ``samples`` and ``constraints``.
+        """
         return {
             "gap": float(self.gap),
             "gap_absolute": float(self.gap_absolute),

@@ -102,6 +102,12 @@ def scp_costate(
     pmp, minimiser : optional
         The PMP system, or the control law to build it with, when the control set is not a box.
 
+    Returns
+    -------
+    RecoveredCostate
+        The SCP nodes with the costate from its duals (``H = L + p^T f``, ``p = dV/dx``), its
+        ``nu`` and an `Accuracy` whose orders reflect ``bang_bang``.
+
     Raises
     ------
     ProblemDefinitionError

@@ -98,6 +98,12 @@ class ConstraintViolation:
         return self.between / self.scale
 
     def as_dict(self) -> dict:
+        """The entry as a JSON-ready dict (the fields and ``relative``).
+
+        Returns
+        -------
+        dict
+        """
         return {
             "name": self.name,
             "kind": self.kind,
@@ -112,19 +118,55 @@ class ConstraintViolation:
 
 @dataclass(frozen=True)
 class Feasibility:
-    """Every constraint's violation along one trajectory (no verdict: see `crosscheck.certify`)."""
+    """Every constraint's violation along one trajectory (no verdict: see `crosscheck.certify`).
+
+    Parameters
+    ----------
+    problem_name : str
+        The problem's name.
+    entries : tuple of ConstraintViolation
+        One per scalar constraint.
+    samples : int
+        Points per interval sampled between the nodes.
+    """
 
     problem_name: str
     entries: tuple[ConstraintViolation, ...]
     samples: int
 
     def entry(self, name: str) -> ConstraintViolation:
+        """The entry called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            E.g. ``"path[x <= l]"`` (see `ConstraintViolation`).
+
+        Returns
+        -------
+        ConstraintViolation
+
+        Raises
+        ------
+        KeyError
+            No entry has that name.
+        """
         for e in self.entries:
             if e.name == name:
                 return e
         raise KeyError(name)
 
     def of_kind(self, kind: str) -> tuple[ConstraintViolation, ...]:
+        """The entries of one kind.
+
+        Parameters
+        ----------
+        kind : {"initial", "control", "path", "terminal", "time"}
+
+        Returns
+        -------
+        tuple of ConstraintViolation
+        """
         return tuple(e for e in self.entries if e.kind == kind)
 
     @property
@@ -137,6 +179,13 @@ class Feasibility:
         return 0.0 if not self.entries else float(max(e.relative for e in self.entries))
 
     def as_dict(self) -> dict:
+        """The record as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            ``problem``, ``samples``, ``max_relative`` and the ``entries`` as dicts.
+        """
         return {
             "problem": self.problem_name,
             "samples": self.samples,
