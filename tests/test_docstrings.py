@@ -20,8 +20,10 @@ and every function or method that returns something other than None has a ``Retu
   ``Exception.with_traceback``: documented by Python);
 - a dataclass documents its constructor parameters, which are its fields, under
   ``Parameters`` or ``Attributes`` (a result record is read by attribute), and the fields it
-  inherits from a public dataclass base (`ocp.SolveResult`'s ``status``, ``trajectory``, ...)
-  are documented once, on that base, rather than repeated in every result class.
+  inherits from a dataclass base of these packages are documented once, with that base's
+  fields (`ocp.SolveResult`'s ``status``, ``trajectory``, ... on `ocp.SolveResult`; the
+  private ``_ScpOptions``'s on `guidance.convex.SCvxOptions`), rather than repeated in every
+  subclass.
 
 Whether a callable returns something is read from its return annotation (from its source when
 it has none: a ``return value`` or a ``yield``).
@@ -119,40 +121,6 @@ UNDOCUMENTED: frozenset[str] = frozenset(
         "crosscheck.pipeline.ProblemReport.as_dict",
         "crosscheck.pipeline.ProblemReport.detached",
         "crosscheck.pipeline.ProblemReport.pmp",
-        "guidance.convex._socp.ClarabelOptions",
-        "guidance.convex._socp.ClarabelOptions.as_kwargs",
-        "guidance.convex.closed_loop.ClosedLoopLanding.descend",
-        "guidance.convex.closed_loop.ClosedLoopLanding.fly",
-        "guidance.convex.closed_loop.simulate_closed_loop",
-        "guidance.convex.closed_loop_options.planning_problem",
-        "guidance.convex.closed_loop_result.PlanRecord",
-        "guidance.convex.lcvx.ConvexLandingGuidance.prepare",
-        "guidance.convex.plant.Dispersion.as_dict",
-        "guidance.convex.plant.Navigation",
-        "guidance.convex.plant.Navigation.draw",
-        "guidance.convex.plant.TruthPlant.derivative",
-        "guidance.convex.plant.TruthPlant.initial_state",
-        "guidance.convex.plant.TruthPlant.thrust",
-        "guidance.convex.resimulation.resimulate",
-        "guidance.convex.results.TfEvaluation",
-        "guidance.convex.results.TfSearch",
-        "guidance.convex.results.constraint_violation",
-        "guidance.convex.scp.straight_line_guess",
-        "guidance.convex.scp_result.PTROptions",
-        "guidance.convex.scp_result.ScpIteration",
-        "guidance.convex.scp_result.ScpResult.history_array",
-        "guidance.convex.terminal.TerminalContext",
-        "guidance.convex.terminal.e_guidance",
-        "guidance.convex.terminal.fly_reestimated",
-        "guidance.convex.terminal.fly_terminal",
-        "guidance.convex.terminal.optimal_tgo",
-        "guidance.convex.terminal.plan_state",
-        "guidance.convex.terminal.project_thrust",
-        "guidance.convex.terminal.tgo_weight",
-        "guidance.convex.terminal.velocity_nulling",
-        "guidance.convex.touchdown.DescentContext",
-        "guidance.convex.touchdown.descent_acceleration",
-        "guidance.convex.touchdown.fly_descent",
     }
 )
 

@@ -45,6 +45,17 @@ class ClarabelOptions:
     ``tol_*`` are Clarabel's own tolerances on the *scaled* problem. ``time_limit`` [s]
     (None: no limit) bounds each SOCP solve (Clarabel ``time_limit``; reaching it gives
     `Status.TIME_LIMIT`). A tf search is a bounded number of such solves (``max_solves``).
+
+    Parameters
+    ----------
+    tol_gap_abs, tol_gap_rel : float
+        Clarabel's absolute and relative duality-gap tolerances (default 1e-9).
+    tol_feas : float
+        Clarabel's feasibility tolerance (default 1e-9).
+    max_iter : int
+        Interior-point iterations per SOCP (default 200).
+    time_limit : float, optional
+        Seconds per SOCP solve (default none).
     """
 
     tol_gap_abs: float = 1e-9
@@ -69,6 +80,13 @@ class ClarabelOptions:
             raise ProblemDefinitionError("options.max_iter", "an integer > 0", self.max_iter)
 
     def as_kwargs(self) -> dict:
+        """The keyword arguments of ``cvxpy.Problem.solve(solver="CLARABEL", ...)``.
+
+        Returns
+        -------
+        dict
+            The fields (``time_limit`` only when set) and ``presolve_enable=False``.
+        """
         out = {f.name: getattr(self, f.name) for f in fields(self)}
         if out["time_limit"] is None:
             del out["time_limit"]

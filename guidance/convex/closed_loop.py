@@ -245,7 +245,21 @@ class ClosedLoopLanding:
 
     # -- the flight -----------------------------------------------------------------------
     def fly(self, dispersion: Dispersion | None = None) -> ClosedLoopResult:
-        """Fly one closed-loop landing under ``dispersion`` (default: none)."""
+        """Fly one closed-loop landing under ``dispersion`` (default: none).
+
+        Parameters
+        ----------
+        dispersion : Dispersion, optional
+            The truth-side errors of this flight (initial state, mass, thrust, pointing, Isp,
+            disturbance, navigation noise).
+
+        Returns
+        -------
+        ClosedLoopResult
+            The truth trajectory (x (7, K), thrust u (3, K) [N]), every re-plan
+            (`PlanRecord`), the landing error [m], touchdown speed [m/s], fuel [kg] and the
+            flight's status.
+        """
         d = Dispersion() if dispersion is None else dispersion
         pr, opt = self.problem, self.options
         plant = TruthPlant(pr.vehicle, d)
@@ -301,6 +315,17 @@ class ClosedLoopLanding:
         the flight software's mass estimate starts at ``m``, the navigation error is one
         draw of ``dispersion``'s (held). Returns the `ClosedLoopResult` of that end alone
         (``fuel`` from ``m``, time from 0, no plans), judged as `fly` judges a flight.
+
+        Parameters
+        ----------
+        state : ndarray, shape (7,)
+            The truth ``[r (m), v (m/s), m (kg)]`` at the hand-over, e1 up.
+        dispersion : Dispersion, optional
+            The truth-side errors (default none).
+
+        Returns
+        -------
+        ClosedLoopResult
 
         Raises
         ------
@@ -474,5 +499,20 @@ def simulate_closed_loop(
     *,
     options: ClosedLoopOptions | None = None,
 ) -> ClosedLoopResult:
-    """Fly one closed-loop landing (the common case; see `ClosedLoopLanding` for many)."""
+    """Fly one closed-loop landing (the common case; see `ClosedLoopLanding` for many).
+
+    Parameters
+    ----------
+    problem : PoweredDescentProblem
+        The nominal landing the guidance re-plans (SI units, e1 up).
+    dispersion : Dispersion, optional
+        The truth-side errors (default none).
+    options : ClosedLoopOptions, optional
+        Re-plan period, margins, terminal law and descent (default ``ClosedLoopOptions()``).
+
+    Returns
+    -------
+    ClosedLoopResult
+        As `ClosedLoopLanding.fly`.
+    """
     return ClosedLoopLanding(problem, options).fly(dispersion)

@@ -180,6 +180,19 @@ def planning_problem(
     everything else (and the paper's tf bracket, which follows the vehicle) is the problem's.
     With both zero the problem itself is returned, so a zero margin plans exactly as before.
 
+    Parameters
+    ----------
+    problem : PoweredDescentProblem
+        The nominal landing.
+    thrust_margin : float
+        Fraction of rho2 held back from the planner, in ``[0, 1 - rho1 / rho2)``.
+    propellant_reserve : float
+        Propellant [kg] the plan may not use.
+
+    Returns
+    -------
+    PoweredDescentProblem
+
     Raises
     ------
     ProblemDefinitionError

@@ -44,6 +44,25 @@ class PlanRecord:
     [s], and the authority it was planned with:
     ``"margin"`` (the options' margins; the only one without margins) or ``"full"`` (the
     margins released, see `ClosedLoopLanding`).
+
+    Parameters
+    ----------
+    t : float
+        Flight time of the re-plan [s].
+    stage : str
+        As above.
+    horizon : float or None
+        The plan's time to go [s].
+    fuel : float or None
+        Predicted fuel [kg].
+    landing_error : float or None
+        Predicted landing error [m].
+    solves : int
+        SOCPs solved.
+    solver_time : float
+        Clarabel's time [s].
+    authority : {"margin", "full"}
+        As above.
     """
 
     t: float

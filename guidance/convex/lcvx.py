@@ -163,7 +163,23 @@ class ConvexLandingGuidance:
         return self._socps[mode]
 
     def prepare(self, *modes: str) -> ConvexLandingGuidance:
-        """Build (canonicalise) the SOCPs of the given modes now rather than on first use."""
+        """Build (canonicalise) the SOCPs of the given modes now rather than on first use.
+
+        Parameters
+        ----------
+        *modes : str
+            Among ``MODES`` (default ``"fuel"`` alone).
+
+        Returns
+        -------
+        ConvexLandingGuidance
+            ``self``, for chaining.
+
+        Raises
+        ------
+        ProblemDefinitionError
+            An unknown mode.
+        """
         for mode in modes or ("fuel",):
             if mode not in MODES:
                 raise ProblemDefinitionError("modes", f"any of {MODES}", mode)

@@ -121,7 +121,13 @@ class Dispersion:
         return float(np.linalg.norm(self.disturbance_bias) + np.linalg.norm(self.gust_amplitude))
 
     def as_dict(self) -> dict[str, float]:
-        """Flat ``{name: value}`` (vectors as ``name_1 .. name_3``), for tables."""
+        """Flat ``{name: value}`` (vectors as ``name_1 .. name_3``), for tables.
+
+        Returns
+        -------
+        dict of str to float
+            SI units, as the fields.
+        """
         out: dict[str, float] = {}
         for f in fields(self):
             v = getattr(self, f.name)
@@ -139,13 +145,24 @@ class Navigation:
     ``nav_seed``) and held until the next. A filter's error is a slowly varying bias: the
     terminal law, evaluated between re-plans, reads the held one, so the deviations it
     corrects are the inertially propagated ones, which drift little over a few seconds.
+
+    Parameters
+    ----------
+    d : Dispersion
+        Its ``nav_position_sigma`` [m], ``nav_velocity_sigma`` [m/s] and ``nav_seed``.
     """
 
     def __init__(self, d: Dispersion) -> None:
         self.rng, self.d, self.error = np.random.default_rng(d.nav_seed), d, np.zeros(6)
 
     def draw(self) -> np.ndarray:
-        """A new error (6,), held as ``error``."""
+        """A new error (6,), held as ``error``.
+
+        Returns
+        -------
+        ndarray, shape (6,)
+            ``[dr (m), dv (m/s)]``, normal with the dispersion's sigmas.
+        """
         d = self.d
         self.error = np.concatenate(
             [
@@ -219,15 +236,54 @@ class TruthPlant:
         return self._res
 
     def derivative(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``dy/dt`` (8,) at time t [s], state y (8,), commanded acceleration u (3,) [m/s^2]."""
+        """``dy/dt`` (8,) at time t [s], state y (8,), commanded acceleration u (3,) [m/s^2].
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        y : ndarray, shape (8,)
+            ``[r (m), v (m/s), m (kg), m_hat (kg)]``: the truth and the flight software's mass
+            estimate.
+        u : ndarray, shape (3,)
+            The commanded acceleration [m/s^2].
+
+        Returns
+        -------
+        ndarray, shape (8,)
+        """
         return self._call(t, y, u)[:8].copy()
 
     def thrust(self, t: float, y: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """The true thrust T (3,) [N] (after saturation and the engine's errors)."""
+        """The true thrust T (3,) [N] (after saturation and the engine's errors).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        y : ndarray, shape (8,)
+            The plant state (see `derivative`).
+        u : ndarray, shape (3,)
+            The commanded acceleration [m/s^2].
+
+        Returns
+        -------
+        ndarray, shape (3,)
+        """
         return self._call(t, y, u)[8:].copy()
 
     def initial_state(self, r0, v0) -> np.ndarray:
-        """``y(0) = [r0 + dr, v0 + dv, m_wet + dm, m_wet]`` (8,): the estimate starts nominal."""
+        """``y(0) = [r0 + dr, v0 + dv, m_wet + dm, m_wet]`` (8,): the estimate starts nominal.
+
+        Parameters
+        ----------
+        r0, v0 : array_like, shape (3,)
+            The nominal initial position [m] and velocity [m/s].
+
+        Returns
+        -------
+        ndarray, shape (8,)
+        """
         d, veh = self.dispersion, self.vehicle
         return np.concatenate(
             [

@@ -83,6 +83,17 @@ def resimulate(
         tracks ``T = m(t) u(t)``) or ``"thrust"`` (``T_k`` itself).
     rtol, atol : float
         `solve_ivp` (DOP853) tolerances.
+
+    Returns
+    -------
+    Resimulation
+        The simulated states (7, N+1) at the plan's nodes with the applied thrust (3, N+1)
+        [N], and the terminal position, velocity and mass misses against the plan.
+
+    Raises
+    ------
+    ProblemDefinitionError
+        A plan that is not a point-mass trajectory, or an unknown ``hold`` or ``holds``.
     """
     if not isinstance(plan, Trajectory) or plan.n_x != 7 or plan.n_u != 3:
         raise ProblemDefinitionError("plan", "a point-mass Trajectory (7 states, 3 controls)", plan)

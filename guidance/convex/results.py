@@ -50,6 +50,23 @@ class TfEvaluation:
     tf [s], the scaled objective (``stage`` "elastic": J~ = -z~_N + w miss~; "P3": the
     landing error / L), its envelope derivative dJ~/dtf [1/s] from the duals, the terminal
     miss [m], the status and Clarabel's solve time [s].
+
+    Parameters
+    ----------
+    tf : float
+        The final time tried [s].
+    objective : float or None
+        The scaled objective (None when the SOCP failed).
+    derivative : float or None
+        dJ~/dtf [1/s].
+    miss : float or None
+        The terminal miss [m].
+    status : Status
+        The SOCP's status.
+    solver_time : float
+        Clarabel's time [s].
+    stage : {"elastic", "P3"}
+        Which SOCP was solved.
     """
 
     tf: float
@@ -63,7 +80,19 @@ class TfEvaluation:
 
 @dataclass(frozen=True)
 class TfSearch:
-    """Record of a search over tf: every SOCP solved, the chosen tf and its uncertainty [s]."""
+    """Record of a search over tf: every SOCP solved, the chosen tf and its uncertainty [s].
+
+    Parameters
+    ----------
+    bracket : tuple of float
+        The searched ``(lo, hi)`` [s].
+    evaluations : tuple of TfEvaluation
+        Every SOCP, in the order solved.
+    tf : float or None
+        The chosen final time [s] (None when the search found none).
+    step : float or None
+        Its uncertainty [s].
+    """
 
     bracket: tuple[float, float]
     evaluations: tuple[TfEvaluation, ...]
@@ -168,6 +197,30 @@ def constraint_violation(
     Thrust bounds relative to rho2, glide slope and terminal position relative to the initial
     distance, velocities relative to the initial speed (each floored at 1 unit), mass relative
     to m_wet. Returns ``{name: violation >= 0}``.
+
+    Parameters
+    ----------
+    problem : PoweredDescentProblem
+        The vehicle, the glide slope and the default x0 and target.
+    trajectory : Trajectory
+        ``x = [r (m), v (m/s), m (kg)]`` (7, N+1) and thrust ``u`` (3, N+1) [N].
+    x0 : array_like, shape (6,), optional
+        ``[r0, v0]`` (default the problem's).
+    target : array_like, shape (3,), optional
+        The landing point [m] (default ``problem.target``).
+    stage : str
+        ``"P4"`` checks the whole terminal position against the target; any other stage (P3,
+        the elastic solve) only the terminal altitude.
+    hold : {"foh", "zoh"}
+        The control parametrisation the trajectory was computed with (not read: every check
+        is at the nodes).
+
+    Returns
+    -------
+    dict of str to float
+        ``thrust_min``, ``thrust_max``, ``dry_mass``, ``initial``, ``terminal_velocity``,
+        ``terminal_position`` or ``terminal_altitude``, and ``glide_slope``, ``pointing``,
+        ``speed`` where the problem has those constraints.
     """
     pr, veh = problem, problem.vehicle
     x0 = (

@@ -131,6 +131,18 @@ def straight_line_guess(problem: OptimalControlProblem, intervals: int) -> Traje
     The end point is the target (other states held at x0) or, for a manifold, the point that
     min-norm Newton steps on ``h(tf, x) = 0`` reach from x0. Time grid: the fixed tf or the
     free-time guess, N + 1 uniform nodes.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem.
+    intervals : int
+        N.
+
+    Returns
+    -------
+    Trajectory
+        ``x`` (n_x, N + 1), ``u`` (n_u, N + 1) (0 clipped to the control box), no costate.
     """
     N = intervals
     xf = _terminal_point(problem)

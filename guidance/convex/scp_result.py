@@ -228,6 +228,12 @@ class PTROptions(_ScpOptions):
     (scaled deviations, trapezoidal weights w_k in s summing to 1) to the objective instead of
     bounding them. ``trust_weight`` w_tr is in units of the scaled cost (``J / |J(guess)|``): it
     trades step length against the linear rate of convergence. Other fields as `SCvxOptions`.
+
+    Parameters
+    ----------
+    trust_weight : float
+        w_tr (default 0.1). Every other field is `SCvxOptions`'s, with the same meaning
+        (intervals, hold, tolerances, penalty, free-time settings, time limit, ...).
     """
 
     trust_weight: float = 0.1
@@ -245,6 +251,21 @@ class ScpIteration:
     ``accepted``: whether the candidate became the reference; ``solver_time``: Clarabel's
     own solve time [s]; ``wall_time``: the whole iteration (linearise, parametrise, solve,
     evaluate) [s].
+
+    Parameters
+    ----------
+    iteration : int
+        Its index (0 first).
+    final_time, cost, defect, virtual_control, trust, ratio : float
+        As above.
+    predicted : float
+        The predicted decrease of the penalised (scaled) cost.
+    step : float
+        The largest scaled change of a state or control (or of tf) in the step.
+    accepted : bool
+        As above.
+    solver_time, wall_time : float
+        As above [s].
     """
 
     iteration: int
@@ -355,5 +376,15 @@ class ScpResult(SolveResult):
         return len(self.history)
 
     def history_array(self, name: str) -> np.ndarray:
-        """One field of `history` as an array over the iterations (for plots)."""
+        """One field of `history` as an array over the iterations (for plots).
+
+        Parameters
+        ----------
+        name : str
+            A numeric field of `ScpIteration` (``"cost"``, ``"defect"``, ``"trust"``, ...).
+
+        Returns
+        -------
+        ndarray, shape (iterations,)
+        """
         return np.array([getattr(it, name) for it in self.history], dtype=float)

@@ -80,6 +80,22 @@ def e_guidance(r, v, target, gravity, t_go: float) -> np.ndarray:
     ``a = 6 ZEM / T^2 - 2 ZEV / T = -6 (r - q) / T^2 - 4 v / T - g`` (module docstring).
     ``r``, ``v``, ``target``, ``gravity``: (3,) [m], [m/s], [m], [m/s^2] (or scalars that
     broadcast, e.g. 0); ``t_go > 0``.
+
+    Parameters
+    ----------
+    r, v : array_like, shape (3,)
+        Position [m] and velocity [m/s].
+    target : array_like, shape (3,)
+        The point reached at rest [m].
+    gravity : array_like, shape (3,)
+        [m/s^2].
+    t_go : float
+        Time to go [s], > 0.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        The thrust acceleration [m/s^2].
     """
     # Source: D'Souza 1997 (fixed-time minimum-energy law, v_f = 0); ZEM/ZEV form as in
     # Ebrahimi et al. 2008.
@@ -106,6 +122,27 @@ def optimal_tgo(r, v, target, gravity, gamma: float) -> float:
     weight [m^2/s^4] with ``k = gamma + |g|^2 / 2 > 0``. Of the quartic's positive real roots
     the one of least cost (the quartic is only ``H(T) = 0``; with ``v . rho < 0`` it can have
     three). Raises ValueError when ``k <= 0`` or no root is positive (at the target at rest).
+
+    Parameters
+    ----------
+    r, v : array_like, shape (3,)
+        Position [m] and velocity [m/s].
+    target : array_like, shape (3,)
+        [m].
+    gravity : array_like, shape (3,)
+        [m/s^2].
+    gamma : float
+        The time weight Gamma [m^2/s^4].
+
+    Returns
+    -------
+    float
+        The time to go T [s], > 0.
+
+    Raises
+    ------
+    ValueError
+        As above.
     """
     # Source: D'Souza 1997 (the t_go quartic of the free-time minimum-energy problem).
     rho = np.asarray(r, float) - np.asarray(target, float)
@@ -125,6 +162,22 @@ def tgo_weight(r, v, target, gravity, t_go: float) -> float:
 
     ``Gamma = 2 |v T + 3 rho|^2 / T^4 - |g|^2 / 2`` (the quartic solved for k; module
     docstring). ``r``, ``v``, ``target``, ``gravity``: (3,) as in `optimal_tgo`.
+
+    Parameters
+    ----------
+    r, v : array_like, shape (3,)
+        Position [m] and velocity [m/s].
+    target : array_like, shape (3,)
+        [m].
+    gravity : array_like, shape (3,)
+        [m/s^2].
+    t_go : float
+        The time to go to reproduce [s].
+
+    Returns
+    -------
+    float
+        Gamma [m^2/s^4].
     """
     rho = np.asarray(r, float) - np.asarray(target, float)
     g, T = np.asarray(gravity, float), float(t_go)
@@ -137,6 +190,20 @@ def velocity_nulling(v, gravity, t_go: float) -> np.ndarray:
 
     ``a = -v / T - g``: the law's last held command (one constant cannot also meet the
     position, which it misses by ``rho + v T / 2``).
+
+    Parameters
+    ----------
+    v : array_like, shape (3,)
+        Velocity [m/s].
+    gravity : array_like, shape (3,)
+        [m/s^2].
+    t_go : float
+        Time to go [s], > 0.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        [m/s^2].
     """
     return -np.asarray(v, float) / float(t_go) - np.asarray(gravity, float)
 
@@ -151,6 +218,22 @@ def project_thrust(u, mass: float, rho1: float, rho2: float, pointing_deg=None) 
     above ``rho2 / mass`` keeps its vertical part (up to the bound) and gets what is left for
     the horizontal one, in its direction: a vertical shortfall is a crash, a horizontal one a
     landing error. A command below ``rho1 / mass`` is scaled up to it.
+
+    Parameters
+    ----------
+    u : array_like, shape (3,)
+        The commanded acceleration [m/s^2], e1 up.
+    mass : float
+        The flight software's mass estimate [kg].
+    rho1, rho2 : float
+        Thrust bounds [N].
+    pointing_deg : float, optional
+        Pointing half-angle theta_p [deg] (default none).
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        [m/s^2].
     """
     u = np.array(u, dtype=float)
     n = float(np.linalg.norm(u))
@@ -183,6 +266,21 @@ def plan_state(plan, tau: float, gravity) -> np.ndarray:
 
     The ZOH (FOH) arc of ``r'' = u + g`` from the node before (exact for the SOCP's dynamics,
     which have no planet rotation). ``plan``: an `LcvxResult`.
+
+    Parameters
+    ----------
+    plan : LcvxResult
+        Its nodes, held acceleration and hold.
+    tau : float
+        Plan time [s]; before the first node or after the last, the first or last interval's
+        arc is extended.
+    gravity : array_like, shape (3,)
+        [m/s^2].
+
+    Returns
+    -------
+    ndarray, shape (6,)
+        ``[r (m), v (m/s)]``.
     """
     N = plan.trajectory.t.size - 1
     h = plan.final_time / N
@@ -204,6 +302,26 @@ class TerminalContext:
     None), the law's period [s], the plan's held acceleration ``command(plan, tau)`` and
     ``piece(a, b, y, u) -> (y, t, end)``, the plant integrated on [a, b] under the constant
     acceleration command u (end: None, "touchdown" or "propellant").
+
+    Parameters
+    ----------
+    gravity : ndarray, shape (3,)
+        [m/s^2], e1 up.
+    thrust_min, thrust_max : float
+        rho1, rho2 [N].
+    pointing_deg : float or None
+        The pointing half-angle [deg] (None: unconstrained).
+    period : float
+        The law's update period [s].
+    command : callable
+        ``command(plan, tau) -> u`` (3,) [m/s^2], the plan's held acceleration at plan time
+        tau [s].
+    piece : callable
+        ``piece(a, b, y, u) -> (y, t, end)`` as above.
+    target : ndarray, shape (3,), optional
+        The landing point [m] (needed by the re-estimated time to go).
+    tgo : {"plan", "re-estimated"}
+        The time-to-go policy (`TGO_POLICIES`): the plan's, or D'Souza's re-estimated.
     """
 
     gravity: np.ndarray
@@ -232,6 +350,30 @@ def fly_terminal(plan, t_plan: float, t: float, y: np.ndarray, nav_error, ctx: T
 
     With ``ctx.tgo == "re-estimated"`` the law flies the whole state instead, to the target,
     with D'Souza's ``t_go`` re-estimated at every update (`fly_reestimated`).
+
+    Parameters
+    ----------
+    plan : LcvxResult
+        The last plan.
+    t_plan : float
+        When it was made [s].
+    t : float
+        The current time [s].
+    y : ndarray, shape (8,)
+        Plant state ``[r, v, m, m_hat]`` (`TruthPlant`).
+    nav_error : array_like, shape (6,)
+        The held navigation error ``[dr (m), dv (m/s)]``.
+    ctx : TerminalContext
+        The closed loop's data.
+
+    Returns
+    -------
+    y : ndarray, shape (8,)
+        The last plant state.
+    t : float
+        Its time [s].
+    end : str or None
+        ``"touchdown"``, ``"propellant"`` or None (the plan's end).
     """
     if ctx.tgo == "re-estimated":
         return fly_reestimated(t, y, nav_error, t_plan + plan.final_time - t, ctx)
@@ -272,6 +414,28 @@ def fly_reestimated(t: float, y: np.ndarray, nav_error, t_go: float, ctx: Termin
     state and ``a = e_guidance(r^, v^, q, g, T)`` (the last period: `velocity_nulling`),
     `project_thrust`-ed and held. Returns (y, t, end) at touchdown, at the dry mass, or when
     the estimate reaches zero (or after ``3 t_go + 5`` s, if it never does).
+
+    Parameters
+    ----------
+    t : float
+        Hand-over time [s].
+    y : ndarray, shape (8,)
+        Plant state ``[r, v, m, m_hat]`` (`TruthPlant`).
+    nav_error : array_like, shape (6,)
+        The held navigation error ``[dr (m), dv (m/s)]``.
+    t_go : float
+        The plan's time to go [s].
+    ctx : TerminalContext
+        The closed loop's data (its ``target`` is required).
+
+    Returns
+    -------
+    y : ndarray, shape (8,)
+        The last plant state.
+    t : float
+        Its time [s].
+    end : str or None
+        ``"touchdown"``, ``"propellant"`` or None.
     """
     q, g = np.asarray(ctx.target, float), np.asarray(ctx.gravity, float)
     nav = np.asarray(nav_error, float)

@@ -85,6 +85,22 @@ def descent_acceleration(
     ``v`` (3,) [m/s] the navigated velocity, ``gravity`` (3,) [m/s^2] with ``e1`` up,
     ``rate`` the descent rate ``v_d`` [m/s] (> 0: downwards), ``gain`` ``k_v`` and
     ``horizontal_gain`` ``k_h`` [1/s] (module docstring, equation (descent)).
+
+    Parameters
+    ----------
+    v : array_like, shape (3,)
+        As above.
+    gravity : array_like, shape (3,)
+        As above.
+    rate : float
+        As above.
+    gain, horizontal_gain : float
+        As above.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        The acceleration command [m/s^2].
     """
     v = np.asarray(v, float)
     ref = np.array([-float(rate), 0.0, 0.0])
@@ -102,6 +118,27 @@ class DescentContext:
     [a, b] under the constant acceleration command u (end: None, "touchdown" or
     "propellant"; the integration stops at either event), and ``coast``: the engine is cut
     (u = 0) while the law asks for less than ``rho1``.
+
+    Parameters
+    ----------
+    gravity : ndarray, shape (3,)
+        [m/s^2], e1 up.
+    ground : float
+        The ground's altitude r_1 [m].
+    thrust_min, thrust_max : float
+        rho1, rho2 [N].
+    pointing_deg : float or None
+        Pointing half-angle [deg].
+    period : float
+        The law's update period [s].
+    rate : float
+        The descent rate v_d [m/s], > 0 downwards.
+    gain, horizontal_gain : float
+        k_v and k_h [1/s].
+    piece : callable
+        As above.
+    coast : bool
+        As above (default True).
     """
 
     gravity: np.ndarray
@@ -125,6 +162,28 @@ def fly_descent(t: float, y: np.ndarray, nav_error, ctx: DescentContext):
     projected with the flight software's mass estimate ``y[7]``. Returns ``(y, t, end, note)``
     with ``end`` "touchdown", "propellant" or None (not down in time) and a note saying where
     the descent started.
+
+    Parameters
+    ----------
+    t : float
+        As above.
+    y : ndarray, shape (8,)
+        Plant state ``[r, v, m, m_hat]`` (`TruthPlant`).
+    nav_error : array_like, shape (6,)
+        As above.
+    ctx : DescentContext
+        The closed loop's data.
+
+    Returns
+    -------
+    y : ndarray, shape (8,)
+        The last plant state.
+    t : float
+        Its time [s].
+    end : str or None
+        As above.
+    note : str
+        As above.
     """
     y = np.asarray(y, float)
     height = float(y[IX3.r1] - ctx.ground)
