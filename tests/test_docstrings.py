@@ -112,7 +112,9 @@ def test_the_validation_catches_a_malformed_docstring():
 _OURS = ("ocp", "indirect", "guidance", "crosscheck", "lander")
 
 #: public callables that still miss a Parameters or Returns section (issue 22's remaining
-#: work); the test fails for a name listed here that has been completed
+#: work): crosscheck.pipeline's records, left for the rework of that file under way on another
+#: branch (documenting them here would conflict with it). The test fails for a name listed
+#: here that has been completed.
 UNDOCUMENTED: frozenset[str] = frozenset(
     {
         "crosscheck.pipeline.MethodRun",

@@ -35,9 +35,7 @@ def _resolve(dotted: str):
 def test_entry_point_examples_run(dotted):
     obj = _resolve(dotted)
     tests = [
-        t
-        for t in doctest.DocTestFinder(recurse=False).find(obj, dotted, globs={})
-        if t.examples
+        t for t in doctest.DocTestFinder(recurse=False).find(obj, dotted, globs={}) if t.examples
     ]
     assert tests, f"{dotted} has no doctested Examples section"
     runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
