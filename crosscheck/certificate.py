@@ -345,11 +345,11 @@ def certify(
     -------
     Certificate
         One `Check` per PMP condition (``costate_equation``, ``control_minimality``,
-        ``stationarity``, ``transversality``, ``hamiltonian_constant`` when H is autonomous,
-        the feasibility at and between the nodes, and the jump conditions where impulses
-        are present), each with its relative residual, its tolerance and that tolerance's
-        source; ``verdict`` is the worst of them (a tolerance above `CEILING` makes its check
-        INCONCLUSIVE, never PASS).
+        ``stationarity`` for a box control set, ``transversality``,
+        ``free_time_hamiltonian`` for a free final time, ``hamiltonian_constant`` for an
+        autonomous problem, ``feasibility_nodes`` and ``feasibility_between``), each with its
+        relative residual, its tolerance and that tolerance's source; ``verdict`` is the
+        worst of them (a tolerance above `CEILING` makes its check INCONCLUSIVE, never PASS).
 
     Examples
     --------
