@@ -66,6 +66,21 @@ class Check:
 
     ``verdict``: FAIL when the value exceeds the tolerance (or is not finite), INCONCLUSIVE when
     it does not but the tolerance exceeds `CEILING` (or is not finite), PASS otherwise.
+
+    Parameters
+    ----------
+    name : str
+        The condition (``"costate_equation"``, ``"cost_gap"``, ...).
+    method : str
+        The solution's method.
+    value : float
+        The relative residual or gap.
+    tolerance : float
+        Its relative tolerance (inf: no measured error).
+    tolerance_source : str
+        Where the tolerance came from, in words.
+    detail : str
+        What the value measures and where it is worst.
     """
 
     name: str
@@ -88,10 +103,29 @@ class Check:
         return self.verdict is Verdict.PASS
 
     def renamed(self, prefix: str) -> Check:
+        """The same check with ``prefix`` before its name.
+
+        Parameters
+        ----------
+        prefix : str
+            E.g. ``"phase_1."``.
+
+        Returns
+        -------
+        Check
+        """
         return Check(prefix + self.name, self.method, self.value, self.tolerance,
                      self.tolerance_source, self.detail)  # fmt: skip
 
     def as_dict(self) -> dict:
+        """The check as a JSON-ready dict.
+
+        Returns
+        -------
+        dict
+            ``name``, ``method``, ``value``, ``tolerance``, ``tolerance_source``, ``verdict``
+            (its string value) and ``detail``.
+        """
         return {
             "name": self.name,
             "method": self.method,
@@ -113,7 +147,21 @@ def verdict_of(checks) -> Verdict:
 
 @dataclass(frozen=True)
 class Certificate:
-    """All checks of one solution, the nu they used and the accuracy they were judged by."""
+    """All checks of one solution, the nu they used and the accuracy they were judged by.
+
+    Parameters
+    ----------
+    problem_name : str
+        The problem's name.
+    method : str
+        The solution's method.
+    checks : tuple of Check
+        One per condition (see `certify`).
+    nu : ndarray, shape (n_h,)
+        The terminal multipliers the transversality check used.
+    accuracy : Accuracy, optional
+        The record that set the tolerances.
+    """
 
     problem_name: str
     method: str
@@ -130,6 +178,22 @@ class Certificate:
         return self.verdict is Verdict.PASS
 
     def check(self, name: str) -> Check:
+        """The check called ``name``.
+
+        Parameters
+        ----------
+        name : str
+            E.g. ``"stationarity"``.
+
+        Returns
+        -------
+        Check
+
+        Raises
+        ------
+        KeyError
+            No check has that name.
+        """
         for c in self.checks:
             if c.name == name:
                 return c
@@ -276,6 +340,49 @@ def certify(
     interpolant : callable, optional
         ``t (M,) -> (x (n_x, M), u (n_u, M))``: the method's own between-node representation
         for the feasibility between the nodes (`crosscheck.feasibility`; default linear).
+
+    Returns
+    -------
+    Certificate
+        One `Check` per PMP condition (``costate_equation``, ``control_minimality``,
+        ``stationarity`` for a box control set, ``transversality``,
+        ``free_time_hamiltonian`` for a free final time, ``hamiltonian_constant`` for an
+        autonomous problem, ``feasibility_nodes`` and ``feasibility_between``), each with its
+        relative residual, its tolerance and that tolerance's source; ``verdict`` is the
+        worst of them (a tolerance above `CEILING` makes its check INCONCLUSIVE, never PASS).
+
+    Examples
+    --------
+    The scalar LQ problem ``min int_0^2 (2 x^2 + 0.5 u^2) dt + 3 x(2)^2``,
+    ``dx/dt = 0.7 x + 1.3 u``, ``x(0) = 1.5``, whose optimum is known in closed form (the
+    scalar Riccati equation solved by separation of variables, as in
+    ``tests/indirect/test_riccati.py``): ``V(0, x0) = S(0) x0^2 = 2.258418`` and
+    ``p(0) = 2 S(0) x0 = 3.011224``.
+    A Hermite-Simpson solution on 20 intervals, its costate recovered from the multipliers and
+    each condition judged against the same transcription on 10 intervals:
+
+    >>> import casadi as ca
+    >>> from ocp import FixedTime, OptimalControlProblem
+    >>> x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    >>> problem = OptimalControlProblem(
+    ...     name="scalar-lq", state=x, control=u, dynamics=0.7 * x + 1.3 * u,
+    ...     running_cost=2 * x**2 + 0.5 * u**2, terminal_cost=3 * x**2,
+    ...     initial_state=[1.5], final_time=FixedTime(2.0),
+    ... )
+    >>> from crosscheck import certify
+    >>> from guidance.direct import HermiteSimpson, solve_direct
+    >>> certificate = certify(problem, solve_direct(problem, HermiteSimpson(intervals=20)))
+    >>> print(certificate.verdict.name, certificate.method)
+    PASS hermite-simpson
+    >>> for check in certificate.checks:
+    ...     print(f"{check.name:22} {check.verdict.name}")
+    costate_equation       PASS
+    control_minimality     PASS
+    stationarity           PASS
+    transversality         PASS
+    hamiltonian_constant   PASS
+    feasibility_nodes      PASS
+    feasibility_between    PASS
     """
     traj, nu0, imp0, acc0, direct = _unpack(problem, result, pmp, minimiser)
     acc = accuracy or acc0

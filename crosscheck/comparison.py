@@ -49,7 +49,17 @@ __all__ = [
 
 
 def relative_gap(a: float, b: float) -> float:
-    """``|a - b| / max(|a|, |b|, tiny)``."""
+    """``|a - b| / max(|a|, |b|, tiny)``.
+
+    Parameters
+    ----------
+    a, b : float
+
+    Returns
+    -------
+    float
+        0 when both are 0.
+    """
     return abs(a - b) / max(abs(a), abs(b), 1e-300)
 
 
@@ -62,6 +72,20 @@ def switching_times(
     needs the trajectory's costate. Channels where H is quadratic in u have no switches, and
     singular channels (S identically zero along the arc, `PMPSystem.singular_channels`) are
     left out.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem.
+    traj : Trajectory
+        With a costate (``H = L + p^T f``); without one the result is empty.
+    pmp : PMPSystem, optional
+        Default `indirect.pmp_system` of ``problem``.
+
+    Returns
+    -------
+    dict of int to list of float
+        The switch times [s] of each bang-bang channel.
     """
     pmp = pmp or pmp_system(problem)
     channels = pmp.structure.affine_channels
@@ -94,7 +118,22 @@ def switching_times(
 
 @dataclass(frozen=True)
 class Comparison:
-    """Differences between two solutions (b measured against a)."""
+    """Differences between two solutions (b measured against a).
+
+    Parameters
+    ----------
+    cost_gap : float
+        ``|J_a - J_b| / max(|J_a|, |J_b|)``.
+    final_time_gap : float
+        The same of the final times.
+    state_error, control_error : float
+        ``max |a - b|`` over a common normalised grid, each row scaled by its largest
+        magnitude (the control away from the switches of ``a``).
+    costate_error : float or None
+        The same of the costates (None unless both have one).
+    switches : dict
+        ``{"a": ..., "b": ...}``, each `switching_times`.
+    """
 
     cost_gap: float
     final_time_gap: float
@@ -104,6 +143,12 @@ class Comparison:
     switches: dict = field(default_factory=dict)
 
     def as_dict(self) -> dict:
+        """The fields by name, for JSON output.
+
+        Returns
+        -------
+        dict
+        """
         return {
             "cost_gap": self.cost_gap,
             "final_time_gap": self.final_time_gap,
@@ -138,6 +183,27 @@ def compare_trajectories(
     interval; points within ``exclude_switches`` (fraction of tf), or two mesh intervals, of a
     switch of ``a`` are left out of the control error. ``pmp`` (or the ``minimiser`` to
     build it with) is needed when the control set is not a box.
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem both solve.
+    a, b : Trajectory
+        The reference and the compared solution.
+    cost_a, cost_b : float
+        Their costs.
+    points : int
+        Size of the common grid in normalised time ``s = t / tf``.
+    exclude_switches : float
+        Half-width of the window left out around each switch, as a fraction of tf.
+    pmp : PMPSystem, optional
+        For the switching functions (default `indirect.pmp_system` of ``problem``).
+    minimiser : callable, optional
+        ``minimiser(t, x, lam, p) -> u`` to build ``pmp`` with.
+
+    Returns
+    -------
+    Comparison
     """
     s = np.linspace(0.0, 1.0, points)
     ta, tb = a.t[0] + s * (a.tf - a.t[0]), b.t[0] + s * (b.tf - b.t[0])
@@ -403,6 +469,62 @@ def compare(
     `RecoveredCostate`s. Checks: ``cost_gap``, ``final_time_gap`` (free final time),
     ``switch_times`` (bang-bang channels), ``costate_error``; each tolerance is
     ``MARGIN x (e_a + e_b)`` from `solution_errors` (or the ``errors_*`` overrides).
+
+    Parameters
+    ----------
+    problem : OptimalControlProblem
+        The problem both solve.
+    a : solver result or RecoveredCostate
+        The reference solution; its measured errors add to ``b``'s in every tolerance.
+    b : solver result or RecoveredCostate
+        The solution checked; the checks carry its method as theirs.
+    pmp : PMPSystem, optional
+        The PMP system for the switching functions and the jump windows (default
+        `indirect.pmp_system` of ``problem``, or built with ``minimiser``).
+    minimiser : callable, optional
+        ``minimiser(t, x, lam, p) -> u`` for a control set that is not a box.
+    errors_a, errors_b : SolutionErrors, optional
+        The measured errors of ``a`` and ``b`` (default `solution_errors`: a direct result
+        against the same transcription on half the intervals, an adaptive solver its own
+        error estimate; without one the error is infinite and the checks INCONCLUSIVE).
+    prefix : str
+        Prepended to every check name (``"phase_1."``, say).
+    label : str, optional
+        The method named in the checks (default ``b``'s accuracy method).
+
+    Returns
+    -------
+    list of Check
+        ``cost_gap`` (relative ``|J_b - J_a| / |J|``), ``final_time_gap`` for a free final
+        time, ``switch_times`` for bang-bang channels (the largest switch-time difference over
+        tf) and ``costate_error`` (``max|p_b - p_a| / max|p|``, outside the windows around
+        costate jumps) when both carry a costate (``p = dV/dx``).
+
+    Examples
+    --------
+    The scalar LQ problem ``min int_0^2 (2 x^2 + 0.5 u^2) dt + 3 x(2)^2``,
+    ``dx/dt = 0.7 x + 1.3 u``, ``x(0) = 1.5``, whose optimum is known in closed form (the
+    scalar Riccati equation solved by separation of variables, as in
+    ``tests/indirect/test_riccati.py``): ``V(0, x0) = S(0) x0^2 = 2.258418`` and
+    ``p(0) = 2 S(0) x0 = 3.011224``.
+    A 20-interval Hermite-Simpson solution against single shooting:
+
+    >>> import casadi as ca
+    >>> from ocp import FixedTime, OptimalControlProblem
+    >>> x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    >>> problem = OptimalControlProblem(
+    ...     name="scalar-lq", state=x, control=u, dynamics=0.7 * x + 1.3 * u,
+    ...     running_cost=2 * x**2 + 0.5 * u**2, terminal_cost=3 * x**2,
+    ...     initial_state=[1.5], final_time=FixedTime(2.0),
+    ... )
+    >>> from crosscheck import compare
+    >>> from guidance.direct import HermiteSimpson, solve_direct
+    >>> from indirect import solve_shooting
+    >>> direct = solve_direct(problem, HermiteSimpson(intervals=20))
+    >>> for check in compare(problem, solve_shooting(problem), direct):
+    ...     print(check.name, check.method, check.verdict.name)
+    cost_gap hermite-simpson PASS
+    costate_error hermite-simpson PASS
     """
     pmp = pmp or (PMPSystem(problem, minimiser=minimiser) if minimiser else pmp_system(problem))
     sa, ta, ja, tfa = _unpack(problem, a, pmp)

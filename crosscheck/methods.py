@@ -354,10 +354,21 @@ LCVX = Lcvx()
 
 
 def method_of(result: Any) -> DirectMethod | None:
-    """The direct method that owns ``result`` (its dual map applies), or None.
+    """The direct method that owns ``result`` (its dual map applies).
 
     A `guidance.direct.DirectResult` of a transcription nobody registered is owned by a
     `Transcription` of its own class: every transcription's map is its ``costate_map``.
+
+    Parameters
+    ----------
+    result : object
+        Any result (or anything else).
+
+    Returns
+    -------
+    DirectMethod or None
+        The registered method whose ``owns(result)`` is true, else None (an indirect result,
+        a trajectory).
     """
     for m in METHODS:
         if isinstance(m, DirectMethod) and m.owns(result):

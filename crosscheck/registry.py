@@ -36,9 +36,10 @@ INTERVALS = 100  # the default mesh of a method that has one
 
 
 class Kind(enum.StrEnum):
-    """What a problem is to the crosscheck: the one vocabulary of "kind" (the catalogue's, the
-    command line's and `crosscheck.crosscheck_ocp`'s), saying which indirect method certifies
-    the direct answers.
+    """What a problem is to the crosscheck: which indirect method certifies its answers.
+
+    The one vocabulary of "kind": the catalogue's, the command line's and
+    `crosscheck.crosscheck_ocp`'s.
 
     ``LQ``: linear dynamics, quadratic cost: the Riccati sweep, no start needed.
     ``NONLINEAR``: smooth, the control interior or box-projected: collocation from the
@@ -106,7 +107,21 @@ class Method(Protocol):
     def min_intervals(self) -> int: ...
 
     def options(self, *, max_iter: int | None = None, tol: float | None = None) -> Any:
-        """Its solver options (None: the solver's own default for that field)."""
+        """Its solver options.
+
+        Parameters
+        ----------
+        max_iter : int, optional
+            The iteration bound (IPOPT's ``max_iter``; SCP's subproblems); None: its default.
+        tol : float, optional
+            The convergence tolerance where the method has one; None: its default.
+
+        Returns
+        -------
+        object or None
+            Its options object (`guidance.direct.IpoptOptions`, `guidance.convex.SCvxOptions`,
+            ...), or None for a method without options.
+        """
         ...
 
     def solve(
@@ -118,11 +133,45 @@ class Method(Protocol):
         intervals: int | None = None,
         control: str | None = None,
     ) -> Any:
-        """Solve ``problem``; non-convergence is a result with a status, never an exception."""
+        """Solve ``problem``; non-convergence is a result with a status, never an exception.
+
+        Parameters
+        ----------
+        problem : OptimalControlProblem, MultiPhaseProblem or PoweredDescentProblem
+            One of the types in ``accepts``.
+        guess : Trajectory or result, optional
+            Where to start (a method that needs a start and gets none makes its own).
+        options : object, optional
+            As `options` returns; None: its defaults.
+        intervals : int, optional
+            The mesh (at least ``min_intervals``); None: its default.
+        control : str, optional
+            The control representation of a method that has several (``"free"``,
+            ``"linear"``); ignored by one that has not.
+
+        Returns
+        -------
+        SolveResult
+            Its result, with ``status``, ``trajectory`` (the last iterate on failure) and
+            ``accuracy``.
+        """
         ...
 
     def memory(self, problem: Any, intervals: int | None = None) -> float:
-        """The bytes one solve of ``problem`` on ``intervals`` needs (for the memory guard)."""
+        """The bytes one solve needs (for the memory guard).
+
+        Parameters
+        ----------
+        problem : object
+            As for `solve`.
+        intervals : int, optional
+            The mesh; None: its default.
+
+        Returns
+        -------
+        float
+            The estimated peak memory [bytes].
+        """
         ...
 
 
@@ -135,35 +184,131 @@ class DirectMethod(Method, Protocol):
     """
 
     def owns(self, result: Any) -> bool:
-        """Whether ``result`` is an answer of this method (its dual map applies)."""
+        """Whether ``result`` is an answer of this method.
+
+        Parameters
+        ----------
+        result : object
+            Any result.
+
+        Returns
+        -------
+        bool
+            True when this method's dual map applies to it.
+        """
         ...
 
     def costate(
         self, problem: Any, result: Any, *, bang_bang: bool | None = None, pmp: Any = None,
         minimiser: Any = None,
     ) -> Any:  # fmt: skip
-        """The `crosscheck.RecoveredCostate` of ``result``: costate (minimisation,
-        ``H = L + p^T f``, ``p = dV/dx``), nu, path impulses and accuracy."""
+        """The costate of ``result`` from its multipliers: the method's dual map.
+
+        Parameters
+        ----------
+        problem : OptimalControlProblem
+            The problem ``result`` solved.
+        result : object
+            A result this method `owns`.
+        bang_bang : bool, optional
+            Whether a control switches inside intervals (every order drops to 1); default:
+            whether H is affine in some control channel.
+        pmp : PMPSystem, optional
+            The problem's PMP system (needed when the control set is not a box).
+        minimiser : callable, optional
+            ``minimiser(t, x, lam, p) -> u``, to build ``pmp`` when it is not given.
+
+        Returns
+        -------
+        RecoveredCostate
+            The solution with its costate (minimisation, ``H = L + p^T f``, ``p = dV/dx``),
+            nu, path impulses and accuracy.
+        """
         ...
 
     def coarse(self, problem: Any, result: Any) -> Any:
-        """The same method on half the intervals from ``result`` (None: cannot halve)."""
+        """The same method on half the intervals, started from ``result``.
+
+        Parameters
+        ----------
+        problem : OptimalControlProblem
+            The problem ``result`` solved.
+        result : object
+            A result this method `owns`.
+
+        Returns
+        -------
+        result or None
+            The N/2 solve (None when the mesh cannot be halved).
+        """
         ...
 
     def reference(self, problem: Any, result: Any, pmp: Any) -> Any:
-        """The certificate's `Reference`: the PMP residuals of `coarse` (None if it fails)."""
+        """The certificate's reference residuals, measured on `coarse`.
+
+        Parameters
+        ----------
+        problem : OptimalControlProblem
+            The problem ``result`` solved.
+        result : object
+            A result this method `owns`.
+        pmp : PMPSystem
+            The PMP system the certificate uses.
+
+        Returns
+        -------
+        crosscheck.certificate.Reference or None
+            The N/2 solve's PMP residuals (None if that solve fails).
+        """
         ...
 
     def errors(self, problem: Any, solution: Any, pmp: Any) -> Any:
-        """Its measured `SolutionErrors`, or None for the generic N/2 Richardson estimate."""
+        """Its measured errors, where it measures them its own way.
+
+        Parameters
+        ----------
+        problem : OptimalControlProblem
+            The problem the solution solves.
+        solution : RecoveredCostate
+            Its recovered costate (`costate`).
+        pmp : PMPSystem or None
+            The PMP system of the comparison.
+
+        Returns
+        -------
+        crosscheck.comparison.SolutionErrors or None
+            The errors, or None for the generic N/2 Richardson estimate.
+        """
         ...
 
     def intervals_of(self, result: Any) -> int:
-        """The mesh intervals N of ``result``."""
+        """The mesh of ``result``.
+
+        Parameters
+        ----------
+        result : object
+            A result this method `owns`.
+
+        Returns
+        -------
+        int
+            Its mesh intervals N.
+        """
         ...
 
     def note(self, result: Any) -> str:
-        """What a progress line adds about ``result`` (iterations, a control representation)."""
+        """What a progress line adds about ``result``.
+
+        Parameters
+        ----------
+        result : object
+            A result of this method.
+
+        Returns
+        -------
+        str
+            E.g. ``", 12 iterations"`` or ``", linear control"``; empty for nothing.
+        """
         ...
 
 

@@ -61,7 +61,25 @@ __all__ = ["StartReport", "ShootingResult", "ShootingSolver", "solve_shooting"]
 
 @dataclass(frozen=True, kw_only=True)
 class StartReport:
-    """Outcome of one start of a multi-start: status, residual norm (inf), cost, final time."""
+    """Outcome of one start of a multi-start: status, residual norm (inf), cost, final time.
+
+    Parameters
+    ----------
+    index : int
+        The start's position (given guesses first).
+    status : Status
+        How its Newton iteration ended.
+    residual_norm : float
+        The shooting residual's norm at its last iterate (inf when the flow failed).
+    cost : float or None
+        Its cost (None without a trajectory).
+    final_time : float
+        Its final time [s].
+    feasible : bool
+        Whether its path-constraint violation is within ``ShootingOptions.path_tolerance``.
+    detail : str
+        The specific reason behind ``status``.
+    """
 
     index: int
     status: Status
@@ -291,7 +309,27 @@ class ShootingSolver:
         starts: int = 1,
         seed: int | None = 0,
     ) -> ShootingResult:
-        """Multi-start shooting from the given guesses (see `solve_shooting`)."""
+        """Multi-start shooting from the given guesses (see `solve_shooting`).
+
+        Parameters
+        ----------
+        initial_costate : array_like, shape (n_x,) or (k, n_x), optional
+            Guess of lam(0) (default zeros); k rows are k explicit starts.
+        nu : array_like, shape (n_h,), optional
+            Guess of the manifold multipliers (default: least squares on lam(tf)).
+        tf : float or array_like (k,), optional
+            Guess of a free final time [s].
+        starts : int
+            Total number of starts (the given guesses first, then random ones).
+        seed : int or None
+            Seed of the random starts (``numpy.random.default_rng``).
+
+        Returns
+        -------
+        ShootingResult
+            The best start's solution (costate ``lam = dV/dx``, ``H = L + lam^T f``) and a
+            `StartReport` per start tried.
+        """
         lam, tfs, nu = _validate(self.problem, initial_costate, nu, tf, starts, seed)
         t_start = _time.perf_counter()
         deadline = Deadline(self.options.time_limit)
@@ -502,6 +540,31 @@ def solve_shooting(
     ------
     ProblemDefinitionError
         Bad input, before any solve.
+
+    Examples
+    --------
+    The scalar LQ problem ``min int_0^2 (2 x^2 + 0.5 u^2) dt + 3 x(2)^2``,
+    ``dx/dt = 0.7 x + 1.3 u``, ``x(0) = 1.5``, whose optimum is known in closed form (the
+    scalar Riccati equation solved by separation of variables, as in
+    ``tests/indirect/test_riccati.py``): ``V(0, x0) = S(0) x0^2 = 2.258418`` and
+    ``p(0) = 2 S(0) x0 = 3.011224``.
+    Single shooting from the default guess ``lam(0) = 0`` reaches both to the integrator's
+    tolerance:
+
+    >>> import casadi as ca
+    >>> from ocp import FixedTime, OptimalControlProblem
+    >>> x, u = ca.SX.sym("x"), ca.SX.sym("u")
+    >>> problem = OptimalControlProblem(
+    ...     name="scalar-lq", state=x, control=u, dynamics=0.7 * x + 1.3 * u,
+    ...     running_cost=2 * x**2 + 0.5 * u**2, terminal_cost=3 * x**2,
+    ...     initial_state=[1.5], final_time=FixedTime(2.0),
+    ... )
+    >>> from indirect import solve_shooting
+    >>> result = solve_shooting(problem)
+    >>> print(result.status.name, f"{result.cost:.6f}")
+    SOLVED 2.258418
+    >>> print(f"{result.initial_costate[0]:.6f}")  # lam(0) = dV/dx at (0, x0)
+    3.011224
     """
     return ShootingSolver(
         problem, method, options=options, singular_controls=singular_controls, minimiser=minimiser

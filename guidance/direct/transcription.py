@@ -486,7 +486,7 @@ class DirectTranscription:
 
 def _unpickled(
     problem: OptimalControlProblem,
-    method: Trapezoidal | HermiteSimpson | Radau | DirectMultipleShooting,
+    method: TranscriptionMethod,
     options: IpoptOptions,
 ) -> DirectTranscription:
     """A transcription of ``problem`` by ``method`` to be built on first use (`__reduce__`)."""
