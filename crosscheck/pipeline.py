@@ -61,7 +61,36 @@ SOLVER_TOLERANCE = 1e-10
 
 @dataclass
 class MethodRun:
-    """One method's solution of one problem (or of one phase)."""
+    """One method's solution of one problem (or of one phase).
+
+    Parameters
+    ----------
+    name : str
+        The method's name (`crosscheck.registry.METHODS`; ``"multi-arc"`` for the arc-by-arc
+        indirect solve).
+    status : str
+        The result's `ocp.Status` name.
+    success : bool
+        Whether it solved.
+    cost : float or None
+        Its cost (the fuel [kg] of a convex landing); None when it did not solve.
+    final_time : float or None
+        Its final time [s].
+    solve_time : float
+        Wall time of the solve [s].
+    trajectory : Trajectory, optional
+        The solution with its costate (recovered for a direct run).
+    nu : ndarray, optional
+        Terminal-manifold multipliers.
+    certificate : Certificate, optional
+        Its PMP certificate, once certified.
+    result : object, optional
+        The solver's own result (DirectResult, ShootingResult, ..., ScpResult).
+    recovered : RecoveredCostate, optional
+        A direct run's costate recovered from its multipliers.
+    first : object, optional
+        The uniform-mesh solve a junction-aligned run was re-solved from.
+    """
 
     name: str
     status: str
@@ -81,6 +110,13 @@ class MethodRun:
     first: Any = None
 
     def summary(self) -> dict:
+        """The run's JSON record.
+
+        Returns
+        -------
+        dict
+            ``status``, ``cost``, ``final_time`` and ``solve_time``.
+        """
         return {
             "status": self.status,
             "cost": self.cost,
@@ -91,7 +127,29 @@ class MethodRun:
 
 @dataclass
 class ProblemReport:
-    """Everything the crosscheck found for one problem."""
+    """Everything the crosscheck found for one problem.
+
+    Parameters
+    ----------
+    problem : str
+        The problem's (report's) name.
+    kind : crosscheck.Kind
+        How it was certified.
+    methods : dict of str to MethodRun
+        Every run by method name (a multi-phase problem's summed over phases).
+    checks : list of Check
+        Every check: certificates and comparisons.
+    phases : list of (str, OptimalControlProblem, dict)
+        Each phase's name, problem and runs (one entry for a single-phase problem).
+    solve_time, check_time : float
+        Wall time solving and certifying [s].
+    pmp_systems : dict of str to PMPSystem
+        The PMP system each phase was certified with, by phase name.
+    references : dict
+        What a convex landing's direct runs are compared with: (LCVX solution, its errors).
+    figures : list of (str, str), optional
+        (caption, base64 PNG) drawn where the report was solved; None: drawn when needed.
+    """
 
     problem: str
     kind: str
@@ -118,6 +176,16 @@ class ProblemReport:
         certificate object: the checks carry the verdicts); no phases, PMP systems or
         references. Small and picklable, so a worker process can send it back; ``figures``
         are drawn beforehand from the full report (by the application's report).
+
+        Parameters
+        ----------
+        figures : list of (str, str), optional
+            The report's figures, drawn from this full report beforehand.
+
+        Returns
+        -------
+        ProblemReport
+            The detached copy.
         """
         methods = {
             k: MethodRun(m.name, m.status, m.success, m.cost, m.final_time, m.solve_time)
@@ -128,7 +196,20 @@ class ProblemReport:
                              figures=figures)  # fmt: skip
 
     def pmp(self, phase_name: str, problem: OptimalControlProblem) -> PMPSystem:
-        """The PMP system phase ``phase_name`` was certified with (the default one otherwise)."""
+        """The PMP system a phase was certified with.
+
+        Parameters
+        ----------
+        phase_name : str
+            The phase's name (``problem.name`` for a single-phase problem).
+        problem : OptimalControlProblem
+            The phase, whose default PMP system is returned when none was recorded.
+
+        Returns
+        -------
+        PMPSystem
+            The recorded system, else ``pmp_system(problem)``.
+        """
         return self.pmp_systems.get(phase_name) or pmp_system(problem)
 
     @property
@@ -143,6 +224,14 @@ class ProblemReport:
         return self.verdict is Verdict.PASS
 
     def as_dict(self) -> dict:
+        """The report's JSON record (``lander crosscheck --json``).
+
+        Returns
+        -------
+        dict
+            ``problem``, ``verdict``, ``passed``, ``methods`` (each run's `MethodRun.summary`)
+            and ``checks`` (each check's record).
+        """
         return {
             "problem": self.problem,
             "verdict": self.verdict.value,

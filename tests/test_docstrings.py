@@ -111,20 +111,9 @@ def test_the_validation_catches_a_malformed_docstring():
 #: documented there
 _OURS = ("ocp", "indirect", "guidance", "crosscheck", "lander")
 
-#: public callables that still miss a Parameters or Returns section (issue 22's remaining
-#: work): crosscheck.pipeline's records, left for the rework of that file under way on another
-#: branch (documenting them here would conflict with it). The test fails for a name listed
-#: here that has been completed.
-UNDOCUMENTED: frozenset[str] = frozenset(
-    {
-        "crosscheck.pipeline.MethodRun",
-        "crosscheck.pipeline.MethodRun.summary",
-        "crosscheck.pipeline.ProblemReport",
-        "crosscheck.pipeline.ProblemReport.as_dict",
-        "crosscheck.pipeline.ProblemReport.detached",
-        "crosscheck.pipeline.ProblemReport.pmp",
-    }
-)
+#: public callables that still miss a Parameters or Returns section (none: a name added here
+#: must be completed later; the test fails for a listed name that has been completed)
+UNDOCUMENTED: frozenset[str] = frozenset()
 
 
 def _coverage_targets() -> dict[str, tuple[str, object, object]]:
