@@ -15,7 +15,6 @@ measurement costs one IPOPT solve), and
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import replace
 
 from crosscheck.methods import method_of
@@ -35,7 +34,6 @@ __all__ = [
 # its interval from one mesh to the next).
 MARGIN = 2.0
 
-_COARSE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def extremal_rate(problem, traj, pmp) -> float:
@@ -79,8 +77,8 @@ def coarse_transcription(problem, result):
 
     Returns None when the mesh cannot be halved (fewer than 4 intervals).
     """
-    if result in _COARSE:
-        return _COARSE[result]
+    if "coarse" in result.derived:  # measured once per result, kept with it
+        return result.derived["coarse"]
     from guidance.direct import IpoptOptions, solve_direct
 
     method = result.transcription.method
@@ -91,7 +89,7 @@ def coarse_transcription(problem, result):
     coarse = solve_direct(
         problem, coarse_method, initial_guess=result.trajectory, options=IpoptOptions(tol=tol)
     )
-    _COARSE[result] = coarse
+    result.derived["coarse"] = coarse
     return coarse
 
 

@@ -52,7 +52,6 @@ if TYPE_CHECKING:
     from ocp.problem import OptimalControlProblem
 
 import math
-import weakref
 from dataclasses import replace
 
 import numpy as np
@@ -65,7 +64,6 @@ __all__ = [
     "scp_reference",
 ]
 
-_COARSE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 # Impulses whose total is below this fraction of max|p| are the solver's floor (`scp_impulses`)
 _IMPULSE_FLOOR = 1e-6
 
@@ -180,8 +178,8 @@ def coarse_scp(problem, result):
 
     Returns None when the mesh cannot be halved (fewer than 4 intervals).
     """
-    if result in _COARSE:
-        return _COARSE[result]
+    if "coarse" in result.derived:  # measured once per result, kept with it
+        return result.derived["coarse"]
     from guidance.convex.scp import SuccessiveConvexification
 
     opt = result.options
@@ -191,7 +189,7 @@ def coarse_scp(problem, result):
     coarse_opt = replace(opt, intervals=opt.intervals // 2, tf_scan=0)
     coarse = SuccessiveConvexification(problem, options=coarse_opt)
     out = coarse.solve(result.trajectory)
-    _COARSE[result] = out
+    result.derived["coarse"] = out
     return out
 
 

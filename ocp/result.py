@@ -76,6 +76,14 @@ class SolveResult:
         The specific reason behind ``status``.
     accuracy : Accuracy or None
         Orders, step, tolerance and error estimate (the certificate's tolerances).
+
+    Attributes
+    ----------
+    derived : dict
+        Solves made *from* this answer, kept with it so that each is made once: the
+        crosscheck's reference on half the mesh (``"coarse"``, `crosscheck.measure`). Not part
+        of the answer: not compared, not shown, and empty in a `dataclasses.replace` copy (a
+        changed answer measures its own).
     """
 
     problem_name: str
@@ -86,6 +94,7 @@ class SolveResult:
     stats: SolverStats
     detail: str = ""
     accuracy: Accuracy | None = None
+    derived: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     @property
     def success(self) -> bool:
