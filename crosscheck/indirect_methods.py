@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from crosscheck._checked import costate_of
+from crosscheck.arcs import solve_indirect_from_direct
 from crosscheck.methods import _mesh, problem_size
 from crosscheck.pipeline import direct_run, indirect_from_direct
 from crosscheck.registry import INTERVALS, METHODS, Kind, Role
@@ -26,7 +27,16 @@ from ocp.errors import ProblemDefinitionError
 from ocp.problem import MultiPhaseProblem, OptimalControlProblem
 from ocp.tolerances import SINGULAR_DIRECT
 
-__all__ = ["COLLOCATION", "Collocation", "RICCATI", "Riccati", "SHOOTING", "Shooting"]
+__all__ = [
+    "COLLOCATION",
+    "Collocation",
+    "MULTI_ARC",
+    "MultiArc",
+    "RICCATI",
+    "Riccati",
+    "SHOOTING",
+    "Shooting",
+]
 
 
 def _start_memory(problem: Any, intervals: int | None) -> float:
@@ -121,6 +131,23 @@ class Collocation(_FromDirect):
         return run.result
 
 
+@dataclass(frozen=True)
+class MultiArc(_FromDirect):
+    """Multi-arc shooting on the arc structure read off a direct solution's duals
+    (`crosscheck.solve_indirect_from_direct`): singular arcs and state constraints, the exact
+    law on each arc, junction times and costate jumps as unknowns."""
+
+    name: str = "multi-arc"
+    accepts: tuple[type, ...] = (OptimalControlProblem,)
+
+    def solve(self, problem, *, guess=None, options=None, intervals=None, control=None):
+        start = self._start(problem, guess, intervals)
+        if not start.success:
+            return start
+        _, res = solve_indirect_from_direct(problem, start)
+        return res
+
+
 def _mission(problem: MultiPhaseProblem, start) -> Any:
     """Each phase shot from its own piece of the multi-phase direct solution."""
     setups = []
@@ -143,3 +170,4 @@ def _mission(problem: MultiPhaseProblem, start) -> Any:
 RICCATI = Riccati()
 SHOOTING = Shooting()
 COLLOCATION = Collocation()
+MULTI_ARC = MultiArc()

@@ -35,7 +35,6 @@ __all__ = [
 MARGIN = 2.0
 
 
-
 def extremal_rate(problem, traj, pmp) -> float:
     """The extremal's fastest rate [1/s]: the largest eigenvalue modulus of the canonical
     system's Jacobian at 11 samples, and at least 1/T (a chain of integrators has no

@@ -32,6 +32,7 @@ from crosscheck.costate import recover_costate
 from crosscheck.registry import INTERVALS, METHODS, Kind, kind_of
 from guidance.direct import CONTROLS, IpoptOptions
 from indirect.collocation import solve_collocation
+from indirect.multiarc import MultiArcResult
 from indirect.pmp import PMPSystem, pmp_system
 from indirect.riccati import solve_riccati
 from indirect.shooting import solve_shooting
@@ -285,7 +286,7 @@ def _certify(problem, run: MethodRun, pmp: PMPSystem | None = None) -> None:
     """Attach the PMP certificate to a run; its accuracy record sets every tolerance."""
     if not run.success or run.trajectory is None:
         return
-    if run.name == "multi-arc":  # its costate jumps go to the certificate as impulses
+    if isinstance(run.result, MultiArcResult):  # its costate jumps go to the certificate
         run.certificate = certify_multiarc(problem, run.result, pmp=pmp)
         return
     run.certificate = certify(problem, run.recovered or run.result, pmp=pmp, method=run.name)
@@ -348,7 +349,7 @@ def direct_checks(problem, run: MethodRun, indirect: MethodRun, pmp=None, prefix
     cert = certify(problem, run.recovered, pmp=pmp, method=run.name)
     run.certificate = cert
     checks = [c.renamed(prefix) for c in cert.checks]
-    if indirect.success and indirect.name == "multi-arc":  # a costate with jumps, by arcs
+    if indirect.success and isinstance(indirect.result, MultiArcResult):  # jumps: by arcs
         checks += compare_on_free_arcs(problem, indirect.result, run.recovered, pmp=pmp,
                                        prefix=prefix, label=run.name)  # fmt: skip
     elif indirect.success:

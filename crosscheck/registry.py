@@ -427,6 +427,7 @@ METHODS = MethodRegistry(
         "riccati": f"{_INDIRECT}:RICCATI",
         "shooting": f"{_INDIRECT}:SHOOTING",
         "collocation": f"{_INDIRECT}:COLLOCATION",
+        "multi-arc": f"{_INDIRECT}:MULTI_ARC",
     }
 )
 register = METHODS.register

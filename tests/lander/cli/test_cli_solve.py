@@ -119,8 +119,10 @@ def test_lcvx_solves_the_convex_problems_and_refuses_others(capsys):
 
 
 def test_method_table_names():
-    # Source: issue 4, item 5: the method names; issue 15, Build 3: scvx (and its PTR variant).
+    # Source: issue 4, item 5: the method names; issue 15, Build 3: scvx (and its PTR variant);
+    # issue 22: every method of the crosscheck is a registered method (multi-arc too).
     assert set(METHODS.names()) == {
+        "multi-arc",
         "riccati",
         "shooting",
         "collocation",
@@ -157,3 +159,21 @@ def test_lcvx_default_mesh_is_the_problems_own(tmp_path, capsys):
     assert main(["solve", "mars-min-fuel", "--method", "lcvx", "--out", str(tmp_path)]) == 0
     t = np.load(tmp_path / "trajectory.npz")["t"]
     assert t.size == mars_min_fuel().intervals + 1
+
+
+@pytest.mark.parametrize(
+    ("problem", "expected", "rtol"),
+    [
+        # Source: COPS 3.0 (Dolan, More & Munson 2004), Goddard rocket: h(tf) = 1.01283
+        ("goddard", -1.01283, 1e-5),
+        # Source: Bryson & Ho 1975, sec. 3.11: J = 4 / (9 l) for l <= 1/6; l = 1/9 gives 4
+        ("bryson-denham", 4.0, 1e-9),
+    ],
+)
+def test_multi_arc_is_a_method_of_lander_solve(problem, expected, rtol, capsys):
+    """The arc-by-arc indirect solve is a registered method like any other: started from a
+    Hermite-Simpson solution's duals, it reaches the published optimum."""
+    assert main(["solve", problem, "--method", "multi-arc", "--json"]) == 0
+    info = _json(capsys)
+    assert info["method"] == "multi-arc" and info["status"] == "SOLVED"
+    np.testing.assert_allclose(info["cost"], expected, rtol=rtol)
