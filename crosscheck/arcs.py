@@ -399,6 +399,8 @@ def certify_multiarc(
 
     t_j, J = junction_impulses(problem, result)
     traj = result.trajectory
+    if traj is None:
+        raise ProblemDefinitionError("result.trajectory", "a solved multi-arc result", None)
     kwargs.setdefault("method", "multi-arc")
     kwargs.setdefault("interpolant", result.interpolant)  # each arc's own law between nodes
     return certify(problem, traj, nu=result.nu, impulses=(t_j, J) if t_j.size else None,

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -39,6 +39,10 @@ from indirect.pmp import PMPSystem, pmp_system
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
+from ocp.result import SolveResult
+
+if TYPE_CHECKING:  # crosscheck.costate imports this module (`on_bounds`)
+    from crosscheck.costate import RecoveredCostate
 from ocp.trajectory import Trajectory
 
 __all__ = [
@@ -302,7 +306,7 @@ def _unpack(problem, result, pmp, minimiser):
 
 def certify(
     problem: OptimalControlProblem,
-    result: Any,
+    result: SolveResult | RecoveredCostate | Trajectory,
     *,
     nu: np.ndarray | None = None,
     impulses: tuple[np.ndarray, np.ndarray] | None = None,
