@@ -81,7 +81,7 @@ def _fresh_clarabel(socp, options) -> tuple[float, float]:
     import scipy.sparse as sp
     from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import dims_to_solver_cones
 
-    from guidance.convex._clarabel import SOLVER
+    from guidance.convex.lcvx._clarabel_format import SOLVER
 
     data, _, _ = socp.problem.get_problem_data(SOLVER)  # the re-solve's own cached chain
     q, A, b = data["c"], data["A"], data["b"]

@@ -4,7 +4,7 @@ structure, and the same problem through the NLP and through shooting.
 SOCP duals to costates. `guidance.convex` solves A&P's P4 in scaled log-mass variables
 ``x~ = (r / L, v / V, z - ln m_wet)``, ``z = ln m``, with objective ``J~ = -(z_N - ln m_wet)``;
 ``-duals["dynamics"][:, k]`` is the scaled discrete costate at node k+1 and
-``-duals["initial"]`` the one at node 0 (`guidance.convex.results`). The to_ocp problem has
+``-duals["initial"]`` the one at node 0 (`guidance.convex.lcvx.result`). The to_ocp problem has
 states ``(r, v, m)`` and cost ``J = -m(tf) = -m_wet exp(-J~)``. Along the optimum
 ``V = -m_N`` and ``V~ = -(ln m_N - ln m_wet)``, so ``dV/dx = m_N dV~/dx``; undoing the scaling
 (``p = p~ / D``) and the change of variables (``p_m = p_z dz/dm = p_z / m``)::

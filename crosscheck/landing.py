@@ -158,7 +158,7 @@ def crosscheck_landing(
 
 
 def _solve_lcvx(problem: PoweredDescentProblem):
-    from guidance.convex.lcvx import solve_lcvx  # CVXPY only when a convex landing is checked
+    from guidance.convex.lcvx.solver import solve_lcvx  # CVXPY only for a convex landing
 
     return solve_lcvx(problem)
 

@@ -73,7 +73,7 @@ SCP_MAX_ITERATIONS = 200
 
 def _scp_options(algorithm: str) -> Callable[[int], object]:
     def options(n: int):
-        from guidance.convex.scp_result import PTROptions, SCvxOptions  # CVXPY only when asked for
+        from guidance.convex.scp.result import PTROptions, SCvxOptions  # CVXPY only when asked for
 
         # a free final time is scanned across its bounds first (`SCvxOptions.tf_scan`: J*(tf)
         # has two branches on the platform landing); the scan's solves count as iterations
@@ -218,7 +218,7 @@ def _direct_runs(problem, names, intervals, progress, guess=None, control="free"
 
 
 def _solve_scp(problem, name, intervals, guess):
-    from guidance.convex.scp import SuccessiveConvexification
+    from guidance.convex.scp.solver import SuccessiveConvexification
 
     return SuccessiveConvexification(problem, options=SCP_METHODS[name](intervals)).solve(guess)
 

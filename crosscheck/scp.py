@@ -75,7 +75,7 @@ _IMPULSE_FLOOR = 1e-6
 def is_scp(result) -> bool:
     """Whether ``result`` is a `guidance.convex.ScpResult` (without importing CVXPY: a result
     of that type exists only once its module is loaded)."""
-    mod = sys.modules.get("guidance.convex.scp_result")
+    mod = sys.modules.get("guidance.convex.scp.result")
     return mod is not None and isinstance(result, mod.ScpResult)
 
 
@@ -185,7 +185,7 @@ def coarse_scp(problem, result):
     """
     if result in _COARSE:
         return _COARSE[result]
-    from guidance.convex.scp import SuccessiveConvexification
+    from guidance.convex.scp.solver import SuccessiveConvexification
 
     opt = result.options
     if opt.intervals < 4:

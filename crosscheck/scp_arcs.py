@@ -153,7 +153,7 @@ def solve_scp_on_arcs(
         ``passes`` not a positive integer.
     """
     from crosscheck.scp import scp_costate
-    from guidance.convex.scp import SuccessiveConvexification
+    from guidance.convex.scp.solver import SuccessiveConvexification
     from ocp.errors import ProblemDefinitionError
 
     if isinstance(passes, bool) or not isinstance(passes, (int, np.integer)) or passes < 1:

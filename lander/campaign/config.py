@@ -138,7 +138,7 @@ class GuidanceSpec:
     """Closed-loop guidance settings: mesh ``intervals`` and `ClosedLoopOptions` fields
     (``thrust_margin``: plan at ``rho2 (1 - margin)``; ``propellant_reserve`` [kg]: plan to
     land with that much left; see `guidance.convex.planning_problem`; ``descent*``: the
-    terminal descent to contact, `guidance.convex.touchdown`)."""
+    terminal descent to contact, `guidance.convex.closed_loop.touchdown`)."""
 
     intervals: int = 30
     period: float = 4.0
@@ -160,7 +160,7 @@ class GuidanceSpec:
     replan_scan: tuple[float, ...] = (0.95, 1.05, 0.9, 1.1, 1.2, 0.8)
 
     def __post_init__(self) -> None:
-        from guidance.convex.terminal import TERMINAL_LAWS, TGO_POLICIES
+        from guidance.convex.closed_loop.terminal import TERMINAL_LAWS, TGO_POLICIES
 
         scan = self.replan_scan
         if not isinstance(scan, (list, tuple)):
@@ -169,7 +169,7 @@ class GuidanceSpec:
             _number(f"guidance.replan_scan[{i}]", s, positive=True) for i, s in enumerate(scan)
         )
         object.__setattr__(self, "replan_scan", scan)
-        from guidance.convex.touchdown import DESCENT_MODES
+        from guidance.convex.closed_loop.touchdown import DESCENT_MODES
 
         if self.terminal_tgo not in TGO_POLICIES:
             raise ProblemDefinitionError(

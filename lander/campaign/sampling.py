@@ -16,7 +16,7 @@ import numpy as np
 from scipy.special import ndtri
 from scipy.stats import qmc
 
-from guidance.convex.plant import Dispersion
+from guidance.convex.closed_loop.plant import Dispersion
 from lander.campaign.config import CampaignConfig, DispersionSpec
 from ocp.errors import ProblemDefinitionError
 

@@ -17,7 +17,7 @@ from dataclasses import fields, replace
 
 import numpy as np
 
-from guidance.convex.closed_loop import ClosedLoopLanding, ClosedLoopOptions
+from guidance.convex.closed_loop.landing import ClosedLoopLanding, ClosedLoopOptions
 from lander.campaign.config import CampaignConfig, config_from_dict, nominal_problem
 from lander.campaign.sampling import dispersion
 from ocp.landing import PoweredDescentProblem

@@ -174,8 +174,8 @@ def _progress(msg: str) -> None:
 
 def run(args) -> int:
     # CVXPY is loaded by the first solve, not by --help
-    from guidance.convex.lcvx import ConvexLandingGuidance
-    from guidance.convex.resimulation import resimulate
+    from guidance.convex.lcvx.resimulation import resimulate
+    from guidance.convex.lcvx.solver import ConvexLandingGuidance
 
     problem, changed = problem_from_config(args.problem, args.config)
     # The output folder is checked writable now, before any solve.
@@ -284,7 +284,7 @@ def _figures(out: OutputDir, problem, guidance, result) -> None:
     if not lo < hi:  # no tf can land (too little propellant): nothing to sweep
         return
     _progress("sweeping the optimal fuel against tf")
-    from guidance.convex.lcvx import ConvexLandingGuidance
+    from guidance.convex.lcvx.solver import ConvexLandingGuidance
 
     grid = np.linspace(lo, hi, 48)[1:-1]
     if result.final_time is not None:

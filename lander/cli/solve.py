@@ -66,7 +66,7 @@ def _direct(method: str) -> Callable:
         options = IpoptOptions() if args.max_iter is None else IpoptOptions(max_iter=args.max_iter)
         guess = None
         if isinstance(problem, PoweredDescentProblem):  # tf and the start from the SOCP
-            from guidance.convex.lcvx import solve_lcvx
+            from guidance.convex.lcvx.solver import solve_lcvx
 
             convex = solve_lcvx(problem)
             if not convex.success:
@@ -140,7 +140,7 @@ def _indirect(name: str) -> Callable:
 def _lcvx(problem, args):
     from dataclasses import replace
 
-    from guidance.convex.lcvx import solve_lcvx
+    from guidance.convex.lcvx.solver import solve_lcvx
     from ocp.landing import PoweredDescentProblem
 
     if not isinstance(problem, PoweredDescentProblem):
@@ -166,8 +166,8 @@ def _scp(algorithm: str) -> Callable:
 
     def solve(problem, args):
         from crosscheck.pipeline import SCP_MAX_ITERATIONS, SCP_TF_SCAN
-        from guidance.convex.scp import SuccessiveConvexification
-        from guidance.convex.scp_result import PTROptions, SCvxOptions
+        from guidance.convex.scp.result import PTROptions, SCvxOptions
+        from guidance.convex.scp.solver import SuccessiveConvexification
         from ocp.landing import PoweredDescentProblem
 
         limit = SCP_MAX_ITERATIONS if args.max_iter is None else args.max_iter
@@ -176,7 +176,7 @@ def _scp(algorithm: str) -> Callable:
         )
         guess = None
         if isinstance(problem, PoweredDescentProblem):
-            from guidance.convex.lcvx import solve_lcvx
+            from guidance.convex.lcvx.solver import solve_lcvx
 
             convex = solve_lcvx(problem)
             if not convex.success:

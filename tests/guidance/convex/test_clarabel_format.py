@@ -17,7 +17,11 @@ import scipy.sparse as sp
 from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import CLARABEL
 
 from guidance.convex import ConvexLandingGuidance
-from guidance.convex._clarabel import SOLVER, LinearFormatClarabel, signed_row_permutation
+from guidance.convex.lcvx._clarabel_format import (
+    SOLVER,
+    LinearFormatClarabel,
+    signed_row_permutation,
+)
 from ocp.seed.mars import mars_min_fuel
 
 # Clarabel stops at tol_gap/feas 1e-9 on the scaled problem; two solves of *identical* data

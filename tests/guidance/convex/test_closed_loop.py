@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from guidance.convex import solve_lcvx
-from guidance.convex.closed_loop import (
+from guidance.convex.closed_loop.landing import (
     ClosedLoopLanding,
     ClosedLoopOptions,
     ClosedLoopStatus,
     simulate_closed_loop,
 )
-from guidance.convex.plant import Dispersion, TruthPlant, rotation
+from guidance.convex.closed_loop.plant import Dispersion, TruthPlant, rotation
 from ocp.errors import ProblemDefinitionError
 from ocp.models.point_mass import PointMassLander
 from ocp.seed.mars import mars_min_fuel

@@ -1,12 +1,17 @@
-"""The terminal descent to contact (`guidance.convex.touchdown`): closed forms and failures."""
+"""The terminal descent to contact (`guidance.convex.closed_loop.touchdown`): closed forms and
+failures."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from guidance.convex.closed_loop import ClosedLoopLanding, ClosedLoopOptions, ClosedLoopStatus
-from guidance.convex.touchdown import descent_acceleration
+from guidance.convex.closed_loop.landing import (
+    ClosedLoopLanding,
+    ClosedLoopOptions,
+    ClosedLoopStatus,
+)
+from guidance.convex.closed_loop.touchdown import descent_acceleration
 from ocp.errors import ProblemDefinitionError
 from ocp.models.point_mass import IX3
 from ocp.seed.mars import mars_min_fuel
@@ -36,7 +41,7 @@ def _state(h, v, m):
 @pytest.mark.parametrize("h, rate", [(20.0, 1.0), (5.0, 0.5)])
 def test_a_descent_on_the_reference_rate_is_the_constant_velocity_closed_form(loops, h, rate):
     # On v = -v_d e1 the law commands a = -g: thrust m g, constant velocity. Closed form
-    # (module docstring of guidance.convex.touchdown): t = h / v_d and, with dm/dt =
+    # (module docstring of guidance.convex.closed_loop.touchdown): t = h / v_d and, with dm/dt =
     # -alpha m g, Delta m = m0 (1 - exp(-alpha g h / v_d)).
     loop = ClosedLoopLanding(loops[0].problem, ClosedLoopOptions(descent_rate=rate))
     m0 = 1600.0

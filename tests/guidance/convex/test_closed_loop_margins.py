@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from guidance.convex import ConvexLandingGuidance
-from guidance.convex.closed_loop import (
+from guidance.convex.closed_loop.landing import (
     ClosedLoopLanding,
     ClosedLoopOptions,
     ClosedLoopStatus,

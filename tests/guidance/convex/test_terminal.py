@@ -7,9 +7,13 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from guidance.convex import solve_lcvx
-from guidance.convex.closed_loop import ClosedLoopLanding, ClosedLoopOptions, ClosedLoopStatus
-from guidance.convex.plant import Dispersion
-from guidance.convex.terminal import e_guidance, project_thrust, velocity_nulling
+from guidance.convex.closed_loop.landing import (
+    ClosedLoopLanding,
+    ClosedLoopOptions,
+    ClosedLoopStatus,
+)
+from guidance.convex.closed_loop.plant import Dispersion
+from guidance.convex.closed_loop.terminal import e_guidance, project_thrust, velocity_nulling
 from ocp.errors import ProblemDefinitionError
 from ocp.seed.mars import mars_min_fuel
 

@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import minimize_scalar
 
-from guidance.convex.terminal import (
+from guidance.convex.closed_loop.terminal import (
     TerminalContext,
     fly_reestimated,
     optimal_tgo,
@@ -107,7 +107,7 @@ def test_the_re_estimated_law_lands_a_double_integrator_and_its_tgo_counts_down(
     y0 = np.array([60.0, 8.0, -5.0, -7.0, 1.0, 0.5, 1.0, 1.0])
     T0 = 10.0
 
-    import guidance.convex.terminal as term
+    import guidance.convex.closed_loop.terminal as term
 
     def spy(*args):
         estimates.append(optimal_tgo(*args))

@@ -253,7 +253,7 @@ def test_guidance_table_defaults_are_closed_loop_defaults():
     campaign re-plans every 4 s (ClosedLoopOptions: 2 s) to keep thousands of samples cheap."""
     from dataclasses import fields
 
-    from guidance.convex.closed_loop_options import ClosedLoopOptions
+    from guidance.convex.closed_loop.options import ClosedLoopOptions
     from lander.campaign.config import GuidanceSpec
 
     spec, options = GuidanceSpec(), ClosedLoopOptions()

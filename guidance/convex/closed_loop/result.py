@@ -7,7 +7,7 @@ from enum import Enum
 
 import numpy as np
 
-from guidance.convex.results import LcvxResult
+from guidance.convex.lcvx.result import LcvxResult
 from ocp.trajectory import Trajectory
 
 __all__ = ["ClosedLoopResult", "ClosedLoopStatus", "PlanRecord"]

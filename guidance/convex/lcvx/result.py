@@ -22,7 +22,7 @@ class SocpSolve:
     Attributes
     ----------
     mode : {"fuel", "elastic", "error", "within"}
-        Which SOCP of the family (`guidance.convex._socp`).
+        Which SOCP of the family (`guidance.convex.lcvx._socp`).
     tf : float
         Its final time [s].
     status : Status

@@ -7,9 +7,9 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from guidance.convex import terminal
-from guidance.convex._socp import HOLDS, ClarabelOptions
-from guidance.convex.touchdown import DESCENT_MODES
+from guidance.convex.closed_loop import terminal
+from guidance.convex.closed_loop.touchdown import DESCENT_MODES
+from guidance.convex.lcvx._socp import HOLDS, ClarabelOptions
 from ocp.errors import ProblemDefinitionError
 from ocp.landing import PoweredDescentProblem
 
@@ -53,21 +53,21 @@ class ClosedLoopOptions:
     terminal : {"open-loop", "e-guidance"}
         How the last ``min_horizon`` seconds are flown: the last plan open loop (the
         default, as before), or the plan corrected by the minimum-energy (E-guidance) law on
-        the deviation from it (`guidance.convex.terminal.fly_terminal`). The law also takes
-        over, instead of an abort, when the last re-plan before the terminal phase (``t_go
-        <= min_horizon + period``) has no solution; the flight is then a fallback.
+        the deviation from it (`guidance.convex.closed_loop.terminal.fly_terminal`). The law
+        also takes over, instead of an abort, when the last re-plan before the terminal phase
+        (``t_go <= min_horizon + period``) has no solution; the flight is then a fallback.
     terminal_period : float
         Period [s] (> 0) at which the terminal law and the descent are evaluated from the
         navigated state and held (the navigation rate of the last seconds; the navigation
-        error is the one drawn at the last re-plan, `guidance.convex.plant.Navigation`).
+        error is the one drawn at the last re-plan, `guidance.convex.closed_loop.plant.Navigation`).
     terminal_tgo : {"plan", "re-estimated"}
         The E-guidance law's time to go: the plan's remaining time, the law flying the
         deviation from the plan (the default), or D'Souza's optimal t_go re-estimated from the
         navigated state at every update, the law flying the whole state to the target
-        (`guidance.convex.terminal.fly_reestimated`).
+        (`guidance.convex.closed_loop.terminal.fly_reestimated`).
     descent : {"constant-rate", "engine-cut"}
         How a flight whose guidance ends above the ground reaches it: the terminal descent of
-        `guidance.convex.touchdown` (the default: hold ``descent_rate`` down, null the
+        `guidance.convex.closed_loop.touchdown` (the default: hold ``descent_rate`` down, null the
         horizontal velocity, cut the engine at contact) or the engine cut at the guidance's
         end and a fall (the behaviour before the descent existed). Without dispersion a plan
         ends on the ground and neither is flown.

@@ -6,8 +6,8 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from guidance.convex._scp_discretize import HOLDS
-from guidance.convex._socp import ClarabelOptions
+from guidance.convex.lcvx._socp import ClarabelOptions
+from guidance.convex.scp._discretize import HOLDS
 from guidance.direct._mesh import mesh_nodes
 from ocp.errors import ProblemDefinitionError
 from ocp.result import SolveResult

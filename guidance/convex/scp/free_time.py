@@ -1,8 +1,20 @@
 """The free final time of successive convexification: scan, secant search, time dilation.
 
-A mixin of `guidance.convex.scp.SuccessiveConvexification` (its strategy, `SCvxOptions.free_time`,
-is described in that module's docstring); kept apart so that each module stays short. Holds the
-state of one solve, `_Run`, and its internal units, `_Scaling`, which both use.
+This module owns how `SuccessiveConvexification` finds a free tf (the strategy of
+`SCvxOptions.free_time`; its measurements are in `guidance.convex.scp.solver`'s docstring):
+
+- `_FreeTime._free_time` chooses the strategy: the optional scan of ``tf_scan`` log-spaced
+  final times (`_FreeTime._scan_final_time`), the safeguarded secant search for
+  ``dJ*/dtf = 0`` over fixed-tf solves (`_FreeTime._search_final_time`, the envelope
+  derivative `_FreeTime._dcost_dtf` from the held-sigma bounds' duals), and time dilation,
+  sigma released as a decision variable within the tf bounds (`_FreeTime._zeta_bounds`);
+- `_Run` is the mutable state of one solve (the reference and its evaluation, the history,
+  the duals, the fixed-tf solves of the search) and `_Best` the best converged fixed-tf solve
+  the search restores; `_Scaling` holds the solve's internal units.
+
+`_FreeTime` is a mixin of `SuccessiveConvexification` rather than a set of functions: the
+strategies drive the solver's own inner loop (``_iterate``: one SCP iteration sequence at a
+fixed or released tf) and read its options, problem and subproblem. Nothing here is public.
 """
 
 from __future__ import annotations
@@ -12,13 +24,13 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from guidance.convex._scp_discretize import Evaluation
-from guidance.convex.scp_result import FixedTfSolve, ScpIteration
+from guidance.convex.scp._discretize import Evaluation
+from guidance.convex.scp.result import FixedTfSolve, ScpIteration
 from ocp.status import Status
 
 if TYPE_CHECKING:
-    from guidance.convex._scp_subproblem import Subproblem
-    from guidance.convex.scp_result import PTROptions, SCvxOptions
+    from guidance.convex.scp._subproblem import Subproblem
+    from guidance.convex.scp.result import PTROptions, SCvxOptions
     from ocp.problem import OptimalControlProblem
 
 __all__: list[str] = []
@@ -98,7 +110,8 @@ class _Best:
 
 
 class _FreeTime:
-    """Free-final-time strategies (mixin: needs ``options``, ``problem``, ``sub``, ``_iterate``)."""
+    """The free-final-time strategies of `SuccessiveConvexification` (a mixin: the class
+    provides ``options``, ``problem``, ``algorithm``, ``sub`` and ``_iterate``)."""
 
     options: SCvxOptions | PTROptions
     problem: OptimalControlProblem

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from guidance.convex.plant import TruthPlant
+from guidance.convex.closed_loop.plant import TruthPlant
 from ocp.landing import PoweredDescentProblem
 from ocp.models.point_mass import IX3, PointMassLander
 from ocp.trajectory import Trajectory

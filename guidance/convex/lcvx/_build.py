@@ -14,8 +14,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from guidance.convex._socp import _Outcome
-from guidance.convex.results import LcvxResult, SocpSolve, TfSearch, constraint_violation
+from guidance.convex.lcvx._socp import _Outcome
+from guidance.convex.lcvx.result import LcvxResult, SocpSolve, TfSearch, constraint_violation
 from ocp.accuracy import Accuracy
 from ocp.models.point_mass import IZ3, PointMassLander
 from ocp.result import SolverStats
@@ -23,7 +23,7 @@ from ocp.status import Status
 from ocp.trajectory import Trajectory
 
 if TYPE_CHECKING:
-    from guidance.convex.lcvx import ConvexLandingGuidance
+    from guidance.convex.lcvx.solver import ConvexLandingGuidance
 
 __all__: list[str] = []
 

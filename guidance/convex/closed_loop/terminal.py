@@ -18,9 +18,9 @@ Derivation: the costate of r is constant, so ``b = a + g = p + c tau`` is linear
 time-consistent: flown continuously from any point of its own arc it reproduces the arc, so
 it lands a double integrator exactly.
 
-How the closed loop uses it (`guidance.convex.closed_loop`): on the *deviation* from the last
-convex plan, ``a = u_plan(t) + e_guidance(dr, dv, 0, 0, T)`` with ``T`` the plan's time to go;
-the error dynamics are the double integrator without gravity. Without dispersion the
+How the closed loop uses it (`guidance.convex.closed_loop.landing`): on the *deviation* from
+the last convex plan, ``a = u_plan(t) + e_guidance(dr, dv, 0, 0, T)`` with ``T`` the plan's
+time to go; the error dynamics are the double integrator without gravity. Without dispersion the
 deviation is zero and the flight is the plan (its fuel, its landing point), including the
 max-thrust final arc of a minimum-fuel plan, which the whole-state law, whose acceleration is
 linear in time, cannot fly on the same horizon without exceeding rho2. The last held command

@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from guidance.convex._discretize import Scaling
-from guidance.convex._socp import _Outcome
-from guidance.convex.results import TfEvaluation, TfSearch
+from guidance.convex.lcvx._discretize import Scaling
+from guidance.convex.lcvx._socp import _Outcome
+from guidance.convex.lcvx.result import TfEvaluation, TfSearch
 from ocp.models.point_mass import IZ3
 
 __all__: list[str] = []

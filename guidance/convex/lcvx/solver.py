@@ -39,17 +39,17 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
-from guidance.convex import _lcvx_result, _tf_search
-from guidance.convex._clarabel import SOLVER
-from guidance.convex._discretize import (
+from guidance.convex._status import SOLVER_ERROR, status_from_cvxpy
+from guidance.convex.lcvx import _build, _tf_search
+from guidance.convex.lcvx._clarabel_format import SOLVER
+from guidance.convex.lcvx._discretize import (
     PARAM_NAMES,
     Scaling,
     choose_scaling,
     discretization_function,
 )
-from guidance.convex._socp import HOLDS, MODES, ClarabelOptions, _Outcome, _Socp
-from guidance.convex._status import SOLVER_ERROR, status_from_cvxpy
-from guidance.convex.results import LcvxResult, SocpSolve, TfSearch
+from guidance.convex.lcvx._socp import HOLDS, MODES, ClarabelOptions, _Outcome, _Socp
+from guidance.convex.lcvx.result import LcvxResult, SocpSolve, TfSearch
 from ocp.errors import ProblemDefinitionError
 from ocp.landing import PoweredDescentProblem
 from ocp.models.point_mass import IZ3
@@ -261,7 +261,7 @@ class ConvexLandingGuidance:
         the bracket from above. ``guess`` [s] is the first tf tried (default 40 % into the
         bracket). From a solve outside the landing window (the target missed, the propellant
         spent) the derivative is the exact penalty's, so the next tf is a Newton step on
-        ``penalty(tf) = 0`` (times 1.5, `guidance.convex._tf_search`), which lands inside the
+        ``penalty(tf) = 0`` (times 1.5, `guidance.convex.lcvx._tf_search`), which lands inside the
         window rather than across it (mars-min-fuel, N = 100: 7 solves, 9 with the fixed 10 %
         step before).
 
@@ -360,12 +360,12 @@ class ConvexLandingGuidance:
             return self._at(tf, None, x0, q, t_start)
         if tf_guess is not None and not np.isfinite(tf_guess):
             raise ProblemDefinitionError("tf_guess", "a finite time [s]", tf_guess)
-        empty = _lcvx_result.empty_bracket(self, t_start)
+        empty = _build.empty_bracket(self, t_start)
         if empty is not None:
             return empty
         search = self.search_tf(x0, q, guess=tf_guess)
         if search.tf is None:
-            return _lcvx_result.failed_search(self, search, self._trace, t_start)
+            return _build.failed_search(self, search, self._trace, t_start)
         return self._at(search.tf, search, x0, q, t_start)
 
     def _initial_state(
@@ -395,7 +395,7 @@ class ConvexLandingGuidance:
     ) -> LcvxResult:
         o = self._solve_socp("fuel", tf, x0, q)
         solves = (search.solves if search else 0) + 1
-        res = _lcvx_result.build(self, o, x0, q, "P4", search, solves, t_start, self._trace)
+        res = _build.build(self, o, x0, q, "P4", search, solves, t_start, self._trace)
         if search is None or res.success:
             return res
         best = min(
@@ -426,8 +426,8 @@ class ConvexLandingGuidance:
             search = TfSearch(search.bracket, search.evaluations + extra, o3.tf, search.step)
             tf = o3.tf
         n_search = (search.solves if search else 0) - n_p3 + 1
-        p3 = _lcvx_result.build(self, o3, x0, q, "P3", search, n_search + n_p3, t_start,
-                                list(self._trace))  # fmt: skip
+        p3 = _build.build(self, o3, x0, q, "P3", search, n_search + n_p3, t_start,
+                          list(self._trace))  # fmt: skip
         if not o3.status.success or o3.value is None:
             return p3
         d_star = float(o3.value) * self.scaling.L
@@ -435,8 +435,8 @@ class ConvexLandingGuidance:
         # propellant is exhausted exactly), which an interior-point method solves only
         # inaccurately; P4 is therefore given the bound d* (1 + P4_ERROR_MARGIN).
         o4 = self._solve_socp("within", tf, x0, q, dmax=d_star * (1 + P4_ERROR_MARGIN) + 1e-9)
-        return _lcvx_result.build(self, o4, x0, q, "P4-within", search, n_search + n_p3 + 1,
-                                  t_start, self._trace, p3=p3)  # fmt: skip
+        return _build.build(self, o4, x0, q, "P4-within", search, n_search + n_p3 + 1,
+                            t_start, self._trace, p3=p3)  # fmt: skip
 
 
 def solve_lcvx(

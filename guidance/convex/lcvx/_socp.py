@@ -23,14 +23,14 @@ from typing import TYPE_CHECKING
 import cvxpy as cp
 import numpy as np
 
-from guidance.convex._clarabel import SOLVER
+from guidance.convex.lcvx._clarabel_format import SOLVER
 from ocp.errors import ProblemDefinitionError
 from ocp.limits import check_time_limit
 from ocp.models.point_mass import IZ3
 from ocp.status import Status
 
 if TYPE_CHECKING:
-    from guidance.convex.lcvx import ConvexLandingGuidance
+    from guidance.convex.lcvx.solver import ConvexLandingGuidance
 
 __all__ = ["ClarabelOptions", "HOLDS", "MODES"]
 

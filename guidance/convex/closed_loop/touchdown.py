@@ -55,8 +55,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from guidance.convex.closed_loop_result import ClosedLoopStatus
-from guidance.convex.terminal import project_thrust
+from guidance.convex.closed_loop.result import ClosedLoopStatus
+from guidance.convex.closed_loop.terminal import project_thrust
 from ocp.models.point_mass import IX3
 
 __all__ = [

@@ -16,14 +16,14 @@ once it has fallen back, keeps re-planning P3; when both fail the run stops with
 held as the SOCP holds it (ZOH/FOH on ``u = T/m``); below ``min_horizon`` seconds to go the
 last plan is flown to its end, open loop (``terminal = "open-loop"``, the default) or with
 the E-guidance correction of the deviation from it at ``terminal_period``
-(``"e-guidance"``, `guidance.convex.terminal`), which also takes over when the last re-plan
-before the terminal phase fails. The flight ends at touchdown (``r_1`` reaching the target's
-altitude) or when the true mass reaches the dry mass. A plan that ends with the vehicle still
-above the ground (dispersions, navigation error) is followed by the terminal descent to
-contact (constant descent rate, horizontal velocity nulled, `guidance.convex.touchdown`; or,
-``descent = "engine-cut"``, a fall), and below ``descent_gate_altitude`` the descent also
-takes over a re-plan that has no solution. The contact is judged by its speed
-(`ClosedLoopStatus.HARD_LANDING` above ``max_touchdown_speed``).
+(``"e-guidance"``, `guidance.convex.closed_loop.terminal`), which also takes over when the
+last re-plan before the terminal phase fails. The flight ends at touchdown (``r_1`` reaching
+the target's altitude) or when the true mass reaches the dry mass. A plan that ends with the
+vehicle still above the ground (dispersions, navigation error) is followed by the terminal
+descent to contact (constant descent rate, horizontal velocity nulled,
+`guidance.convex.closed_loop.touchdown`; or, ``descent = "engine-cut"``, a fall), and below
+``descent_gate_altitude`` the descent also takes over a re-plan that has no solution. The
+contact is judged by its speed (`ClosedLoopStatus.HARD_LANDING` above ``max_touchdown_speed``).
 
 References
 ----------
@@ -39,14 +39,14 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from guidance.convex import terminal, touchdown
-from guidance.convex._flight import FlightLog, violations
-from guidance.convex.closed_loop_options import TF_POLICIES, ClosedLoopOptions, planning_problem
-from guidance.convex.closed_loop_result import ClosedLoopResult, ClosedLoopStatus, PlanRecord
-from guidance.convex.lcvx import ConvexLandingGuidance
-from guidance.convex.plant import Dispersion, Navigation, TruthPlant
-from guidance.convex.results import LcvxResult
-from guidance.convex.touchdown import DescentContext
+from guidance.convex.closed_loop import terminal, touchdown
+from guidance.convex.closed_loop._flight import FlightLog, violations
+from guidance.convex.closed_loop.options import TF_POLICIES, ClosedLoopOptions, planning_problem
+from guidance.convex.closed_loop.plant import Dispersion, Navigation, TruthPlant
+from guidance.convex.closed_loop.result import ClosedLoopResult, ClosedLoopStatus, PlanRecord
+from guidance.convex.closed_loop.touchdown import DescentContext
+from guidance.convex.lcvx.result import LcvxResult
+from guidance.convex.lcvx.solver import ConvexLandingGuidance
 from ocp.errors import ProblemDefinitionError
 from ocp.landing import PoweredDescentProblem
 from ocp.models.point_mass import IX3
@@ -231,7 +231,7 @@ class ClosedLoopLanding:
 
     def _to_ground(self, t, y, nav_error, log):
         """The guidance has ended: the descent (or the engine cut) to the ground.
-        Returns ``(y, t, end, note)`` (`guidance.convex.touchdown`)."""
+        Returns ``(y, t, end, note)`` (`guidance.convex.closed_loop.touchdown`)."""
         ctx = self._descent_context(log)
         if self.options.descent == "engine-cut":
             return touchdown.fall(t, y, ctx)

@@ -1,8 +1,8 @@
 """Successive convexification of an `OptimalControlProblem`: SCvx and PTR.
 
-The nonconvex problem is discretised once (`guidance.convex._scp_discretize`: time dilation,
+The nonconvex problem is discretised once (`guidance.convex.scp._discretize`: time dilation,
 FOH or ZOH control, RK4 discrete map and its AD sensitivities) and solved as a sequence of
-convex subproblems (`guidance.convex._scp_subproblem`: one DPP CVXPY problem, re-solved by
+convex subproblems (`guidance.convex.scp._subproblem`: one DPP CVXPY problem, re-solved by
 Clarabel with each reference's coefficients as parameters). Everything the vocabulary can
 state goes through the same path: dynamics, running and terminal cost, control box, path
 constraints ``g <= 0``, target or manifold, fixed or free final time.
@@ -75,11 +75,11 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
-from guidance.convex._scp_discretize import Discretization, Evaluation
-from guidance.convex._scp_free_time import _FreeTime, _Run, _Scaling
-from guidance.convex._scp_subproblem import Step, Subproblem, path_duals
 from guidance.convex._status import status_from_cvxpy
-from guidance.convex.scp_result import PTROptions, ScpIteration, ScpResult, SCvxOptions
+from guidance.convex.scp._discretize import Discretization, Evaluation
+from guidance.convex.scp._subproblem import Step, Subproblem, path_duals
+from guidance.convex.scp.free_time import _FreeTime, _Run, _Scaling
+from guidance.convex.scp.result import PTROptions, ScpIteration, ScpResult, SCvxOptions
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem, TargetState
