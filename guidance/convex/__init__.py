@@ -16,7 +16,7 @@ Three subpackages, every public name re-exported here:
   the constant-rate terminal descent of `guidance.convex.closed_loop.touchdown` to contact.
 
 What LCVX and SCP share, the mapping of a CVXPY/Clarabel outcome to a `Status`, sits beside
-them in `guidance.convex._status`.
+them in `guidance.convex._clarabel`.
 """
 
 from __future__ import annotations

@@ -39,7 +39,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
-from guidance.convex._status import SOLVER_ERROR, status_from_cvxpy
+from guidance.convex._clarabel import SOLVER_ERROR, status_from_cvxpy
 from guidance.convex.lcvx import _build, _tf_search
 from guidance.convex.lcvx._clarabel_format import SOLVER
 from guidance.convex.lcvx._discretize import (

@@ -75,7 +75,7 @@ import casadi as ca
 import numpy as np
 from numpy.typing import ArrayLike
 
-from guidance.convex._status import status_from_cvxpy
+from guidance.convex._clarabel import status_from_cvxpy
 from guidance.convex.scp._discretize import Discretization, Evaluation
 from guidance.convex.scp._subproblem import Step, Subproblem, path_duals
 from guidance.convex.scp.free_time import _FreeTime, _Run, _Scaling

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from guidance.convex._status import SOLVER_ERROR, status_from_cvxpy
+from guidance.convex._clarabel import SOLVER_ERROR, status_from_cvxpy
 from ocp.errors import SolverError
 from ocp.status import Status
 
