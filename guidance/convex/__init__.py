@@ -15,8 +15,8 @@ Three subpackages, every public name re-exported here:
   plan's or D'Souza's, re-estimated), and a flight whose guidance ends above the ground flies
   the constant-rate terminal descent of `guidance.convex.closed_loop.touchdown` to contact.
 
-What LCVX and SCP share, the mapping of a CVXPY/Clarabel outcome to a `Status`, sits beside
-them in `guidance.convex._clarabel`.
+What LCVX and SCP share, the Clarabel settings (`ClarabelOptions`) and the mapping of a
+CVXPY/Clarabel outcome to a `Status`, sits beside them in `guidance.convex._clarabel`.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from ocp._lazy import lazy_exports
 # public name -> the module defining it, imported on first access (PEP 562)
 _EXPORTS = {
     "HOLDS": "guidance.convex.lcvx._socp",
-    "ClarabelOptions": "guidance.convex.lcvx._socp",
+    "ClarabelOptions": "guidance.convex._clarabel",
     "P4_ERROR_MARGIN": "guidance.convex.lcvx.solver",
     "ConvexLandingGuidance": "guidance.convex.lcvx.solver",
     "solve_lcvx": "guidance.convex.lcvx.solver",

@@ -7,9 +7,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from guidance.convex._clarabel import ClarabelOptions
 from guidance.convex.closed_loop import terminal
 from guidance.convex.closed_loop.touchdown import DESCENT_MODES
-from guidance.convex.lcvx._socp import HOLDS, ClarabelOptions
+from guidance.convex.lcvx._socp import HOLDS
 from ocp.errors import ProblemDefinitionError
 from ocp.landing import PoweredDescentProblem
 

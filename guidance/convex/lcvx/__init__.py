@@ -17,7 +17,6 @@ from ocp._lazy import lazy_exports
 # public name -> the module defining it, imported on first access (PEP 562)
 _EXPORTS = {
     "HOLDS": "guidance.convex.lcvx._socp",
-    "ClarabelOptions": "guidance.convex.lcvx._socp",
     "P4_ERROR_MARGIN": "guidance.convex.lcvx.solver",
     "ConvexLandingGuidance": "guidance.convex.lcvx.solver",
     "solve_lcvx": "guidance.convex.lcvx.solver",

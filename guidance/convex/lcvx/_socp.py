@@ -17,64 +17,23 @@ and the problems are DPP, so a re-solve only maps new parameter values into Clar
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import cvxpy as cp
 import numpy as np
 
 from guidance.convex.lcvx._clarabel_format import SOLVER
-from ocp.errors import ProblemDefinitionError
-from ocp.limits import check_time_limit
 from ocp.models.point_mass import IZ3
 from ocp.status import Status
 
 if TYPE_CHECKING:
     from guidance.convex.lcvx.solver import ConvexLandingGuidance
 
-__all__ = ["ClarabelOptions", "HOLDS", "MODES"]
+__all__ = ["HOLDS", "MODES"]
 
 HOLDS = ("zoh", "foh")
 MODES = ("fuel", "elastic", "error", "within")
-
-
-@dataclass(frozen=True, kw_only=True)
-class ClarabelOptions:
-    """Clarabel settings passed through CVXPY (unknown names fail at construction).
-
-    ``tol_*`` are Clarabel's own tolerances on the *scaled* problem. ``time_limit`` [s]
-    (None: no limit) bounds each SOCP solve (Clarabel ``time_limit``; reaching it gives
-    `Status.TIME_LIMIT`). A tf search is a bounded number of such solves (``max_solves``).
-    """
-
-    tol_gap_abs: float = 1e-9
-    tol_gap_rel: float = 1e-9
-    tol_feas: float = 1e-9
-    max_iter: int = 200
-    time_limit: float | None = None
-
-    def __post_init__(self) -> None:
-        object.__setattr__(
-            self, "time_limit", check_time_limit("options.time_limit", self.time_limit)
-        )
-        for f in fields(self):
-            if f.name == "time_limit":
-                continue
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not (
-                isinstance(v, (int, float)) and np.isfinite(v) and v > 0
-            ):
-                raise ProblemDefinitionError(f"options.{f.name}", "a finite positive number", v)
-        if not isinstance(self.max_iter, int):
-            raise ProblemDefinitionError("options.max_iter", "an integer > 0", self.max_iter)
-
-    def as_kwargs(self) -> dict:
-        out = {f.name: getattr(self, f.name) for f in fields(self)}
-        if out["time_limit"] is None:
-            del out["time_limit"]
-        out["max_iter"] = int(out["max_iter"])
-        out["presolve_enable"] = False  # keeps Clarabel's in-place data update possible
-        return out
 
 
 @dataclass(frozen=True, eq=False)

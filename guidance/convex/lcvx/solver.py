@@ -39,7 +39,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
-from guidance.convex._clarabel import SOLVER_ERROR, status_from_cvxpy
+from guidance.convex._clarabel import SOLVER_ERROR, ClarabelOptions, status_from_cvxpy
 from guidance.convex.lcvx import _build, _tf_search
 from guidance.convex.lcvx._clarabel_format import SOLVER
 from guidance.convex.lcvx._discretize import (
@@ -48,7 +48,7 @@ from guidance.convex.lcvx._discretize import (
     choose_scaling,
     discretization_function,
 )
-from guidance.convex.lcvx._socp import HOLDS, MODES, ClarabelOptions, _Outcome, _Socp
+from guidance.convex.lcvx._socp import HOLDS, MODES, _Outcome, _Socp
 from guidance.convex.lcvx.result import LcvxResult, SocpSolve, TfSearch
 from ocp.errors import ProblemDefinitionError
 from ocp.landing import PoweredDescentProblem

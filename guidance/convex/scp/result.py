@@ -6,7 +6,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from guidance.convex.lcvx._socp import ClarabelOptions
+from guidance.convex._clarabel import ClarabelOptions
 from guidance.convex.scp._discretize import HOLDS
 from guidance.direct._mesh import mesh_nodes
 from ocp.errors import ProblemDefinitionError
