@@ -14,7 +14,7 @@ tensor's COO row indices: ``O(nnz)``. `LinearFormatClarabel` is CVXPY's own ``CL
 interface (same data, same solve, same duals) with only that step replaced; any cone other
 than zero, nonnegative and second-order falls back to CVXPY's implementation. The
 replacement is checked against CVXPY's own formatting in the tests
-(``tests/guidance/convex/test_clarabel_format.py``).
+(``tests/guidance/convex/lcvx/test_clarabel_format.py``).
 """
 
 from __future__ import annotations

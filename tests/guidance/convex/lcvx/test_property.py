@@ -12,7 +12,7 @@ from guidance.convex import ConvexLandingGuidance
 from ocp.seed.mars import mars_min_fuel
 from ocp.status import Status
 
-from .conftest import assert_feasible  # noqa: TID252
+from ..conftest import assert_feasible  # noqa: TID252
 
 # Built once: each example is a DPP re-solve with a new initial state.
 PROBLEM = replace(mars_min_fuel(20), pointing_deg=120.0, max_speed=200.0)

@@ -14,7 +14,7 @@ from guidance.convex import SCvxOptions, SuccessiveConvexification, solve_scvx
 from guidance.direct import HermiteSimpson, IpoptOptions, Radau, mesh_nodes, solve_direct
 from ocp import ProblemDefinitionError, Status, seed
 from tests.ascent_reference import landing_fuel_reference
-from tests.guidance.convex.test_scvx import riccati_value, scalar_lq
+from tests.guidance.convex.scp.test_scvx import riccati_value, scalar_lq
 
 # Source: seed-notes.md, Part III Phase B: Phase A's end state x_sky (v_z,sky = 0) with the
 # +0.037 kg mass deviation of the omitted hover burn.
@@ -70,7 +70,7 @@ def test_a_graded_mesh_keeps_the_fourth_order_cost():
     """FOH on a mesh with a breakpoint and a denser first piece: each interval flown with its
     own length, so the cost still converges at O(h^4) to the Riccati value (a map that took
     1/N for every interval would not converge at all)."""
-    V = riccati_value()  # Source: the scalar Riccati equation (tests/guidance/convex/test_scvx)
+    V = riccati_value()  # Source: the scalar Riccati equation (tests/guidance/convex/scp/test_scvx)
     errors = []
     for n in (10, 20, 40):
         opt = SCvxOptions(intervals=n, breakpoints=(0.25,), density=(3.0, 1.0))

@@ -75,7 +75,7 @@ def test_flight_follows_the_first_plan_without_dispersion(zero_dispersion):
 
 def test_unreachable_target_falls_back_to_p3():
     # 3 km further downrange: out of reach for the propellant (the same case as
-    # test_lcvx.test_unreachable_target_gives_min_error_then_lands_that_far).
+    # lcvx/test_lcvx.test_unreachable_target_gives_min_error_then_lands_that_far).
     far = Dispersion(position_offset=[0.0, 0.0, 3000.0])
     p = mars_min_fuel(30)
     res = simulate_closed_loop(p, far, options=ClosedLoopOptions(period=8.0))
