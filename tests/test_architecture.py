@@ -3,7 +3,9 @@
 lander (the application) -> all;   crosscheck -> guidance, indirect, ocp;
 guidance -> ocp;   indirect -> ocp;   ocp -> (none)
 guidance and indirect never import each other; cvxpy/clarabel only in guidance.convex;
-examples use public names only (no ``_private`` modules or names).
+inside guidance.convex, lcvx and scp never import each other, closed_loop builds on lcvx, and
+all three share guidance.convex._clarabel only; examples use public names only (no ``_private``
+modules or names).
 """
 
 from __future__ import annotations
@@ -58,6 +60,25 @@ def test_layering(package):
     for path in _files(package):
         bad += _violations(package, path, str(path.relative_to(ROOT)))
     assert not bad, "layering violated:\n" + "\n".join(bad)
+
+
+# guidance.convex's subpackages -> what each may import of guidance.convex (besides itself)
+CONVEX = {"lcvx": {"_clarabel"}, "scp": {"_clarabel"}, "closed_loop": {"_clarabel", "lcvx"}}
+
+
+@pytest.mark.parametrize("sub", sorted(CONVEX))
+def test_convex_subpackages_are_layered(sub):
+    """LCVX and SCP are independent solvers; the closed loop re-plans with LCVX. None imports
+    the ``guidance.convex`` facade (which would reach every other one)."""
+    bad = []
+    for path in _files(f"guidance/convex/{sub}"):
+        for name, line in _imports(path):
+            parts = name.split(".")
+            if parts[:2] != ["guidance", "convex"]:
+                continue
+            if len(parts) == 2 or parts[2] not in CONVEX[sub] | {sub}:
+                bad.append(f"{path.relative_to(ROOT)}:{line} imports {name}")
+    assert not bad, "guidance.convex layering violated:\n" + "\n".join(bad)
 
 
 @pytest.mark.parametrize("package", ["ocp", "guidance", "indirect", "crosscheck"])

@@ -46,7 +46,8 @@ def test_subcommand_help_imports_nothing_heavy(command):
 def test_lazy_packages_keep_their_public_names():
     code = (
         "import crosscheck, indirect, ocp, guidance.convex as gc\n"
-        "for pkg in (crosscheck, indirect, ocp, gc):\n"
+        "from guidance.convex import closed_loop, lcvx, scp\n"
+        "for pkg in (crosscheck, indirect, ocp, gc, lcvx, scp, closed_loop):\n"
         "    missing = [n for n in pkg.__all__ if not hasattr(pkg, n)]\n"
         "    assert not missing, (pkg.__name__, missing)\n"
         "    assert set(pkg.__all__) <= set(dir(pkg))\n"
@@ -62,6 +63,25 @@ def test_lazy_packages_keep_their_public_names():
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)
 
 
+def test_convex_subpackages_export_what_guidance_convex_exports():
+    # every public name of guidance.convex is one of its subpackages' (the same object, from
+    # the same module) or of the shared guidance.convex._clarabel, and nothing else
+    code = (
+        "import guidance.convex as gc\n"
+        "from guidance.convex import closed_loop, lcvx, scp\n"
+        "seen = {}\n"
+        "for sub in (lcvx, scp, closed_loop):\n"
+        "    for n in sub.__all__:\n"
+        "        assert sub._EXPORTS[n] == gc._EXPORTS[n], n\n"
+        "        assert getattr(sub, n) is getattr(gc, n), n\n"
+        "        assert n not in seen, (n, seen.get(n), sub.__name__)\n"
+        "        seen[n] = sub.__name__\n"
+        "rest = {n: m for n, m in gc._EXPORTS.items() if n not in seen}\n"
+        "assert rest == {'ClarabelOptions': 'guidance.convex._clarabel'}, rest\n"
+    )
+    subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True)
+
+
 def test_no_public_name_is_shadowed_by_a_submodule():
     # Importing a submodule binds it as an attribute of its package: a submodule named like a
     # public function (crosscheck/compare.py beside crosscheck.compare) replaced the function
@@ -69,7 +89,9 @@ def test_no_public_name_is_shadowed_by_a_submodule():
     code = (
         "import importlib, pkgutil, types\n"
         "import crosscheck, indirect, lander, ocp, guidance.convex, guidance.direct\n"
-        "for pkg in (crosscheck, indirect, lander, ocp, guidance.convex, guidance.direct):\n"
+        "from guidance.convex import closed_loop, lcvx, scp\n"
+        "for pkg in (crosscheck, indirect, lander, ocp, guidance.convex, guidance.direct, lcvx,\n"
+        "            scp, closed_loop):\n"
         "    subs = {m.name for m in pkgutil.iter_modules(pkg.__path__)}\n"
         "    for name in subs:\n"
         "        importlib.import_module(f'{pkg.__name__}.{name}')\n"
