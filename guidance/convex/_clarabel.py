@@ -1,8 +1,9 @@
 """Clarabel through CVXPY as LCVX and SCP both use it: its settings and its outcomes.
 
-`ClarabelOptions` are the Clarabel settings of every convex solve (`ConvexLandingGuidance`,
-`ClosedLoopOptions.clarabel`, `SCvxOptions.clarabel` / `PTROptions.clarabel`), and
-`status_from_cvxpy` is the one place where CVXPY/Clarabel outcomes become a `Status`.
+`ClarabelOptions` are the Clarabel settings of every convex solve (the ``options`` of
+`ConvexLandingGuidance` and `solve_lcvx`, `ClosedLoopOptions.options`, `SCvxOptions.clarabel`
+/ `PTROptions.clarabel`), and `status_from_cvxpy` is the one place where CVXPY/Clarabel
+outcomes become a `Status`.
 
 CVXPY does not keep Clarabel's own status object; it maps Clarabel's codes one-to-one onto its
 status strings (``Solved`` -> ``optimal``, ``AlmostSolved`` -> ``optimal_inaccurate``,
