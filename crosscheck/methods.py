@@ -19,7 +19,7 @@ from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 from crosscheck.registry import INTERVALS, METHODS, DirectMethod, Role
-from guidance.convex.scp_result import PTROptions, ScpResult, SCvxOptions
+from guidance.convex.scp.result import PTROptions, ScpResult, SCvxOptions
 from guidance.direct import (
     DirectMultipleShooting,
     DirectResult,
@@ -93,7 +93,7 @@ def _landing_start(problem: PoweredDescentProblem):
 
     Returns (ocp, guess, None) or (None, None, the failed LCVX result)."""
     # CVXPY is imported only when a convex landing is solved
-    from guidance.convex.lcvx import solve_lcvx
+    from guidance.convex.lcvx.solver import solve_lcvx
 
     convex = solve_lcvx(problem)
     if not convex.success:
@@ -261,7 +261,7 @@ class SuccessiveConvexification(_DualMapMethod):
         """From ``guess`` or the straight line (`guidance.convex.straight_line_guess`); a
         convex landing at LCVX's tf from LCVX's trajectory. ``control`` is FOH, its own."""
         # CVXPY is imported only when successive convexification runs
-        from guidance.convex.scp import SuccessiveConvexification as Solver
+        from guidance.convex.scp.solver import SuccessiveConvexification as Solver
 
         options = self.options() if options is None else options
         if intervals is not None:
@@ -324,7 +324,7 @@ class Lcvx:
 
     def options(self, *, max_iter: int | None = None, tol: float | None = None):
         """`guidance.convex.ClarabelOptions` (``tol`` sets its gap and feasibility tolerances)."""
-        from guidance.convex._clarabel_options import ClarabelOptions
+        from guidance.convex._clarabel import ClarabelOptions
 
         given: dict[str, Any] = {} if max_iter is None else {"max_iter": max_iter}
         if tol is not None:
@@ -333,7 +333,7 @@ class Lcvx:
 
     def solve(self, problem, *, guess=None, options=None, intervals=None, control=None):
         """`guidance.convex.solve_lcvx` on ``intervals`` (default: the problem's own mesh)."""
-        from guidance.convex.lcvx import solve_lcvx  # CVXPY only when LCVX runs
+        from guidance.convex.lcvx.solver import solve_lcvx  # CVXPY only when LCVX runs
 
         if intervals is not None:
             problem = replace(problem, intervals=_mesh(intervals, self))

@@ -180,7 +180,7 @@ def coarse_scp(problem, result):
     """
     if "coarse" in result.derived:  # measured once per result, kept with it
         return result.derived["coarse"]
-    from guidance.convex.scp import SuccessiveConvexification
+    from guidance.convex.scp.solver import SuccessiveConvexification
 
     opt = result.options
     if opt.intervals < 4:

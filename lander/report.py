@@ -80,7 +80,7 @@ def problem_figures(report: ProblemReport) -> list[tuple[str, str]]:
     list of (str, str)
         (caption, base64-encoded PNG) per figure, in page order.
     """
-    from guidance.convex.scp_result import ScpResult
+    from guidance.convex.scp.result import ScpResult
 
     out = []
     panels = None

@@ -1,113 +1,116 @@
-"""Clarabel through CVXPY with a constraint formatting step linear in the DPP tensor's size.
+"""Clarabel through CVXPY as LCVX and SCP both use it: its settings and its outcomes.
 
-CVXPY's ``ConicSolver.format_constraints`` reorders the rows of each second-order cone
-(CVXPY stores ``t`` then ``X``; the solver wants ``(t_k, X[:, k])`` interleaved) and negates
-the rows of the equalities. It does so by multiplying the *parametrised* problem tensor,
-reshaped to ``(rows, (n_x + 1) (n_p + 1))``, by a sparse permutation per cone. SciPy's sparse
-product and ``tocsc`` allocate work arrays as long as that column count, so each cone costs
-``O(n_x n_p)``: for the landing SOCPs, whose thrust and mass bounds carry one Parameter entry
-per node, ``n_x`` and ``n_p`` both grow with N and the build grew as N^1.9 (N = 800: 7.7 s
-of an 8 s build; issue 12).
+`ClarabelOptions` are the Clarabel settings of every convex solve (the ``options`` of
+`ConvexLandingGuidance` and `solve_lcvx`, `ClosedLoopOptions.options`, `SCvxOptions.clarabel`
+/ `PTROptions.clarabel`), and `status_from_cvxpy` is the one place where CVXPY/Clarabel
+outcomes become a `Status`.
 
-The restructuring is a signed row permutation, so it is applied here directly to the
-tensor's COO row indices: ``O(nnz)``. `LinearFormatClarabel` is CVXPY's own ``CLARABEL``
-interface (same data, same solve, same duals) with only that step replaced; any cone other
-than zero, nonnegative and second-order falls back to CVXPY's implementation. The
-replacement is checked against CVXPY's own formatting in the tests
-(``tests/guidance/convex/test_clarabel_format.py``).
+CVXPY does not keep Clarabel's own status object; it maps Clarabel's codes one-to-one onto its
+status strings (``Solved`` -> ``optimal``, ``AlmostSolved`` -> ``optimal_inaccurate``,
+``PrimalInfeasible`` -> ``infeasible``, ``AlmostPrimalInfeasible`` -> ``infeasible_inaccurate``,
+``DualInfeasible`` -> ``unbounded``, ``AlmostDualInfeasible`` -> ``unbounded_inaccurate``,
+``MaxIterations``/``MaxTime`` -> ``user_limit``, ``NumericalError``/``InsufficientProgress`` ->
+a raised ``cvxpy.error.SolverError``). The CVXPY string is therefore the raw status we keep.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
+
 import numpy as np
-import scipy.sparse as sp
-from cvxpy.constraints import SOC, NonNeg, Zero
-from cvxpy.reductions.dcp2cone.cone_matrix_stuffing import ParamConeProg
-from cvxpy.reductions.solvers.conic_solvers.clarabel_conif import CLARABEL
 
-__all__ = ["LinearFormatClarabel", "SOLVER", "signed_row_permutation"]
+from ocp.errors import ProblemDefinitionError, SolverError
+from ocp.limits import check_time_limit
+from ocp.status import Status
+
+__all__ = ["ClarabelOptions", "status_from_cvxpy", "SOLVER_ERROR"]
 
 
-def signed_row_permutation(constraints) -> tuple[np.ndarray, np.ndarray] | None:
-    """The row map of CVXPY's constraint formatting, or None for unsupported cones.
+@dataclass(frozen=True, kw_only=True)
+class ClarabelOptions:
+    """Clarabel settings passed through CVXPY (unknown names fail at construction).
 
-    Returns ``(perm, sign)``, each of length ``sum(constraint heights)``: input row ``i`` of
-    the stacked constraints goes to output row ``perm[i]`` with factor ``sign[i]``. Zero
-    cones are negated in place (CVXPY writes ``A x + b == 0`` from ``expr == 0`` as ``-expr``);
-    nonnegative cones are kept; an axis-0 SOC with ``t`` of size n and ``X`` of shape (d, n)
-    sends ``t_k`` to row ``k (d + 1)`` and ``X[w, k]`` (column-major input index ``k d + w``)
-    to row ``k (d + 1) + 1 + w`` (``ConicSolver.get_spacing_matrix``'s spacing).
+    ``tol_*`` are Clarabel's own tolerances on the *scaled* problem. ``time_limit`` [s]
+    (None: no limit) bounds each SOCP solve (Clarabel ``time_limit``; reaching it gives
+    `Status.TIME_LIMIT`). A tf search is a bounded number of such solves (``max_solves``).
+
+    Parameters
+    ----------
+    tol_gap_abs, tol_gap_rel : float
+        Clarabel's absolute and relative duality-gap tolerances (default 1e-9).
+    tol_feas : float
+        Clarabel's feasibility tolerance (default 1e-9).
+    max_iter : int
+        Interior-point iterations per SOCP (default 200).
+    time_limit : float, optional
+        Seconds per SOCP solve (default none).
     """
-    perms, signs = [], []
-    offset = 0
-    for c in constraints:
-        kind = type(c)
-        if kind is Zero or kind is NonNeg:
-            n = c.size
-            perms.append(offset + np.arange(n))
-            signs.append(np.full(n, -1.0 if kind is Zero else 1.0))
-        elif kind is SOC:
-            if c.axis != 0:  # pragma: no cover - CVXPY lowers SOCs to axis 0 before this
-                return None
-            n = c.args[0].size
-            d = c.args[1].shape[0] if c.args[1].shape else 1
-            t_rows = np.arange(n) * (d + 1)
-            i = np.arange(n * d)
-            x_rows = (i // d) * (d + 1) + 1 + i % d
-            perms.append(offset + np.concatenate([t_rows, x_rows]))
-            signs.append(np.ones(n + n * d))
-            n = n + n * d
-        else:
-            return None
-        offset += n
-    if not perms:
-        return np.zeros(0, dtype=np.int64), np.zeros(0)
-    return np.concatenate(perms).astype(np.int64), np.concatenate(signs)
 
+    tol_gap_abs: float = 1e-9
+    tol_gap_rel: float = 1e-9
+    tol_feas: float = 1e-9
+    max_iter: int = 200
+    time_limit: float | None = None
 
-class LinearFormatClarabel(CLARABEL):
-    """CVXPY's Clarabel interface with an ``O(nnz)`` ``format_constraints`` (see module)."""
-
-    def name(self) -> str:
-        # CVXPY refuses a custom solver named like a built-in one; the solver cache of a
-        # warm-started re-solve is keyed by this name.
-        return "CLARABEL_LINEAR_FORMAT"
-
-    @classmethod
-    def format_constraints(cls, problem, exp_cone_order):
-        rows = signed_row_permutation(problem.constraints)
-        if rows is None:
-            return super().format_constraints(problem, exp_cone_order)
-        perm, sign = rows
-        R = perm.size
-        A = problem.A.tocoo()
-        r = A.row.astype(np.int64)
-        # The tensor has R (n_x + 1) rows: constraint row r % R of the (r // R)-th variable
-        # column (the last one the constant); only the constraint row moves.
-        local = r % R
-        new_row = perm[local] + R * (r // R)
-        data = A.data * sign[local]
-        # a COO array, as CVXPY's own formatting returns
-        restructured = sp.coo_array((data, (new_row, A.col.astype(np.int64))), shape=A.shape)
-        return ParamConeProg(
-            problem.q,
-            problem.x,
-            restructured,
-            problem.variables,
-            problem.var_id_to_col,
-            problem.constraints,
-            problem.parameters,
-            problem.param_id_to_col,
-            P=problem.P,
-            formatted=True,
-            lower_bounds=problem.lower_bounds,
-            upper_bounds=problem.upper_bounds,
-            lb_tensor=problem.lb_tensor,
-            ub_tensor=problem.ub_tensor,
-            dir_cones=problem.dir_cones,
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "time_limit", check_time_limit("options.time_limit", self.time_limit)
         )
+        for f in fields(self):
+            if f.name == "time_limit":
+                continue
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not (
+                isinstance(v, (int, float)) and np.isfinite(v) and v > 0
+            ):
+                raise ProblemDefinitionError(f"options.{f.name}", "a finite positive number", v)
+        if not isinstance(self.max_iter, int):
+            raise ProblemDefinitionError("options.max_iter", "an integer > 0", self.max_iter)
+
+    def as_kwargs(self) -> dict:
+        """The keyword arguments of ``cvxpy.Problem.solve(solver="CLARABEL", ...)``.
+
+        Returns
+        -------
+        dict
+            The fields (``time_limit`` only when set) and ``presolve_enable=False``.
+        """
+        out = {f.name: getattr(self, f.name) for f in fields(self)}
+        if out["time_limit"] is None:
+            del out["time_limit"]
+        out["max_iter"] = int(out["max_iter"])
+        out["presolve_enable"] = False  # keeps Clarabel's in-place data update possible
+        return out
 
 
-#: The one instance every landing SOCP is solved with (CVXPY keys its compiled-problem cache
-#: on the solver object, so a re-solve must pass the same one).
-SOLVER = LinearFormatClarabel()
+#: Raw status recorded when CVXPY raised ``SolverError`` (Clarabel NumericalError and the like).
+SOLVER_ERROR = "solver_error"
+
+_MAP = {
+    "optimal": Status.SOLVED,
+    "optimal_inaccurate": Status.SOLVED_INACCURATE,
+    "infeasible": Status.INFEASIBLE,
+    "infeasible_inaccurate": Status.INFEASIBLE,
+    "unbounded": Status.UNBOUNDED,
+    "unbounded_inaccurate": Status.UNBOUNDED,
+    SOLVER_ERROR: Status.NUMERICAL_ERROR,
+}
+
+
+def status_from_cvxpy(
+    raw: str | None, iterations: int | None = None, max_iter: int | None = None
+) -> Status:
+    """Map a CVXPY status string (Clarabel backend) to `Status`.
+
+    ``user_limit`` is `Status.MAX_ITERATIONS` when the iteration count reached ``max_iter``,
+    otherwise `Status.TIME_LIMIT` (Clarabel's ``MaxTime``, from ``time_limit``). Anything else
+    raises `SolverError`.
+    """
+    if raw == "user_limit":
+        if iterations is not None and max_iter is not None and iterations >= max_iter:
+            return Status.MAX_ITERATIONS
+        return Status.TIME_LIMIT
+    status = _MAP.get(raw) if raw is not None else None
+    if status is None:
+        raise SolverError("clarabel", raw, "unrecognised CVXPY status")
+    return status

@@ -23,15 +23,14 @@ from typing import TYPE_CHECKING
 import cvxpy as cp
 import numpy as np
 
-from guidance.convex._clarabel import SOLVER
-from guidance.convex._clarabel_options import ClarabelOptions
+from guidance.convex.lcvx._clarabel_format import SOLVER
 from ocp.models.point_mass import IZ3
 from ocp.status import Status
 
 if TYPE_CHECKING:
-    from guidance.convex.lcvx import ConvexLandingGuidance
+    from guidance.convex.lcvx.solver import ConvexLandingGuidance
 
-__all__ = ["ClarabelOptions", "HOLDS", "MODES"]
+__all__ = ["HOLDS", "MODES"]
 
 HOLDS = ("zoh", "foh")
 MODES = ("fuel", "elastic", "error", "within")
