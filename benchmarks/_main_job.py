@@ -200,7 +200,7 @@ def _observe_certification(counters: dict) -> None:
     floor of ``crosscheck-overhead`` for the checks as they are: what certifying would cost
     if everything but these solver calls took no time.
     """
-    from crosscheck import certificate, comparison, landing, measure, residuals
+    from crosscheck import certificate, comparison, landing, measure, methods, residuals
 
     depth = [0]
 
@@ -218,9 +218,13 @@ def _observe_certification(counters: dict) -> None:
 
         return observed
 
-    coarse = wrap(measure.coarse_direct)
-    for module in (measure, certificate, comparison):  # imported by name in the last two
-        module.coarse_direct = coarse
+    # the N/2 solves, reached through the owning method (`coarse_direct`) or a transcription's
+    # own (`coarse_transcription`): wrapped wherever a module imported them by name
+    for name in ("coarse_direct", "coarse_transcription"):
+        observed = wrap(getattr(measure, name))
+        for module in (measure, certificate, comparison, methods):
+            if hasattr(module, name):
+                setattr(module, name, observed)
     residuals.minimality = wrap(residuals.minimality)
     landing._certify_lcvx = wrap(landing._certify_lcvx)
     landing._GlideSlopeFree.compare = wrap(landing._GlideSlopeFree.compare)
