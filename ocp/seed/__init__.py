@@ -13,6 +13,7 @@ from ocp.seed.lq import (
     seed_plant,
     tracking_problem,
 )
+from ocp.seed.mars import AP2007_VEHICLE, BLACKMORE2010_VEHICLE, mars_min_error, mars_min_fuel
 from ocp.seed.pmp import (
     ASCENT_ALTITUDE,
     ASCENT_TIME_BOUNDS,
@@ -48,4 +49,8 @@ __all__ = [
     "seed_lander",
     "seed_plant",
     "tracking_problem",
+    "AP2007_VEHICLE",
+    "BLACKMORE2010_VEHICLE",
+    "mars_min_error",
+    "mars_min_fuel",
 ]
