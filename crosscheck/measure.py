@@ -18,12 +18,27 @@ from __future__ import annotations
 import weakref
 from dataclasses import replace
 
-__all__ = ["MARGIN", "coarse_direct", "extremal_rate", "intervals_of", "richardson"]
+__all__ = [
+    "MARGIN",
+    "MIN_INTERVALS",
+    "coarse_direct",
+    "extremal_rate",
+    "intervals_of",
+    "richardson",
+]
 
 # Each measured error is multiplied by this margin before it becomes a tolerance: the
 # asymptotic ratio 2^-q holds only approximately on the meshes used (a switch moves within
 # its interval from one mesh to the next).
 MARGIN = 2.0
+
+# The fewest mesh intervals N of a direct (transcription, LCVX, SCP) solution that can be
+# certified: its errors are measured against the same method on N // 2 intervals, and that
+# reference needs two at least (a `PoweredDescentProblem` refuses one; one interval is a single
+# polynomial piece, nowhere near the range where the 2^-q ratios hold). An odd N is accepted:
+# its reference's step is more than twice as long, so the Richardson estimates, taken at ratio
+# 2, only overstate its error.
+MIN_INTERVALS = 4
 
 _COARSE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
@@ -67,7 +82,7 @@ def coarse_direct(problem, result):
     from guidance.direct import IpoptOptions, solve_direct
 
     method = result.transcription.method
-    if method.intervals < 4:
+    if method.intervals < MIN_INTERVALS:
         return None
     coarse_method = replace(method, intervals=method.intervals // 2)
     tol = result.accuracy.solver_tolerance if result.accuracy else 1e-8

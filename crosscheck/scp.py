@@ -185,10 +185,11 @@ def coarse_scp(problem, result):
     """
     if result in _COARSE:
         return _COARSE[result]
+    from crosscheck.measure import MIN_INTERVALS
     from guidance.convex.scp import SuccessiveConvexification
 
     opt = result.options
-    if opt.intervals < 4:
+    if opt.intervals < MIN_INTERVALS:
         return None
     # from the fine solution: no tf scan (`SCvxOptions.tf_scan`), its local search alone
     coarse_opt = replace(opt, intervals=opt.intervals // 2, tf_scan=0)

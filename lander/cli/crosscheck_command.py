@@ -14,6 +14,7 @@ import os
 import sys
 import time
 
+from crosscheck.measure import MIN_INTERVALS
 from crosscheck.verdict import CEILING, Verdict
 from lander import catalogue
 from lander.cli._guard import check_catalogue_memory, int_at_least, worker_count
@@ -59,10 +60,12 @@ def add_arguments(parser) -> None:
     )
     parser.add_argument(
         "--intervals",
-        type=int_at_least(4),
+        type=int_at_least(MIN_INTERVALS),
         default=None,
+        metavar="N",
         help=f"intervals of each transcription (default {INTERVALS}, or the problem's own "
-        "mesh where its catalogue entry sets one: the convex landings use 200)",
+        "mesh where its catalogue entry sets one: the convex landings use 200); at least "
+        f"{MIN_INTERVALS}, so that the N/2 solve every tolerance is measured on has 2",
     )
     parser.add_argument(
         "--jobs",

@@ -22,6 +22,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from crosscheck.measure import MIN_INTERVALS
 from lander import catalogue
 from lander.cli._guard import (
     BYTES_PER_INTERVAL,
@@ -217,14 +218,17 @@ def add_arguments(parser) -> None:
         metavar="N",
         help="mesh intervals, honoured by every method: of a transcription and of the "
         f"Hermite-Simpson start of shooting / collocation (default {DEFAULT_INTERVALS}), of "
-        "the LCVX SOCP (default: the problem's), the Riccati output grid (default 400)",
+        "the LCVX SOCP (default: the problem's), the Riccati output grid (default 400). "
+        f"A mesh needs N >= {MIN_INTERVALS} (its error is measured on N/2 intervals, at least "
+        "2); the Riccati grid only samples the continuous sweep, so any N >= 1",
     )
     parser.add_argument(
         "--max-iter",
         type=nonnegative_int,
         default=None,
         metavar="K",
-        help="IPOPT max_iter; for scvx / ptr the subproblems solved at most",
+        help="IPOPT max_iter (default 3000, IpoptOptions'); for scvx / ptr the subproblems "
+        "solved at most (default 200)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--out", metavar="DIR", help="write trajectory CSV/NPZ and a plot here")
@@ -286,7 +290,19 @@ def _check_before_solving(problem, args) -> None:
     if args.method == "lcvx" and not isinstance(problem, PoweredDescentProblem):
         _lcvx(problem, args)  # raises the one-line error
     if args.method == "riccati":
-        return  # the Riccati sweep has no mesh
+        return  # the Riccati sweep has no mesh: --intervals only samples its output
+    if args.intervals is not None and args.intervals < MIN_INTERVALS:
+        raise ProblemDefinitionError(
+            "--intervals",
+            f"N >= {MIN_INTERVALS} for {args.method} (a mesh solution's error is measured "
+            "against N/2 intervals, which must be at least 2"
+            + (
+                "; it starts from a Hermite-Simpson solve on that mesh)"
+                if args.method in ("shooting", "collocation")
+                else ")"
+            ),
+            args.intervals,
+        )
     if args.method in ("scvx", "ptr"):
         if isinstance(problem, MultiPhaseProblem):
             raise ProblemDefinitionError(

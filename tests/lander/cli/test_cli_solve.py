@@ -155,3 +155,22 @@ def test_lcvx_default_mesh_is_the_problems_own(tmp_path, capsys):
     assert main(["solve", "mars-min-fuel", "--method", "lcvx", "--out", str(tmp_path)]) == 0
     t = np.load(tmp_path / "trajectory.npz")["t"]
     assert t.size == mars_min_fuel().intervals + 1
+
+
+def test_the_minimum_mesh_is_the_one_whose_half_exists(capsys):
+    """`MIN_INTERVALS` is where the N/2 reference starts to exist: below it `coarse_direct`
+    has nothing to measure against, and `lander solve` refuses such a mesh (exit 2) for every
+    method with a mesh; the Riccati sweep, whose --intervals only samples it, takes N = 1."""
+    from types import SimpleNamespace
+
+    from crosscheck.measure import MIN_INTERVALS, coarse_direct
+    from guidance.direct import HermiteSimpson
+
+    fake = SimpleNamespace(transcription=SimpleNamespace(method=HermiteSimpson(MIN_INTERVALS - 1)))
+    assert coarse_direct(None, fake) is None
+    assert MIN_INTERVALS // 2 >= 2
+    n = str(MIN_INTERVALS - 1)
+    assert main(["solve", "regulate-hover", "--method", "trapezoidal", "--intervals", n]) == 2
+    assert "--intervals" in capsys.readouterr().err
+    assert main(["solve", "regulate-hover", "--method", "riccati", "--intervals", "1"]) == 0
+    assert "SOLVED" in capsys.readouterr().out
