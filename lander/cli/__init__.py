@@ -23,12 +23,39 @@ import importlib
 import os
 import pkgutil
 import sys
+from collections.abc import Sequence
 
 from ocp.errors import ProblemDefinitionError
 
 __all__ = ["main", "build_parser", "EXIT_OK", "EXIT_FAILED", "EXIT_USAGE", "EXIT_INTERNAL"]
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE, EXIT_INTERNAL = 0, 1, 2, 70
+
+
+class _HelpFormatter(argparse.RawDescriptionHelpFormatter):
+    """The subcommands' ``--help``: epilogs verbatim, and every option's default shown.
+
+    An option whose default is neither None nor False gets `` (default: VALUE)`` unless its
+    help already names the value in its own words (``argparse.ArgumentDefaultsHelpFormatter``
+    would also print ``(default: None)`` and ``(default: False)``, which say nothing).
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if not action.option_strings or action.default in (None, False, argparse.SUPPRESS):
+            return text
+        shown = default_text(action.default)
+        if "%(default)" in text or shown in text:
+            return text
+        return f"{text} (default: {shown.replace('%', '%%')})"
+
+
+def default_text(default: object) -> str:
+    """An option's default as its command line spells it (a list: space-separated)."""
+    # (not `list`: the `list` subcommand module shadows the builtin in this package)
+    if isinstance(default, Sequence) and not isinstance(default, str):
+        return " ".join(map(str, default))
+    return str(default)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -68,6 +95,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
         description="Optimal guidance of rocket landers, solved directly and indirectly "
         "and certified by each other.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(
         dest="command", metavar="COMMAND", required=True, parser_class=_Parser
     )
@@ -77,12 +105,22 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
             help=mod.HELP,
             description=mod.HELP,
             epilog=getattr(mod, "EPILOG", None),
-            formatter_class=argparse.RawDescriptionHelpFormatter,
+            formatter_class=_HelpFormatter,
         )
         if chosen is None or chosen == mod.COMMAND:
             mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser
+
+
+def _version() -> str:
+    """The installed distribution's version (``lander --version``)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("lander-guidance")
+    except PackageNotFoundError:  # run from a source tree that was never installed
+        return "unknown (not installed)"
 
 
 def _one_line(text: object) -> str:

@@ -30,9 +30,16 @@ HELP = "Dispersion campaign (closed-loop landings or crosschecks) on Dask, resum
 
 def add_arguments(parser) -> None:
     parser.add_argument("config", metavar="CONFIG.toml", help="campaign configuration")
-    parser.add_argument("--samples", type=int, metavar="N", help="number of samples")
+    parser.add_argument(
+        "--samples",
+        type=int,
+        metavar="N",
+        help="number of samples (default: the config's [campaign] samples)",
+    )
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, metavar="K", help="local worker processes")
+    where.add_argument(
+        "--workers", type=int, metavar="K", help="local worker processes (default 1)"
+    )
     where.add_argument("--scheduler", metavar="ADDRESS", help="address of a Dask scheduler")
     parser.add_argument("--out", metavar="DIR", default="lander-campaign", help="output folder")
     parser.add_argument("--resume", action="store_true", help="continue the campaign in DIR")
