@@ -30,7 +30,7 @@ import secrets
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["OutputDir", "OutputError", "print_table"]
+__all__ = ["WIDTH", "OutputDir", "OutputError", "print_table"]
 
 _MANIFEST = ".lander-manifest.json"
 
@@ -207,11 +207,44 @@ def _remove(path: Path) -> None:
         pass
 
 
+# Columns of a terminal: `print_table` wraps its cells and notes to fit this many.
+WIDTH = 100
+
+
+def _fit(widths: list[int], cells: list[list[str]], width: int, sep: int) -> list[int]:
+    """Column widths whose table, separators included, is at most ``width`` wide.
+
+    The widest column gives way first, down to its longest word (a cell breaks between
+    words); only when the words alone are too wide does a word break too.
+    """
+    widths = list(widths)
+    words = [max((len(w) for row in cells for w in row[i].split()), default=1)
+             for i in range(len(widths))]  # fmt: skip
+    excess = sum(widths) + sep * (len(widths) - 1) - width
+    for floor in (words, [1] * len(widths)):
+        while excess > 0:
+            room = [w - f for w, f in zip(widths, floor)]
+            i = max(range(len(widths)), key=lambda k: (room[k] > 0, widths[k]))
+            if room[i] <= 0:
+                break
+            widths[i] -= 1
+            excess -= 1
+    return widths
+
+
 def print_table(
-    title: str, columns: list[str], rows: list[list], notes: Sequence[str] = (), file=None
+    title: str,
+    columns: list[str],
+    rows: list[list],
+    notes: Sequence[str] = (),
+    file=None,
+    width: int = WIDTH,
 ):
-    """Print an aligned plain-text table with a title and footnotes."""
+    """Print an aligned plain-text table with a title and footnotes, at most ``width``
+    columns wide: a table that is wider has its cells wrapped (each row then takes several
+    lines, the columns still aligned), and every note is wrapped."""
     import sys
+    import textwrap
 
     out = file or sys.stdout
 
@@ -222,10 +255,19 @@ def print_table(
 
     cells = [[fmt(c) for c in columns]] + [[fmt(v) for v in row] for row in rows]
     widths = [max(len(r[i]) for r in cells) for i in range(len(columns))]
+    widths = _fit(widths, cells, width, sep=2)
+
+    def lines(row):
+        parts = [textwrap.wrap(c, w, break_on_hyphens=False) or [""] for c, w in zip(row, widths)]
+        for k in range(max(len(p) for p in parts)):
+            line = "  ".join((p[k] if k < len(p) else "").ljust(w) for p, w in zip(parts, widths))
+            print(line.rstrip(), file=out)
+
     print(f"\n{title}", file=out)
-    print("  ".join(c.ljust(w) for c, w in zip(cells[0], widths)), file=out)
+    lines(cells[0])
     print("  ".join("-" * w for w in widths), file=out)
     for r in cells[1:]:
-        print("  ".join(c.ljust(w) for c, w in zip(r, widths)), file=out)
+        lines(r)
     for n in notes:
-        print(f"  note: {n}", file=out)
+        print(textwrap.fill(n, width, initial_indent="  note: ", subsequent_indent="        "),
+              file=out)  # fmt: skip

@@ -292,6 +292,12 @@ def html_page(
         The HTML document.
     """
     esc = html.escape
+    # the summary's verdict right after the problem, not past the right edge of the window;
+    # its cells wrap, so the table fits the page (and scrolls inside it if it cannot)
+    order = list(range(len(columns)))
+    if "verdict" in columns[1:]:
+        order.remove(columns.index("verdict"))
+        order.insert(1, columns.index("verdict"))
     counts = {v: sum(c.verdict.value == v for rep in reports for c in rep.checks)
               for v in _CLASS}  # fmt: skip
     badges = " ".join(
@@ -305,23 +311,25 @@ def html_page(
         ".fail{background:#fdd}.pass{background:#dfd}.inconclusive{background:#ffe9a8}"
         ".badge{display:inline-block;padding:2px 10px;border-radius:10px;font-weight:bold;"
         "border:1px solid #999}p.note{font-size:12px;color:#444;max-width:900px}"
-        "img{max-width:100%}</style></head><body>",
+        "img{max-width:100%}div.scroll{max-width:100%;overflow-x:auto}"
+        "table.summary td,table.summary th{white-space:normal}</style></head><body>",
         "<h1>lander crosscheck</h1>",
         f"<p>Checks: {badges}</p>",
         "<p>Each problem solved indirectly (PMP) and directly (NLP), each solution certified "
         "by the PMP conditions and compared with the other. Costates of direct solutions are "
         "recovered from the NLP multipliers. Every tolerance is a measured error (a second "
         "solve on half the intervals, or the solver's own estimate); a check whose tolerance "
-        "exceeds the ceiling is INCONCLUSIVE, never pass.</p><table><tr>",
-        "".join(f"<th>{esc(c)}</th>" for c in columns),
+        "exceeds the ceiling is INCONCLUSIVE, never pass.</p>"
+        "<div class='scroll'><table class='summary'><tr>",
+        "".join(f"<th>{esc(columns[k])}</th>" for k in order),
         "</tr>",
     ]
     for rep, row in zip(reports, summary_rows):
         cls = _CLASS[rep.verdict.value]
         cells = [f"<td><a href='#{_anchor(rep.problem)}'>{esc(str(row[0]))}</a></td>"]
-        cells += [f"<td>{esc(str(v))}</td>" for v in row[1:]]
+        cells += [f"<td>{esc(str(row[k]))}</td>" for k in order[1:]]
         parts.append(f"<tr class='{cls}'>" + "".join(cells) + "</tr>")
-    parts.append("</table>")
+    parts.append("</table></div>")
     parts.append(_legend_of_checks(reports))
     for rep in reports:
         parts += _problem_section(rep)
@@ -346,8 +354,9 @@ def _problem_section(rep: ProblemReport) -> list[str]:
             f"<tr><td>{esc(name)}</td><td>{esc(m.status)}</td><td>{cost}</td>"
             f"<td>{(m.final_time or 0):.6g}</td><td>{m.solve_time:.3f}</td></tr>"
         )
-    parts.append("</table><p></p><table><tr><th>check</th><th>method</th><th>value</th>"
-                 "<th>tolerance</th><th>tolerance from</th><th>verdict</th></tr>")  # fmt: skip
+    parts.append("</table><p></p><div class='scroll'><table><tr><th>check</th><th>method</th>"
+                 "<th>value</th><th>tolerance</th><th>tolerance from</th><th>verdict</th>"
+                 "</tr>")  # fmt: skip
     for c in rep.checks:
         v = c.verdict.value
         parts.append(
@@ -355,7 +364,7 @@ def _problem_section(rep: ProblemReport) -> list[str]:
             f"<td>{c.value:.3e}</td><td>{c.tolerance:.3e}</td>"
             f"<td class='src'>{esc(c.tolerance_source)}</td><td>{_SHOWN[v]}</td></tr>"
         )
-    parts.append("</table>")
+    parts.append("</table></div>")
     shown = rep.figures if rep.figures is not None else problem_figures(rep)
     for caption, png in shown:
         note = _figure_note(caption)

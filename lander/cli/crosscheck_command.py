@@ -18,7 +18,7 @@ from crosscheck.measure import MIN_INTERVALS
 from crosscheck.verdict import CEILING, Verdict
 from lander import catalogue
 from lander.cli._guard import check_catalogue_memory, int_at_least, worker_count
-from lander.output import OutputDir, print_table
+from lander.output import WIDTH, OutputDir, print_table
 
 # the crosscheck pipeline (SciPy, every solver) is imported where it is used, not for
 # `lander --help`
@@ -120,6 +120,30 @@ def _row(rep) -> list:
     ]  # fmt: skip
 
 
+# The table on stdout: what fits in 100 columns (`lander.output.WIDTH`); every method's cost
+# and the full rows (`COLUMNS`) are in --json and the --report page.
+TERMINAL_COLUMNS = ["problem", "verdict", "passed", "cost gap", "costate", "H residual",
+                    "transversality"]  # fmt: skip
+
+
+def _worst_short(checks, key) -> str:
+    vals = [(c.value, c.tolerance) for c in checks if c.name.split(".")[-1] in key]
+    if not vals:
+        return "-"
+    v, t = max(vals, key=lambda p: p[0] / max(p[1], 1e-300))
+    return f"{v:.1e}/{t:.0e}"
+
+
+def _terminal_row(rep) -> list:
+    passed = sum(c.verdict is Verdict.PASS for c in rep.checks)
+    return [
+        rep.problem, LABEL[rep.verdict], f"{passed}/{len(rep.checks)}",
+        _worst_short(rep.checks, {"cost_gap"}), _worst_short(rep.checks, {"costate_error"}),
+        _worst_short(rep.checks, {"hamiltonian_constant", "free_time_hamiltonian"}),
+        _worst_short(rep.checks, {"transversality"}),
+    ]  # fmt: skip
+
+
 def _cores() -> int:
     """Cores this process may run on (its affinity mask where the OS has one)."""
     try:
@@ -204,6 +228,12 @@ def _solve_here(names, methods: tuple[str, ...], intervals, figures: bool) -> li
     return reports
 
 
+def _wrapped(line: str) -> None:
+    import textwrap
+
+    print(textwrap.fill(line, WIDTH, subsequent_indent="      "))
+
+
 def run(args) -> int:
     from crosscheck.pipeline import DIRECT_METHODS, SCP_METHODS
 
@@ -233,8 +263,11 @@ def run(args) -> int:
     else:
         solve = sum(r.solve_time for r in reports)
         check = sum(r.check_time for r in reports)
-        print_table("lander crosscheck: indirect vs direct, each certified by PMP", COLUMNS, rows,
-                    [f"total {total:.1f} s: solving {solve:.1f} s, certifying and comparing "
+        print_table("lander crosscheck: indirect vs direct, each certified by PMP",
+                    TERMINAL_COLUMNS, [_terminal_row(r) for r in reports],
+                    ["each cell: the worst check of its kind over the methods, value/tolerance; "
+                     "every method's cost and check: --json or --report",
+                     f"total {total:.1f} s: solving {solve:.1f} s, certifying and comparing "
                      f"{check:.2f} s (ratio {check / max(solve, 1e-9):.3f})"
                      + (f", summed over {jobs} worker processes" if jobs > 1 else ""),
                      "values are relative; each tolerance is a measured error (a second solve "
@@ -243,12 +276,12 @@ def run(args) -> int:
         for rep in reports:
             for c in rep.checks:
                 if c.verdict is Verdict.FAIL:
-                    print(f"  FAIL {rep.problem}: {c.name} [{c.method}] {c.value:.3e} > "
-                          f"{c.tolerance:.3e} ({c.tolerance_source})")  # fmt: skip
+                    _wrapped(f"  FAIL {rep.problem}: {c.name} [{c.method}] {c.value:.3e} > "
+                             f"{c.tolerance:.3e} ({c.tolerance_source})")  # fmt: skip
                 elif c.verdict is Verdict.INCONCLUSIVE:
-                    print(f"  INCONCLUSIVE {rep.problem}: {c.name} [{c.method}] {c.value:.3e}"
-                          f" <= {c.tolerance:.3e} > ceiling {CEILING:g} "
-                          f"({c.tolerance_source})")  # fmt: skip
+                    _wrapped(f"  INCONCLUSIVE {rep.problem}: {c.name} [{c.method}] "
+                             f"{c.value:.3e} <= {c.tolerance:.3e} > ceiling {CEILING:g} "
+                             f"({c.tolerance_source})")  # fmt: skip
     if out is not None:  # --report DIR
         from lander.report import html_page
 

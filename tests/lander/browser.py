@@ -77,3 +77,26 @@ def load(page: Path, screenshot: Path | None = None) -> PageLoad:
     finally:
         driver.quit()
         shutil.rmtree(profile, ignore_errors=True)
+
+
+def evaluate(page: Path, script: str, window: tuple[int, int] = (1280, 1600)):
+    """Open ``page`` in a ``window`` (width, height) [px] and return what ``script``
+    (a function body ending in ``return ...``) returns."""
+    os.environ.setdefault("SE_OFFLINE", "true")
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    profile = tempfile.mkdtemp(prefix="lander-chromium-")
+    flags = [f for f in FLAGS if not f.startswith("--window-size")]
+    for flag in (*flags, f"--window-size={window[0]},{window[1]}", f"--user-data-dir={profile}"):
+        opts.add_argument(flag)
+    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
+    try:
+        driver.set_window_size(*window)
+        driver.get(Path(page).resolve().as_uri())
+        return driver.execute_script(script)
+    finally:
+        driver.quit()
+        shutil.rmtree(profile, ignore_errors=True)

@@ -17,14 +17,58 @@ needs_browser = pytest.mark.skipif(browser.available() is not None,
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory):
+def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
     proc = subprocess.run(
         [sys.executable, "-m", "lander.cli", "crosscheck", "regulate-hover", "--report",
          str(out)], capture_output=True, text=True,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
-    return out / "report.html"
+    return proc, out / "report.html"
+
+
+@pytest.fixture(scope="module")
+def report(run):
+    return run[1]
+
+
+def test_the_stdout_table_fits_in_100_columns(run):
+    """issue 22: the table was 283 characters wide; the full rows are in --json and the page."""
+    from lander.output import WIDTH
+
+    lines = run[0].stdout.splitlines()
+    assert WIDTH == 100 and max(len(ln) for ln in lines) <= WIDTH, run[0].stdout
+    header = next(ln for ln in lines if ln.startswith("problem"))
+    assert "verdict" in header.split()
+    row = next(ln for ln in lines if ln.startswith("regulate-hover"))
+    assert row.split()[1] == "pass"
+
+
+def test_the_summary_verdict_is_next_to_the_problem_and_the_table_wraps(report):
+    """The page keeps the verdict in view: second column, wrapping cells, and a scrolling
+    box around the table if it still cannot fit (it was off-screen at 1400 px)."""
+    page = report.read_text()
+    summary = page[page.index("<table class='summary'>") :]
+    header = re.findall(r"<th>([^<]*)</th>", summary[: summary.index("</tr>")])
+    assert header[:2] == ["problem", "verdict"], header
+    assert "<div class='scroll'><table class='summary'>" in page
+    assert "div.scroll{max-width:100%;overflow-x:auto}" in page
+    assert "table.summary td,table.summary th{white-space:normal}" in page
+    start = summary.index("<tr class=")
+    first = summary[start : summary.index("</tr>", start)]
+    assert re.findall(r"<td>([^<]*)</td>", first)[0] == "pass", first
+
+
+@needs_browser
+def test_the_verdict_column_is_on_screen_at_1400_px(report):
+    right, width = browser.evaluate(
+        report,
+        "const th = [...document.querySelectorAll('table.summary th')]"
+        ".find(e => e.textContent === 'verdict');"
+        "return [th.getBoundingClientRect().right, window.innerWidth];",
+        window=(1400, 900),
+    )
+    assert right <= width, (right, width)
 
 
 @needs_browser
