@@ -19,7 +19,7 @@ from crosscheck._checked import costate_of
 from crosscheck.arcs import solve_indirect_from_direct
 from crosscheck.methods import _mesh, problem_size
 from crosscheck.pipeline import direct_run, indirect_from_direct
-from crosscheck.registry import INTERVALS, METHODS, Kind, Role
+from crosscheck.registry import INTERVALS, METHODS, MIN_INTERVALS, Kind, Role
 from indirect.mission import PhaseSetup, solve_mission
 from indirect.pmp import PMPSystem
 from indirect.riccati import solve_riccati
@@ -76,7 +76,7 @@ class _FromDirect:
 
     name: str
     role: Role = Role.INDIRECT
-    min_intervals: int = 2
+    min_intervals: int = MIN_INTERVALS  # its Hermite-Simpson start is certified
 
     def options(self, *, max_iter: int | None = None, tol: float | None = None) -> None:
         """None: the start's IPOPT and the boundary-value solver's defaults."""

@@ -18,10 +18,12 @@ from __future__ import annotations
 from dataclasses import replace
 
 from crosscheck.methods import method_of
+from crosscheck.registry import MIN_INTERVALS
 from ocp.errors import ProblemDefinitionError
 
 __all__ = [
     "MARGIN",
+    "MIN_INTERVALS",
     "coarse_direct",
     "coarse_transcription",
     "extremal_rate",
@@ -81,7 +83,7 @@ def coarse_transcription(problem, result):
     from guidance.direct import IpoptOptions, solve_direct
 
     method = result.transcription.method
-    if method.intervals < 4:
+    if method.intervals < MIN_INTERVALS:
         return None
     coarse_method = replace(method, intervals=method.intervals // 2)
     tol = result.accuracy.solver_tolerance if result.accuracy else 1e-8

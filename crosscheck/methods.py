@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
-from crosscheck.registry import INTERVALS, METHODS, DirectMethod, Role
+from crosscheck.registry import INTERVALS, METHODS, MIN_INTERVALS, DirectMethod, Role
 from guidance.convex.scp.result import PTROptions, ScpResult, SCvxOptions
 from guidance.direct import (
     DirectMultipleShooting,
@@ -144,8 +144,7 @@ class Transcription(_DualMapMethod):
     bytes_per_interval: float = 6500.0
     settings: dict = field(default_factory=dict)
     accepts: tuple[type, ...] = (OptimalControlProblem, MultiPhaseProblem, PoweredDescentProblem)
-    # the N/2 reference mesh needs N >= 2 (`crosscheck.measure.coarse_direct` halves N >= 4)
-    min_intervals: int = 2
+    min_intervals: int = MIN_INTERVALS  # its N/2 reference must exist
 
     def __post_init__(self) -> None:
         if not (
@@ -235,7 +234,7 @@ class SuccessiveConvexification(_DualMapMethod):
 
     algorithm: str
     accepts: tuple[type, ...] = (OptimalControlProblem, PoweredDescentProblem)
-    min_intervals: int = 2
+    min_intervals: int = MIN_INTERVALS
     # charged like the Hermite-Simpson NLP of the same mesh (not measured on its own)
     bytes_per_interval: float = 4200.0
 
@@ -318,7 +317,7 @@ class Lcvx:
     name: str = "lcvx"
     role: Role = Role.DIRECT
     accepts: tuple[type, ...] = (PoweredDescentProblem,)
-    min_intervals: int = 2
+    min_intervals: int = MIN_INTERVALS
     # charged like a trapezoidal NLP of the log-mass problem (7 states, thrust and slack)
     bytes_per_interval: float = 2500.0
 

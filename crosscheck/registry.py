@@ -24,6 +24,7 @@ __all__ = [
     "ENTRY_POINT_GROUP",
     "Kind",
     "METHODS",
+    "MIN_INTERVALS",
     "Method",
     "MethodRegistry",
     "Role",
@@ -33,6 +34,14 @@ __all__ = [
 
 ENTRY_POINT_GROUP = "lander_guidance.methods"
 INTERVALS = 100  # the default mesh of a method that has one
+# The fewest mesh intervals N of a direct (transcription, LCVX, SCP) solution that can be
+# certified: its errors are measured against the same method on N // 2 intervals, and that
+# reference needs two at least (a `PoweredDescentProblem` refuses one; one interval is a single
+# polynomial piece, nowhere near the range where the 2^-q ratios hold). An odd N is accepted:
+# its reference's step is more than twice as long, so the Richardson estimates, taken at ratio
+# 2, only overstate its error. Shooting and collocation start from a Hermite-Simpson solve on
+# their mesh, so it is theirs too.
+MIN_INTERVALS = 4
 
 
 class Kind(enum.StrEnum):

@@ -56,6 +56,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from crosscheck.registry import MIN_INTERVALS
+
 __all__ = [
     "coarse_scp",
     "scp_costate",
@@ -183,7 +185,7 @@ def coarse_scp(problem, result):
     from guidance.convex.scp.solver import SuccessiveConvexification
 
     opt = result.options
-    if opt.intervals < 4:
+    if opt.intervals < MIN_INTERVALS:
         return None
     # from the fine solution: no tf scan (`SCvxOptions.tf_scan`), its local search alone
     coarse_opt = replace(opt, intervals=opt.intervals // 2, tf_scan=0)

@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from crosscheck.registry import INTERVALS as DEFAULT_INTERVALS
-from crosscheck.registry import METHODS
+from crosscheck.registry import METHODS, MIN_INTERVALS, Role
 from lander import catalogue
 from lander.cli._guard import check_memory, nonnegative_int, positive_int
 from lander.output import OutputDir, print_table
@@ -64,14 +64,17 @@ def add_arguments(parser) -> None:
         metavar="N",
         help="mesh intervals, honoured by every method: of a transcription and of the "
         f"Hermite-Simpson start of shooting / collocation (default {DEFAULT_INTERVALS}), of "
-        "the LCVX SOCP (default: the problem's), the Riccati output grid (default 400)",
+        "the LCVX SOCP (default: the problem's), the Riccati output grid (default 400). "
+        f"A mesh needs N >= {MIN_INTERVALS} (its error is measured on N/2 intervals, at least "
+        "2); the Riccati grid only samples the continuous sweep, so any N >= 1",
     )
     parser.add_argument(
         "--max-iter",
         type=nonnegative_int,
         default=None,
         metavar="K",
-        help="IPOPT max_iter; for scvx / ptr the subproblems solved at most",
+        help="IPOPT max_iter (default 3000, IpoptOptions'); for scvx / ptr the subproblems "
+        "solved at most (default 200)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--out", metavar="DIR", help="write trajectory CSV/NPZ and a plot here")
@@ -136,8 +139,14 @@ def _check_before_solving(problem, method, args) -> None:
             f"{args.method} for {args.problem}",
         )
     if args.intervals is not None and args.intervals < method.min_intervals:
+        why = {
+            Role.DIRECT: " (a mesh solution's error is measured against N/2 intervals, which "
+            "must be at least 2)",
+            Role.INDIRECT: " (it starts from a Hermite-Simpson solve on that mesh, whose error "
+            "is measured against N/2 intervals)",
+        }[method.role]
         raise ProblemDefinitionError(
-            "--intervals", f"N >= {method.min_intervals} for {args.method}", args.intervals
+            "--intervals", f"N >= {method.min_intervals} for {args.method}{why}", args.intervals
         )
     if args.max_iter is not None:
         try:

@@ -177,3 +177,23 @@ def test_multi_arc_is_a_method_of_lander_solve(problem, expected, rtol, capsys):
     info = _json(capsys)
     assert info["method"] == "multi-arc" and info["status"] == "SOLVED"
     np.testing.assert_allclose(info["cost"], expected, rtol=rtol)
+
+
+def test_the_minimum_mesh_is_the_one_whose_half_exists(capsys):
+    """`MIN_INTERVALS` is where the N/2 reference starts to exist: below it `coarse_direct`
+    has nothing to measure against, and `lander solve` refuses such a mesh (exit 2) for every
+    method with a mesh; the Riccati sweep, whose --intervals only samples it, takes N = 1."""
+    from crosscheck.measure import MIN_INTERVALS, coarse_direct
+    from guidance.direct import HermiteSimpson, solve_direct
+    from ocp.seed import regulation_problem
+
+    problem = regulation_problem()
+    below = solve_direct(problem, HermiteSimpson(MIN_INTERVALS - 1))
+    assert coarse_direct(problem, below) is None
+    assert coarse_direct(problem, solve_direct(problem, HermiteSimpson(MIN_INTERVALS))) is not None
+    assert MIN_INTERVALS // 2 >= 2
+    n = str(MIN_INTERVALS - 1)
+    assert main(["solve", "regulate-hover", "--method", "trapezoidal", "--intervals", n]) == 2
+    assert "--intervals" in capsys.readouterr().err
+    assert main(["solve", "regulate-hover", "--method", "riccati", "--intervals", "1"]) == 0
+    assert "SOLVED" in capsys.readouterr().out
