@@ -26,13 +26,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
+from crosscheck._owner import method_of
+from crosscheck.costate import RecoveredCostate, transcription_costate
 from crosscheck.hamiltonian_minimum import check_costate_trajectory
 from crosscheck.measure import MARGIN, coarse_transcription, extremal_rate
-from crosscheck.methods import method_of
 from crosscheck.residuals import DESCRIPTIONS, Residuals, on_bounds, pmp_residuals
 from crosscheck.verdict import CEILING, Verdict
 from indirect.pmp import PMPSystem, pmp_system
@@ -40,9 +40,6 @@ from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.problem import OptimalControlProblem
 from ocp.result import SolveResult
-
-if TYPE_CHECKING:  # crosscheck.costate imports this module (`on_bounds`)
-    from crosscheck.costate import RecoveredCostate
 from ocp.trajectory import Trajectory
 
 __all__ = [
@@ -287,9 +284,6 @@ def _tolerance(name: str, acc: Accuracy, fine: Residuals, ref: Reference | None)
 
 def _unpack(problem, result, pmp, minimiser):
     """(trajectory, nu, impulses, accuracy, direct result or None) of any supported result."""
-    # crosscheck.costate imports this module (`on_bounds`)
-    from crosscheck.costate import RecoveredCostate
-
     if isinstance(result, Trajectory):
         return result, None, None, None, None
     owner = method_of(result)
@@ -413,9 +407,6 @@ def certify(
 
 def transcription_reference(problem, direct, pmp) -> Reference | None:
     """The residuals of ``direct``'s transcription on half the intervals (None if it fails)."""
-    # crosscheck.costate imports this module (`on_bounds`)
-    from crosscheck.costate import transcription_costate
-
     coarse = coarse_transcription(problem, direct)
     if coarse is None or not coarse.success:
         return None

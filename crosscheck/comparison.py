@@ -24,10 +24,12 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from crosscheck._checked import costate_of
+from crosscheck._owner import method_of
 from crosscheck.certificate import ASYMPTOTIC, SAFETY, Check
+from crosscheck.costate import RecoveredCostate, recover_costate
 from crosscheck.measure import MARGIN, coarse_direct, extremal_rate, richardson
-from crosscheck.methods import method_of
-from crosscheck.residuals import outside
+from crosscheck.residuals import _contact_impulses, jump_windows, outside
+from crosscheck.violations import feasibility
 from indirect.pmp import PMPSystem, pmp_system
 from ocp.accuracy import Accuracy
 from ocp.evaluation import evaluate_on_grid
@@ -280,8 +282,6 @@ def solution_jumps(problem, solution, pmp) -> list[tuple[float, float]]:
     sit on different sides of the jump. The jump's size still counts: every node after the
     window carries it.
     """
-    from crosscheck.residuals import _contact_impulses, jump_windows
-
     traj = solution.trajectory
     if traj.costate is None:
         return []
@@ -321,8 +321,6 @@ def _adaptive_errors(acc: Accuracy) -> SolutionErrors:
 
 def solution_errors(problem, solution, pmp: PMPSystem | None = None) -> SolutionErrors:
     """The measured errors of ``solution`` (a `RecoveredCostate` or a solver result)."""
-    from crosscheck.costate import RecoveredCostate, recover_costate
-
     acc = solution.accuracy
     direct = solution.result if isinstance(solution, RecoveredCostate) else None
     owner = None if direct is None else method_of(direct)
@@ -363,8 +361,6 @@ def solution_errors(problem, solution, pmp: PMPSystem | None = None) -> Solution
     # solver floors: the cost is exact up to the solver tolerance and the constraint violation
     # it left at the nodes (measured); the multipliers, hence the costate, only to about
     # sqrt(tol) (an interior-point method stopped at tol: the certificate's floor)
-    from crosscheck.violations import feasibility
-
     violation = max((e.relative_nodes for e in feasibility(problem, direct.trajectory).entries),
                     default=0.0)  # fmt: skip
     f_cost = SAFETY * (acc.solver_tolerance + violation)
@@ -440,8 +436,6 @@ def _free_time(problem, e: SolutionErrors, cost: float, tf: float) -> SolutionEr
 
 def _unpack(problem, x, pmp):
     """(solution for solution_errors, trajectory with costate, cost, final time)."""
-    from crosscheck.costate import RecoveredCostate
-
     owner = method_of(x)
     if owner is not None:  # a direct answer: its costate by its own method's dual map
         x = owner.costate(problem, x, pmp=pmp)

@@ -26,8 +26,8 @@ import casadi as ca
 import numpy as np
 
 from crosscheck._checked import path_count
-from crosscheck.certificate import on_bounds
-from crosscheck.methods import method_of
+from crosscheck._owner import method_of
+from crosscheck.residuals import on_bounds
 from guidance.direct import DirectResult
 from indirect.pmp import PMPSystem, pmp_system
 from ocp.accuracy import Accuracy

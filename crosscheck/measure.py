@@ -17,8 +17,10 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from crosscheck.methods import method_of
+from crosscheck._owner import method_of
+from guidance.direct import IpoptOptions, solve_direct
 from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import evaluate_on_grid
 
 __all__ = [
     "MARGIN",
@@ -44,8 +46,6 @@ def extremal_rate(problem, traj, pmp) -> float:
     range (``h rho`` small), where a residual scales as ``h^q``.
     """
     import numpy as np
-
-    from ocp.evaluation import evaluate_on_grid
 
     t = traj.t
     sample = np.unique(np.linspace(0, t.size - 1, min(t.size, 11)).astype(int))
@@ -78,8 +78,6 @@ def coarse_transcription(problem, result):
     """
     if "coarse" in result.derived:  # measured once per result, kept with it
         return result.derived["coarse"]
-    from guidance.direct import IpoptOptions, solve_direct
-
     method = result.transcription.method
     if method.intervals < 4:
         return None

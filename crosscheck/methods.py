@@ -18,7 +18,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
-from crosscheck.registry import INTERVALS, METHODS, DirectMethod, Role
+from crosscheck._owner import method_of
+from crosscheck.registry import INTERVALS, Role
+from guidance.convex._clarabel import ClarabelOptions
 from guidance.convex.scp.result import PTROptions, ScpResult, SCvxOptions
 from guidance.direct import (
     DirectMultipleShooting,
@@ -92,7 +94,7 @@ def _landing_start(problem: PoweredDescentProblem):
     """A convex landing as an OCP at LCVX's tf, with LCVX's trajectory as the start.
 
     Returns (ocp, guess, None) or (None, None, the failed LCVX result)."""
-    # CVXPY is imported only when a convex landing is solved
+    # lazy: CVXPY, only when a convex landing is solved
     from guidance.convex.lcvx.solver import solve_lcvx
 
     convex = solve_lcvx(problem)
@@ -106,8 +108,9 @@ class _DualMapMethod:
     """The defaults of a `crosscheck.registry.DirectMethod` (no errors of its own, no note).
 
     The maps themselves are the crosscheck's (they need the PMP system): each method imports
-    its map where it is called, because `crosscheck.costate`, `certificate`, `comparison` and
-    `measure` import this module to ask a result for its method.
+    its map where it is called, so that looking a method up (the registry's first lookup)
+    loads no SciPy; the maps ask `crosscheck._owner.method_of`, not this module, for a
+    result's method, so the imports point one way.
     """
 
     role = Role.DIRECT
@@ -197,6 +200,7 @@ class Transcription(_DualMapMethod):
         )
 
     def costate(self, problem, result, *, bang_bang=None, pmp=None, minimiser=None):
+        # lazy: SciPy (the certificate's quadrature), only when a costate is recovered
         from crosscheck.costate import transcription_costate
 
         return transcription_costate(
@@ -204,11 +208,12 @@ class Transcription(_DualMapMethod):
         )
 
     def coarse(self, problem, result):
-        from crosscheck.measure import coarse_transcription
+        from crosscheck.measure import coarse_transcription  # lazy: as `costate`
 
         return coarse_transcription(problem, result)
 
     def reference(self, problem, result, pmp):
+        # lazy: SciPy (the certificate's quadrature), only when a result is certified
         from crosscheck.certificate import transcription_reference
 
         return transcription_reference(problem, result, pmp)
@@ -260,7 +265,7 @@ class SuccessiveConvexification(_DualMapMethod):
     def solve(self, problem, *, guess=None, options=None, intervals=None, control=None):
         """From ``guess`` or the straight line (`guidance.convex.straight_line_guess`); a
         convex landing at LCVX's tf from LCVX's trajectory. ``control`` is FOH, its own."""
-        # CVXPY is imported only when successive convexification runs
+        # lazy: CVXPY, only when successive convexification runs
         from guidance.convex.scp.solver import SuccessiveConvexification as Solver
 
         options = self.options() if options is None else options
@@ -281,22 +286,23 @@ class SuccessiveConvexification(_DualMapMethod):
         return isinstance(result, ScpResult) and result.algorithm == self.algorithm
 
     def costate(self, problem, result, *, bang_bang=None, pmp=None, minimiser=None):
+        # lazy: SciPy (the certificate's quadrature), only when a costate is recovered
         from crosscheck.scp import scp_costate
 
         return scp_costate(problem, result, bang_bang=bang_bang, pmp=pmp, minimiser=minimiser)
 
     def coarse(self, problem, result):
-        from crosscheck.scp import coarse_scp
+        from crosscheck.scp import coarse_scp  # lazy: as `costate`
 
         return coarse_scp(problem, result)
 
     def reference(self, problem, result, pmp):
-        from crosscheck.scp import scp_reference
+        from crosscheck.scp import scp_reference  # lazy: as `costate`
 
         return scp_reference(problem, result, pmp)
 
     def errors(self, problem, solution, pmp):
-        from crosscheck.scp import scp_errors
+        from crosscheck.scp import scp_errors  # lazy: as `costate`
 
         return scp_errors(problem, solution, pmp)
 
@@ -324,8 +330,6 @@ class Lcvx:
 
     def options(self, *, max_iter: int | None = None, tol: float | None = None):
         """`guidance.convex.ClarabelOptions` (``tol`` sets its gap and feasibility tolerances)."""
-        from guidance.convex._clarabel import ClarabelOptions
-
         given: dict[str, Any] = {} if max_iter is None else {"max_iter": max_iter}
         if tol is not None:
             given.update(tol_gap_abs=tol, tol_gap_rel=tol, tol_feas=tol)
@@ -333,7 +337,7 @@ class Lcvx:
 
     def solve(self, problem, *, guess=None, options=None, intervals=None, control=None):
         """`guidance.convex.solve_lcvx` on ``intervals`` (default: the problem's own mesh)."""
-        from guidance.convex.lcvx.solver import solve_lcvx  # CVXPY only when LCVX runs
+        from guidance.convex.lcvx.solver import solve_lcvx  # lazy: CVXPY, only when LCVX runs
 
         if intervals is not None:
             problem = replace(problem, intervals=_mesh(intervals, self))
@@ -351,29 +355,3 @@ MULTIPLE_SHOOTING = Transcription(DirectMultipleShooting, bytes_per_interval=650
 SCVX = SuccessiveConvexification("scvx")
 PTR = SuccessiveConvexification("ptr")
 LCVX = Lcvx()
-
-
-def method_of(result: Any) -> DirectMethod | None:
-    """The direct method that owns ``result`` (its dual map applies).
-
-    A `guidance.direct.DirectResult` of a transcription nobody registered is owned by a
-    `Transcription` of its own class: every transcription's map is its ``costate_map``.
-
-    Parameters
-    ----------
-    result : object
-        Any result (or anything else).
-
-    Returns
-    -------
-    DirectMethod or None
-        The registered method whose ``owns(result)`` is true, else None (an indirect result,
-        a trajectory).
-    """
-    for m in METHODS:
-        if isinstance(m, DirectMethod) and m.owns(result):
-            return m
-    own = (
-        getattr(result.transcription, "method", None) if isinstance(result, DirectResult) else None
-    )
-    return Transcription(type(own)) if isinstance(own, TranscriptionMethod) else None

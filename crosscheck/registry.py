@@ -312,6 +312,24 @@ class DirectMethod(Method, Protocol):
         ...
 
 
+# Where the wrapper of a transcription class lives, named as the built-in methods are and
+# imported on first use likewise: it imports CasADi, and `crosscheck.methods` builds on this
+# module (its methods implement the protocols above).
+_TRANSCRIPTION = "crosscheck.methods:Transcription"
+
+
+def _resolve(spec: str) -> Any:
+    """The object a ``"module:attribute"`` spec names (importing the module)."""
+    module, _, attribute = spec.partition(":")
+    return getattr(importlib.import_module(module), attribute)
+
+
+def transcription_method(method_class: type) -> Any:
+    """``crosscheck.methods.Transcription(method_class)``: a
+    `guidance.direct.TranscriptionMethod` subclass as a registered `Method`."""
+    return _resolve(_TRANSCRIPTION)(method_class)
+
+
 class MethodRegistry:
     """Methods by name, in registration order: the one table every caller loops over.
 
@@ -344,9 +362,7 @@ class MethodRegistry:
         """
         if isinstance(method, type):
             # the wrapper of a transcription class imports CasADi: only when one is given
-            from crosscheck.methods import Transcription
-
-            method = Transcription(method)
+            method = transcription_method(method)
         if not isinstance(method, Method):
             raise ProblemDefinitionError(
                 "method", "an object implementing crosscheck.registry.Method", type(method).__name__
@@ -372,12 +388,11 @@ class MethodRegistry:
                 self._specs[ep.name] = ep.value
 
     def _load(self, name: str) -> Any:
-        module, _, attribute = self._specs.pop(name).partition(":")
-        obj = getattr(importlib.import_module(module), attribute)
+        spec = self._specs.pop(name)
+        module, _, attribute = spec.partition(":")
+        obj = _resolve(spec)
         if isinstance(obj, type):
-            from crosscheck.methods import Transcription  # as `register`: CasADi only now
-
-            obj = Transcription(obj)
+            obj = transcription_method(obj)  # as `register`: CasADi only now
         if not isinstance(obj, Method) or obj.name != name:
             raise ProblemDefinitionError(
                 f"method {name!r}", f"a Method named {name!r} at {module}:{attribute}", obj

@@ -43,18 +43,29 @@ a touch point's impulse is spread over the nodes around it, which the sum in
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
-
-if TYPE_CHECKING:
-    from crosscheck.costate import RecoveredCostate
-    from indirect.pmp import PMPSystem
-    from ocp.problem import OptimalControlProblem
-
 import math
+from collections.abc import Callable
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
+
+from crosscheck._checked import path_count
+from crosscheck.certificate import ASYMPTOTIC, SAFETY, Reference
+from crosscheck.comparison import (
+    SolutionErrors,
+    costate_gap,
+    solution_jumps,
+    switch_limited,
+    switching_times,
+)
+from crosscheck.costate import RecoveredCostate, _has_control_corner
+from crosscheck.measure import extremal_rate, richardson
+from crosscheck.residuals import pmp_residuals
+from indirect.pmp import PMPSystem, pmp_system
+from ocp.errors import ProblemDefinitionError
+from ocp.evaluation import path_impulses_on_grid
+from ocp.problem import OptimalControlProblem
 
 __all__ = [
     "coarse_scp",
@@ -102,10 +113,6 @@ def scp_costate(
     ProblemDefinitionError
         When ``result`` has no trajectory or no costate.
     """
-    from crosscheck.costate import RecoveredCostate, _has_control_corner
-    from indirect.pmp import PMPSystem, pmp_system
-    from ocp.errors import ProblemDefinitionError
-
     tr = result.trajectory
     if tr is None or tr.costate is None:
         raise ProblemDefinitionError(
@@ -152,9 +159,6 @@ def scp_impulses(problem: OptimalControlProblem, result: Any):
         ``dJ*/dx0`` (`ScpResult`: the costate there is p(0+)) and that at t_N is folded into
         nu (transversality).
     """
-    from crosscheck._checked import path_count
-    from ocp.evaluation import path_impulses_on_grid
-
     yg = np.asarray(getattr(result, "path_multipliers", np.zeros((0, 0))), dtype=float)
     tr = result.trajectory
     n_g = path_count(problem)
@@ -180,6 +184,7 @@ def coarse_scp(problem, result):
     """
     if "coarse" in result.derived:  # measured once per result, kept with it
         return result.derived["coarse"]
+    # lazy: CVXPY (the SCP subproblems), only when an SCP result is measured
     from guidance.convex.scp.solver import SuccessiveConvexification
 
     opt = result.options
@@ -195,10 +200,6 @@ def coarse_scp(problem, result):
 
 def scp_reference(problem, result, pmp):
     """The certificate's `Reference`: the PMP residuals of the N/2 solve (None if it fails)."""
-    from crosscheck.certificate import Reference
-    from crosscheck.measure import extremal_rate
-    from crosscheck.residuals import pmp_residuals
-
     coarse = coarse_scp(problem, result)
     if coarse is None or not coarse.success or coarse.trajectory.costate is None:
         return None
@@ -225,16 +226,6 @@ def scp_errors(problem, solution, pmp):
     switch, the switch time's error is at least one interval (tf / N) and the costate's at
     least its largest change across one interval (`crosscheck.comparison.switch_limited`).
     """
-    from crosscheck.certificate import ASYMPTOTIC, SAFETY
-    from crosscheck.comparison import (
-        SolutionErrors,
-        costate_gap,
-        solution_jumps,
-        switch_limited,
-        switching_times,
-    )
-    from crosscheck.measure import extremal_rate, richardson
-
     acc, res = solution.accuracy, solution.result
     coarse = coarse_scp(problem, res)
     inf = float("inf")
