@@ -200,7 +200,7 @@ def _observe_certification(counters: dict) -> None:
     floor of ``crosscheck-overhead`` for the checks as they are: what certifying would cost
     if everything but these solver calls took no time.
     """
-    from crosscheck import certificate, comparison, landing, measure, residuals
+    from crosscheck import arcs, certificate, comparison, landing, measure, residuals
 
     depth = [0]
 
@@ -219,7 +219,7 @@ def _observe_certification(counters: dict) -> None:
         return observed
 
     coarse = wrap(measure.coarse_direct)
-    for module in (measure, certificate, comparison):  # imported by name in the last two
+    for module in (measure, certificate, comparison, arcs):  # imported by name in the others
         module.coarse_direct = coarse
     residuals.minimality = wrap(residuals.minimality)
     landing._certify_lcvx = wrap(landing._certify_lcvx)

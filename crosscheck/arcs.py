@@ -16,7 +16,7 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from crosscheck.certificate import Certificate, Check
+    from crosscheck.certificate import Certificate
     from guidance.direct.options import IpoptOptions
     from indirect.pmp import PMPSystem
 
@@ -26,11 +26,16 @@ import casadi as ca
 import numpy as np
 
 from crosscheck._checked import path_constraints_of, solved
+from crosscheck.certificate import SAFETY, Check, certify
+from crosscheck.comparison import ASYMPTOTIC, compare, costate_gap
 from crosscheck.costate import RecoveredCostate, recover_costate
+from crosscheck.measure import MARGIN, coarse_direct, extremal_rate, intervals_of, richardson
+from guidance.direct import solve_direct
 from indirect.arcs_structure import ArcStructure, detect_arc_structure
 from indirect.collocation_options import Collocation, CollocationOptions
 from indirect.multiarc import MultiArcOptions, MultiArcResult, solve_multiarc
 from indirect.pmp import pmp_system
+from indirect.singular import singular_arc
 from ocp.errors import ProblemDefinitionError
 from ocp.evaluation import evaluate_on_grid
 from ocp.problem import OptimalControlProblem
@@ -127,8 +132,6 @@ def refine_singular_junctions(
         The same laws with the refined junction times (a junction whose fit has no zero
         near it keeps its time).
     """
-    from indirect.singular import singular_arc
-
     if not isinstance(nodes, int) or isinstance(nodes, bool) or nodes < 3:
         raise ProblemDefinitionError("nodes", "an integer >= 3", nodes)
     affine = pmp.structure.affine_channels
@@ -395,8 +398,6 @@ def certify_multiarc(
     Certificate
         As `crosscheck.certify`.
     """
-    from crosscheck.certificate import certify
-
     t_j, J = junction_impulses(problem, result)
     traj = result.trajectory
     if traj is None:
@@ -452,8 +453,6 @@ def solve_direct_on_arcs(
     """
     from dataclasses import replace
 
-    from guidance.direct import solve_direct
-
     current: Any = direct_result  # a DirectResult (single phase)
     previous: tuple[float, ...] = ()
     for k in range(passes):
@@ -484,8 +483,6 @@ def _gap_by_arcs(ref: Trajectory, cuts, traj: Trajectory, window: float) -> floa
     """``max |p - p_ref| / max |p_ref|`` on traj's grid (normalised time), points within
     ``window`` of a cut [s, ref's clock] left out and ``p_ref`` never interpolated across one
     (`crosscheck.comparison.costate_gap` with the cuts' windows as its gaps)."""
-    from crosscheck.comparison import costate_gap
-
     t0, span = ref.t[0], ref.tf - ref.t[0]
     gaps = [((tc - window - t0) / span, (tc + window - t0) / span) for tc in cuts]
     return costate_gap(ref, traj, gaps)
@@ -525,9 +522,6 @@ def _coarse_costate(problem, recovered, pmp):
     (`crosscheck.measure.coarse_direct`) and the order its change from the fine costate is
     Richardson-scaled at (the costate order; 0 when the coarse mesh is not asymptotic, the
     difference itself then being the estimate). None: no N/2 solve."""
-    from crosscheck.comparison import ASYMPTOTIC
-    from crosscheck.measure import coarse_direct, extremal_rate
-
     coarse = coarse_direct(problem, recovered.result)
     if coarse is None or not coarse.success:
         return None
@@ -543,9 +537,6 @@ def _costate_error_by_arcs(problem, result: MultiArcResult, recovered, pmp):
     N/2 solve (`_coarse_costate`) away from the junctions, Richardson at the costate order,
     plus the interior-point floor ``SAFETY sqrt(tol)``. None: no N/2."""
     import math
-
-    from crosscheck.certificate import SAFETY
-    from crosscheck.measure import richardson
 
     measured = _coarse_costate(problem, recovered, pmp)
     if measured is None:
@@ -593,10 +584,6 @@ def compare_multiarc(problem: OptimalControlProblem, result: MultiArcResult,
     list of Check
         ``cost_gap``, ``final_time_gap`` (free tf) and ``costate_error``.
     """
-    from crosscheck.certificate import SAFETY, Check
-    from crosscheck.comparison import compare
-    from crosscheck.measure import MARGIN
-
     pmp = pmp or pmp_system(problem)
     out = []
     window = 2.0 * float(np.max(np.diff(recovered.trajectory.t)))
@@ -652,9 +639,6 @@ def jump_check(problem: OptimalControlProblem, result: MultiArcResult,
     -------
     Check
     """
-    from crosscheck.certificate import SAFETY, Check
-    from crosscheck.measure import MARGIN, coarse_direct, intervals_of, richardson
-
     comps = compare_jumps(problem, result, recover_costate(problem, direct_result, pmp=pmp))
     gap = max((c.relative_gap for c in comps), default=0.0)
     detail = ", ".join(f"{c.kind} t={c.t:.4g}: eta {c.eta:.6g} vs {c.direct:.6g}" for c in comps)

@@ -32,9 +32,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from crosscheck._checked import solved
+from crosscheck.arcs import _coarse_costate, _cuts, compare_multiarc
+from crosscheck.certificate import SAFETY, Check
+from crosscheck.comparison import costate_gap
+from crosscheck.measure import MARGIN, richardson
+from indirect.pmp import pmp_system
+from indirect.state_constraints import constraint_order
 
 if TYPE_CHECKING:
-    from crosscheck.certificate import Check
     from crosscheck.costate import RecoveredCostate
     from indirect.multiarc import MultiArcResult
     from indirect.pmp import PMPSystem
@@ -67,8 +72,6 @@ def high_order_boundary_arcs(
     tuple of (float, float, int, int)
         Entry and exit times [s], the constraint index and its order, per arc.
     """
-    from indirect.state_constraints import constraint_order
-
     out = []
     for arc in result.structure.arcs:
         if arc.constraint is None:
@@ -89,8 +92,6 @@ def _gaps(cuts, arcs, window: float, t0: float, span: float) -> list[tuple[float
 def _gap_outside(ref: Trajectory, traj: Trajectory, cuts, arcs, window: float) -> float:
     """`crosscheck.comparison.costate_gap` of ``traj`` against ``ref`` outside the windows
     (cuts, arcs and ``window`` in seconds on ``ref``'s clock)."""
-    from crosscheck.comparison import costate_gap
-
     return costate_gap(ref, traj, _gaps(cuts, arcs, window, ref.t[0], ref.tf - ref.t[0]))
 
 
@@ -112,10 +113,6 @@ def _measured_error(problem, recovered, ref, cuts, arcs, pmp) -> tuple[float | N
     """The direct costate's relative error outside the windows: its change from the N/2 solve
     there (Richardson at the costate order; the difference itself when the coarse mesh is not
     asymptotic) + ``SAFETY sqrt(tol)``; and the change on the arcs. None: no N/2 solve."""
-    from crosscheck.arcs import _coarse_costate
-    from crosscheck.certificate import SAFETY
-    from crosscheck.measure import richardson
-
     measured = _coarse_costate(problem, recovered, pmp)
     if measured is None:
         return None, float("nan")
@@ -164,11 +161,6 @@ def compare_on_free_arcs(problem: OptimalControlProblem, result: MultiArcResult,
         `compare_multiarc`'s checks, with ``costate_error`` and ``costate_on_boundary_arcs``
         as above.
     """
-    from crosscheck.arcs import _cuts, compare_multiarc
-    from crosscheck.certificate import SAFETY, Check
-    from crosscheck.measure import MARGIN
-    from indirect.pmp import pmp_system
-
     pmp = pmp or pmp_system(problem)
     checks = compare_multiarc(problem, result, recovered, pmp=pmp, prefix=prefix, label=label)
     found = high_order_boundary_arcs(problem, result)

@@ -35,7 +35,6 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from crosscheck.certificate import Check
     from crosscheck.comparison import SolutionErrors
     from indirect.multiarc import MultiArcResult
     from indirect.pmp import PMPSystem
@@ -44,7 +43,19 @@ if TYPE_CHECKING:
 import numpy as np
 
 from crosscheck._checked import costate_of
+from crosscheck.arcs import (
+    certify_multiarc,
+    costate_gap_by_arcs,
+    jump_check,
+    solve_indirect_from_direct,
+)
+from crosscheck.certificate import SAFETY, Check
+from crosscheck.comparison import compare
+from crosscheck.measure import MARGIN
+from crosscheck.pipeline import MethodRun, _fmt
 from indirect.landing import powered_descent_minimiser, powered_descent_switching
+from indirect.multiarc import MultiArcOptions
+from indirect.shooting import solve_shooting
 from ocp.evaluation import evaluate_on_grid
 from ocp.landing import PoweredDescentProblem
 from ocp.models.point_mass import IX3
@@ -174,8 +185,6 @@ def shoot_from_socp(problem: PoweredDescentProblem, ocp, costate: Trajectory):
     is the last). The difference between the last two steps measures the error the smoothing
     leaves in the solution.
     """
-    from indirect.shooting import solve_shooting
-
     lam = costate_of(costate, "costate")
     p0, nu = lam[:, 0], lam[: IX3.v3 + 1, -1]
     res = prev = None
@@ -239,10 +248,6 @@ def glide_slope_multiarc(
     """
     import time
 
-    from crosscheck.arcs import certify_multiarc, jump_check, solve_indirect_from_direct
-    from crosscheck.certificate import Check
-    from indirect.multiarc import MultiArcOptions
-
     label = "multi-arc"
     if not seeds:
         return None, 0.0, [Check("solved", label, 1.0, 0.0, "the solve must succeed",
@@ -269,11 +274,6 @@ def glide_slope_multiarc(
 
 def _against_lcvx(problem, ocp, res, lcvx, lcvx_errors, pmp) -> list:
     """Fuel, costate, thrust structure, switch and touch times of ``res`` against LCVX."""
-    from crosscheck.arcs import costate_gap_by_arcs
-    from crosscheck.certificate import SAFETY, Check
-    from crosscheck.comparison import compare
-    from crosscheck.measure import MARGIN
-
     label, tr = "multi-arc", lcvx.trajectory
     acc = res.accuracy
     own = SAFETY * (acc.solver_tolerance + (acc.error_estimate or 0.0))
@@ -324,8 +324,6 @@ def multiarc_run(problem, ocp, direct, lcvx, lcvx_errors, pmp, progress):
     with its recovered costate), as a ``"multi-arc"`` MethodRun of `lander crosscheck`, and
     its checks. ``progress`` gets one line."""
     import time
-
-    from crosscheck.pipeline import MethodRun, _fmt
 
     seeds = [(r.name, r.result, r.recovered) for r in direct.values()
              if r.success and r.recovered is not None]  # fmt: skip

@@ -51,6 +51,7 @@ from crosscheck.pipeline import (
     _timed,
 )
 from crosscheck.residuals import pmp_residuals
+from guidance.convex.lcvx.solver import solve_lcvx
 from indirect.landing import powered_descent_minimiser
 from indirect.pmp import PMPSystem
 from ocp.landing import PoweredDescentProblem
@@ -158,8 +159,6 @@ def crosscheck_landing(
 
 
 def _solve_lcvx(problem: PoweredDescentProblem):
-    from guidance.convex.lcvx.solver import solve_lcvx  # CVXPY only for a convex landing
-
     return solve_lcvx(problem)
 
 

@@ -33,6 +33,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from crosscheck.arcs import _breakpoints, arc_structure
+from crosscheck.scp import scp_costate
+from ocp.errors import ProblemDefinitionError
 
 if TYPE_CHECKING:
     from indirect.arcs_structure import ArcStructure
@@ -152,9 +154,8 @@ def solve_scp_on_arcs(
     ProblemDefinitionError
         ``passes`` not a positive integer.
     """
-    from crosscheck.scp import scp_costate
+    # lazy: CVXPY (the SCP subproblems), only when SCP is solved on arcs
     from guidance.convex.scp.solver import SuccessiveConvexification
-    from ocp.errors import ProblemDefinitionError
 
     if isinstance(passes, bool) or not isinstance(passes, (int, np.integer)) or passes < 1:
         raise ProblemDefinitionError("passes", "a positive integer", passes)
