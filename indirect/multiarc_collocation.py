@@ -35,8 +35,14 @@ import numpy as np
 from scipy.integrate import solve_bvp
 
 from indirect._multiarc_build import ArcSystem
+from indirect._multiarc_result import (
+    Junction,
+    MultiArcResult,
+    _Samples,
+    _Unknowns,
+    assemble_result,
+)
 from indirect.collocation_options import Collocation, CollocationOptions, status_from_bvp
-from indirect.multiarc import Junction, MultiArcResult, _Samples, _Unknowns, assemble_result
 from ocp.accuracy import Accuracy
 from ocp.errors import ProblemDefinitionError
 from ocp.evaluation import GridFunction, evaluate_on_grid
