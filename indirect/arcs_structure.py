@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from indirect.pmp import PMPSystem
+from indirect.state_constraints import constraint_order
 from ocp.errors import ProblemDefinitionError
 from ocp.evaluation import evaluate_on_grid
 from ocp.trajectory import Trajectory
@@ -410,8 +411,6 @@ def _touch_time(t, k0, k1, impulses) -> float:
 
 def _constraint_moves(prob, c, channel) -> bool:
     """True when the constraint's time derivatives reach control ``channel`` (order by AD)."""
-    from indirect.state_constraints import constraint_order
-
     try:
         order = constraint_order(prob, c)
     except ProblemDefinitionError:

@@ -13,6 +13,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+from ocp.errors import ProblemDefinitionError
+
 __all__ = ["Accuracy"]
 
 
@@ -50,8 +52,6 @@ class Accuracy:
     error_source: str = ""
 
     def __post_init__(self) -> None:
-        from ocp.errors import ProblemDefinitionError
-
         for name in ("state_order", "costate_order", "control_order"):
             v = float(getattr(self, name))
             if not v > 0:

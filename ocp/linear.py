@@ -16,9 +16,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ocp.errors import ProblemDefinitionError
+from ocp.problem import FixedTime, OptimalControlProblem, QuadraticWeights
 
 if TYPE_CHECKING:  # names used in annotations only (lq_problem imports ocp.problem when called)
-    from ocp.problem import OptimalControlProblem, Symbolic
+    from ocp.problem import Symbolic
     from ocp.trajectory import Trajectory
 
 __all__ = ["LinearPlant", "linearize", "lq_problem", "reference_interpolant"]
@@ -263,8 +264,6 @@ def lq_problem(
     ProblemDefinitionError
         Weights of the wrong shape, non-symmetric, or not PSD (Q, Qf) / PD (R).
     """
-    from ocp.problem import FixedTime, OptimalControlProblem, QuadraticWeights
-
     n_x, n_u = plant.n_x, plant.n_u
 
     def weight(key, value, n, strict):
