@@ -55,7 +55,13 @@ from pathlib import Path
 
 import numpy as np
 
+from guidance.convex.closed_loop.terminal import TERMINAL_LAWS, TGO_POLICIES
+from guidance.convex.closed_loop.touchdown import DESCENT_MODES
+from lander import catalogue
+from lander.cli.land import apply_config  # the one parser of landing overrides
 from ocp.errors import ProblemDefinitionError
+from ocp.landing import PoweredDescentProblem
+from ocp.problem import OptimalControlProblem
 
 __all__ = [
     "DEFAULT_DISPERSIONS",
@@ -160,8 +166,6 @@ class GuidanceSpec:
     replan_scan: tuple[float, ...] = (0.95, 1.05, 0.9, 1.1, 1.2, 0.8)
 
     def __post_init__(self) -> None:
-        from guidance.convex.closed_loop.terminal import TERMINAL_LAWS, TGO_POLICIES
-
         scan = self.replan_scan
         if not isinstance(scan, (list, tuple)):
             raise ProblemDefinitionError("guidance.replan_scan", "a list of factors > 0", scan)
@@ -169,8 +173,6 @@ class GuidanceSpec:
             _number(f"guidance.replan_scan[{i}]", s, positive=True) for i, s in enumerate(scan)
         )
         object.__setattr__(self, "replan_scan", scan)
-        from guidance.convex.closed_loop.touchdown import DESCENT_MODES
-
         if self.terminal_tgo not in TGO_POLICIES:
             raise ProblemDefinitionError(
                 "guidance.terminal_tgo", f"one of {TGO_POLICIES}", self.terminal_tgo
@@ -278,8 +280,6 @@ class CampaignConfig:
             if isinstance(v, bool) or not isinstance(v, int) or v < (0 if name == "seed" else 1):
                 raise ProblemDefinitionError(f"campaign.{name}", "a positive integer", v)
         _number("campaign.crosscheck_relative_sigma", self.crosscheck_relative_sigma, lo=0.0)
-        from lander import catalogue
-
         catalogue.entry(self.problem)  # raises naming the problem when unknown
         if not isinstance(self.problem_overrides, dict):
             raise ProblemDefinitionError("problem", "a [problem] table", self.problem_overrides)
@@ -292,8 +292,6 @@ class CampaignConfig:
                 raise ProblemDefinitionError(
                     "crosscheck", 'no [crosscheck] dispersions unless kind = "crosscheck"', "set"
                 )
-            from lander.campaign.crosscheck_sample import data_dimensions
-
             data_dimensions(self, nominal_problem(self))  # a key the problem has no data for
 
     def as_dict(self) -> dict:
@@ -346,9 +344,6 @@ def nominal_problem(config: CampaignConfig):
     problem fields and a ``[problem.vehicle]`` table), for landing problems only, e.g. a larger
     propellant load ``[problem.vehicle] wet_mass = 1965.0``.
     """
-    from lander import catalogue
-    from ocp.landing import PoweredDescentProblem
-
     problem = catalogue.get(config.problem)
     if not config.problem_overrides:
         return problem
@@ -356,9 +351,51 @@ def nominal_problem(config: CampaignConfig):
         raise ProblemDefinitionError(
             "problem", "no [problem] table unless campaign.problem is a landing problem", problem
         )
-    from lander.cli.land import apply_config  # the one parser of landing overrides
-
     return apply_config(problem, config.problem_overrides)
+
+
+def _bounds(problem: OptimalControlProblem) -> np.ndarray:
+    """The control bounds [lower, upper] (2 n_u,), inf where absent."""
+    n_u = problem.n_u
+    lo = problem.control_lower if problem.control_lower is not None else np.full(n_u, -np.inf)
+    hi = problem.control_upper if problem.control_upper is not None else np.full(n_u, np.inf)
+    return np.concatenate([np.asarray(lo, float).ravel(), np.asarray(hi, float).ravel()])
+
+
+def data_dimensions(config: CampaignConfig, problem) -> list[tuple[str, int]]:
+    """``(name, size)`` of the dispersed data beyond the initial state, in plan-column order.
+
+    Raises `ProblemDefinitionError` naming a ``crosscheck.*`` key that the problem has no data
+    for (a landing key on a general problem, a glide slope on a problem without one).
+    """
+    spec = config.crosscheck
+    landing = ("isp_sigma", "wet_mass_sigma", "thrust_max_sigma", "glide_slope_sigma")
+    general = ("parameter_sigma", "control_bound_sigma")
+    own, other = (
+        (landing, general) if isinstance(problem, PoweredDescentProblem) else (general, landing)
+    )
+    for key in other:
+        if getattr(spec, key) > 0:
+            kind = "a landing" if key in landing else "an OptimalControlProblem"
+            raise ProblemDefinitionError(f"crosscheck.{key}", f"{kind} problem", config.problem)
+    if isinstance(problem, PoweredDescentProblem):
+        if spec.glide_slope_sigma > 0 and problem.glide_slope_deg is None:
+            raise ProblemDefinitionError(
+                "crosscheck.glide_slope_sigma", "a problem with a glide slope", config.problem
+            )
+        return [(k, 1) for k in own if getattr(spec, k) > 0]
+    sizes = {
+        "parameter_sigma": problem.n_p,
+        "control_bound_sigma": int(np.isfinite(_bounds(problem)).sum()),
+    }
+    for k in own:
+        if getattr(spec, k) > 0 and sizes[k] == 0:
+            what = "parameters" if k == "parameter_sigma" else "finite control bounds"
+            raise ProblemDefinitionError(
+                f"crosscheck.{k}", f"a problem with {what}", config.problem
+            )
+    sizes["control_bound_sigma"] = _bounds(problem).size  # one column per bound, inf or not
+    return [(k, sizes[k]) for k in own if getattr(spec, k) > 0]
 
 
 def _table(cfg: dict, name: str, cls) -> dict:

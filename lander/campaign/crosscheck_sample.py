@@ -25,7 +25,7 @@ from dataclasses import replace
 import numpy as np
 from scipy.special import ndtri
 
-from lander.campaign.config import CampaignConfig, nominal_problem
+from lander.campaign.config import CampaignConfig, _bounds, data_dimensions, nominal_problem
 from lander.campaign.sampling import sample_plan
 from lander.runner import crosscheck_problem
 from ocp.errors import ProblemDefinitionError
@@ -43,50 +43,6 @@ def _nominal(problem) -> np.ndarray:
     raise ProblemDefinitionError(
         "campaign.problem", "a single-phase or landing problem for kind crosscheck", problem
     )
-
-
-def _bounds(problem: OptimalControlProblem) -> np.ndarray:
-    """The control bounds [lower, upper] (2 n_u,), inf where absent."""
-    n_u = problem.n_u
-    lo = problem.control_lower if problem.control_lower is not None else np.full(n_u, -np.inf)
-    hi = problem.control_upper if problem.control_upper is not None else np.full(n_u, np.inf)
-    return np.concatenate([np.asarray(lo, float).ravel(), np.asarray(hi, float).ravel()])
-
-
-def data_dimensions(config: CampaignConfig, problem) -> list[tuple[str, int]]:
-    """``(name, size)`` of the dispersed data beyond the initial state, in plan-column order.
-
-    Raises `ProblemDefinitionError` naming a ``crosscheck.*`` key that the problem has no data
-    for (a landing key on a general problem, a glide slope on a problem without one).
-    """
-    spec = config.crosscheck
-    landing = ("isp_sigma", "wet_mass_sigma", "thrust_max_sigma", "glide_slope_sigma")
-    general = ("parameter_sigma", "control_bound_sigma")
-    own, other = (
-        (landing, general) if isinstance(problem, PoweredDescentProblem) else (general, landing)
-    )
-    for key in other:
-        if getattr(spec, key) > 0:
-            kind = "a landing" if key in landing else "an OptimalControlProblem"
-            raise ProblemDefinitionError(f"crosscheck.{key}", f"{kind} problem", config.problem)
-    if isinstance(problem, PoweredDescentProblem):
-        if spec.glide_slope_sigma > 0 and problem.glide_slope_deg is None:
-            raise ProblemDefinitionError(
-                "crosscheck.glide_slope_sigma", "a problem with a glide slope", config.problem
-            )
-        return [(k, 1) for k in own if getattr(spec, k) > 0]
-    sizes = {
-        "parameter_sigma": problem.n_p,
-        "control_bound_sigma": int(np.isfinite(_bounds(problem)).sum()),
-    }
-    for k in own:
-        if getattr(spec, k) > 0 and sizes[k] == 0:
-            what = "parameters" if k == "parameter_sigma" else "finite control bounds"
-            raise ProblemDefinitionError(
-                f"crosscheck.{k}", f"a problem with {what}", config.problem
-            )
-    sizes["control_bound_sigma"] = _bounds(problem).size  # one column per bound, inf or not
-    return [(k, sizes[k]) for k in own if getattr(spec, k) > 0]
 
 
 def crosscheck_values(config: CampaignConfig, n: int) -> list[dict]:

@@ -24,7 +24,7 @@ from pathlib import Path
 import pandas as pd
 from tqdm import tqdm
 
-from lander.campaign.config import CampaignConfig
+from lander.campaign.config import CampaignConfig, data_dimensions, nominal_problem
 from lander.campaign.sampling import DIMENSIONS, sample_values
 from lander.campaign.store import ChunkWriter, finished_samples, read_rows, write_metadata
 from lander.campaign.tasks import run_sample
@@ -72,9 +72,6 @@ def columns(config: CampaignConfig) -> list[str]:
     """Column order of a campaign's rows: inputs, results, timing."""
     inputs = ["sample", *(d[0] for d in DIMENSIONS), "nav_seed"]
     if config.kind == "crosscheck":
-        from lander.campaign.config import nominal_problem
-        from lander.campaign.crosscheck_sample import data_dimensions
-
         dims = data_dimensions(config, nominal_problem(config))
         z = ["z_" + name.removesuffix("_sigma") for name, _ in dims]
         inputs = ["sample", "scale_seed", "initial_state", *z]
@@ -84,6 +81,7 @@ def columns(config: CampaignConfig) -> list[str]:
 
 def _values(config: CampaignConfig, n: int) -> list[dict]:
     if config.kind == "crosscheck":
+        # lazy: the crosscheck stack (lander.runner: SciPy, every solver), for its kind only
         from lander.campaign.crosscheck_sample import crosscheck_values
 
         return crosscheck_values(config, n)

@@ -84,6 +84,7 @@ def _closed_loop(config: CampaignConfig, values: dict) -> dict:
 
 
 def _crosscheck(config: CampaignConfig, values: dict) -> dict:
+    # lazy: the crosscheck stack (lander.runner, every solver), not on closed-loop workers
     from lander.campaign.crosscheck_sample import crosscheck_row
 
     return crosscheck_row(config, values)

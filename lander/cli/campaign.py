@@ -44,9 +44,8 @@ def _interrupt(signum, frame):  # SIGTERM -> the engine's finally flushes the ro
 
 
 def run(args) -> int:
-    # Imported here: pandas, pyarrow, tqdm and dask stay out of `lander --help`'s start-up.
-    from lander.campaign import load_config, run_campaign, summarize, write_report
-    from lander.campaign.config import nominal_problem
+    # lazy: pandas, pyarrow, tqdm and dask, not for `lander --help`'s start-up
+    from lander.campaign import load_config, nominal_problem, run_campaign, summarize, write_report
 
     config = load_config(args.config)
     if args.samples is not None and args.samples < 1:
