@@ -7,7 +7,7 @@ import numpy as np
 
 from indirect.pmp import PMPSystem
 from lander.output import OutputDir
-from lander.studies.part3 import (
+from lander.studies._part3_common import (
     ASCENT_SINGULAR,
     REPORT_MISSION,
     REPORT_SENSITIVITY,

@@ -21,6 +21,13 @@ from indirect.shooting import solve_shooting
 from indirect.shooting_methods import ShootingOptions
 from lander.output import OutputDir
 from lander.studies import StudyResult, Table, failure, solved_trajectory
+from lander.studies._part3_common import (
+    ASCENT_SINGULAR,
+    REPORT_MISSION,
+    REPORT_SENSITIVITY,
+    _hamiltonian,
+)
+from lander.studies._part3_figures import make_figures
 from lander.studies._quadrature import extremal_integral, quadratic_form
 from ocp.models.planar import IU, IX
 from ocp.problem import FixedTime
@@ -36,12 +43,6 @@ VZ_SKY = (-2.0, 0.0, 2.0)
 REPORT_T1 = {-2.0: 2.39, 0.0: 2.16, 2.0: 1.98}
 REPORT_SWITCH_FRACTION = (0.59, 0.71)
 REPORT_PROPELLANT = 2.08
-# Source: seed report, Section VI, "Manifold Comparison" table and "Terminal sensitivity".
-REPORT_MISSION = {
-    "flat": {"mission_time": 8.097, "control_energy": 215.7, "touchdown": (0.0, 0.0)},
-    "platform": {"mission_time": 7.315, "control_energy": 526.2, "touchdown": (0.0, 5.0)},
-}
-REPORT_SENSITIVITY = {"flat": 51.0, "platform": 1.9e3}
 # Source: seed report, Section VI, "Manifold Comparison" text: "2.4x more energy on M2".
 REPORT_ENERGY_RATIO = 2.4
 # Source: seed report, Section VI, "Manifold Comparison" table: M2 Phase B duration [s].
@@ -55,9 +56,6 @@ BRANCH_END = 8.0
 ASCENT_STARTS = 12
 LANDING_STARTS = 8
 ASCENT_OPTIONS = ShootingOptions(homotopy=(0.01,), stall_iterations=10, integrator="cvodes")
-# The torque is singular in vertical ascent (S_tau = lam_omega / I = 0): held at 0 as in the
-# report ("tau* = 0 throughout"); the solver then reports it among singular_channels.
-ASCENT_SINGULAR = {int(IU.tau): 0.0}
 
 
 def _ascent_setup() -> PhaseSetup:
@@ -92,12 +90,6 @@ def _linear_form(problem, c):
 def _control_energy(problem, traj) -> float:
     """integral u^T R u dt on the extremal's own interpolant (not the trapezoid on samples)."""
     return extremal_integral(problem, traj, quadratic_form(problem, problem.quadratic_weights.R))
-
-
-def _hamiltonian(problem, result, singular=None) -> np.ndarray:
-    pmp = PMPSystem(problem, singular_controls=singular)
-    tr = result.trajectory
-    return pmp.hamiltonian_along(tr.t, tr.x, tr.costate, tr.u)
 
 
 def _terminal_sensitivity(problem, result, step: float = SENSITIVITY_STEP) -> float:
@@ -224,8 +216,6 @@ def run(out: OutputDir | None = None, progress: Callable[[str], None] = lambda s
     ]
     figures = []
     if out is not None:
-        from lander.studies._part3_figures import make_figures
-
         figures = make_figures(out, ascent_results, missions, branches, landing)
     data = {"ascent": ascent_data, "landing": landing}
     return StudyResult(

@@ -471,6 +471,7 @@ def result(d: Part4Data, out=None, progress: Callable[[str], None] = lambda s: N
     """The `StudyResult` of computed data ``d`` (figures written when ``out`` is given)."""
     figures = []
     if out is not None:
+        # lazy: matplotlib, only when figures are written
         from lander.studies._part4_plots import make_figures
 
         progress("part4: figures")
