@@ -14,8 +14,10 @@ matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from crosscheck.arcs import arc_structure  # noqa: E402
 from crosscheck.comparison import switching_times  # noqa: E402
 from crosscheck.residuals import DESCRIPTIONS  # noqa: E402
+from guidance.convex.scp.result import ScpResult  # noqa: E402
 from lander.plots import (  # noqa: E402
     arcs_figure,
     controls_figure,
@@ -25,6 +27,7 @@ from lander.plots import (  # noqa: E402
     panel_title,
     states_figure,
 )
+from lander.scp_plots import scp_convergence_figure  # noqa: E402
 from ocp.evaluation import evaluate_on_grid  # noqa: E402
 
 if TYPE_CHECKING:
@@ -80,8 +83,6 @@ def problem_figures(report: ProblemReport) -> list[tuple[str, str]]:
     list of (str, str)
         (caption, base64-encoded PNG) per figure, in page order.
     """
-    from guidance.convex.scp.result import ScpResult
-
     out = []
     panels = None
     for name, problem, all_runs in report.phases:
@@ -92,8 +93,6 @@ def problem_figures(report: ProblemReport) -> list[tuple[str, str]]:
             if isinstance(r.result, ScpResult) and r.result.history
         }
         if scp:  # a failed SCP solve has no costate, yet its history says why it failed
-            from lander.scp_plots import scp_convergence_figure
-
             fig = scp_convergence_figure(scp, f"{name}: successive convexification")
             out.append((f"{name}: SCP convergence", _png(fig)))
         if not runs:
@@ -180,8 +179,6 @@ def _switching_figure(name: str, problem, runs: dict, pmp) -> str:
 def _arc_structures(problem, runs, pmp) -> dict:
     """The solved multi-arc structure and the one read off each direct run (if any), with the
     phase's minimiser (a supplied one for a control set that is not a box)."""
-    from crosscheck.arcs import arc_structure
-
     solved = {k: r.result.structure for k, r in runs.items() if hasattr(r.result, "structure")}
     if not solved:
         return {}

@@ -57,7 +57,8 @@ def crosscheck_problem(
     if intervals is None:
         intervals = entry.intervals or INTERVALS
     if entry.kind == "convex":
-        from crosscheck.landing import crosscheck_landing  # CVXPY only for a convex landing
+        # lazy: CVXPY (crosscheck.landing), only for a convex landing
+        from crosscheck.landing import crosscheck_landing
 
         return crosscheck_landing(problem, name=name, methods=methods, intervals=intervals,
                                   progress=progress)  # fmt: skip

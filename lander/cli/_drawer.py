@@ -107,6 +107,7 @@ class BackgroundFigures:
 
     @staticmethod
     def _draw_here(report) -> None:
+        # lazy: matplotlib (lander.report), only when figures are drawn
         from lander.report import problem_figures
 
         t0 = time.perf_counter()
@@ -117,6 +118,7 @@ class BackgroundFigures:
 def _draw_to(report, path: str) -> int:
     """In the child: pickle (figures, seconds) to ``path``; the exit code (0: written)."""
     try:
+        # lazy: matplotlib (lander.report), only when figures are drawn
         from lander.report import problem_figures
 
         t0 = time.perf_counter()

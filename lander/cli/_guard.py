@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import os
 
+from crosscheck.registry import INTERVALS, METHODS
+from lander import catalogue
 from ocp.errors import ProblemDefinitionError
 
 GIB = 1024.0**3
@@ -51,9 +53,6 @@ def check_catalogue_memory(field: str, names, methods, intervals: int | None) ->
     Returns the largest estimate [bytes] (one problem's solves run one at a time, so this is
     what one process solving any of them needs; `worker_count` divides memory by it).
     """
-    from crosscheck.registry import INTERVALS, METHODS
-    from lander import catalogue
-
     largest = 0.0
     for name in names:
         entry = catalogue.entry(name)

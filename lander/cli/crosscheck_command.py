@@ -14,8 +14,10 @@ import os
 import sys
 import time
 
+from crosscheck.registry import INTERVALS, METHODS
 from crosscheck.verdict import CEILING, Verdict
 from lander import catalogue
+from lander.cli._drawer import BackgroundFigures
 from lander.cli._guard import check_catalogue_memory, int_at_least, worker_count
 from lander.output import OutputDir, print_table
 
@@ -37,8 +39,8 @@ def _problems() -> list[str]:
 
 
 def add_arguments(parser) -> None:
+    # lazy: SciPy and every solver (crosscheck.pipeline), not for `lander --help`
     from crosscheck.pipeline import DEFAULT_DIRECT
-    from crosscheck.registry import INTERVALS, METHODS
 
     parser.add_argument(
         "problems",
@@ -134,11 +136,13 @@ def solve_one(name: str, methods: tuple[str, ...], intervals, figures: bool):
 
     Module level, so that a worker finds it by name (also under the spawn start method).
     """
+    # lazy: SciPy and every solver (lander.runner), not for `lander --help`
     from lander.runner import crosscheck_problem
 
     rep = crosscheck_problem(name, methods=methods, intervals=intervals)
     if not figures:
         return rep.detached()
+    # lazy: matplotlib (lander.report), only when figures are drawn
     from lander.report import problem_figures
 
     return rep.detached(problem_figures(rep))
@@ -155,6 +159,7 @@ def _solve_in_workers(names, methods, intervals, jobs: int, figures: bool) -> li
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     if figures:
+        # lazy: matplotlib, only when figures are drawn
         import lander.report  # noqa: F401  (imported once, before the fork)
     method = "fork" if "fork" in mp.get_all_start_methods() else None
     print(f"solving {len(names)} problems in {jobs} worker processes ...", file=sys.stderr,
@@ -177,10 +182,11 @@ def _solve_here(names, methods: tuple[str, ...], intervals, figures: bool) -> li
     """Each problem in turn in this process; with ``figures``, each problem's figures drawn
     in a forked child while the next one solves (`lander.cli._drawer`), on a second core.
     """
-    from lander.cli._drawer import BackgroundFigures
+    # lazy: SciPy and every solver (lander.runner), not for `lander --help`
     from lander.runner import crosscheck_problem
 
     if figures:
+        # lazy: matplotlib, only when figures are drawn
         import lander.report  # noqa: F401  (matplotlib imported once, before any fork)
     drawer = BackgroundFigures(enabled=_cores() > 1)
     reports = []
@@ -200,8 +206,6 @@ def _solve_here(names, methods: tuple[str, ...], intervals, figures: bool) -> li
 
 
 def run(args) -> int:
-    from crosscheck.registry import METHODS
-
     names = args.problems or [n for n in _problems() if catalogue.entry(n).default]
     unknown = [n for n in names if n not in catalogue.names()]
     known = METHODS.crosscheckable()
@@ -243,6 +247,7 @@ def run(args) -> int:
                           f" <= {c.tolerance:.3e} > ceiling {CEILING:g} "
                           f"({c.tolerance_source})")  # fmt: skip
     if out is not None:  # --report DIR
+        # lazy: matplotlib (lander.report), only for --report
         from lander.report import html_page
 
         path = out.write_text("report.html", html_page(reports, rows, COLUMNS))

@@ -96,6 +96,7 @@ def apply_config(problem: PoweredDescentProblem, config: dict) -> PoweredDescent
 
     Raises `ProblemDefinitionError` naming every unknown key.
     """
+    # lazy: CasADi (ocp.landing), not for `lander land --help`
     from ocp.landing import PoweredDescentProblem
     from ocp.models.point_mass import PointMassParameters
 
@@ -174,7 +175,7 @@ def _progress(msg: str) -> None:
 
 
 def run(args) -> int:
-    # CVXPY is loaded by the first solve, not by --help
+    # lazy: CVXPY and SciPy, loaded by the first solve, not by --help
     from guidance.convex.lcvx.resimulation import resimulate
     from guidance.convex.lcvx.solver import ConvexLandingGuidance
 
@@ -285,6 +286,7 @@ def _figures(out: OutputDir, problem, guidance, result) -> None:
     if not lo < hi:  # no tf can land (too little propellant): nothing to sweep
         return
     _progress("sweeping the optimal fuel against tf")
+    # lazy: CVXPY, only when the fuel sweep is drawn
     from guidance.convex.lcvx.solver import ConvexLandingGuidance
 
     grid = np.linspace(lo, hi, 48)[1:-1]

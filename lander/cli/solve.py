@@ -111,6 +111,7 @@ def _write(out: OutputDir, result, info: dict, problem) -> None:
         lambda p: np.savetxt(p, table, delimiter=",", header=header, comments=""),
     )
     out.write_text("summary.json", json.dumps(info, indent=1))
+    # lazy: matplotlib, only when figures are written
     from lander.plots import controls_figure, states_figure
 
     # one panel per state and per control, each in its own unit (one shared unitless axis
