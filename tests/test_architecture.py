@@ -210,3 +210,201 @@ def test_the_dispatch_check_can_fail(tmp_path):
     assert _dispatch_tables(old, "old.py", _method_names()) == [
         "old.py:1 keys ['hermite-simpson', 'radau']"
     ]
+
+
+# --- the import graph (issue 22): no circles, and function-local imports only when lazy ---
+
+
+def _module_files(root: Path = ROOT) -> dict[str, Path]:
+    """``{dotted module name: path}`` for every module of the five packages under ``root``."""
+    modules = {}
+    for package in sorted(OURS):
+        for path in sorted((root / package).rglob("*.py")):
+            name = ".".join(path.relative_to(root).with_suffix("").parts)
+            modules[name.removesuffix(".__init__")] = path
+    return modules
+
+
+def _lazy_exports(path: Path) -> dict[str, str]:
+    """A package ``__init__``'s ``_EXPORTS`` table (``{name: module}``), or ``{}``."""
+    for node in ast.parse(path.read_text()).body:
+        if (isinstance(node, ast.Assign) and len(node.targets) == 1
+                and ast.unparse(node.targets[0]) == "_EXPORTS"):  # fmt: skip
+            return ast.literal_eval(node.value)
+    return {}
+
+
+def _is_type_checking(node: ast.AST) -> bool:
+    return isinstance(node, ast.If) and ast.unparse(node.test) in {
+        "TYPE_CHECKING",
+        "typing.TYPE_CHECKING",
+    }
+
+
+def _import_nodes(tree: ast.AST, local: bool = False):
+    """``(node, local)`` for every import statement, ``local`` when inside a function body;
+    ``if TYPE_CHECKING:`` blocks are skipped (a type checker's imports run nothing)."""
+    for child in ast.iter_child_nodes(tree):
+        if _is_type_checking(child):
+            continue
+        if isinstance(child, ast.Import | ast.ImportFrom):
+            yield child, local
+        inside = local or isinstance(child, ast.FunctionDef | ast.AsyncFunctionDef | ast.Lambda)
+        yield from _import_nodes(child, inside)
+
+
+def _targets(node: ast.Import | ast.ImportFrom, modules: dict[str, Path], exports) -> set[str]:
+    """Our modules that executing the import statement ``node`` runs, as named: the module
+    itself, a submodule imported by name, or the module a lazy ``_EXPORTS`` table names."""
+    if isinstance(node, ast.Import):
+        return {a.name for a in node.names if a.name in modules}
+    if node.level or not node.module or node.module not in modules:
+        return set()
+    found = set()
+    for alias in node.names:
+        sub = f"{node.module}.{alias.name}"
+        lazy = exports(node.module).get(alias.name)
+        if sub in modules:
+            found.add(sub)
+        elif lazy is not None:
+            found.add(lazy)  # the lazy __init__ imports it on this access
+        else:
+            found.add(node.module)  # a name the module (or an eager __init__) defines
+    return found
+
+
+def _import_graph(root: Path = ROOT):
+    """``(graph, local)``: ``graph[m]`` the modules importing ``m`` runs first (at module level
+    or inside a function), ``local[m]`` the ``(line, target, node)`` of its function-local
+    imports of our modules.
+
+    Importing ``a.b.c`` also runs the ``__init__`` of ``a`` and ``a.b``: an edge to each
+    ancestor package unless the importer is inside it (a package's own modules run after its
+    ``__init__`` started). A lazy ``__init__``'s ``_EXPORTS`` strings are not edges: only a
+    name's access imports its module, and that access is the importer's edge.
+    """
+    modules = _module_files(root)
+    tables: dict[str, dict[str, str]] = {}
+
+    def exports(package: str) -> dict[str, str]:
+        if package not in tables:
+            path = modules[package]
+            tables[package] = _lazy_exports(path) if path.name == "__init__.py" else {}
+        return tables[package]
+
+    graph: dict[str, set[str]] = {m: set() for m in modules}
+    local: dict[str, list] = {m: [] for m in modules}
+    for name, path in modules.items():
+        tree = ast.parse(path.read_text(), filename=str(path))
+        for node, in_function in _import_nodes(tree):
+            targets = _targets(node, modules, exports) - {name}
+            for target in sorted(targets):
+                parts = target.split(".")
+                for i in range(1, len(parts)):
+                    ancestor = ".".join(parts[:i])
+                    if not (name == ancestor or name.startswith(ancestor + ".")):
+                        graph[name].add(ancestor)
+                graph[name].add(target)
+                if in_function:
+                    local[name].append((node.lineno, target, node))
+    return graph, local, modules
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Every strongly connected component of two or more modules, or with a self-edge."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found = []
+    for start in sorted(graph):
+        if start in index:
+            continue
+        # iterative Tarjan: (node, iterator over its successors)
+        work = [(start, iter(sorted(graph[start])))]
+        index[start] = low[start] = len(index)
+        stack.append(start)
+        on_stack.add(start)
+        while work:
+            v, successors = work[-1]
+            for w in successors:
+                if w not in index:
+                    index[w] = low[w] = len(index)
+                    stack.append(w)
+                    on_stack.add(w)
+                    work.append((w, iter(sorted(graph[w]))))
+                    break
+                if w in on_stack:
+                    low[v] = min(low[v], index[w])
+            else:
+                work.pop()
+                if work:
+                    low[work[-1][0]] = min(low[work[-1][0]], low[v])
+                if low[v] == index[v]:
+                    component = []
+                    while True:
+                        w = stack.pop()
+                        on_stack.discard(w)
+                        component.append(w)
+                        if w == v:
+                            break
+                    if len(component) > 1 or v in graph[v]:
+                        found.append(sorted(component))
+    return found
+
+
+def _a_cycle(graph: dict[str, set[str]], component: list[str]) -> list[str]:
+    """One closed path through ``component`` (first module repeated last), to report."""
+    members = set(component)
+    start = component[0]
+    paths = {start: [start]}
+    frontier = [start]
+    while frontier:
+        nxt = []
+        for v in frontier:
+            for w in sorted(graph[v] & members):
+                if w == start:
+                    return paths[v] + [start]
+                if w not in paths:
+                    paths[w] = paths[v] + [w]
+                    nxt.append(w)
+        frontier = nxt
+    return component
+
+
+def _unexplained_lazy_imports(local, modules, root: Path = ROOT) -> list[str]:
+    """Function-local imports of our modules without a ``# lazy:`` comment saying why: on the
+    import's own lines, or on the line directly above it or above the block of import
+    statements it ends (one comment for two imports kept lazy for the same reason)."""
+    bad = []
+    for name, imports in local.items():
+        path = modules[name]
+        lines = path.read_text().splitlines()
+        statements = [n for n, _ in _import_nodes(ast.parse(path.read_text()))]
+        ending = {n.end_lineno: n for n in statements}
+        for line, target, node in imports:
+            own = lines[node.lineno - 1 : node.end_lineno]
+            first = node
+            while first.lineno - 1 in ending:  # the import statement directly above
+                first = ending[first.lineno - 1]
+            above = lines[first.lineno - 2].strip() if first.lineno >= 2 else ""
+            if not any("# lazy:" in text for text in own) and not above.startswith("# lazy:"):
+                bad.append(f"{path.relative_to(root)}:{line} imports {target} inside a function")
+    return sorted(set(bad))
+
+
+def test_the_import_graph_has_no_cycle():
+    """Counting function-local imports as edges too: a cycle hidden inside a function is still
+    a cycle (the modules cannot be understood, or imported, one before the other)."""
+    graph, _, _ = _import_graph()
+    cycles = [" -> ".join(_a_cycle(graph, c)) for c in _cycles(graph)]
+    assert not cycles, "import cycles:\n" + "\n".join(cycles)
+
+
+def test_every_function_local_import_says_why_it_is_lazy():
+    """A function-local import of our own modules is a deliberately lazy heavy dependency
+    (CVXPY, SciPy, matplotlib, Dask, the solvers), kept off a light path, with a ``# lazy:``
+    comment saying which and why; any other import belongs at the top of the module."""
+    _, local, modules = _import_graph()
+    bad = _unexplained_lazy_imports(local, modules)
+    assert not bad, "function-local imports without a `# lazy:` reason:\n" + "\n".join(bad)
