@@ -5,7 +5,9 @@ guidance -> ocp;   indirect -> ocp;   ocp -> (none)
 guidance and indirect never import each other; cvxpy/clarabel only in guidance.convex;
 inside guidance.convex, lcvx and scp never import each other, closed_loop builds on lcvx, and
 all three share guidance.convex._clarabel only; examples use public names only (no ``_private``
-modules or names).
+modules or names). The import graph has no cycle, function-local imports counted as edges, and
+a function-local import of our own modules is a deliberately lazy heavy dependency with a
+``# lazy:`` comment saying why (issue 22).
 """
 
 from __future__ import annotations
@@ -408,3 +410,56 @@ def test_every_function_local_import_says_why_it_is_lazy():
     _, local, modules = _import_graph()
     bad = _unexplained_lazy_imports(local, modules)
     assert not bad, "function-local imports without a `# lazy:` reason:\n" + "\n".join(bad)
+
+
+def _write_package(root: Path, files: dict[str, str]) -> None:
+    for name, text in files.items():
+        path = root / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+
+
+def test_the_cycle_check_can_fail(tmp_path):
+    """A cycle closed by a function-local import is found and reported by its modules; one
+    closed only inside ``if TYPE_CHECKING:`` or through a lazy ``_EXPORTS`` string is not."""
+    _write_package(tmp_path, {
+        "ocp/__init__.py": '_EXPORTS = {"g": "ocp.b"}\n',
+        "ocp/a.py": "from ocp.b import g\n",
+        "ocp/b.py": "def g():\n    from ocp.a import x  # lazy: hides the cycle\n",
+        "ocp/c.py": "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    import ocp.d\n",
+        "ocp/d.py": "import ocp.c\n",
+        "ocp/e.py": "from ocp import g\n",  # -> ocp.b, the module the table names
+        "lander/__init__.py": "",
+        "lander/f.py": "from ocp import g\n",  # and, from outside, ocp's __init__
+    })  # fmt: skip
+    graph, local, modules = _import_graph(tmp_path)
+    assert graph["ocp.e"] == {"ocp.b"}
+    assert graph["lander.f"] == {"ocp", "ocp.b"}
+    assert graph["ocp"] == set()  # the table's strings are no edges
+    assert _cycles(graph) == [["ocp.a", "ocp.b"]]
+    assert _a_cycle(graph, ["ocp.a", "ocp.b"]) == ["ocp.a", "ocp.b", "ocp.a"]
+    assert _unexplained_lazy_imports(local, modules, tmp_path) == []
+
+
+def test_the_lazy_comment_check_can_fail(tmp_path):
+    _write_package(tmp_path, {
+        "lander/__init__.py": "",
+        "lander/light.py": "X = 1\n",
+        "lander/cli.py": (
+            "def run():\n"
+            "    from lander.light import X\n"  # no reason
+            "    # lazy: matplotlib, only for figures\n"
+            "    from lander.light import X\n"
+            "    import lander.light\n"  # the same block: the comment above covers it
+            "\n"
+            "    import lander.light  # lazy: as above\n"
+            "    # a comment that is no reason\n"
+            "    import lander.light\n"
+        ),
+    })  # fmt: skip
+    graph, local, modules = _import_graph(tmp_path)
+    assert _cycles(graph) == []
+    assert _unexplained_lazy_imports(local, modules, tmp_path) == [
+        "lander/cli.py:2 imports lander.light inside a function",
+        "lander/cli.py:9 imports lander.light inside a function",
+    ]
