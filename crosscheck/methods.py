@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 from crosscheck._owner import method_of
+from crosscheck.measure import coarse_transcription
 from crosscheck.registry import INTERVALS, Role
 from guidance.convex._clarabel import ClarabelOptions
 from guidance.convex.scp.result import PTROptions, ScpResult, SCvxOptions
@@ -108,9 +109,10 @@ class _DualMapMethod:
     """The defaults of a `crosscheck.registry.DirectMethod` (no errors of its own, no note).
 
     The maps themselves are the crosscheck's (they need the PMP system): each method imports
-    its map where it is called, so that looking a method up (the registry's first lookup)
-    loads no SciPy; the maps ask `crosscheck._owner.method_of`, not this module, for a
-    result's method, so the imports point one way.
+    its map where it is called, so that solving with a method (``lander solve``) does not load
+    the certificate's modules and SciPy's statistics and splines (0.4 s); the maps ask
+    `crosscheck._owner.method_of`, not this module, for a result's method, so the imports
+    point one way.
     """
 
     role = Role.DIRECT
@@ -200,7 +202,7 @@ class Transcription(_DualMapMethod):
         )
 
     def costate(self, problem, result, *, bang_bang=None, pmp=None, minimiser=None):
-        # lazy: SciPy (the certificate's quadrature), only when a costate is recovered
+        # lazy: the certificate's stack (SciPy stats, splines), not for `lander solve`
         from crosscheck.costate import transcription_costate
 
         return transcription_costate(
@@ -208,12 +210,10 @@ class Transcription(_DualMapMethod):
         )
 
     def coarse(self, problem, result):
-        from crosscheck.measure import coarse_transcription  # lazy: as `costate`
-
         return coarse_transcription(problem, result)
 
     def reference(self, problem, result, pmp):
-        # lazy: SciPy (the certificate's quadrature), only when a result is certified
+        # lazy: the certificate's stack, only when a result is certified
         from crosscheck.certificate import transcription_reference
 
         return transcription_reference(problem, result, pmp)
@@ -286,7 +286,7 @@ class SuccessiveConvexification(_DualMapMethod):
         return isinstance(result, ScpResult) and result.algorithm == self.algorithm
 
     def costate(self, problem, result, *, bang_bang=None, pmp=None, minimiser=None):
-        # lazy: SciPy (the certificate's quadrature), only when a costate is recovered
+        # lazy: the certificate's stack (SciPy stats, splines), not for `lander solve`
         from crosscheck.scp import scp_costate
 
         return scp_costate(problem, result, bang_bang=bang_bang, pmp=pmp, minimiser=minimiser)

@@ -17,7 +17,6 @@ import time
 from crosscheck.registry import INTERVALS, METHODS
 from crosscheck.verdict import CEILING, Verdict
 from lander import catalogue
-from lander.cli._drawer import BackgroundFigures
 from lander.cli._guard import check_catalogue_memory, int_at_least, worker_count
 from lander.output import OutputDir, print_table
 
@@ -182,7 +181,8 @@ def _solve_here(names, methods: tuple[str, ...], intervals, figures: bool) -> li
     """Each problem in turn in this process; with ``figures``, each problem's figures drawn
     in a forked child while the next one solves (`lander.cli._drawer`), on a second core.
     """
-    # lazy: SciPy and every solver (lander.runner), not for `lander --help`
+    # lazy: the drawer's pickle and tempfile, and every solver, not for `lander --help`
+    from lander.cli._drawer import BackgroundFigures
     from lander.runner import crosscheck_problem
 
     if figures:
