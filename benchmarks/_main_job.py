@@ -200,7 +200,7 @@ def _observe_certification(counters: dict) -> None:
     floor of ``crosscheck-overhead`` for the checks as they are: what certifying would cost
     if everything but these solver calls took no time.
     """
-    from crosscheck import certificate, comparison, landing, measure, methods, residuals
+    from crosscheck import arcs, certificate, comparison, landing, measure, methods, residuals
 
     depth = [0]
 
@@ -222,7 +222,7 @@ def _observe_certification(counters: dict) -> None:
     # own (`coarse_transcription`): wrapped wherever a module imported them by name
     for name in ("coarse_direct", "coarse_transcription"):
         observed = wrap(getattr(measure, name))
-        for module in (measure, certificate, comparison, methods):
+        for module in (measure, certificate, comparison, methods, arcs):
             if hasattr(module, name):
                 setattr(module, name, observed)
     residuals.minimality = wrap(residuals.minimality)

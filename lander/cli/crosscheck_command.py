@@ -14,7 +14,7 @@ import os
 import sys
 import time
 
-from crosscheck.registry import MIN_INTERVALS
+from crosscheck.registry import INTERVALS, METHODS, MIN_INTERVALS
 from crosscheck.verdict import CEILING, Verdict
 from lander import catalogue
 from lander.cli._guard import check_catalogue_memory, int_at_least, worker_count
@@ -38,8 +38,8 @@ def _problems() -> list[str]:
 
 
 def add_arguments(parser) -> None:
+    # lazy: SciPy and every solver (crosscheck.pipeline), not for `lander --help`
     from crosscheck.pipeline import DEFAULT_DIRECT
-    from crosscheck.registry import INTERVALS, METHODS
 
     parser.add_argument(
         "problems",
@@ -161,11 +161,13 @@ def solve_one(name: str, methods: tuple[str, ...], intervals, figures: bool):
 
     Module level, so that a worker finds it by name (also under the spawn start method).
     """
+    # lazy: SciPy and every solver (lander.runner), not for `lander --help`
     from lander.runner import crosscheck_problem
 
     rep = crosscheck_problem(name, methods=methods, intervals=intervals)
     if not figures:
         return rep.detached()
+    # lazy: matplotlib (lander.report), only when figures are drawn
     from lander.report import problem_figures
 
     return rep.detached(problem_figures(rep))
@@ -182,6 +184,7 @@ def _solve_in_workers(names, methods, intervals, jobs: int, figures: bool) -> li
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     if figures:
+        # lazy: matplotlib, only when figures are drawn
         import lander.report  # noqa: F401  (imported once, before the fork)
     method = "fork" if "fork" in mp.get_all_start_methods() else None
     print(f"solving {len(names)} problems in {jobs} worker processes ...", file=sys.stderr,
@@ -204,10 +207,12 @@ def _solve_here(names, methods: tuple[str, ...], intervals, figures: bool) -> li
     """Each problem in turn in this process; with ``figures``, each problem's figures drawn
     in a forked child while the next one solves (`lander.cli._drawer`), on a second core.
     """
+    # lazy: the drawer's pickle and tempfile, and every solver, not for `lander --help`
     from lander.cli._drawer import BackgroundFigures
     from lander.runner import crosscheck_problem
 
     if figures:
+        # lazy: matplotlib, only when figures are drawn
         import lander.report  # noqa: F401  (matplotlib imported once, before any fork)
     drawer = BackgroundFigures(enabled=_cores() > 1)
     reports = []
@@ -233,8 +238,6 @@ def _wrapped(line: str) -> None:
 
 
 def run(args) -> int:
-    from crosscheck.registry import METHODS
-
     names = args.problems or [n for n in _problems() if catalogue.entry(n).default]
     unknown = [n for n in names if n not in catalogue.names()]
     known = METHODS.crosscheckable()
@@ -279,6 +282,7 @@ def run(args) -> int:
                              f"{c.value:.3e} <= {c.tolerance:.3e} > ceiling {CEILING:g} "
                              f"({c.tolerance_source})")  # fmt: skip
     if out is not None:  # --report DIR
+        # lazy: matplotlib (lander.report), only for --report
         from lander.report import html_page
 
         path = out.write_text("report.html", html_page(reports, rows, COLUMNS))
