@@ -30,14 +30,14 @@ def _resolve_overhead() -> Benchmark:
     base = tr.solve()
     x0 = tr.problem.initial_state
     t0 = time.perf_counter()
-    tr.solve(initial_guess=base)  # the first warm start creates IPOPT's warm-start instance
+    tr.solve(guess=base)  # the first warm start creates IPOPT's warm-start instance
     first_warm = time.perf_counter() - t0
     state = {"k": 0}
 
     def measure() -> dict:
         state["k"] += 1
         scale = 1.02 if state["k"] % 2 else 0.98
-        res = tr.solve(initial_state=x0 * scale, initial_guess=base)
+        res = tr.solve(initial_state=x0 * scale, guess=base)
         assert res.success, res.message
         return {
             "ratio": res.stats.wall_time / res.stats.solver_time,

@@ -260,7 +260,7 @@ def solve_indirect_from_direct(
         problem,
         structure,
         rc.trajectory,
-        singular_values=held,
+        singular_controls=held,
         nu=rc.nu if rc.nu.size == len(problem.terminal_names) else None,  # one per h_i
         options=options,
         minimiser=minimiser,
@@ -467,7 +467,7 @@ def solve_direct_on_arcs(
         if len(bp) == len(previous) and np.allclose(bp, previous, rtol=0, atol=1e-9):
             break
         aligned = replace(method, breakpoints=bp)
-        current = solve_direct(problem, aligned, initial_guess=current, options=options)
+        current = solve_direct(problem, aligned, guess=current, options=options)
         previous = bp
     return current
 

@@ -86,7 +86,7 @@ def coarse_transcription(problem, result):
     coarse_method = replace(method, intervals=method.intervals // 2)
     tol = result.accuracy.solver_tolerance if result.accuracy else 1e-8
     coarse = solve_direct(
-        problem, coarse_method, initial_guess=result.trajectory, options=IpoptOptions(tol=tol)
+        problem, coarse_method, guess=result.trajectory, options=IpoptOptions(tol=tol)
     )
     result.derived["coarse"] = coarse
     return coarse

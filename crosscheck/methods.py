@@ -188,7 +188,7 @@ class Transcription(_DualMapMethod):
             problem, guess, failed = _landing_start(problem)
             if failed is not None:
                 return failed
-        return solve_direct(problem, method, initial_guess=guess, options=options)
+        return solve_direct(problem, method, guess=guess, options=options)
 
     def memory(self, problem, intervals=None) -> float:
         phases, n_x, n_u = problem_size(problem)

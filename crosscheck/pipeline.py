@@ -314,7 +314,7 @@ def indirect_from_direct(problem, kind, direct: MethodRun | None, progress=lambd
     start: MethodRun = direct
     tr: Trajectory = direct.trajectory
     if kind is Kind.NONLINEAR:
-        res, wall = _timed(lambda: solve_collocation(problem, initial_guess=tr))
+        res, wall = _timed(lambda: solve_collocation(problem, guess=tr))
         name = "collocation"
     elif kind is Kind.MULTI_ARC:  # singular / state-constrained: arcs read off the duals
         (_, res), wall = _timed(lambda: solve_indirect_from_direct(problem, start.result))

@@ -53,7 +53,7 @@ def main(out: Path) -> None:
     tr = DirectTranscription(problem, HermiteSimpson(100))
     previous = tr.solve()
     for scale in (0.5, 1.0, 1.5):
-        r = tr.solve(initial_state=scale * problem.initial_state, initial_guess=previous)
+        r = tr.solve(initial_state=scale * problem.initial_state, guess=previous)
         print(f"  x0 x {scale:3.1f}: J = {r.cost:9.4f}  {r.stats.iterations} it  {r.status.name}")
         previous = r
 

@@ -38,7 +38,7 @@ lqr = solve_riccati(
 )
 
 problem = nonlinear_hover_problem()
-result = solve_collocation(problem, options=CollocationOptions(tol=1e-6), initial_guess=lqr)
+result = solve_collocation(problem, options=CollocationOptions(tol=1e-6), guess=lqr)
 result.raise_if_failed()  # strict mode: a failed solve would come back as data otherwise
 tr = result.trajectory
 R = problem.quadratic_weights.R

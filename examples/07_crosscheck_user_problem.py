@@ -51,7 +51,7 @@ recovered = recover_costate(problem, direct)  # p = dV/dx, H = L + p^T f (see it
 cert_direct = certify(problem, recovered)
 
 # 2. Indirectly, started from the direct solution's costate: no hand-guessed costate.
-indirect = solve_collocation(problem, initial_guess=recovered.trajectory).raise_if_failed()
+indirect = solve_collocation(problem, guess=recovered.trajectory).raise_if_failed()
 cert_indirect = certify(problem, indirect)  # solve_bvp's own residual sets its tolerances
 
 gap = abs(direct.cost - indirect.cost) / abs(indirect.cost)

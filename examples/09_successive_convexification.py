@@ -32,8 +32,8 @@ N = 40
 problem = nonlinear_hover_problem()
 scvx = solve_scvx(problem, options=SCvxOptions(intervals=N)).raise_if_failed()
 ptr = solve_ptr(problem, options=PTROptions(intervals=N)).raise_if_failed()
-hs = solve_direct(problem, HermiteSimpson(N), initial_guess=scvx.trajectory)
-radau = solve_direct(problem, Radau(N), initial_guess=scvx.trajectory)
+hs = solve_direct(problem, HermiteSimpson(N), guess=scvx.trajectory)
+radau = solve_direct(problem, Radau(N), guess=scvx.trajectory)
 
 print(f"SCvx: {scvx.message}; cost {scvx.cost:.8f}")
 print(f"PTR:  {ptr.message}; cost {ptr.cost:.8f}")

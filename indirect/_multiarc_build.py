@@ -76,12 +76,12 @@ class Piece:
     controls: tuple = ()
 
 
-def build_laws(pmp: PMPSystem, structure: ArcStructure, singular_values=None):
+def build_laws(pmp: PMPSystem, structure: ArcStructure, singular_controls=None):
     """Split the structure at its touch points and merge arcs of the same law.
 
-    ``singular_values`` holds a channel whose switching function vanishes identically along
+    ``singular_controls`` holds a channel whose switching function vanishes identically along
     the flow (no derivative involves it: the torque of a vertical ascent) at that value."""
-    singular_values = dict(singular_values or {})
+    singular_controls = dict(singular_controls or {})
     prob = pmp.problem
     n = prob.n_x
     t, z, p = ca.SX.sym("t"), ca.SX.sym("z", 2 * n), ca.SX.sym("p", prob.n_p)
@@ -108,7 +108,7 @@ def build_laws(pmp: PMPSystem, structure: ArcStructure, singular_values=None):
             merged.append((key, a, b, after, arc.controls))
     for key, *_ in merged:
         if key not in laws:
-            laws[key] = _make_law(pmp, syms, key, singular_values)
+            laws[key] = _make_law(pmp, syms, key, singular_controls)
     return syms, laws, merged
 
 
@@ -125,7 +125,7 @@ def _law_key(pmp: PMPSystem, arc) -> tuple:
     return (tuple(k), arc.constraint)
 
 
-def _make_law(pmp: PMPSystem, syms: tuple, key: tuple, singular_values: dict) -> Law:
+def _make_law(pmp: PMPSystem, syms: tuple, key: tuple, singular_controls: dict) -> Law:
     """The controls, canonical field and conditions of one law, in the symbols ``syms``."""
     t, z, p = syms
     prob = pmp.problem
@@ -152,10 +152,10 @@ def _make_law(pmp: PMPSystem, syms: tuple, key: tuple, singular_values: dict) ->
             try:
                 arc = singular_arc(pmp, i, syms, fixed)
             except ProblemDefinitionError as err:
-                if "no control" not in str(err) or i not in singular_values:
+                if "no control" not in str(err) or i not in singular_controls:
                     raise
                 # PMP leaves the channel free on the arc: held, no entry conditions
-                fixed[i] = ca.SX(float(singular_values[i]))
+                fixed[i] = ca.SX(float(singular_controls[i]))
                 continue
             fixed[i] = arc.control
             sing[i] = SingularLaw(
@@ -275,11 +275,11 @@ class ArcSystem:
     ``jumps`` the junctions whose costate jumps, ``(piece, constraint, kind)``.
     """
 
-    def __init__(self, pmp: PMPSystem, structure: ArcStructure, singular_values=None):
+    def __init__(self, pmp: PMPSystem, structure: ArcStructure, singular_controls=None):
         prob = pmp.problem
         self.pmp, self.problem = pmp, prob
         self.n = prob.n_x
-        _, laws, merged = build_laws(pmp, structure, singular_values)
+        _, laws, merged = build_laws(pmp, structure, singular_controls)
         self.pieces = [
             Piece(laws[key], 0, after, key[1], controls) for key, _, _, after, controls in merged
         ]

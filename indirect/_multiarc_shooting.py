@@ -57,8 +57,8 @@ class ResidualSystem(ArcSystem):
     """The shooting residual ``r(w)``, its AD Jacobian, the seed and the samples of one
     structure (the arcs, laws and conditions are the shared `ArcSystem`'s)."""
 
-    def __init__(self, pmp: PMPSystem, structure: ArcStructure, options, singular_values=None):
-        super().__init__(pmp, structure, singular_values)
+    def __init__(self, pmp: PMPSystem, structure: ArcStructure, options, singular_controls=None):
+        super().__init__(pmp, structure, singular_controls)
         self.options = options
         counts = segment_counts(np.diff(self.edges0), options.segments)
         for piece, m in zip(self.pieces, counts):

@@ -138,16 +138,16 @@ class CollocationResult(SolveResult):
         return float(np.ptp(self.hamiltonian)) if self.hamiltonian.size else float("inf")
 
 
-def _guess_trajectory(initial_guess) -> Trajectory | None:
-    if initial_guess is None or isinstance(initial_guess, Trajectory):
-        return initial_guess
-    traj = getattr(initial_guess, "trajectory", None)
+def _guess_trajectory(guess) -> Trajectory | None:
+    if guess is None or isinstance(guess, Trajectory):
+        return guess
+    traj = getattr(guess, "trajectory", None)
     if isinstance(traj, Trajectory):
         return traj
     raise ProblemDefinitionError(
-        "initial_guess",
+        "guess",
         "a Trajectory, a result with a .trajectory (e.g. a RiccatiResult), or None",
-        type(initial_guess).__name__,
+        type(guess).__name__,
     )
 
 
@@ -204,10 +204,10 @@ class CollocationSolver:
         self.n_nu = self._systems[0].pmp.n_nu
 
     # -- initial guess --------------------------------------------------------------------
-    def _initial(self, initial_guess, nu, tf):
+    def _initial(self, guess, nu, tf):
         prob = self.problem
         n_x = prob.n_x
-        traj = _guess_trajectory(initial_guess)
+        traj = _guess_trajectory(guess)
         if tf is not None:
             tf = _positive("tf", tf)
             if not self.free_time:
@@ -226,22 +226,20 @@ class CollocationSolver:
             lam = np.zeros_like(x)
         else:
             if traj.n_x != n_x:
-                raise ProblemDefinitionError(
-                    "initial_guess.x", f"{n_x} states", f"{traj.n_x} states"
-                )
+                raise ProblemDefinitionError("guess.x", f"{n_x} states", f"{traj.n_x} states")
             if abs(traj.t0) > 1e-12 * max(1.0, traj.tf):
-                raise ProblemDefinitionError("initial_guess.t", "a grid starting at t = 0", traj.t0)
+                raise ProblemDefinitionError("guess.t", "a grid starting at t = 0", traj.t0)
             keep = np.concatenate([[True], np.diff(traj.t) > 0])  # solve_bvp: strictly increasing
             t, x = traj.t[keep], traj.x[:, keep]
             lam = np.zeros_like(x) if traj.costate is None else traj.costate[:, keep]
             if t.size < 2:
-                raise ProblemDefinitionError("initial_guess.t", "two distinct times", traj.t)
+                raise ProblemDefinitionError("guess.t", "two distinct times", traj.t)
             T = t[-1] if tf is None else tf
             if not self.free_time and not np.isclose(
                 t[-1], prob.final_time.tf, rtol=1e-9, atol=1e-12
             ):
                 raise ProblemDefinitionError(
-                    "initial_guess.t", f"a grid ending at tf = {prob.final_time.tf} s", t[-1]
+                    "guess.t", f"a grid ending at tf = {prob.final_time.tf} s", t[-1]
                 )
         if nu is None:
             nu = np.zeros(self.n_nu)
@@ -260,7 +258,7 @@ class CollocationSolver:
     # -- solve ----------------------------------------------------------------------------
     def solve(
         self,
-        initial_guess: object = None,
+        guess: object = None,
         *,
         nu: ArrayLike | None = None,
         tf: float | None = None,
@@ -269,7 +267,7 @@ class CollocationSolver:
 
         Parameters
         ----------
-        initial_guess : Trajectory, result with ``.trajectory``, or None
+        guess : Trajectory, result with ``.trajectory``, or None
             The warm start: its grid is the initial mesh, its states and costates the
             initial iterate (None: constant initial state, zero costate).
         nu : array_like, shape (n_h,), optional
@@ -282,7 +280,7 @@ class CollocationSolver:
         CollocationResult
             As `solve_collocation`.
         """
-        mesh, y, p = self._initial(initial_guess, nu, tf)
+        mesh, y, p = self._initial(guess, nu, tf)
         n_x = self.problem.n_x
         t_guess = mesh * p[-1] if self.free_time else mesh
         # a curvature in u that depends on (t, x, lam) is checked where it is known: here on
@@ -465,7 +463,7 @@ def solve_collocation(
     method: Collocation | None = None,
     *,
     options: CollocationOptions | None = None,
-    initial_guess: object = None,
+    guess: object = None,
     nu: ArrayLike | None = None,
     tf: float | None = None,
     minimiser: Callable | None = None,
@@ -482,7 +480,7 @@ def solve_collocation(
     options : CollocationOptions, optional
         Tolerances, mesh limit, continuation, evaluator and time limit (default
         ``CollocationOptions()``).
-    initial_guess : Trajectory, result with ``.trajectory``, or None
+    guess : Trajectory, result with ``.trajectory``, or None
         Warm start: its time grid becomes the initial mesh (repeated instants dropped), its
         states and costates the initial iterate (a trajectory without costate gives
         ``lam = 0``). A `RiccatiResult` (costate ``2 (S x + v)``) or any solver's result
@@ -543,7 +541,7 @@ def solve_collocation(
     3.011224
     """
     return CollocationSolver(problem, method, options=options, minimiser=minimiser).solve(
-        initial_guess, nu=nu, tf=tf
+        guess, nu=nu, tf=tf
     )
 
 

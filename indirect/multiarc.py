@@ -114,7 +114,7 @@ def solve_multiarc(
     *,
     nu: ArrayLike | None = None,
     jumps: ArrayLike | None = None,
-    singular_values: dict[int, float] | None = None,
+    singular_controls: dict[int, float] | None = None,
     options: MultiArcOptions | CollocationOptions | None = None,
     minimiser: Callable | None = None,
     method: Collocation | None = None,
@@ -133,7 +133,7 @@ def solve_multiarc(
         Seed of the terminal multipliers (default 0).
     jumps : sequence of float, optional
         Seeds of the jump multipliers in junction order (default 0).
-    singular_values : dict[int, float], optional
+    singular_controls : dict[int, float], optional
         Value held by a singular channel that PMP leaves free (its switching function vanishes
         identically along the flow, so no derivative yields a law: the torque of a vertical
         ascent); other singular channels follow the AD law.
@@ -213,12 +213,12 @@ def solve_multiarc(
         return solve_multiarc_collocation(
             PMPSystem(problem, minimiser=minimiser), structure, guess, method=method,
             options=options, deadline=deadline, nu=nu, jumps=jumps,
-            singular_values=singular_values,
+            singular_controls=singular_controls,
         )  # fmt: skip
     assert isinstance(options, MultiArcOptions)
     deadline = Deadline(options.time_limit)
     pmp = PMPSystem(problem, minimiser=minimiser)
-    system = ResidualSystem(pmp, structure, options, singular_values)
+    system = ResidualSystem(pmp, structure, options, singular_controls)
     w = system.seed(guess, nu, jumps)
     w, status, detail, iterations = _newton(system, w, options, deadline)
     return _result(system, w, status, detail, iterations, _time.perf_counter() - deadline.start)

@@ -60,8 +60,8 @@ class CollocationSystem(ArcSystem):
     parameters ``q = [T; (tf); nu; eta]`` (`ArcSystem.split_parameters`).
     """
 
-    def __init__(self, pmp, structure, singular_values=None):
-        super().__init__(pmp, structure, singular_values)
+    def __init__(self, pmp, structure, singular_controls=None):
+        super().__init__(pmp, structure, singular_controls)
         self.block = 2 * self.n + 1
         self.n_y = self.block * len(self.pieces)
         self._build()
@@ -218,7 +218,7 @@ def check_options(options: Any) -> CollocationOptions:
 
 def solve_multiarc_collocation(
     pmp, structure, guess, *, method: Collocation, options: CollocationOptions,
-    deadline: Deadline, nu=None, jumps=None, singular_values=None,
+    deadline: Deadline, nu=None, jumps=None, singular_controls=None,
 ) -> MultiArcResult:  # fmt: skip
     """Multi-arc collocation (`indirect.solve_multiarc` with ``method=Collocation(...)``).
 
@@ -230,7 +230,7 @@ def solve_multiarc_collocation(
     its Jacobian and the boundary conditions, and a Newton step (one Jacobian evaluation, one
     sparse factorisation) is not started when the previous one would not fit in the time left.
     """
-    system = CollocationSystem(pmp, structure, singular_values)
+    system = CollocationSystem(pmp, structure, singular_controls)
     tau, y, q = system.seed(guess, method.nodes, nu, jumps)
     last: dict[str, Any] = {"x": tau, "y": y, "p": q}
     fun, bc, fun_jac, bc_jac = system.callbacks(deadline, last)

@@ -188,7 +188,7 @@ def library(problem: OptimalControlProblem, N: int, options: IpoptOptions,
 
     clear_cache()
     t0 = time.perf_counter()
-    res = solve_direct(problem, HermiteSimpson(intervals=N), options=options, initial_guess=guess)
+    res = solve_direct(problem, HermiteSimpson(intervals=N), options=options, guess=guess)
     wall = time.perf_counter() - t0
     s = res.transcription._s
     return {"iterations": res.stats.iterations, "status": res.stats.raw_status,

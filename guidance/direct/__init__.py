@@ -68,7 +68,7 @@ def solve_direct(
     problem: OptimalControlProblem | MultiPhaseProblem,
     method: TranscriptionMethod | None = None,
     *,
-    initial_guess: _Guess | Sequence[_Guess] = None,
+    guess: _Guess | Sequence[_Guess] = None,
     options: IpoptOptions | None = None,
     phases: str = "sequential",
 ) -> DirectResult | MultiPhaseResult:
@@ -81,7 +81,7 @@ def solve_direct(
         ``x_{k+1}(0) = x_k(tf_k)`` (`guidance.direct.multiphase`).
     method : Trapezoidal, HermiteSimpson, Radau or DirectMultipleShooting, optional
         Default ``HermiteSimpson(intervals=100)``.
-    initial_guess : Trajectory or DirectResult (or a sequence of them, one per phase), optional
+    guess : Trajectory or DirectResult (or a sequence of them, one per phase), optional
     options : IpoptOptions, optional
     phases : {"sequential", "joint"}
         Multi-phase semantics: each phase optimal for its own cost given the previous phase's
@@ -129,15 +129,15 @@ def solve_direct(
     """
     if isinstance(problem, MultiPhaseProblem):
         guesses = None
-        if initial_guess is not None:
-            if not isinstance(initial_guess, Sequence):
+        if guess is not None:
+            if not isinstance(guess, Sequence):
                 raise ProblemDefinitionError(
-                    "initial_guess", "a sequence of guesses (one per phase)", initial_guess
+                    "guess", "a sequence of guesses (one per phase)", guess
                 )
-            guesses = list(initial_guess)
+            guesses = list(guess)
             if len(guesses) != len(problem.phases):
                 raise ProblemDefinitionError(
-                    "initial_guess", f"{len(problem.phases)} guesses (one per phase)", len(guesses)
+                    "guess", f"{len(problem.phases)} guesses (one per phase)", len(guesses)
                 )
         if phases not in ("sequential", "joint"):
             raise ProblemDefinitionError("phases", "'sequential' or 'joint'", phases)
@@ -152,8 +152,6 @@ def solve_direct(
         raise ProblemDefinitionError(
             "problem", "an OptimalControlProblem or MultiPhaseProblem", type(problem).__name__
         )
-    if isinstance(initial_guess, Sequence):
-        raise ProblemDefinitionError(
-            "initial_guess", "one Trajectory or DirectResult (one phase)", initial_guess
-        )
-    return DirectTranscription(problem, method, options=options).solve(initial_guess=initial_guess)
+    if isinstance(guess, Sequence):
+        raise ProblemDefinitionError("guess", "one Trajectory or DirectResult (one phase)", guess)
+    return DirectTranscription(problem, method, options=options).solve(guess=guess)

@@ -88,7 +88,7 @@ def solve_phases(
     starts = list(guesses) if guesses is not None else [None] * len(problem.phases)
     for k, phase in enumerate(problem.phases):
         tr = transcribe(phase)
-        res = tr.solve(initial_state=x_start, initial_guess=starts[k])  # type: ignore[arg-type]
+        res = tr.solve(initial_state=x_start, guess=starts[k])  # type: ignore[arg-type]
         results.append(res)
         if not res.success or res.trajectory is None:
             break

@@ -73,7 +73,7 @@ class IpoptAttempt:
 class NlpPoint:
     """The NLP's primal-dual point in problem units, which a warm start reads back.
 
-    `DirectTranscription.solve` with the result as ``initial_guess`` restarts IPOPT from it
+    `DirectTranscription.solve` with the result as ``guess`` restarts IPOPT from it
     when the structure is the same.
 
     Attributes

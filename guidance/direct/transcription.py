@@ -230,7 +230,7 @@ class DirectTranscription:
         initial_state: ArrayLike | None = None,
         parameters: ArrayLike | None = None,
         tf: float | None = None,
-        initial_guess: Trajectory | DirectResult | None = None,
+        guess: Trajectory | DirectResult | None = None,
         options: IpoptOptions | None = None,
     ) -> DirectResult:
         """Solve (or re-solve) the NLP.
@@ -243,7 +243,7 @@ class DirectTranscription:
             New parameter values (default: the problem's).
         tf : float, optional
             A new horizon [s] for a fixed-final-time problem (default: the problem's).
-        initial_guess : Trajectory or DirectResult, optional
+        guess : Trajectory or DirectResult, optional
             A `Trajectory` (any method's solution, an LQR rollout, ...) is resampled on the
             grid; a `DirectResult` of the same structure also supplies its multipliers
             (a true warm start). Default: x0 held (target states interpolated), u = 0
@@ -273,7 +273,7 @@ class DirectTranscription:
         )
         pv = pb.parameter_values if parameters is None else _vec("parameters", parameters, pb.n_p)
         par = self._parameters(x0, pv, self._horizon(tf))
-        start = self._start(initial_guess, x0)
+        start = self._start(guess, x0)
         run, attempts = self._ladder(opts, start, par)
         tol = opts.tol if run.status is Status.SOLVED else opts.acceptable_tol
         return self._result(run, attempts, par, t_start, tol)
@@ -292,7 +292,7 @@ class DirectTranscription:
         return value
 
     def _start(self, guess: object, x0: np.ndarray) -> _Start:
-        """The scaled starting point of IPOPT from ``initial_guess`` (see `solve`)."""
+        """The scaled starting point of IPOPT from ``guess`` (see `solve`)."""
         pb, s = self.problem, self._s
         if (
             isinstance(guess, DirectResult)
@@ -308,18 +308,18 @@ class DirectTranscription:
             )
         if isinstance(guess, DirectResult):
             if guess.trajectory is None:
-                raise ProblemDefinitionError("initial_guess", "a result with a trajectory", None)
+                raise ProblemDefinitionError("guess", "a result with a trajectory", None)
             return _Start(self._guess_vector(guess.trajectory, x0))
         if guess is None or isinstance(guess, Trajectory):
             if guess is not None and (guess.n_x != pb.n_x or guess.n_u != pb.n_u):
                 raise ProblemDefinitionError(
-                    "initial_guess",
+                    "guess",
                     f"a Trajectory with {pb.n_x} states and {pb.n_u} controls",
                     (guess.n_x, guess.n_u),
                 )
             return _Start(self._guess_vector(guess, x0))
         raise ProblemDefinitionError(
-            "initial_guess", "None, a Trajectory or a DirectResult", type(guess).__name__
+            "guess", "None, a Trajectory or a DirectResult", type(guess).__name__
         )
 
     def _ladder(

@@ -191,8 +191,8 @@ def compute(progress: Callable[[str], None] = lambda s: None) -> Part4Data:
         progress(f"part4: LQR scenarios on the {name} linearization")
         ric[name], lin[name], nl[name] = _lqr_scenarios(nonlinear, name, x0, grid)
     progress("part4: nonlinear PMP by collocation (warm start: published LQR, costate 2 S x)")
-    pmp_res = solve_collocation(nonlinear, options=options, initial_guess=ric["published"])
-    pmp_derived = solve_collocation(nonlinear, options=options, initial_guess=ric["derived"])
+    pmp_res = solve_collocation(nonlinear, options=options, guess=ric["published"])
+    pmp_derived = solve_collocation(nonlinear, options=options, guess=ric["derived"])
     failures = failure("nonlinear PMP (collocation, published LQR warm start)", pmp_res)
     failures += failure("nonlinear PMP (collocation, derived LQR warm start)", pmp_derived)
     # the continuous LQ optimum (no held control), for the table's note on the report's rule
@@ -216,9 +216,9 @@ def compute(progress: Callable[[str], None] = lambda s: None) -> Part4Data:
             if name == "published":
                 warm_lqr = r
         prob = nonlinear.with_initial_state(x0s)
-        res = solve_collocation(prob, options=options, initial_guess=warm_lqr)
+        res = solve_collocation(prob, options=options, guess=warm_lqr)
         if not res.success and warm is not None:  # continuation in theta0 from the last one
-            res = solve_collocation(prob, options=options, initial_guess=warm)
+            res = solve_collocation(prob, options=options, guess=warm)
         failures += failure(f"nonlinear PMP at theta0 = {x0s[4]:.4g} rad", res)
         pitch["status"].append(res.status.name)
         if res.success:

@@ -22,7 +22,7 @@ def mars():
     problem = catalogue.get("mars-min-fuel")
     lcvx = solve_lcvx(problem)
     ocp = problem.to_ocp(lcvx.final_time)
-    direct = solve_direct(ocp, HermiteSimpson(100), initial_guess=lcvx.trajectory,
+    direct = solve_direct(ocp, HermiteSimpson(100), guess=lcvx.trajectory,
                           options=IpoptOptions(tol=1e-10))  # fmt: skip
     return problem, lcvx, ocp, direct
 

@@ -32,7 +32,7 @@ def test_nonlinear_hover_agrees_with_indirect_collocation_and_warm_starts_it():
     direct = solve_direct(problem, Radau(100))
     np.testing.assert_allclose(direct.cost, pmp.cost, rtol=SMOOTH_GAP)
     # The direct costate (from the NLP multipliers) is a valid warm start for the PMP BVP.
-    warm = solve_collocation(problem, initial_guess=direct.costate_trajectory())
+    warm = solve_collocation(problem, guess=direct.costate_trajectory())
     assert warm.success, warm.message
     np.testing.assert_allclose(warm.cost, pmp.cost, rtol=1e-8)
 

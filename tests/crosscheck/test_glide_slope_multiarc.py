@@ -47,7 +47,7 @@ class Case:
         self.pmp = pmp_system(self.ocp, minimiser=self.minimiser)
         self.lcvx_n = {}
         self.direct = solve_direct(self.ocp, HermiteSimpson(intervals=100),
-                                   initial_guess=lc.trajectory,
+                                   guess=lc.trajectory,
                                    options=IpoptOptions(tol=1e-10))  # fmt: skip
         assert self.direct.success, self.direct.message
         self.recovered = recover_costate(self.ocp, self.direct, bang_bang=True, pmp=self.pmp)
@@ -158,7 +158,7 @@ def test_radau_clustered_points_read_a_touch_not_a_boundary_arc(case):
     touch (g ~ -c (t - t_touch)^2): read as a run, its entry and exit fall on the one impulse
     peak. It is a touch point of the glide slope (not of thrust_max, active all along the max
     arc), and seeded from it the multi-arc solve reaches the same extremal."""
-    d = solve_direct(case.ocp, Radau(intervals=200, degree=3), initial_guess=case.guess,
+    d = solve_direct(case.ocp, Radau(intervals=200, degree=3), guess=case.guess,
                      options=IpoptOptions(tol=1e-10))  # fmt: skip
     assert d.success, d.message
     rec = recover_costate(case.ocp, d, bang_bang=True, pmp=case.pmp)

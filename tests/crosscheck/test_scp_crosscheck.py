@@ -84,7 +84,7 @@ def test_compare_with_hermite_simpson_on_the_same_mesh(hover):
     """SCvx against HS at N = 50: both fourth order in the cost, so they agree to ~1e-8
     (issue 15 asks 1e-6), and within the measured errors of both."""
     problem, res = hover
-    hs = solve_direct(problem, HermiteSimpson(50), initial_guess=res.trajectory,
+    hs = solve_direct(problem, HermiteSimpson(50), guess=res.trajectory,
                       options=IpoptOptions(tol=1e-10))  # fmt: skip
     checks = {c.name: c for c in compare(problem, hs, res)}
     assert all(c.verdict is Verdict.PASS for c in checks.values()), checks

@@ -108,7 +108,7 @@ def test_scalar_lq_agrees_with_the_riccati_sweep():
     """Two indirect methods, one problem: collocation and the backward Riccati sweep."""
     prob = scalar_lq()
     ric = solve_riccati(prob, t_grid=np.linspace(0, 2, 41), saturate=False)
-    res = solve_collocation(prob, initial_guess=ric)
+    res = solve_collocation(prob, guess=ric)
     assert res.status is Status.SOLVED
     np.testing.assert_allclose(res.cost, ric.predicted_cost, rtol=SOLUTION_TOL)
 
@@ -134,7 +134,7 @@ def test_free_final_time_matches_closed_form():
         u=guess.u,
         costate=guess.costate,
     )
-    res = solve_collocation(prob, initial_guess=guess)
+    res = solve_collocation(prob, guess=guess)
     assert res.status is Status.SOLVED, res.message
     np.testing.assert_allclose(res.final_time, T, rtol=SOLUTION_TOL)
     np.testing.assert_allclose(res.cost, J, rtol=SOLUTION_TOL)
@@ -161,7 +161,7 @@ def test_bang_bang_minimum_time_by_smoothing_continuation():
     # A guess with the right switching structure: lam2 > 0 (u = -1) first, H(0) = 0.
     guess = linear_guess(prob, 4.0, (lambda t: 0.5, lambda t: 0.5 * (2 - t)), n=41)
     options = CollocationOptions(smoothing=(1.0, 0.3, 0.1, 0.03, 0.01))
-    res = solve_collocation(prob, options=options, initial_guess=guess, nu=[0.5, -1.0], tf=3.5)
+    res = solve_collocation(prob, options=options, guess=guess, nu=[0.5, -1.0], tf=3.5)
     assert res.status is Status.SOLVED, res.message
     SMOOTHING_TOL = 1e-3
     tf = 2 * np.sqrt(x0)
@@ -205,7 +205,7 @@ def part4():
     lq = seed.regulation_problem(trim="hover", linearization="published", initial_state=x0, tf=tf)
     ric = solve_riccati(lq, t_grid=grid)
     prob = seed.nonlinear_hover_problem()
-    res = solve_collocation(prob, options=CollocationOptions(tol=1e-6), initial_guess=ric)
+    res = solve_collocation(prob, options=CollocationOptions(tol=1e-6), guess=ric)
     return prob, ric, res
 
 
@@ -342,18 +342,18 @@ def test_bad_warm_starts_name_the_field():
     prob = scalar_lq()
     t = np.linspace(0, 2, 5)
     cases = [
-        ({"initial_guess": "lqr"}, "initial_guess"),
+        ({"guess": "lqr"}, "guess"),
         (
-            {"initial_guess": Trajectory(t=t, x=np.zeros((2, 5)), u=np.zeros((1, 5)))},
-            "initial_guess.x",
+            {"guess": Trajectory(t=t, x=np.zeros((2, 5)), u=np.zeros((1, 5)))},
+            "guess.x",
         ),
         (
-            {"initial_guess": Trajectory(t=t * 2, x=np.zeros((1, 5)), u=np.zeros((1, 5)))},
-            "initial_guess.t",
+            {"guess": Trajectory(t=t * 2, x=np.zeros((1, 5)), u=np.zeros((1, 5)))},
+            "guess.t",
         ),
         (
-            {"initial_guess": Trajectory(t=t + 1, x=np.zeros((1, 5)), u=np.zeros((1, 5)))},
-            "initial_guess.t",
+            {"guess": Trajectory(t=t + 1, x=np.zeros((1, 5)), u=np.zeros((1, 5)))},
+            "guess.t",
         ),
         ({"nu": [1.0]}, "nu"),
         ({"tf": 3.0}, "tf"),
@@ -402,7 +402,7 @@ def test_map_evaluator_on_free_final_time():
         u=guess.u,
         costate=guess.costate,
     )
-    res = solve_collocation(prob, options=CollocationOptions(evaluator="map"), initial_guess=guess)
+    res = solve_collocation(prob, options=CollocationOptions(evaluator="map"), guess=guess)
     assert res.status is Status.SOLVED
     np.testing.assert_allclose(res.final_time, np.sqrt(6 * D), rtol=SOLUTION_TOL)
 
@@ -438,7 +438,7 @@ def test_time_varying_lq_agrees_with_the_riccati_sweep():
         final_time=FixedTime(3.0),
     )
     ric = solve_riccati(prob, t_grid=np.linspace(0, 3, 61), saturate=False)
-    res = solve_collocation(prob, initial_guess=ric)
+    res = solve_collocation(prob, guess=ric)
     assert res.status is Status.SOLVED
     np.testing.assert_allclose(res.cost, ric.predicted_cost, rtol=SOLUTION_TOL)
     # p = 2 (S x + v) at t = 0 from the sweep, against the collocated costate.
@@ -472,7 +472,7 @@ def test_free_final_time_with_a_time_dependent_terminal_cost():
         terminal=TargetState(indices=(0,), values=(D,)),
     )
     guess = linear_guess(prob, 2.0, (lambda t: -1.0,))
-    res = solve_collocation(prob, initial_guess=guess, nu=[-1.0])
+    res = solve_collocation(prob, guess=guess, nu=[-1.0])
     assert res.status is Status.SOLVED, res.message
     np.testing.assert_allclose(res.final_time, D, rtol=SOLUTION_TOL)
     np.testing.assert_allclose(res.cost, 2 * D, rtol=SOLUTION_TOL)

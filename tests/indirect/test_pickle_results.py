@@ -50,7 +50,7 @@ def test_a_riccati_result_round_trips_and_its_law_evaluates_the_same():
 
 def test_a_collocation_result_round_trips(costate_guess):
     problem, _, guess = costate_guess
-    result = solve_collocation(problem, initial_guess=guess)
+    result = solve_collocation(problem, guess=guess)
     assert result.success, result.message
     back = round_trip(result)
     assert_same(result, back)

@@ -61,7 +61,7 @@ def test_free_final_time_closed_form_by_both_methods():
         t=t, x=np.vstack([D * t / 4, np.full(t.size, D / 4)]), u=np.zeros((1, t.size)),
         costate=-np.ones((2, t.size)),
     )  # fmt: skip
-    col = solve_collocation(prob, initial_guess=guess)
+    col = solve_collocation(prob, guess=guess)
     sho = shooting.solve_shooting(prob, initial_costate=[-1.0, -1.0], nu=[-1.0, 1.0], tf=4.0)
     assert col.status is Status.SOLVED, col.message
     assert sho.success, sho.message

@@ -58,7 +58,7 @@ def test_direct_from_indirect_warm_start_needs_fewer_iterations(reports):
     """The other direction: an indirect solution is a good start for the NLP."""
     _, problem, runs = reports["nonlinear-hover"].phases[0]
     cold = solve_direct(problem, HermiteSimpson(100))
-    warm = solve_direct(problem, HermiteSimpson(100), initial_guess=runs["collocation"].trajectory)
+    warm = solve_direct(problem, HermiteSimpson(100), guess=runs["collocation"].trajectory)
     assert cold.success and warm.success
     assert warm.stats.iterations < cold.stats.iterations
     np.testing.assert_allclose(warm.cost, cold.cost, rtol=1e-9)

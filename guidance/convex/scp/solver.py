@@ -208,7 +208,7 @@ class SuccessiveConvexification(_FreeTime):
             guess = guess.trajectory
         if not isinstance(guess, Trajectory) or guess.n_x != pr.n_x or guess.n_u != pr.n_u:
             raise ProblemDefinitionError(
-                "initial_guess", f"a Trajectory with {pr.n_x} states and {pr.n_u} controls", guess
+                "guess", f"a Trajectory with {pr.n_x} states and {pr.n_u} controls", guess
             )
         lo, hi = self._tf_bounds() if self.free else (0.0, np.inf)
         sigma = float(np.clip(guess.tf - guess.t0, lo, hi)) if self.free else pr.final_time.guess
@@ -250,7 +250,7 @@ class SuccessiveConvexification(_FreeTime):
         ]
         if bad or not np.isfinite(ev.cost):
             raise ProblemDefinitionError(
-                "initial_guess",
+                "guess",
                 "a trajectory where f, L, phi, g and h are differentiable",
                 f"non-finite derivatives ({', '.join(bad) or 'cost'}) at the guess",
             )
@@ -277,15 +277,15 @@ class SuccessiveConvexification(_FreeTime):
     # -- the iteration ---------------------------------------------------------------------
     def solve(
         self,
-        initial_guess: Trajectory | SolveResult | None = None,
+        guess: Trajectory | SolveResult | None = None,
         *,
         initial_state: ArrayLike | None = None,
     ) -> ScpResult:
-        """Run SCvx / PTR from ``initial_guess``.
+        """Run SCvx / PTR from ``guess``.
 
         Parameters
         ----------
-        initial_guess : Trajectory or SolveResult, optional
+        guess : Trajectory or SolveResult, optional
             Any trajectory or result with one (default a straight line,
             `straight_line_guess`), resampled on the mesh.
         initial_state : array_like, shape (n_x,), optional
@@ -301,7 +301,7 @@ class SuccessiveConvexification(_FreeTime):
         if x0.shape != (pr.n_x,) or not np.all(np.isfinite(x0)):
             raise ProblemDefinitionError("initial_state", f"{pr.n_x} finite values", x0)
         start = time.perf_counter()
-        X, U, sigma = self._reference(initial_guess)
+        X, U, sigma = self._reference(guess)
         X[:, 0] = x0
         sc = self._scaling(X, U, sigma)
         run = self._free_time(X, U, sigma, x0, sc) if self.free else None
@@ -535,7 +535,7 @@ def solve_scvx(
     problem: OptimalControlProblem,
     *,
     options: SCvxOptions | None = None,
-    initial_guess: Trajectory | SolveResult | None = None,
+    guess: Trajectory | SolveResult | None = None,
 ) -> ScpResult:
     """Solve ``problem`` by SCvx (`SCvxOptions`); see the module docstring.
 
@@ -545,7 +545,7 @@ def solve_scvx(
         Any problem the vocabulary states (nonconvex included).
     options : SCvxOptions, optional
         Discretisation, trust region and tolerances (default ``SCvxOptions()``).
-    initial_guess : Trajectory or SolveResult, optional
+    guess : Trajectory or SolveResult, optional
         Default `straight_line_guess`.
 
     Returns
@@ -582,14 +582,14 @@ def solve_scvx(
     >>> result.trajectory.x.shape  # (n_x, N + 1): time on the last axis
     (1, 21)
     """
-    return _solve(problem, SCvxOptions, options, initial_guess)
+    return _solve(problem, SCvxOptions, options, guess)
 
 
 def solve_ptr(
     problem: OptimalControlProblem,
     *,
     options: PTROptions | None = None,
-    initial_guess: Trajectory | SolveResult | None = None,
+    guess: Trajectory | SolveResult | None = None,
 ) -> ScpResult:
     """Solve ``problem`` by PTR (`PTROptions`, penalised trust region); see the module docstring.
 
@@ -599,7 +599,7 @@ def solve_ptr(
         Any problem the vocabulary states (nonconvex included).
     options : PTROptions, optional
         Discretisation, trust weight and tolerances (default ``PTROptions()``).
-    initial_guess : Trajectory or SolveResult, optional
+    guess : Trajectory or SolveResult, optional
         Default `straight_line_guess`.
 
     Returns
@@ -612,17 +612,17 @@ def solve_ptr(
     ProblemDefinitionError
         Bad input, before any solve.
     """
-    return _solve(problem, PTROptions, options, initial_guess)
+    return _solve(problem, PTROptions, options, guess)
 
 
 def _solve(
     problem: OptimalControlProblem,
     kind: type[SCvxOptions] | type[PTROptions],
     options: SCvxOptions | PTROptions | None,
-    initial_guess: Trajectory | SolveResult | None,
+    guess: Trajectory | SolveResult | None,
 ) -> ScpResult:
     """`solve_scvx` / `solve_ptr`: ``options`` of type ``kind`` (default ``kind()``)."""
     options = kind() if options is None else options
     if not isinstance(options, kind):
         raise ProblemDefinitionError("options", kind.__name__, options)
-    return SuccessiveConvexification(problem, options=options).solve(initial_guess)
+    return SuccessiveConvexification(problem, options=options).solve(guess)

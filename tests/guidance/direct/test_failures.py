@@ -46,7 +46,7 @@ def test_iteration_limit_returns_max_iterations_with_the_last_iterate():
     with pytest.raises(SolveFailedError):
         limited.raise_if_failed()
     # and a warm start from it (primal + multipliers) finishes the job
-    resumed = limited.transcription.solve(initial_guess=limited, options=IpoptOptions())
+    resumed = limited.transcription.solve(guess=limited, options=IpoptOptions())
     assert resumed.success
     # rtol: both meet IPOPT's tol 1e-8 on a bang-bang NLP whose cost is flat to ~1e-7 at the
     # optimum (measured difference 1.1e-7)
@@ -136,11 +136,11 @@ def test_bad_solve_inputs():
     assert err.value.field == "initial_state"
     bad = Trajectory(t=[0, 1], x=np.zeros((2, 2)), u=np.zeros((1, 2)))
     with pytest.raises(ProblemDefinitionError) as err:
-        tr.solve(initial_guess=bad)
-    assert err.value.field == "initial_guess"
+        tr.solve(guess=bad)
+    assert err.value.field == "guess"
     with pytest.raises(ProblemDefinitionError) as err:
-        tr.solve(initial_guess=np.zeros(3))
-    assert err.value.field == "initial_guess"
+        tr.solve(guess=np.zeros(3))
+    assert err.value.field == "guess"
     with pytest.raises(ProblemDefinitionError) as err:
         tr.solve(tf=-1.0)
     assert err.value.field == "tf"

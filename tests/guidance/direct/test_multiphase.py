@@ -110,8 +110,8 @@ def test_platform_mission_lands_on_the_platform_top():
 
 def test_wrong_number_of_phase_guesses():
     with pytest.raises(ProblemDefinitionError) as err:
-        solve_direct(catalogue.get("mission-flat"), Radau(10), initial_guess=[None])
-    assert err.value.field == "initial_guess"
+        solve_direct(catalogue.get("mission-flat"), Radau(10), guess=[None])
+    assert err.value.field == "guess"
 
 
 def test_joint_transcription_agrees_with_the_sequential_mission():

@@ -44,7 +44,7 @@ def test_the_transcription_is_rebuilt_on_first_use_only(solved):
     assert_same(solved.path_impulses(), back.path_impulses())
     assert "_s" not in vars(tr)
     # a warm start from the unpickled result: IPOPT restarts at the optimum
-    again = tr.solve(initial_guess=back)
+    again = tr.solve(guess=back)
     assert "_s" in vars(tr) and again.success
     assert again.stats.iterations <= 2
     assert again.cost == pytest.approx(solved.cost, rel=1e-12)

@@ -81,7 +81,7 @@ def test_warm_start_from_a_previous_solve_converges_at_once():
     problem = catalogue.get("nonlinear-hover")
     tr = DirectTranscription(problem, HermiteSimpson(60))
     cold = tr.solve()
-    warm = tr.solve(initial_guess=cold)
+    warm = tr.solve(guess=cold)
     assert warm.success
     assert warm.stats.iterations <= 1 < cold.stats.iterations
     np.testing.assert_allclose(warm.cost, cold.cost, rtol=1e-9)
@@ -92,7 +92,7 @@ def test_warm_start_from_another_methods_trajectory():
     radau = solve_direct(problem, Radau(60))
     tr = DirectTranscription(problem, HermiteSimpson(60))
     cold = tr.solve()
-    seeded = tr.solve(initial_guess=radau.trajectory)
+    seeded = tr.solve(guess=radau.trajectory)
     assert seeded.success
     assert seeded.stats.iterations < cold.stats.iterations
     # Same optimum (bang-bang: the two meshes agree to their common accuracy ~1e-5).
@@ -104,7 +104,7 @@ def test_warm_start_after_a_new_initial_state_uses_the_old_solution():
     tr = DirectTranscription(problem, HermiteSimpson(60))
     base = tr.solve()
     x0 = problem.initial_state * 1.05
-    warm = tr.solve(initial_state=x0, initial_guess=base)
+    warm = tr.solve(initial_state=x0, guess=base)
     cold = tr.solve(initial_state=x0)
     assert warm.success and cold.success
     assert warm.stats.iterations <= cold.stats.iterations
@@ -144,7 +144,7 @@ def test_warm_start_from_an_lqr_rollout():
     lqr = solve_riccati(problem, hold=False)
     tr = DirectTranscription(problem, HermiteSimpson(100))
     cold = tr.solve()
-    seeded = tr.solve(initial_guess=lqr.trajectory)
+    seeded = tr.solve(guess=lqr.trajectory)
     assert seeded.success
     assert seeded.stats.iterations <= cold.stats.iterations
     np.testing.assert_allclose(seeded.cost, cold.cost, rtol=1e-9)
@@ -165,8 +165,8 @@ def test_warm_start_instance_shares_the_cold_instances_derivatives(monkeypatch):
     problem = catalogue.get("nonlinear-hover")
     tr = DirectTranscription(problem, HermiteSimpson(20), options=TIGHT)
     cold = tr.solve()
-    warm = tr.solve(initial_guess=cold)
-    tr.solve(initial_guess=cold)
+    warm = tr.solve(guess=cold)
+    tr.solve(guess=cold)
     assert len(calls) == 2  # one cold and one warm instance, each built once
     assert not {"grad_f", "jac_g", "hess_lag"} & calls[0].keys()
     assert {"grad_f", "jac_g", "hess_lag"} <= calls[1].keys()

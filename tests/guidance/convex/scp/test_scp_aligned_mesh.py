@@ -125,7 +125,7 @@ def test_minimum_fuel_scvx_hs_and_radau_agree_on_the_aligned_mesh(manifold, alti
     assert abs(res.cost - fuel) < scale * fuel
     assert abs(first.cost - fuel) > 100 * scale * fuel
     for method in (HermiteSimpson(N, breakpoints=(bp,)), Radau(N, breakpoints=(bp,))):
-        d = solve_direct(pr, method, initial_guess=res.trajectory, options=IpoptOptions(tol=1e-10))
+        d = solve_direct(pr, method, guess=res.trajectory, options=IpoptOptions(tol=1e-10))
         assert d.success, d.message
         assert abs(d.cost - fuel) < scale * fuel
         # the bound: SCvx within 1e-6 relative of HS and Radau on the same mesh

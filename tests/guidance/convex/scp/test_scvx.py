@@ -131,8 +131,8 @@ def test_nonlinear_hover_agrees_with_hermite_simpson_and_radau(hover):
     pr, res = hover
     assert res.status is Status.SOLVED, res.message
     assert res.iterations <= 15
-    hs = solve_direct(pr, HermiteSimpson(50), initial_guess=res.trajectory)
-    ra = solve_direct(pr, Radau(50), initial_guess=res.trajectory)
+    hs = solve_direct(pr, HermiteSimpson(50), guess=res.trajectory)
+    ra = solve_direct(pr, Radau(50), guess=res.trajectory)
     # three discretisations of order 4 (FOH), 4 (HS) and 5 (Radau) at h = 0.08 s: their
     # costs differ by ~1e-8 relative (measured 7e-9, 3e-9); the bound is 1e-6
     np.testing.assert_allclose(res.cost, hs.cost, rtol=1e-6)
@@ -155,8 +155,8 @@ def test_landing_flat_free_time_agrees_with_the_direct_methods():
     pr = seed.landing_problem("flat", initial_state=HANDOFF)
     res = solve_scvx(pr, options=SCvxOptions(intervals=50))
     assert res.status is Status.SOLVED, res.message
-    hs = solve_direct(pr, HermiteSimpson(50), initial_guess=res.trajectory)
-    ra = solve_direct(pr, Radau(50), initial_guess=res.trajectory)
+    hs = solve_direct(pr, HermiteSimpson(50), guess=res.trajectory)
+    ra = solve_direct(pr, Radau(50), guess=res.trajectory)
     np.testing.assert_allclose(res.cost, hs.cost, rtol=1e-6)
     np.testing.assert_allclose(res.cost, ra.cost, rtol=1e-6)
     # J(tf) is flat once the lander is down (measured: 963.79042 at 6.0 s and 6.1 s, 963.79057
@@ -222,8 +222,8 @@ def test_bad_guess_and_problem_raise():
     with pytest.raises(ProblemDefinitionError, match="options"):
         solve_scvx(scalar_lq(), options=PTROptions())
     guess = straight_line_guess(seed.nonlinear_hover_problem(), 10)
-    with pytest.raises(ProblemDefinitionError, match="initial_guess"):
-        solve_scvx(scalar_lq(), initial_guess=guess)
+    with pytest.raises(ProblemDefinitionError, match="guess"):
+        solve_scvx(scalar_lq(), guess=guess)
 
 
 def test_costate_from_the_duals_is_the_riccati_costate():
@@ -248,8 +248,8 @@ def test_landing_platform_free_time_from_a_straight_line_agrees_with_the_direct_
     pr = seed.landing_problem("platform", initial_state=HANDOFF)
     res = solve_scvx(pr, options=SCvxOptions(intervals=50, tf_scan=6, max_iterations=200))
     assert res.status is Status.SOLVED, res.message
-    hs = solve_direct(pr, HermiteSimpson(50), initial_guess=res.trajectory)
-    ra = solve_direct(pr, Radau(50), initial_guess=res.trajectory)
+    hs = solve_direct(pr, HermiteSimpson(50), guess=res.trajectory)
+    ra = solve_direct(pr, Radau(50), guess=res.trajectory)
     # measured: 5e-10 (HS) and 1.7e-9 (Radau); the bound is 1e-6
     np.testing.assert_allclose(res.cost, hs.cost, rtol=1e-6)
     np.testing.assert_allclose(res.cost, ra.cost, rtol=1e-6)

@@ -111,7 +111,7 @@ def test_minimum_fuel_landing_from_a_straight_line(manifold, altitude, request):
     assert abs(res.cost - fuel) < (1 / 50) ** 2 * fuel
     assert abs(res.final_time - tf) < (1 / 50) ** 2 * tf
     for method in (HermiteSimpson(50), Radau(50)):
-        d = solve_direct(pr, method, initial_guess=res.trajectory, options=IpoptOptions(tol=1e-10))
+        d = solve_direct(pr, method, guess=res.trajectory, options=IpoptOptions(tol=1e-10))
         assert d.success
         # measured: 1.9e-4 (HS) and 1.8e-4 (Radau) on M1: the switch inside an interval, which
         # each transcription resolves its own way; not the 1e-6 of a smooth control

@@ -42,13 +42,11 @@ def mars():
     thrust = np.zeros_like(line.u)
     thrust[0] = descent.vehicle.wet_mass * np.linalg.norm(descent.vehicle.gravity)
     res_exact = solve_scvx(exact, options=SCvxOptions(intervals=N),
-                           initial_guess=Trajectory(t=line.t, x=line.x, u=thrust))  # fmt: skip
+                           guess=Trajectory(t=line.t, x=line.x, u=thrust))  # fmt: skip
     assert res_exact.status is Status.SOLVED, res_exact.message
     p4 = p4_ocp(descent, lcvx.final_time)
     # continuation: the exact problem's solution (from the straight line) starts P4
-    res_p4 = solve_scvx(
-        p4, options=SCvxOptions(intervals=N), initial_guess=_as_p4(res_exact.trajectory)
-    )
+    res_p4 = solve_scvx(p4, options=SCvxOptions(intervals=N), guess=_as_p4(res_exact.trajectory))
     return descent, lcvx, exact, res_exact, p4, res_p4
 
 
@@ -79,7 +77,7 @@ def test_the_exact_problem_differs_from_lcvx_by_p4s_model_error(mars):
 
 def test_the_lcvx_solution_is_a_fixed_point_of_scvx_on_p4(mars):
     descent, lcvx, _, _, p4, _ = mars
-    res = solve_scvx(p4, options=SCvxOptions(intervals=N), initial_guess=_as_p4(lcvx.trajectory))
+    res = solve_scvx(p4, options=SCvxOptions(intervals=N), guess=_as_p4(lcvx.trajectory))
     assert res.status is Status.SOLVED and res.iterations <= 2, res.message
     fuel = descent.vehicle.wet_mass - np.exp(-res.cost)
     np.testing.assert_allclose(fuel, lcvx.fuel, rtol=1e-9)  # measured 1.3e-10
