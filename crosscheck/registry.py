@@ -15,7 +15,6 @@ import contextlib
 import enum
 import importlib
 from collections.abc import Iterator
-from importlib import metadata
 from typing import Any, Protocol, runtime_checkable
 
 from ocp.errors import ProblemDefinitionError
@@ -418,6 +417,9 @@ class MethodRegistry:
         if self._plugins_read:
             return
         self._plugins_read = True
+        # stdlib, lazy: reading installed metadata costs ~35 ms, paid on the first lookup only
+        from importlib import metadata
+
         for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
             if ep.name not in self._methods and ep.name not in self._specs:
                 self._specs[ep.name] = ep.value

@@ -106,7 +106,7 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
         description="Optimal guidance of rocket landers, solved directly and indirectly "
         "and certified by each other.",
     )
-    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    parser.add_argument("--version", action=_Version, nargs=0, help="show the version and exit")
     sub = parser.add_subparsers(
         dest="command", metavar="COMMAND", required=True, parser_class=_Parser
     )
@@ -122,6 +122,15 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
             mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser
+
+
+class _Version(argparse.Action):
+    """``--version``: the installed version, looked up only when asked for (reading the
+    distribution's metadata costs every other command ~35 ms of start-up)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"{parser.prog} {_version()}")  # stdout, as argparse's own version action
+        parser.exit()
 
 
 def _version() -> str:
