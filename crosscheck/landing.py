@@ -41,7 +41,6 @@ from crosscheck.convex import (
 from crosscheck.measure import richardson
 from crosscheck.pipeline import (
     DEFAULT_DIRECT,
-    INTERVALS,
     MethodRun,
     ProblemReport,
     _certificate_checks,
@@ -50,6 +49,7 @@ from crosscheck.pipeline import (
     _recover,
     _timed,
 )
+from crosscheck.registry import INTERVALS
 from crosscheck.residuals import pmp_residuals
 from guidance.convex.lcvx.solver import solve_lcvx
 from indirect.landing import powered_descent_minimiser
@@ -98,8 +98,8 @@ def crosscheck_landing(
     name : str, optional
         The report's name; default ``problem.name``.
     methods : tuple of str
-        Keys of `crosscheck.pipeline.DIRECT_METHODS` or ``SCP_METHODS``, run on
-        ``problem.to_ocp(tf)`` from the LCVX trajectory.
+        Names of direct methods in `crosscheck.registry.METHODS` (``crosscheckable()``), run
+        on ``problem.to_ocp(tf)`` from the LCVX trajectory.
     intervals : int
         The mesh of every transcription.
     progress : callable

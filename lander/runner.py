@@ -10,7 +10,8 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from crosscheck.pipeline import DEFAULT_DIRECT, INTERVALS, ProblemReport, crosscheck_ocp
+from crosscheck.pipeline import DEFAULT_DIRECT, ProblemReport, crosscheck_ocp
+from crosscheck.registry import INTERVALS
 from lander import catalogue
 
 __all__ = ["crosscheck_problem"]
@@ -31,11 +32,11 @@ def crosscheck_problem(
     name : str
         A catalogue name (`lander.catalogue.names`).
     methods : tuple of str
-        Direct (or SCP) method names, keys of `crosscheck.pipeline.DIRECT_METHODS` or
-        ``SCP_METHODS``.
+        Direct (or SCP) method names in `crosscheck.registry.METHODS`
+        (``METHODS.crosscheckable()``).
     intervals : int, optional
         The mesh of every transcription; default the entry's own
-        (`catalogue.CatalogueEntry.intervals`), else `crosscheck.pipeline.INTERVALS`.
+        (`catalogue.CatalogueEntry.intervals`), else `crosscheck.registry.INTERVALS`.
     progress : callable
         Called with one line per solve (for stderr).
     problem : optional
