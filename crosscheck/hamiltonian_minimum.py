@@ -35,7 +35,6 @@ D. Liberzon, *Calculus of Variations and Optimal Control Theory*, Princeton, 201
 
 from __future__ import annotations
 
-import weakref
 from dataclasses import dataclass
 
 import casadi as ca
@@ -234,16 +233,18 @@ def _sampled_nodes(n: int, max_times: int) -> np.ndarray:
     return np.unique(np.round(np.linspace(0, n - 1, max_times)).astype(int))
 
 
-# Per problem (weakly, as `indirect.pmp_system`): H and g_u, and the refinement NLP per
-# number of sampled times. One main-job run certifies each problem's solutions from every
-# method (and their coarse re-solves), so without the cache each certificate rebuilt the same
-# NLP (59 IPOPT builds of 0.3 s in `lander crosscheck`).
-_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+# Kept with the problem (``problem.derived["minimality"]``, as `indirect.pmp_system` keeps its
+# systems): H and g_u, and the refinement NLP per number of sampled times. One main-job run
+# certifies each problem's solutions from every method (and their coarse re-solves), so
+# without it each certificate rebuilt the same NLP (59 IPOPT builds of 0.3 s in
+# `lander crosscheck`).
+def _memo(problem) -> dict:
+    return problem.derived.setdefault("minimality", {})
 
 
 def _functions(problem):
     """H(t, x, u, lam, p), the u-dependent g rows as a Function (or None) and their names."""
-    entry = _CACHE.setdefault(problem, {})
+    entry = _memo(problem)
     if "functions" not in entry:
         sym = type(problem.state)
         lam = sym.sym("lam", problem.n_x)
@@ -269,7 +270,7 @@ def _control_constraints(problem, rows) -> ca.Function | None:
 
 
 def _refinement_nlp(problem, H, G, K: int) -> _RefinementNLP:
-    nlps = _CACHE.setdefault(problem, {}).setdefault("nlp", {})
+    nlps = _memo(problem).setdefault("nlp", {})
     if K not in nlps:
         nlps[K] = _RefinementNLP(problem, H, G, K)
     return nlps[K]

@@ -35,7 +35,6 @@ A. E. Bryson, Y.-C. Ho, *Applied Optimal Control*, 1975, ch. 2-3.
 
 from __future__ import annotations
 
-import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -460,15 +459,12 @@ def _unpickled(
     return system
 
 
-_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def pmp_system(problem: OptimalControlProblem, *, minimiser: Callable | None = None) -> PMPSystem:
     """The `PMPSystem` of ``problem`` (with ``minimiser``, if given), built once per pair.
 
     Problems are immutable, so certificates, comparisons and costate maps of one problem can
-    share its AD-derived functions instead of rebuilding them. The cache is keyed by the
-    problem object (weakly) and the minimiser object (by identity: two different callables
+    share its AD-derived functions instead of rebuilding them. The systems are kept in the
+    problem's own `derived` record, by minimiser object (by identity: two different callables
     are two systems, even if they compute the same law).
 
     Parameters
@@ -489,7 +485,7 @@ def pmp_system(problem: OptimalControlProblem, *, minimiser: Callable | None = N
         As `PMPSystem` (e.g. a stationary-point law refused for a non-positive curvature,
         asking for ``minimiser=``); nothing is cached then.
     """
-    systems = _CACHE.setdefault(problem, {})
+    systems = problem.derived.setdefault("pmp_systems", {})
     try:
         return systems[minimiser]
     except KeyError:

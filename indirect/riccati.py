@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 import time as _time
-import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -205,9 +204,6 @@ class LQData:
         return ca.Function("riccati_rhs", [t, y], [ca.vertcat(ca.vec(dS), dv, dw)])
 
 
-_LQ_CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
-
-
 def lq_data(problem: OptimalControlProblem) -> LQData:
     """`LQData` of a problem, built once per problem object (problems are immutable).
 
@@ -219,19 +215,16 @@ def lq_data(problem: OptimalControlProblem) -> LQData:
     Returns
     -------
     LQData
-        Cached by the problem object.
+        Built once, kept in ``problem.derived``.
 
     Raises
     ------
     ProblemDefinitionError
         The problem is not LQ, or its final time is free or its terminal state constrained.
     """
-    try:
-        return _LQ_CACHE[problem]
-    except (KeyError, TypeError):
-        data = LQData(problem)
-        _LQ_CACHE[problem] = data
-        return data
+    if "lq_data" not in problem.derived:  # kept with the problem (immutable)
+        problem.derived["lq_data"] = LQData(problem)
+    return problem.derived["lq_data"]
 
 
 @dataclass(frozen=True, eq=False)

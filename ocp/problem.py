@@ -306,6 +306,15 @@ class OptimalControlProblem:
         Free-form descriptive labels (e.g. the plant's name); no solver reads it.
     quadratic_weights : QuadraticWeights, optional
         The weights of a cost that is a quadratic form (informative, see `QuadraticWeights`).
+
+    Attributes
+    ----------
+    derived : dict
+        What solvers derive from the problem, built once and kept with it (problems are
+        immutable): its PMP systems (`indirect.pmp_system`), its LQ matrices
+        (`indirect.riccati.lq_data`), the pointwise-minimality NLPs of the certificate. Not part
+        of the problem: not compared, not pickled (rebuilt on use), empty in a
+        `dataclasses.replace` copy.
     """
 
     name: str
@@ -334,6 +343,7 @@ class OptimalControlProblem:
     description: str = ""
     meta: dict = field(default_factory=dict)
     quadratic_weights: QuadraticWeights | None = None
+    derived: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
@@ -629,7 +639,8 @@ def _problem_parts(problem: OptimalControlProblem) -> tuple[list[Any], dict[str,
     """(the CasADi expressions, every other field) of a problem; a `TerminalManifold` is
     split into its expression (packed last) and its names (kept as ``terminal``)."""
     expressions = [getattr(problem, name) for name in _CASADI_FIELDS]
-    plain = {f.name: getattr(problem, f.name) for f in fields(problem)}
+    # `derived` (what solvers built from the problem) is rebuilt on use, never pickled
+    plain = {f.name: getattr(problem, f.name) for f in fields(problem) if f.init}
     for name in _CASADI_FIELDS:
         del plain[name]
     if isinstance(problem.terminal, TerminalManifold):
@@ -655,7 +666,7 @@ def _unpack_problems(text: str, plains: list[dict[str, Any]]) -> list[OptimalCon
             values["terminal"] = _pickling.restore(
                 TerminalManifold, {"expression": expressions[-1], "names": terminal.names}
             )
-        problems.append(_pickling.restore(OptimalControlProblem, values))
+        problems.append(_pickling.restore(OptimalControlProblem, {**values, "derived": {}}))
     return problems
 
 

@@ -82,8 +82,8 @@ class SolveResult:
     derived : dict
         Solves made *from* this answer, kept with it so that each is made once: the
         crosscheck's reference on half the mesh (``"coarse"``, `crosscheck.measure`). Not part
-        of the answer: not compared, not shown, and empty in a `dataclasses.replace` copy (a
-        changed answer measures its own).
+        of the answer: not compared, not shown, not pickled, and empty in a
+        `dataclasses.replace` copy (a changed answer measures its own).
     """
 
     problem_name: str
@@ -95,6 +95,10 @@ class SolveResult:
     detail: str = ""
     accuracy: Accuracy | None = None
     derived: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+
+    def __getstate__(self) -> dict[str, Any]:
+        # what was derived from the answer (a second solve) is not part of it: not pickled
+        return {**self.__dict__, "derived": {}}
 
     @property
     def success(self) -> bool:

@@ -23,6 +23,7 @@ from indirect.multiarc import MultiArcResult
 from indirect.pmp import PMPSystem
 from indirect.riccati import RiccatiSweep
 from ocp.problem import FreeTime, OptimalControlProblem, TerminalManifold
+from ocp.result import SolveResult
 from ocp.trajectory import Trajectory
 
 # attributes each class documents as dropped on pickling (None or absent after the round trip)
@@ -30,7 +31,8 @@ DROPPED: dict[type, tuple[str, ...]] = {
     Trajectory: ("dense",),
     MultiArcResult: ("interpolant",),
     RiccatiSweep: ("_law_function", "_law_constant", "_law_cache"),
-    OptimalControlProblem: ("functions",),
+    OptimalControlProblem: ("functions", "derived"),
+    SolveResult: ("derived",),
 }
 # objects rebuilt from what they are built from: compared by those attributes only
 BUILT_FROM: dict[type, tuple[str, ...]] = {
@@ -118,7 +120,8 @@ def _casadi_fields(problem: OptimalControlProblem) -> tuple[str, ...]:
 def _same_attributes(a: Any, b: Any, path: str, seen: set, skip: tuple[str, ...] = ()) -> None:
     dropped = next((v for k, v in DROPPED.items() if isinstance(a, k)), ())
     for name in dropped:
-        assert getattr(b, "__dict__", {}).get(name) is None, f"{path}.{name} was pickled"
+        # absent, None, or (a `derived` record) empty
+        assert not getattr(b, "__dict__", {}).get(name), f"{path}.{name} was pickled"
     keys = [k for k in vars(a) if k not in dropped and k not in skip]
     missing = [k for k in keys if k not in vars(b)]
     assert not missing, f"{path}: lost {missing}"

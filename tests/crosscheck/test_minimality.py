@@ -202,16 +202,14 @@ def test_one_refinement_nlp_per_problem_serves_every_trajectory():
     # The refinement NLP is built once per problem and grid size; the H scale is a parameter.
     # A reused NLP must still give each trajectory its own closed-form gap: extremal (0), then
     # doubled costate (r u^2, a different H scale), then the extremal again.
-    from crosscheck import hamiltonian_minimum as module
-
     lq = ScalarLQ()
     problem = lq.problem()
     good, bad = lq_trajectory(lq), lq_trajectory(lq, costate_factor=2.0)
     first = minimality(problem, good)
-    nlp = module._CACHE[problem]["nlp"][good.t.size]
+    nlp = problem.derived["minimality"]["nlp"][good.t.size]  # kept with the problem
     doubled = minimality(problem, bad)
     again = minimality(problem, good)
-    assert module._CACHE[problem]["nlp"] == {good.t.size: nlp}
+    assert problem.derived["minimality"]["nlp"] == {good.t.size: nlp}
     np.testing.assert_allclose(doubled.gaps, lq.r * bad.u[0] ** 2, rtol=1e-8, atol=1e-12)
     assert abs(first.gap) <= ROUNDING and abs(again.gap) <= ROUNDING
     np.testing.assert_allclose(again.minimisers, first.minimisers, rtol=0, atol=1e-12)
