@@ -311,9 +311,9 @@ class OptimalControlProblem:
     ----------
     derived : dict
         What solvers derive from the problem, built once and kept with it (problems are
-        immutable): its PMP systems (`indirect.pmp_system`), its LQ matrices
-        (`indirect.riccati.lq_data`), the pointwise-minimality NLPs of the certificate. Not part
-        of the problem: not compared, not pickled (rebuilt on use), empty in a
+        immutable): its PMP systems (`indirect.pmp_system`), the structural keys of its NLPs,
+        its LQ matrices (`indirect.riccati.lq_data`), the certificate's pointwise-minimality
+        NLPs. Not part of the problem: not compared, not pickled (rebuilt on use), empty in a
         `dataclasses.replace` copy.
     """
 

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import weakref
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -38,21 +37,22 @@ from ocp.problem import OptimalControlProblem
 
 __all__ = ["clear_cache", "structure"]
 
-# Built structures by structural key, least recently used first; bounded so a long sweep
-# over many meshes does not keep every compiled NLP alive.
+# Built structures by structural key, least recently used first: shared by every problem of
+# the same structure (the one cache across problems, `DirectTranscription.cached` says when it
+# served), bounded so a long sweep over many meshes does not keep every compiled NLP alive.
 _CACHE_SIZE = 64
 _STRUCTURES: OrderedDict[tuple, _Structure] = OrderedDict()
-_KEYS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 def clear_cache() -> None:
     """Forget every built structure (the next build is a full one)."""
     _STRUCTURES.clear()
-    _KEYS.clear()
 
 
 def _structural_key(problem: OptimalControlProblem, method) -> tuple:
-    per_method = _KEYS.setdefault(problem, {})
+    # the digest of a problem's Functions, per method, kept with the problem (a pure function
+    # of it: a key whose structure was forgotten just builds it again)
+    per_method = problem.derived.setdefault("structure_keys", {})
     if method.key() not in per_method:
         fn = problem.functions
         digest = hashlib.sha256()
