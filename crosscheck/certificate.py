@@ -328,7 +328,7 @@ def certify(
     accuracy : Accuracy, optional
         Overrides the result's own record (required for a bare Trajectory).
     pmp, minimiser : optional
-        The PMP system, or the ``minimiser(t, x, lam, p) -> u`` to build it with, when the
+        The PMP system, or the ``minimiser(t, x, lam, params) -> u`` to build it with, when the
         control set is not a box.
     reference : Reference, optional
         Residuals measured on a coarser solve (default for a direct result: its own

@@ -201,7 +201,7 @@ def compare_trajectories(
     pmp : PMPSystem, optional
         For the switching functions (default `indirect.pmp_system` of ``problem``).
     minimiser : callable, optional
-        ``minimiser(t, x, lam, p) -> u`` to build ``pmp`` with.
+        ``minimiser(t, x, lam, params) -> u`` to build ``pmp`` with.
 
     Returns
     -------
@@ -476,7 +476,7 @@ def compare(
         The PMP system for the switching functions and the jump windows (default
         `indirect.pmp_system` of ``problem``, or built with ``minimiser``).
     minimiser : callable, optional
-        ``minimiser(t, x, lam, p) -> u`` for a control set that is not a box.
+        ``minimiser(t, x, lam, params) -> u`` for a control set that is not a box.
     errors_a, errors_b : SolutionErrors, optional
         The measured errors of ``a`` and ``b`` (default `solution_errors`: a direct result
         against the same transcription on half the intervals, an adaptive solver its own

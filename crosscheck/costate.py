@@ -99,7 +99,7 @@ def recover_costate(
     pmp : PMPSystem, optional
         The PMP system of the problem (needed when its control set is not a box).
     minimiser : callable, optional
-        ``minimiser(t, x, lam, p) -> u``, to build ``pmp`` when it is not given.
+        ``minimiser(t, x, lam, params) -> u``, to build ``pmp`` when it is not given.
 
     Returns
     -------
@@ -144,7 +144,7 @@ def transcription_costate(
     pmp : PMPSystem, optional
         The PMP system of the problem (needed when its control set is not a box).
     minimiser : callable, optional
-        ``minimiser(t, x, lam, p) -> u``, to build ``pmp`` when it is not given.
+        ``minimiser(t, x, lam, params) -> u``, to build ``pmp`` when it is not given.
 
     Returns
     -------

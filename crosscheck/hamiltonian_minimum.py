@@ -243,7 +243,7 @@ def _memo(problem) -> dict:
 
 
 def _functions(problem):
-    """H(t, x, u, lam, p), the u-dependent g rows as a Function (or None) and their names."""
+    """H(t, x, u, lam, params), the u-dependent g rows as a Function (or None) and their names."""
     entry = _memo(problem)
     if "functions" not in entry:
         sym = type(problem.state)

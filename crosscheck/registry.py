@@ -225,7 +225,7 @@ class DirectMethod(Method, Protocol):
         pmp : PMPSystem, optional
             The problem's PMP system (needed when the control set is not a box).
         minimiser : callable, optional
-            ``minimiser(t, x, lam, p) -> u``, to build ``pmp`` when it is not given.
+            ``minimiser(t, x, lam, params) -> u``, to build ``pmp`` when it is not given.
 
         Returns
         -------

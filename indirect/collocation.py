@@ -166,7 +166,7 @@ class CollocationSolver:
         Tolerances, mesh limit, continuation, evaluator and time limit (default
         ``CollocationOptions()``).
     minimiser : callable, optional
-        ``minimiser(t, x, lam, p) -> u`` in CasADi symbols, passed to `PMPSystem`: needed where
+        ``minimiser(t, x, lam, params) -> u`` in CasADi symbols, passed to `PMPSystem`: needed where
         H's pointwise minimum is not the projected stationary point or bang-bang (a control
         set that is not a box, a non-positive curvature in u).
     """
@@ -188,7 +188,9 @@ class CollocationSolver:
         if not isinstance(options, CollocationOptions):
             raise ProblemDefinitionError("options", "a CollocationOptions(...)", options)
         if minimiser is not None and not callable(minimiser):
-            raise ProblemDefinitionError("minimiser", "a callable (t, x, lam, p) -> u", minimiser)
+            raise ProblemDefinitionError(
+                "minimiser", "a callable (t, x, lam, params) -> u", minimiser
+            )
         self.problem, self.method, self.options = problem, method, options
         self.free_time = problem.final_time.is_free
         self.minimiser = minimiser
@@ -492,7 +494,7 @@ def solve_collocation(
         Guess of a free final time [s] (default: the guess's end time, else
         ``problem.final_time.guess``).
     minimiser : callable, optional
-        ``minimiser(t, x, lam, p) -> u`` (CasADi), the pointwise minimiser of H over the
+        ``minimiser(t, x, lam, params) -> u`` (CasADi), the pointwise minimiser of H over the
         control set, for problems the automatic classification refuses (see `PMPSystem`).
 
     Returns

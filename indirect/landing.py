@@ -59,7 +59,7 @@ def powered_descent_minimiser(
     Returns
     -------
     SwitchedMinimiser or callable
-        ``minimiser(t, x, lam, p) -> T`` (CasADi, (3, 1), [N]) on the states of
+        ``minimiser(t, x, lam, params) -> T`` (CasADi, (3, 1), [N]) on the states of
         ``problem.to_ocp``. For ``smoothing = 0`` a `SwitchedMinimiser` (its two laws and S,
         so the multi-arc solver switches exactly where S = 0), else a plain callable.
 

@@ -1,7 +1,7 @@
 """A pointwise minimiser of H that switches between two laws on the sign of one function.
 
 Control sets that are not boxes (a thrust annulus) take a problem-supplied minimiser
-``u*(t, x, lam, p)`` (`PMPSystem`'s ``minimiser=``). When that minimiser is
+``u*(t, x, lam, params)`` (`PMPSystem`'s ``minimiser=``). When that minimiser is
 bang-bang on a single switching function, stating it as a `SwitchedMinimiser` (its two laws
 and the switching function, rather than one ``if_else`` expression) lets the multi-arc solver
 use each law exactly on its arc and place the switch where ``S = 0`` (a junction time as an
@@ -23,15 +23,15 @@ __all__ = ["SwitchedMinimiser"]
 
 @dataclass(frozen=True)
 class SwitchedMinimiser:
-    """``u* = upper(t, x, lam, p)`` where ``S(t, x, lam, p) < 0``, ``lower(...)`` where S > 0.
+    """``u* = upper(t, x, lam, params)`` where ``S(t, x, lam, params) < 0``, else ``lower``.
 
     Parameters
     ----------
     switching : callable
-        ``S(t, x, lam, p)``, a CasADi scalar; its sign selects the law (the library's costate
+        ``S(t, x, lam, params)``, a CasADi scalar; its sign selects the law (the library's costate
         convention, ``H = L + lam^T f``).
     upper, lower : callable
-        ``(t, x, lam, p) -> u``, CasADi (n_u, 1): the minimiser of H where S < 0 (upper) and
+        ``(t, x, lam, params) -> u``, CasADi (n_u, 1): the minimiser of H where S < 0 (upper) and
         where S > 0 (lower). The names follow the affine channels of a box (``upper`` for
         ``S < 0``), which the arc structure's labels share.
 
@@ -48,17 +48,17 @@ class SwitchedMinimiser:
     def __post_init__(self) -> None:
         for name in ("switching", "upper", "lower"):
             if not callable(getattr(self, name)):
-                raise ProblemDefinitionError(name, "a callable (t, x, lam, p) -> CasADi",
+                raise ProblemDefinitionError(name, "a callable (t, x, lam, params) -> CasADi",
                                              type(getattr(self, name)).__name__)  # fmt: skip
 
-    def law(self, branch: str, t, x, lam, p):
+    def law(self, branch: str, t, x, lam, params):
         """The law of one branch, ``"upper"`` or ``"lower"``.
 
         Parameters
         ----------
         branch : {"upper", "lower"}
             ``"upper"``: the law where S < 0; ``"lower"``: where S > 0.
-        t, x, lam, p : casadi.SX or casadi.MX
+        t, x, lam, params : casadi.SX or casadi.MX
             Time, state, costate (``H = L + lam^T f``) and parameters.
 
         Returns
@@ -73,8 +73,8 @@ class SwitchedMinimiser:
         """
         if branch not in ("upper", "lower"):
             raise ProblemDefinitionError("branch", "'upper' or 'lower'", branch)
-        return getattr(self, branch)(t, x, lam, p)
+        return getattr(self, branch)(t, x, lam, params)
 
-    def __call__(self, t, x, lam, p):
-        S = self.switching(t, x, lam, p)
-        return ca.if_else(S < 0, self.upper(t, x, lam, p), self.lower(t, x, lam, p))
+    def __call__(self, t, x, lam, params):
+        S = self.switching(t, x, lam, params)
+        return ca.if_else(S < 0, self.upper(t, x, lam, params), self.lower(t, x, lam, params))

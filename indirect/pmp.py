@@ -25,7 +25,7 @@ The minimising control is classified channel by channel from the structure of H 
   extremal is singular and is reported by `singular_channels`.
 
 Any other control set (not a box; a thrust annulus) takes a problem-supplied minimiser
-``minimiser(t, x, lam, p) -> u`` written in CasADi.
+``minimiser(t, x, lam, params) -> u`` written in CasADi.
 
 References
 ----------
@@ -81,7 +81,7 @@ class PMPSystem:
         eps > 0 replaces bang-bang channels by ``mid - half tanh(S / eps)`` (homotopy toward
         eps -> 0); 0 gives the exact bang-bang law.
     minimiser : callable, optional
-        ``minimiser(t, x, lam, p) -> u`` in CasADi symbols, for control sets that are not
+        ``minimiser(t, x, lam, params) -> u`` in CasADi symbols, for control sets that are not
         boxes. Overrides the automatic classification. An `indirect.SwitchedMinimiser` (two laws
         and their switching function) also sets ``supplied_switching``.
     singular_controls : dict[int, float], optional
@@ -90,17 +90,18 @@ class PMPSystem:
 
     Attributes
     ----------
-    H : (t, x, u, lam, p) -> scalar
-    Hx, Hu : (t, x, u, lam, p) -> (n_x, 1), (n_u, 1)
-    Lu : (t, x, u, p) -> dL/du;  fu_T_lam : (t, x, u, lam, p) -> (df/du)^T lam  (Hu's parts)
-    control : (t, x, lam, p) -> u*, shape (n_u, 1)
-    switching : (t, x, lam, p) -> S, shape (n_affine, 1)  (dH/du of the affine channels)
-    supplied_switching : (t, x, lam, p) -> S of a `SwitchedMinimiser` (None otherwise)
+    H : (t, x, u, lam, params) -> scalar
+    Hx, Hu : (t, x, u, lam, params) -> (n_x, 1), (n_u, 1)
+    Lu : (t, x, u, params) -> dL/du
+    fu_T_lam : (t, x, u, lam, params) -> (df/du)^T lam  (Hu's parts)
+    control : (t, x, lam, params) -> u*, shape (n_u, 1)
+    switching : (t, x, lam, params) -> S, shape (n_affine, 1)  (dH/du of the affine channels)
+    supplied_switching : (t, x, lam, params) -> S of a `SwitchedMinimiser` (None otherwise)
     canonical : (t, z, p) -> dz/dt, z = [x; lam] (2 n_x, 1), with u* substituted
     canonical_jacobian : (t, z, p) -> d(dz/dt)/dz, (2 n_x, 2 n_x)
     hamiltonian : (t, z, p) -> H(t, x, u*, lam)
     terminal : (tf, x, lam, nu, p) -> transversality residual (see `terminal_residual`)
-    curvature : (t, x, lam, p) -> d2H/du_i^2 of the quadratic channels (NaN elsewhere)
+    curvature : (t, x, lam, params) -> d2H/du_i^2 of the quadratic channels (NaN elsewhere)
     curvature_decided : bool -- the curvature is constant (already checked positive); else
         `check_curvature` checks it along a solution
 
@@ -472,7 +473,7 @@ def pmp_system(problem: OptimalControlProblem, *, minimiser: Callable | None = N
     problem : OptimalControlProblem
         The problem.
     minimiser : callable, optional
-        ``minimiser(t, x, lam, p) -> u`` for a control set that is not a box.
+        ``minimiser(t, x, lam, params) -> u`` for a control set that is not a box.
 
     Returns
     -------

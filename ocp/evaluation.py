@@ -99,7 +99,7 @@ def evaluate_on_grid(fun: ca.Function, *args) -> list[np.ndarray]:
 
 
 def on_grid(fun: ca.Function, traj: Trajectory, problem: OptimalControlProblem) -> np.ndarray:
-    """Evaluate ``fun(t, x, u, p)`` (or ``fun(t, x, p)``) at every grid point: shape (rows, N).
+    """Evaluate ``fun(t, x, u, params)`` (or ``fun(t, x, p)``) at every grid point: shape (rows, N).
 
     Parameters
     ----------

@@ -139,7 +139,7 @@ def linearize(
     parameters: ArrayLike | None = None,
     name: str = "",
 ) -> LinearPlant:
-    """Linearize ``f(t, x, u, p)`` about a trim by CasADi AD.
+    """Linearize ``f(t, x, u, params)`` about a trim by CasADi AD.
 
     Parameters
     ----------

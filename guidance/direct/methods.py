@@ -131,7 +131,7 @@ def _after_impulses(result, t: np.ndarray, P: np.ndarray) -> np.ndarray:
 
 
 def _on(fun: ca.Function, t, X, U, P):
-    """``fun(t, x, u, p)`` evaluated column by column (CasADi ``map``; P is broadcast)."""
+    """``fun(t, x, u, params)`` evaluated column by column (CasADi ``map``; P is broadcast)."""
     return fun.map(X.shape[1])(t, X, U, P)
 
 
@@ -280,12 +280,12 @@ class TranscriptionMethod(ABC):
         self, f: ca.Function, L: ca.Function, tf: Any, X: Any, U: Any, P: Any, tgrid: Any
     ) -> tuple[list[tuple[str, Any, np.ndarray]], Any]:
         """Defect blocks ``[(name, expr, tau), ...]`` (block ``"defects"`` first) and the cost
-        quadrature, from the CasADi functions ``f(t, x, u, p)``, ``L(t, x, u, p)``.
+        quadrature, from the CasADi functions ``f(t, x, u, params)``, ``L(t, x, u, params)``.
 
         Parameters
         ----------
         f, L : casadi.Function
-            ``f(t, x, u, p)`` and ``L(t, x, u, p)`` (`ProblemFunctions`).
+            ``f(t, x, u, params)`` and ``L(t, x, u, params)`` (`ProblemFunctions`).
         tf : casadi.MX
             The final time (an NLP parameter when fixed, a variable when free).
         X, U : casadi.MX
@@ -370,7 +370,7 @@ class Trapezoidal(TranscriptionMethod):
         Parameters
         ----------
         f, L : casadi.Function
-            ``f(t, x, u, p)`` and ``L(t, x, u, p)`` (`ProblemFunctions`).
+            ``f(t, x, u, params)`` and ``L(t, x, u, params)`` (`ProblemFunctions`).
         tf : casadi.MX
             The final time (an NLP parameter when fixed, a variable when free).
         X, U : casadi.MX
@@ -535,7 +535,7 @@ class HermiteSimpson(TranscriptionMethod):
         Parameters
         ----------
         f, L : casadi.Function
-            ``f(t, x, u, p)`` and ``L(t, x, u, p)`` (`ProblemFunctions`).
+            ``f(t, x, u, params)`` and ``L(t, x, u, params)`` (`ProblemFunctions`).
         tf : casadi.MX
             The final time (an NLP parameter when fixed, a variable when free).
         X, U : casadi.MX
@@ -757,7 +757,7 @@ class Radau(TranscriptionMethod):
         Parameters
         ----------
         f, L : casadi.Function
-            ``f(t, x, u, p)`` and ``L(t, x, u, p)`` (`ProblemFunctions`).
+            ``f(t, x, u, params)`` and ``L(t, x, u, params)`` (`ProblemFunctions`).
         tf : casadi.MX
             The final time (an NLP parameter when fixed, a variable when free).
         X, U : casadi.MX
@@ -900,7 +900,7 @@ class DirectMultipleShooting(TranscriptionMethod):
         Parameters
         ----------
         f, L : casadi.Function
-            ``f(t, x, u, p)`` and ``L(t, x, u, p)`` (`ProblemFunctions`).
+            ``f(t, x, u, params)`` and ``L(t, x, u, params)`` (`ProblemFunctions`).
         tf : casadi.MX
             The final time (an NLP parameter when fixed, a variable when free).
         X, U : casadi.MX
