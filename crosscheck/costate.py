@@ -117,7 +117,7 @@ def recover_costate(
     owner = method_of(result)
     if owner is None:
         raise ProblemDefinitionError(
-            "result", "a result of a direct method (crosscheck.methods.METHODS)", type(result)
+            "result", "a result of a direct method (crosscheck.registry.METHODS)", type(result)
         )
     return owner.costate(problem, result, bang_bang=bang_bang, pmp=pmp, minimiser=minimiser)
 

@@ -19,7 +19,7 @@ from crosscheck._checked import costate_of
 from crosscheck.arcs import solve_indirect_from_direct
 from crosscheck.methods import _mesh, problem_size
 from crosscheck.pipeline import direct_run, indirect_from_direct
-from crosscheck.registry import INTERVALS, METHODS, MIN_INTERVALS, Kind, Role
+from crosscheck.registry import METHODS, MIN_INTERVALS, Kind, Role
 from indirect.mission import PhaseSetup, solve_mission
 from indirect.pmp import PMPSystem
 from indirect.riccati import solve_riccati
@@ -37,11 +37,6 @@ __all__ = [
     "SHOOTING",
     "Shooting",
 ]
-
-
-def _start_memory(problem: Any, intervals: int | None) -> float:
-    """An indirect solve is dominated by its Hermite-Simpson start on the same mesh."""
-    return METHODS["hermite-simpson"].memory(problem, intervals)
 
 
 @dataclass(frozen=True)
@@ -85,11 +80,11 @@ class _FromDirect:
     def _start(self, problem, guess, intervals):
         if guess is not None:
             return guess
-        start = METHODS["hermite-simpson"]
-        return start.solve(problem, intervals=INTERVALS if intervals is None else intervals)
+        return METHODS["hermite-simpson"].solve(problem, intervals=intervals)
 
     def memory(self, problem, intervals=None) -> float:
-        return _start_memory(problem, intervals)
+        # dominated by its Hermite-Simpson start on the same mesh
+        return METHODS["hermite-simpson"].memory(problem, intervals)
 
 
 @dataclass(frozen=True)

@@ -58,7 +58,9 @@ __all__ = [
 ]
 
 GIB = 1024.0**3
-SCP_TF_SCAN = 6  # a free final time is scanned across its bounds first (`SCvxOptions.tf_scan`)
+# a free final time is scanned across its bounds first (`SCvxOptions.tf_scan`: J*(tf) has two
+# branches on the platform landing); the scan's solves count as iterations
+SCP_TF_SCAN = 6
 SCP_MAX_ITERATIONS = 200
 
 
@@ -91,10 +93,11 @@ def _mesh(intervals: int | None, method: Any) -> int:
     return n
 
 
-def _landing_start(problem: PoweredDescentProblem):
-    """A convex landing as an OCP at LCVX's tf, with LCVX's trajectory as the start.
-
-    Returns (ocp, guess, None) or (None, None, the failed LCVX result)."""
+def _as_ocp(problem: Any, guess: Any):
+    """``(problem, guess, None)`` as given, except a convex landing: the OCP at LCVX's tf with
+    LCVX's trajectory as the start, or ``(None, None, the failed LCVX result)``."""
+    if not isinstance(problem, PoweredDescentProblem):
+        return problem, guess, None
     # lazy: CVXPY, only when a convex landing is solved
     from guidance.convex.lcvx.solver import solve_lcvx
 
@@ -127,6 +130,12 @@ class _DualMapMethod:
     def note(self, result: Any) -> str:
         """What a progress line adds about ``result`` beyond status, cost and time."""
         return ""
+
+    def memory(self, problem: Any, intervals: int | None = None) -> float:
+        """Peak bytes of one solve: `_bytes` of its ``bytes_per_interval`` over every phase."""
+        phases, n_x, n_u = problem_size(problem)
+        n = INTERVALS if intervals is None else intervals
+        return _bytes(self.bytes_per_interval, n * phases, n_x, n_u)  # type: ignore[attr-defined]
 
 
 @dataclass(frozen=True)
@@ -184,16 +193,10 @@ class Transcription(_DualMapMethod):
         """`guidance.direct.solve_direct` with this transcription; a convex landing is solved
         as an OCP at LCVX's tf from LCVX's trajectory (its failed LCVX result otherwise)."""
         method = self.transcription(intervals, control)
-        if isinstance(problem, PoweredDescentProblem):
-            problem, guess, failed = _landing_start(problem)
-            if failed is not None:
-                return failed
+        problem, guess, failed = _as_ocp(problem, guess)
+        if failed is not None:
+            return failed
         return solve_direct(problem, method, guess=guess, options=options)
-
-    def memory(self, problem, intervals=None) -> float:
-        phases, n_x, n_u = problem_size(problem)
-        n = INTERVALS if intervals is None else intervals
-        return _bytes(self.bytes_per_interval, n * phases, n_x, n_u)
 
     def owns(self, result) -> bool:
         return isinstance(result, DirectResult) and isinstance(
@@ -270,16 +273,10 @@ class SuccessiveConvexification(_DualMapMethod):
         options = self.options() if options is None else options
         if intervals is not None:
             options = replace(options, intervals=_mesh(intervals, self))
-        if isinstance(problem, PoweredDescentProblem):
-            problem, guess, failed = _landing_start(problem)
-            if failed is not None:
-                return failed
+        problem, guess, failed = _as_ocp(problem, guess)
+        if failed is not None:
+            return failed
         return Solver(problem, options=options).solve(guess)
-
-    def memory(self, problem, intervals=None) -> float:
-        phases, n_x, n_u = problem_size(problem)
-        n = INTERVALS if intervals is None else intervals
-        return _bytes(self.bytes_per_interval, n * phases, n_x, n_u)
 
     def owns(self, result) -> bool:
         return isinstance(result, ScpResult) and result.algorithm == self.algorithm

@@ -51,7 +51,7 @@ __all__ = [
     "indirect_from_direct",
 ]
 
-# The direct methods a crosscheck runs by default, by name in `crosscheck.methods.METHODS`;
+# The direct methods a crosscheck runs by default, by name in `crosscheck.registry.METHODS`;
 # successive convexification (``scvx`` / ``ptr``) is opt-in: FOH on the same mesh, from the
 # straight line or, for a convex landing, from the LCVX trajectory as the transcriptions are,
 # certified and compared like a transcription, its costate from the last subproblem's duals.
@@ -446,7 +446,7 @@ def crosscheck_ocp(
     name : str, optional
         The report's name; default ``problem.name``.
     methods : tuple of str
-        Names of direct methods in `crosscheck.methods.METHODS` (built-in or registered by
+        Names of direct methods in `crosscheck.registry.METHODS` (built-in or registered by
         the user): ``METHODS.crosscheckable()``.
     intervals : int
         The mesh of every transcription.

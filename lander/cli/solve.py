@@ -6,7 +6,7 @@ units) into DIR; progress goes to stderr. Exit code 0 when the solve succeeded, 
 failed, 2 on bad arguments (unknown problem or method, a method not available here, a mesh
 too large for memory, an unwritable DIR), always checked before solving.
 
-Methods are the objects of the registry `crosscheck.methods.METHODS` (nothing here dispatches
+Methods are the objects of the registry `crosscheck.registry.METHODS` (nothing here dispatches
 on their names): the four transcriptions (a convex landing problem gets its tf and start from
 LCVX), successive convexification ``scvx`` / ``ptr`` (from a straight line; single-phase
 problems), ``lcvx``, ``riccati`` (the continuous closed loop, cost = the exact optimum), and
